@@ -1,0 +1,257 @@
+"""The Scotch yoke in MuJoCo: the MJCF model edited from `Params`, compiled, and measured.
+
+`Plant` loads `models/scotch_yoke.xml` into an `MjSpec`, rewrites what the parameters decide
+(geometry scaled to the crank length, masses and inertias, spring stiffness) and the numerical
+settings, compiles, and resolves every name to an index once. Per step it offers three inputs:
+the prescribed crank angle (the `drive` joint equality, for constant-speed runs), the motor
+torque (closed-loop runs) and the dry-friction torques of the joints; and one output, `measure`,
+that writes the step's signals into a `Trace` row.
+
+Where each reaction comes from (signs: F_ji is the force of link j on link i, world axes):
+- F01: force sensor at site O (crank onto frame, crank-site frame), rotated to world, negated.
+- F21: the constraint force of the connect equality A, which MuJoCo applies to the crank at the
+  pin (its body1) in world axes.
+- F23: force sensor at the block (block onto yoke, block frame).
+- F03, M03: force and torque sensors at the yoke's rail site (yoke onto frame), negated.
+MuJoCo 4's mj_rnePostConstraint counts connect forces and spatial-tendon spring forces as
+external forces on the bodies, so the sensors report the joint reactions proper (tested).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .params import Params
+from .trace import SPRING_NAMES
+
+MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "scotch_yoke.xml"
+
+
+class NumericsError(ValueError):
+    """A numerical setting (timestep, constraint time constant) is out of range."""
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """Integrator and constraint-solver settings (see README, "Numerical settings").
+
+    Attributes:
+        timestep: physics timestep [s].
+        constraint_timeconst_steps: solref time constant of the loop-closing and drive
+            equalities, in timesteps; MuJoCo needs >= 2 for stability.
+        impedance: solimp dmin = dmax of the equalities, in (0, 1); close to 1 makes the
+            constraint nearly hard, so its force is the ideal joint reaction.
+    """
+
+    timestep: float = 1e-4
+    constraint_timeconst_steps: float = 2.0
+    impedance: float = 0.9999
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.timestep, (int, float)) and math.isfinite(self.timestep)
+                and 0 < self.timestep <= 1e-2):
+            raise NumericsError(f"timestep = {self.timestep!r} is not allowed: must be in (0, 0.01] s")
+        if not (math.isfinite(self.constraint_timeconst_steps) and self.constraint_timeconst_steps >= 2):
+            raise NumericsError(f"constraint_timeconst_steps = {self.constraint_timeconst_steps!r} is not "
+                                "allowed: must be a finite number >= 2 (MuJoCo's stability limit)")
+        if not (0 < self.impedance < 1):
+            raise NumericsError(f"impedance = {self.impedance!r} is not allowed: must be in (0, 1)")
+
+
+def build_spec(params: Params, numerics: Numerics, model_path: Path = MODEL_PATH) -> mujoco.MjSpec:
+    """The model's MjSpec with the parameters and numerics applied (not yet compiled)."""
+    if not model_path.is_file():
+        raise FileNotFoundError(f"model file {model_path} not found")
+    spec = mujoco.MjSpec.from_file(str(model_path))
+    l_model = float(spec.site("crank_pin").pos[0])  # crank length drawn in the file
+    scale = params.crank_length / l_model
+    for body in spec.bodies:
+        body.pos = np.asarray(body.pos) * scale
+    for geom in spec.geoms:
+        geom.size = np.asarray(geom.size) * scale
+        if not np.isnan(geom.fromto[0]):
+            geom.fromto = np.asarray(geom.fromto) * scale
+        geom.pos = np.asarray(geom.pos) * scale
+    for site in spec.sites:
+        site.pos = np.asarray(site.pos) * scale
+    for light in spec.lights:
+        light.pos = np.asarray(light.pos) * scale
+
+    l = params.crank_length
+    crank = spec.body("crank")
+    crank.mass = params.crank_mass
+    crank.ipos = [params.r_S1, 0.0, 0.0]
+    # planar inertia about z is I_S1; the others only need to be valid (triangle inequality)
+    crank.inertia = [1e-3 * params.I_S1, params.I_S1, params.I_S1]
+    spec.body("block").mass = params.block_mass
+    spec.body("yoke").mass = params.yoke_mass
+    for name in SPRING_NAMES:
+        tendon = spec.tendon(f"spring_{name}")
+        tendon.stiffness = [params.k_active / 2, 0.0, 0.0]  # two springs per pair (eq. 14: k per pair)
+        tendon.springlength = [tendon.springlength[0] * scale, max(1.0, 10 * l)]
+
+    spec.option.timestep = numerics.timestep
+    for eq in spec.equalities:
+        eq.solref = [numerics.constraint_timeconst_steps * numerics.timestep, 1.0]
+        eq.solimp = [numerics.impedance, numerics.impedance, 0.001, 0.5, 2.0]
+    return spec
+
+
+class Plant:
+    """A compiled Scotch yoke with its names resolved to indices."""
+
+    def __init__(self, params: Params, numerics: Numerics = Numerics(), model_path: Path = MODEL_PATH) -> None:
+        self.params = params
+        self.numerics = numerics
+        self.spec = build_spec(params, numerics, model_path)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.xml = self.spec.to_xml()
+        m = self.model
+        self.qpos_O, self.qpos_rail, self.qpos_slot = (m.joint(n).qposadr[0] for n in ("O", "rail", "slot"))
+        self.dof_O, self.dof_rail, self.dof_slot = (m.joint(n).dofadr[0] for n in ("O", "rail", "slot"))
+        self.eq_A, self.eq_drive = m.equality("A").id, m.equality("drive").id
+        self.site_O, self.site_block, self.site_rail = (m.site(n).id for n in ("O", "block_centre", "rail"))
+        self.block_x0 = float(m.body("block").pos[0])
+        self.tendons = np.array([m.tendon(f"spring_{n}").id for n in SPRING_NAMES])
+        self._spring_k = m.tendon_stiffness[self.tendons].copy()
+        self._spring_free = m.tendon_lengthspring[self.tendons, 0].copy()
+        adr = {n: m.sensor(n).adr[0] for n in ("force_O", "force_slot", "force_rail", "torque_rail", "motor_torque")}
+        self._s_force_O = slice(adr["force_O"], adr["force_O"] + 3)
+        self._s_force_slot = slice(adr["force_slot"], adr["force_slot"] + 3)
+        self._s_force_rail = slice(adr["force_rail"], adr["force_rail"] + 3)
+        self._s_torque_rail = slice(adr["torque_rail"], adr["torque_rail"] + 3)
+        self._s_motor = adr["motor_torque"]
+
+    # State and inputs -------------------------------------------------------------------
+    def set_state(self, phi: float, dphi: float, t: float = 0.0) -> None:
+        """Put the mechanism at crank angle phi [rad] and speed dphi [rad/s], loop closed."""
+        l = self.params.crank_length
+        d = self.data
+        mujoco.mj_resetData(self.model, d)
+        d.time = t
+        d.qpos[self.qpos_O] = phi
+        d.qpos[self.qpos_rail] = l * math.sin(phi)  # eq. 2
+        d.qpos[self.qpos_slot] = l * math.cos(phi) - self.block_x0
+        d.qvel[self.dof_O] = dphi
+        d.qvel[self.dof_rail] = l * dphi * math.cos(phi)  # eq. 3
+        d.qvel[self.dof_slot] = -l * dphi * math.sin(phi)
+        self.prescribe(phi)
+        mujoco.mj_forward(self.model, d)
+
+    def prescribe(self, phi: float | None) -> None:
+        """Hold the crank at angle phi [rad] through the drive equality; None releases it."""
+        if phi is None:
+            self.data.eq_active[self.eq_drive] = 0
+        else:
+            self.data.eq_active[self.eq_drive] = 1
+            self.model.eq_data[self.eq_drive, 0] = phi
+
+    def set_motor_torque(self, tau: float) -> None:
+        """Motor torque on the crank [N m], held until changed."""
+        self.data.ctrl[0] = tau
+
+    def set_dry_friction(self, crank: float, slot: float = 0.0, rail: float = 0.0) -> None:
+        """Dry-friction levels [N m on joint O; N on slot and rail] for the next step.
+
+        MuJoCo's frictionloss opposes the joint's motion with at most this value. The block does
+        not rotate, so the pin bearing A turns at the crank's speed: its friction torque on the
+        crank acts exactly like one at O, and both are applied through joint O.
+        """
+        fl = self.model.dof_frictionloss
+        fl[self.dof_O], fl[self.dof_slot], fl[self.dof_rail] = crank, slot, rail
+
+    def step(self) -> None:
+        """One physics step. Afterwards, sensors and constraint forces describe its start."""
+        mujoco.mj_step(self.model, self.data)
+
+    # Measurements -----------------------------------------------------------------------
+    def measure(self, buffers: dict[str, np.ndarray], i: int) -> None:
+        """Write the step just taken (its start state and forces) into row i of trace buffers.
+
+        Call after `step()`, with the start-of-step kinematics already written by
+        `record_state` (the integrator has moved qpos on since).
+        """
+        d, m = self.data, self.model
+        sd = d.sensordata
+        R_O = d.site_xmat[self.site_O].reshape(3, 3)
+        R_block = d.site_xmat[self.site_block].reshape(3, 3)
+        R_rail = d.site_xmat[self.site_rail].reshape(3, 3)
+        buffers["F01"][i] = -(R_O @ sd[self._s_force_O])
+        buffers["F21"][i] = d.efc_force[self._rows_A]
+        buffers["F23"][i] = R_block @ sd[self._s_force_slot]
+        buffers["F03"][i] = -(R_rail @ sd[self._s_force_rail])
+        buffers["M03"][i] = -(R_rail @ sd[self._s_torque_rail])[2]
+        buffers["ddphi"][i] = d.qacc[self.dof_O]
+        drive = self.drive_torque()
+        buffers["tau"][i] = drive + sd[self._s_motor]
+        buffers["fric_total"][i] = self.applied_friction()
+        length = d.ten_length[self.tendons]  # tendon lengths, like sensors, are the step's start
+        buffers["spring_length"][i] = length
+        buffers["spring_force"][i] = self._spring_k * np.maximum(self._spring_free - length, 0.0)
+
+    def record_state(self, buffers: dict[str, np.ndarray], i: int) -> None:
+        """Write the current kinematics (before a step) into row i."""
+        d = self.data
+        buffers["t"][i] = d.time
+        buffers["phi"][i] = d.qpos[self.qpos_O]
+        buffers["dphi"][i] = d.qvel[self.dof_O]
+        buffers["s"][i] = d.qpos[self.qpos_rail]
+        buffers["ds"][i] = d.qvel[self.dof_rail]
+        buffers["block_x"][i] = d.qpos[self.qpos_slot] + self.block_x0
+
+    @property
+    def _rows_A(self) -> slice:
+        # equality rows come first in efc, in equality order; A is equality 0 (3 rows)
+        return slice(0, 3)
+
+    def drive_torque(self) -> float:
+        """Torque [N m] the prescribed-motion equality applied to the crank in the last step."""
+        if not self.data.eq_active[self.eq_drive]:
+            return 0.0
+        return float(self.data.efc_force[3])
+
+    def applied_friction(self) -> float:
+        """Dry-friction torque [N m] MuJoCo applied at joint O in the last step (signed)."""
+        d = self.data
+        rows = np.flatnonzero(d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF)
+        for r in rows:
+            if d.efc_id[r] == self.dof_O:
+                return float(d.efc_force[r])
+        return 0.0
+
+    def check_constraint_rows(self) -> None:
+        """Verify the efc layout `measure` relies on (connect A rows 0-2, drive row 3)."""
+        d = self.data
+        eq = mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        ok = d.nefc >= 3 and all(d.efc_type[r] == eq and d.efc_id[r] == self.eq_A for r in range(3))
+        if d.eq_active[self.eq_drive]:
+            ok = ok and d.nefc >= 4 and d.efc_type[3] == eq and d.efc_id[3] == self.eq_drive
+        if not ok:
+            raise RuntimeError("unexpected constraint layout: connect A must be the first equality")
+
+    def geometry(self) -> dict:
+        """Dimensions for drawing the mechanism [m] (recorders' 3D views)."""
+        m = self.model
+        gsize = lambda name: m.geom(name).size  # noqa: E731
+        frame_anchors = [m.site_pos[m.site(f"seat_{n}").id].tolist() for n in SPRING_NAMES]
+        yoke_anchors = [m.site_pos[m.site(f"yoke_{n}").id].tolist() for n in SPRING_NAMES]
+        bar_upper = m.geom("yoke_bar_upper")
+        return {
+            "crank_length": self.params.crank_length,
+            "pin_radius": float(gsize("crank_pin")[0]),
+            "block_half_size": gsize("block")[:2].tolist(),
+            "yoke_half_size": [float(gsize("yoke_end_right")[0] + m.geom("yoke_end_right").pos[0]),
+                               float(bar_upper.pos[1] + bar_upper.size[1])],
+            "slot_half_length": float(m.geom("yoke_end_right").pos[0] - gsize("yoke_end_right")[0]),
+            "rail_half_length": float(m.geom("rail_bushing_upper").pos[1]),
+            "spring_frame_anchors": frame_anchors,
+            "spring_yoke_anchors": yoke_anchors,
+            "spring_names": list(SPRING_NAMES),
+            "spring_free_length": float(self._spring_free[0]),
+        }

@@ -1,0 +1,215 @@
+"""The run loop: plant, drive or controller, friction and sampling, with no step reaching back.
+
+One physics step per iteration:
+  1. the input for this step: the prescribed crank angle phi_R(t) (constant-speed runs), or the
+     controller's torque, updated at the controller's own rate and held in between;
+  2. the dry-friction levels from the reactions measured in the previous step (eq. 20);
+  3. record the start-of-step state, step, then record the step's forces (MuJoCo reports the
+     forces of a step after it, for the state at its start).
+Every sample lands in a preallocated `Trace` at full rate; recorders get decimated chunks as
+the run goes, so an interrupted or diverging run still leaves what it did on disk. Any exception
+(Ctrl-C included) ends the run early: `RunResult.complete` is False and `reason` says why.
+"""
+
+from __future__ import annotations
+
+import math
+import traceback
+from dataclasses import dataclass, field
+from typing import Callable, Protocol, Sequence
+
+import mujoco
+import numpy as np
+
+from .friction import Friction, signed
+from .plant import Plant
+from .trace import Trace
+
+
+class Recorder(Protocol):
+    """Receives the run's samples (see scotch_yoke_sim.recording)."""
+
+    def open(self, *, mjcf_xml: str, scenario: dict, geometry: dict, has_controller: bool) -> None: ...
+    def write(self, chunk: dict[str, np.ndarray]) -> None: ...
+    def close(self, *, complete: bool, reason: str | None = None) -> None: ...
+
+
+class Controller(Protocol):
+    """A discrete-time crank controller (see controllers.velocity.VelocityController)."""
+
+    period: float
+    estimates: dict[str, float]
+
+    def update(self, t: float, phi_measured: float) -> float: ...
+
+
+class Diverged(RuntimeError):
+    """The simulation left the physically meaningful range (non-finite or runaway state)."""
+
+
+class RunConfigError(ValueError):
+    """A run setting is out of range."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """How to run.
+
+    Attributes:
+        duration: simulated time [s].
+        speed: constant crank speed [rad/s] of the prescribed motion; None with a controller.
+        phi0, dphi0: initial crank angle [rad] and speed [rad/s]; dphi0 None: `speed` (or 0).
+        friction_start: time [s] from which bearing (and prismatic) friction acts; None: never.
+        record_rate_hz: rate of the samples handed to recorders [Hz]; None: every step.
+        chunk_seconds: simulated time between recorder writes [s].
+        max_speed: |crank speed| [rad/s] beyond which the run is declared diverged.
+    """
+
+    duration: float
+    speed: float | None = None
+    phi0: float = 0.0
+    dphi0: float | None = None
+    friction_start: float | None = None
+    record_rate_hz: float | None = 500.0
+    chunk_seconds: float = 0.5
+    max_speed: float = 1e3
+
+    def __post_init__(self) -> None:
+        checks = [
+            ("duration", self.duration, self.duration > 0, "> 0 s"),
+            ("chunk_seconds", self.chunk_seconds, self.chunk_seconds > 0, "> 0 s"),
+            ("max_speed", self.max_speed, self.max_speed > 0, "> 0 rad/s"),
+        ]
+        if self.record_rate_hz is not None:
+            checks.append(("record_rate_hz", self.record_rate_hz, self.record_rate_hz > 0, "> 0 Hz or omitted"))
+        if self.friction_start is not None:
+            checks.append(("friction_start", self.friction_start, self.friction_start >= 0, ">= 0 s or omitted"))
+        for name, value, ok, allowed in checks:
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and ok):
+                raise RunConfigError(f"{name} = {value!r} is not allowed: must be {allowed}")
+
+
+@dataclass
+class RunResult:
+    """A run's full-rate samples and how it ended."""
+
+    trace: Trace
+    complete: bool
+    reason: str | None = None
+    wall_seconds: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
+        recorders: Sequence[Recorder] = (), scenario: dict | None = None,
+        on_step: Callable[[int, Trace], None] | None = None) -> RunResult:
+    """Simulate `config.duration` seconds and return the samples.
+
+    With `controller` None the crank follows phi0 + speed t exactly (prescribed motion);
+    otherwise the controller's torque drives it. `on_step(i, trace)` is called after each step
+    (tests use it to interrupt a run midway).
+    """
+    import time
+
+    if (controller is None) == (config.speed is None):
+        raise RunConfigError("give either a constant speed (prescribed motion) or a controller, not both")
+    dt = plant.model.opt.timestep
+    n_steps = int(round(config.duration / dt))
+    trace = Trace(n_steps)
+    buf = trace.buffers
+    every = 1 if config.record_rate_hz is None else max(1, int(round(1.0 / (config.record_rate_hz * dt))))
+    flush_every = every * max(1, int(round(config.chunk_seconds / (every * dt))))
+    steps_per_control = 1
+    if controller is not None:
+        from controllers import check_rate
+
+        steps_per_control = check_rate(1.0 / controller.period, dt)
+
+    dphi0 = config.dphi0 if config.dphi0 is not None else (config.speed or 0.0)
+    plant.set_state(config.phi0, dphi0)
+    plant.prescribe(config.phi0 if controller is None else None)
+    plant.set_dry_friction(0.0)
+    mujoco.mj_forward(plant.model, plant.data)
+    plant.check_constraint_rows()
+    friction = Friction(plant.params)
+    # reactions at t = 0 seed the first step's friction levels
+    seed = Trace(1)
+    plant.measure(seed.buffers, 0)
+    last = {k: seed.buffers[k][0] for k in ("F01", "F21", "F23", "F03", "M03")}
+
+    has_controller = controller is not None
+    geometry = plant.geometry()
+    opened: list[Recorder] = []
+    complete, reason = False, None
+    flushed = 0
+    t_wall = time.perf_counter()
+    try:
+        for rec in recorders:
+            rec.open(mjcf_xml=plant.xml, scenario=scenario or {}, geometry=geometry, has_controller=has_controller)
+            opened.append(rec)
+        d = plant.data
+        tau = 0.0
+        for i in range(n_steps):
+            t = d.time
+            if controller is None:
+                plant.prescribe(config.phi0 + config.speed * t)
+            elif i % steps_per_control == 0:
+                tau = float(controller.update(t, float(d.qpos[plant.qpos_O])))
+                plant.set_motor_torque(tau)
+            dphi = float(d.qvel[plant.dof_O])
+            if config.friction_start is not None and t >= config.friction_start - 0.5 * dt:
+                lv = friction.levels(last["F01"], last["F21"], last["F23"], last["F03"], last["M03"])
+                plant.set_dry_friction(lv.O + lv.A, lv.slot, lv.rail)
+                buf["fric_O"][i] = signed(lv.O, dphi)
+                buf["fric_A"][i] = signed(lv.A, dphi)
+            else:
+                buf["fric_O"][i] = buf["fric_A"][i] = 0.0
+            plant.record_state(buf, i)
+            plant.step()
+            plant.measure(buf, i)
+            if has_controller:
+                est = controller.estimates
+                for name in ("phi_ref", "dphi_ref", "phi_hat", "dphi_hat", "d_hat", "D_hat", "u"):
+                    buf[name][i] = est[name]
+            trace.n = i + 1
+            for k in last:
+                last[k] = buf[k][i]
+            _check_divergence(plant, config, t)
+            if on_step is not None:
+                on_step(i, trace)
+            if trace.n - flushed >= flush_every:
+                _write(opened, trace, flushed, trace.n, every)
+                flushed = trace.n
+        complete = True
+    except KeyboardInterrupt:
+        reason = f"interrupted (Ctrl-C) at t = {trace.n * dt:.4f} s"
+    except Diverged as exc:
+        reason = f"diverged: {exc}"
+    except Exception as exc:  # a controller or recorder fault ends the run, recorded as such
+        reason = f"{type(exc).__name__} at t = {trace.n * dt:.4f} s: {exc}\n{traceback.format_exc()}"
+    finally:
+        try:
+            if trace.n > flushed and opened:
+                _write(opened, trace, flushed, trace.n, every)
+        finally:
+            for rec in opened:
+                rec.close(complete=complete, reason=reason)
+    return RunResult(trace, complete, reason, time.perf_counter() - t_wall)
+
+
+def _write(recorders: Sequence[Recorder], trace: Trace, start: int, stop: int, every: int) -> None:
+    first = start + (-start) % every  # keep the decimation grid global across chunks
+    chunk = trace.columns(first, stop, every)
+    if len(chunk["t"]) == 0:
+        return
+    for rec in recorders:
+        rec.write(chunk)
+
+
+def _check_divergence(plant: Plant, config: RunConfig, t: float) -> None:
+    d = plant.data
+    bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+    speed = float(d.qvel[plant.dof_O])
+    if bad_qacc or not np.all(np.isfinite(d.qpos)) or not math.isfinite(speed) or abs(speed) > config.max_speed:
+        raise Diverged(f"at t = {t:.4f} s the crank speed is {speed:.4g} rad/s"
+                       f"{' (MuJoCo reported a bad acceleration and reset the state)' if bad_qacc else ''}")

@@ -1,0 +1,105 @@
+"""The samples of one run: named columns of preallocated arrays, with units.
+
+A `Trace` is what the run loop fills, one row per physics step, and what the
+summary, the reports and the recorders read. Every column is listed in
+`COLUMNS` with its per-sample shape, its unit and its meaning, so that readers
+(MCAP schemas, Rerun entities, reports) are built from one table and never
+guess. Vectors are in world axes; the plane of motion is x-y, the hinge axes
+and gravity are along z.
+
+Conventions (the paper's Figure 1, names F_ji = force of link j on link i):
+- joint O: frame (0) on crank (1), F01;  joint A: block (2) on crank (1), F21;
+- slot: block (2) on yoke (3), F23;      rail: frame (0) on yoke (3), F03.
+Controller columns are NaN when the run has no controller.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterator, Mapping
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Column:
+    """One recorded signal: per-sample shape, SI unit and meaning."""
+
+    name: str
+    shape: tuple[int, ...]
+    unit: str
+    doc: str
+
+
+SPRING_NAMES: tuple[str, ...] = ("upper_left", "upper_right", "lower_left", "lower_right")
+"""The four spring tendons, by pair (upper works for s > 0, lower for s < 0) and side."""
+
+COLUMNS: tuple[Column, ...] = (
+    Column("t", (), "s", "simulation time"),
+    Column("phi", (), "rad", "crank angle, unwrapped (joint O)"),
+    Column("dphi", (), "rad/s", "crank angular speed"),
+    Column("ddphi", (), "rad/s^2", "crank angular acceleration"),
+    Column("s", (), "m", "yoke displacement along the rail (eq. 2: s = l sin phi)"),
+    Column("ds", (), "m/s", "yoke speed"),
+    Column("block_x", (), "m", "block position along the slot (x in world)"),
+    Column("tau", (), "N m", "input torque applied by the crank actuator"),
+    Column("F01", (3,), "N", "reaction of the frame on the crank at joint O"),
+    Column("F21", (3,), "N", "reaction of the block on the crank at joint A"),
+    Column("F23", (3,), "N", "reaction of the block on the yoke at the slot"),
+    Column("F03", (3,), "N", "reaction of the frame on the yoke at the rail"),
+    Column("M03", (), "N m", "moment of the frame on the yoke at the rail, about z"),
+    Column("spring_length", (4,), "m", "length of each spring tendon, in SPRING_NAMES order"),
+    Column("spring_force", (4,), "N", "compression force of each spring (>= 0), SPRING_NAMES order"),
+    Column("fric_O", (), "N m", "bearing friction torque at joint O on the crank (eq. 20), signed"),
+    Column("fric_A", (), "N m", "bearing friction torque at joint A on the crank (eq. 20), signed"),
+    Column("fric_total", (), "N m", "dry-friction torque MuJoCo applied on the crank (frictionloss), signed"),
+    Column("phi_ref", (), "rad", "controller reference angle phi_R"),
+    Column("dphi_ref", (), "rad/s", "controller reference speed phi_R'"),
+    Column("phi_hat", (), "rad", "observer estimate of the crank angle"),
+    Column("dphi_hat", (), "rad/s", "observer estimate of the crank speed"),
+    Column("d_hat", (), "rad/s^2", "observer estimate of the disturbance as an acceleration"),
+    Column("D_hat", (), "N m", "observer estimate of the disturbance (friction) as a torque"),
+    Column("u", (), "rad/s^2", "controller command of the paper's double integrator"),
+)
+
+COLUMN_BY_NAME: Mapping[str, Column] = {c.name: c for c in COLUMNS}
+
+
+def in_plane(v: np.ndarray) -> np.ndarray:
+    """In-plane magnitude |(v_x, v_y)| of vectors shaped (..., 3), in their unit."""
+    return np.hypot(v[..., 0], v[..., 1])
+
+
+class Trace:
+    """Preallocated columns for `capacity` samples; `n` of them are filled.
+
+    `trace["F01"]` is the filled part of a column (a view, shape (n, 3)).
+    """
+
+    def __init__(self, capacity: int) -> None:
+        if capacity < 1:
+            raise ValueError(f"trace capacity must be at least 1 sample, got {capacity}")
+        self.capacity = capacity
+        self.n = 0
+        self._data: dict[str, np.ndarray] = {
+            c.name: np.full((capacity, *c.shape), np.nan) for c in COLUMNS
+        }
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._data[name][: self.n]
+
+    @property
+    def buffers(self) -> dict[str, np.ndarray]:
+        """The whole preallocated arrays, for the run loop to write row `n` into."""
+        return self._data
+
+    def columns(self, start: int = 0, stop: int | None = None, step: int = 1) -> dict[str, np.ndarray]:
+        """Filled rows start:stop:step of every column, as a dict of arrays (views)."""
+        stop = self.n if stop is None else min(stop, self.n)
+        return {name: arr[start:stop:step] for name, arr in self._data.items()}
+
+    def names(self) -> Iterator[str]:
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return self.n
