@@ -1,0 +1,162 @@
+"""Reports: the paper-vs-simulation tables and the figures that redraw the paper's.
+
+Tables are plain text (terminal) and Markdown (report.md); figures are PNG files drawn with
+matplotlib's non-interactive backend. Simulated curves are solid, closed forms dashed.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from . import analytic, paper
+from .params import Params
+from .trace import Trace, in_plane
+
+Row = tuple[str, str, float, float | None, float | None]  # label, unit, simulated, analytic, paper
+
+
+def constant_speed_rows(figures: dict[str, dict[str, float]], reductions: dict[str, float]) -> list[Row]:
+    """The constant-speed table: simulated, analytic and the paper's value for each figure."""
+    u, uf = figures["unbalanced"], figures["unbalanced_friction"]
+    b, bf = figures["balanced"], figures["balanced_friction"]
+    P = paper.CONSTANT_SPEED
+    return [
+        ("unbalanced: input torque amplitude (Fig. 2)", "N m", u["torque_amplitude_sim"], u["torque_amplitude_analytic"], P["torque_amplitude_unbalanced"]),
+        ("unbalanced: peak |F01| joint O (Fig. 6)", "N", u["F01_max_sim"], u["F01_max_analytic"], None),
+        ("unbalanced: peak |F21| joint A (Fig. 6)", "N", u["F21_max_sim"], u["F21_max_analytic"], None),
+        ("unbalanced: peak |F23| slot", "N", u["F23_max_sim"], u["F23_max_analytic"], None),
+        ("unbalanced: peak rail moment M03", "N m", u["M03_max_sim"], u["M03_max_analytic"], None),
+        ("unbalanced+friction: mean friction torque", "N m", uf["friction_mean_sim"], uf["friction_mean_analytic"], None),
+        ("unbalanced+friction: peak input torque", "N m", uf["torque_peak_sim"], uf["torque_peak_analytic"], None),
+        ("balanced: |F01| joint O, min", "N", b["F01_min_sim"], b["F01_min_analytic"], P["F01_balanced"]),
+        ("balanced: |F01| joint O, max", "N", b["F01_max_sim"], b["F01_max_analytic"], P["F01_balanced"]),
+        ("balanced: |F21| joint A, min", "N", b["F21_min_sim"], b["F21_min_analytic"], P["F21_balanced"]),
+        ("balanced: |F21| joint A, max", "N", b["F21_max_sim"], b["F21_max_analytic"], P["F21_balanced"]),
+        ("balanced: peak |F23| slot", "N", b["F23_max_sim"], 0.0, 0.0),
+        ("balanced: peak |F03| rail", "N", b["F03_max_sim"], 0.0, 0.0),
+        ("balanced: peak input torque, no friction", "N m", b["torque_peak_sim"], 0.0, None),
+        ("balanced+friction: input torque, mean (Fig. 7)", "N m", bf["torque_mean_sim"], bf["torque_mean_analytic"], P["torque_balanced_friction"]),
+        ("balanced+friction: input torque, max - min", "N m", 2 * bf["torque_amplitude_sim"], 0.0, None),
+        ("balanced: spring pair peak force", "N", b["spring_pair_force_max"], b["spring_pair_force_max_analytic"], None),
+        ("balanced: max |x - l sin(phi)| (Fig. 3)", "m", b["spring_x_max_error"], 0.0, None),
+        ("reduction of peak |F21|, joint A", "%", reductions["joint_A_sim"], reductions["joint_A_analytic"], P["reduction_joint_A"]),
+        ("reduction of peak |F01|, joint O", "%", reductions["joint_O_sim"], reductions["joint_O_analytic"], P["reduction_joint_O"]),
+        ("reduction of peak input torque", "%", reductions["input_torque_sim"], reductions["input_torque_analytic"], P["reduction_input_torque"]),
+    ]
+
+
+def _fmt(v: float | None) -> str:
+    if v is None:
+        return "-"
+    if v == 0 or 1e-3 <= abs(v) < 1e5:
+        return f"{v:.4f}"
+    return f"{v:.3e}"
+
+
+def _rel(sim: float, ref: float | None) -> str:
+    if ref is None or ref == 0:
+        return "-"
+    return f"{(sim - ref) / abs(ref):+.2e}"
+
+
+def text_table(rows: Sequence[Row]) -> str:
+    """Rows as an aligned plain-text table for the terminal."""
+    head = ("quantity", "unit", "simulated", "analytic", "paper", "sim/analytic-1")
+    body = [(r[0], r[1], _fmt(r[2]), _fmt(r[3]), _fmt(r[4]), _rel(r[2], r[3])) for r in rows]
+    widths = [max(len(x[i]) for x in [head, *body]) for i in range(len(head))]
+    line = lambda cells: "  ".join(c.ljust(w) if i < 2 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths)))  # noqa: E731
+    return "\n".join([line(head), line(["-" * w for w in widths]), *map(line, body)])
+
+
+def markdown_table(rows: Sequence[Row]) -> str:
+    """Rows as a Markdown table (report.md, README)."""
+    out = ["| quantity | unit | simulated | analytic | paper | sim/analytic - 1 |", "|---|---|---:|---:|---:|---:|"]
+    out += [f"| {r[0]} | {r[1]} | {_fmt(r[2])} | {_fmt(r[3])} | {_fmt(r[4])} | {_rel(r[2], r[3])} |" for r in rows]
+    return "\n".join(out)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _cycle(trace: Trace, speed: float) -> tuple[slice, np.ndarray]:
+    from .constant_speed import last_cycle
+
+    sl = last_cycle(trace, speed)
+    return sl, np.degrees(np.mod(trace["phi"][sl], 2 * math.pi))
+
+
+def constant_speed_figures(out_dir: Path, params: Params, traces: dict[str, Trace]) -> list[Path]:
+    """Redraw Figures 2/7 (input torque), 3 (spring displacement), 6 (reactions); return the files."""
+    plt = _pyplot()
+    w = params.design_speed
+    paths = []
+
+    def sorted_xy(deg, y):
+        order = np.argsort(deg)
+        return deg[order], y[order]
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for name, style in (("unbalanced", "C0"), ("balanced_friction", "C3")):
+        sl, deg = _cycle(traces[name], w)
+        ax.plot(*sorted_xy(deg, traces[name]["tau"][sl]), style, label=f"{name.replace('_', ' + ')} (MuJoCo)")
+    deg = np.linspace(0, 360, 721)
+    ax.plot(deg, analytic.inertial_input_torque(params, np.radians(deg)), "k--", lw=1, label="eq. 6")
+    ax.set(xlabel="crank angle phi [deg]", ylabel="input torque [N m]", title="Input torque (Figs. 2 and 7)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    paths.append(_save(fig, out_dir / "fig2_7_input_torque.png", plt))
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    sl, deg_b = _cycle(traces["balanced"], w)
+    ax.plot(*sorted_xy(deg_b, traces["balanced"]["s"][sl]), "C0", label="yoke / spring displacement (MuJoCo)")
+    ax.plot(deg, analytic.spring_displacement(params, np.radians(deg)), "k--", lw=1, label="x_max sin(phi), eq. 15")
+    forces = traces["balanced"]["spring_force"][sl]
+    ax2 = ax.twinx()
+    ax2.plot(*sorted_xy(deg_b, forces[:, :2].sum(1)), "C2", lw=1, label="upper pair force")
+    ax2.plot(*sorted_xy(deg_b, forces[:, 2:].sum(1)), "C1", lw=1, label="lower pair force")
+    ax2.set_ylabel("spring pair force [N]")
+    ax.set(xlabel="crank angle phi [deg]", ylabel="x [m]", title="Spring displacement (Fig. 3)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower left")
+    ax2.legend(loc="upper right")
+    paths.append(_save(fig, out_dir / "fig3_spring_displacement.png", plt))
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, joint, col in ((axes[0], "O", "F01"), (axes[1], "A", "F21")):
+        for name, style in (("unbalanced", "C0"), ("balanced", "C3")):
+            sl, d = _cycle(traces[name], w)
+            ax.plot(*sorted_xy(d, in_plane(traces[name][col][sl])), style, label=f"{name} (MuJoCo)")
+            p = params.replace(springs=name == "balanced")
+            ax.plot(deg, analytic.constant_speed_reaction_magnitudes(p, np.radians(deg))[col], "k--", lw=1)
+        ax.set(xlabel="crank angle phi [deg]", ylabel=f"|{col}| [N]", title=f"Reaction at joint {joint} (Fig. 6)")
+        ax.grid(alpha=0.3)
+        ax.legend()
+    paths.append(_save(fig, out_dir / "fig6_reactions.png", plt))
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for name, style in (("unbalanced", "C0"), ("balanced", "C3")):
+        sl, d = _cycle(traces[name], w)
+        ax.plot(*sorted_xy(d, in_plane(traces[name]["F23"][sl])), style, label=f"|F23| slot, {name}")
+        ax.plot(*sorted_xy(d, np.abs(traces[name]["M03"][sl]) * 10), style + ":", label=f"10 |M03| rail [N m], {name}")
+    ax.set(xlabel="crank angle phi [deg]", ylabel="[N]", title="Prismatic joint reactions")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    paths.append(_save(fig, out_dir / "prismatic_reactions.png", plt))
+    return paths
+
+
+def _save(fig, path: Path, plt) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,60 @@
+import math
+
+import pytest
+
+from scotch_yoke_sim.params import ParameterError, Params, from_mapping
+
+
+def test_paper_defaults_and_eq14_stiffness():
+    p = Params()
+    assert p.crank_length == 0.1 and p.yoke_mass == 5.0 and p.design_speed == pytest.approx(10 * math.pi)
+    # eq. 14 with x_max = l: k = m3 w^2
+    assert p.k == pytest.approx(5.0 * (10 * math.pi) ** 2) == pytest.approx(4934.802, rel=1e-6)
+    assert p.r_S1 == pytest.approx(0.05) and p.I_S1 == pytest.approx(3 * 0.01 / 12)
+    assert Params(springs=False).k_active == 0.0 and Params().k_active == p.k
+
+
+def test_derived_values_follow_changes():
+    p = Params(yoke_mass=7.0, design_speed=8 * math.pi, crank_length=0.15)
+    assert p.k == pytest.approx(7.0 * (8 * math.pi) ** 2)
+    assert p.r_S1 == pytest.approx(0.075) and p.x_max == 0.15
+    assert Params(spring_stiffness=1000.0).k == 1000.0
+
+
+@pytest.mark.parametrize(
+    "field, value, allowed",
+    [
+        ("crank_mass", 0.0, "> 0"),
+        ("block_mass", -1.0, "> 0"),
+        ("yoke_mass", -5.0, "> 0"),
+        ("crank_length", 0.0, "> 0"),
+        ("design_speed", float("nan"), "finite"),
+        ("crank_mass", float("inf"), "finite"),
+        ("friction_O", 1.0, "[0, 1)"),
+        ("friction_A", -0.1, "[0, 1)"),
+        ("friction_slot", 1.5, "[0, 1)"),
+        ("bearing_radius_O", -0.01, ">= 0"),
+        ("spring_stiffness", -1.0, ">= 0"),
+        ("crank_com", 0.2, "crank_length"),
+        ("springs", "yes", "true or false"),
+        ("yoke_mass", "5", "finite number"),
+    ],
+)
+def test_bad_parameters_are_refused_with_field_and_allowed_range(field, value, allowed):
+    with pytest.raises(ParameterError) as err:
+        Params(**{field: value})
+    assert field in str(err.value) and allowed in str(err.value)
+
+
+def test_from_mapping_names_the_source_and_refuses_unknown_keys():
+    with pytest.raises(ParameterError, match=r"study.toml \[params\]: unknown parameter\(s\) yoke_mas"):
+        from_mapping({"yoke_mas": 5.0}, source="study.toml [params]")
+    with pytest.raises(ParameterError, match=r"study.toml \[params\]: yoke_mass = -1"):
+        from_mapping({"yoke_mass": -1}, source="study.toml [params]")
+    assert from_mapping({"yoke_mass": 7}).yoke_mass == 7
+
+
+def test_replace_validates_again():
+    with pytest.raises(ParameterError):
+        Params().replace(crank_mass=-3.0)
+    assert Params().replace(springs=False).springs is False

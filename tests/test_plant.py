@@ -1,0 +1,72 @@
+"""The compiled model: parameters reach MuJoCo, numerics converge, the layout is as documented."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from scotch_yoke_sim import analytic
+from scotch_yoke_sim.constant_speed import Case, run_case
+from scotch_yoke_sim.params import Params
+from scotch_yoke_sim.plant import MODEL_PATH, Numerics, NumericsError, Plant
+
+
+def test_model_file_compiles_on_its_own_with_the_papers_names():
+    m = mujoco.MjModel.from_xml_path(str(MODEL_PATH))
+    for name in ("crank", "block", "yoke"):
+        assert m.body(name).id > 0
+    assert m.joint("O").type == mujoco.mjtJoint.mjJNT_HINGE
+    assert m.joint("rail").type == m.joint("slot").type == mujoco.mjtJoint.mjJNT_SLIDE
+    assert m.equality("A").type == mujoco.mjtEq.mjEQ_CONNECT
+    assert m.ntendon == 4 and np.all(m.geom_contype == 0) and np.all(m.geom_conaffinity == 0)
+    assert np.allclose(m.opt.gravity, [0, 0, -9.81])  # along the hinge axes
+
+
+def test_parameters_reach_the_compiled_model():
+    p = Params(crank_length=0.15, crank_mass=4.0, block_mass=0.7, yoke_mass=6.0, design_speed=9 * math.pi)
+    m = Plant(p).model
+    assert m.body("crank").mass[0] == 4.0 and m.body("block").mass[0] == 0.7 and m.body("yoke").mass[0] == 6.0
+    assert m.body("crank").ipos[0] == pytest.approx(0.075) and m.body("crank").inertia[2] == pytest.approx(4 * 0.15**2 / 12)
+    assert m.site("crank_pin").pos[0] == pytest.approx(0.15)
+    assert m.tendon_stiffness.sum() == pytest.approx(2 * p.k)  # two pairs, k each (eq. 14)
+    assert np.all(m.tendon_lengthspring[:, 0] - 0.15 > 0)  # the springs never close up solid
+    assert Plant(Params(springs=False)).model.tendon_stiffness.sum() == 0.0
+
+
+def test_set_state_closes_the_loop():
+    plant = Plant(Params())
+    plant.set_state(0.7, 20.0)
+    d, l = plant.data, 0.1
+    assert np.allclose(d.site_xpos[plant.model.site("crank_pin").id], d.site_xpos[plant.site_block], atol=1e-12)
+    assert d.qpos[plant.qpos_rail] == pytest.approx(l * math.sin(0.7))
+
+
+def test_bad_numerics_are_refused():
+    with pytest.raises(NumericsError, match="constraint_timeconst_steps"):
+        Numerics(constraint_timeconst_steps=1.0)
+    with pytest.raises(NumericsError, match="timestep"):
+        Numerics(timestep=0.0)
+    with pytest.raises(NumericsError, match="impedance"):
+        Numerics(impedance=1.0)
+
+
+def test_reaction_error_shrinks_with_the_timestep_and_meets_1e_4_by_default():
+    errors = {}
+    for dt in (4e-4, 2e-4, 1e-4):
+        for springs in (True, False):
+            _, _, f = run_case(Case("c", springs, False), Params(), Numerics(timestep=dt), record_rate_hz=None)
+            errors[dt, springs] = max(f["F01_max_rel_error"], f["F21_max_rel_error"])
+    for springs in (True, False):
+        e = [errors[dt, springs] for dt in (4e-4, 2e-4, 1e-4)]
+        assert e[0] > 2 * e[1] > 4 * e[2]  # second order in dt
+        assert e[2] <= 1e-4  # the default timestep
+    assert Numerics().timestep == 1e-4
+
+
+def test_force_sensors_count_tendon_springs_as_external():
+    """MuJoCo 4 attributes spring forces to the bodies, so the rail sensor sees no spring load."""
+    p, result, _ = run_case(Case("c", True, False), Params(), record_rate_hz=None)
+    spring_load = result.trace["spring_force"].sum(axis=1).max()
+    assert spring_load > 400  # the springs do carry the yoke's inertia ...
+    assert np.abs(result.trace["F03"][:, 1]).max() < 1e-6  # ... and none of it goes through the rail
