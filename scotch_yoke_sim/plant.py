@@ -30,6 +30,7 @@ from .params import Params
 from .trace import SPRING_NAMES
 
 MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "scotch_yoke.xml"
+_FRICTION_DOF = mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF
 
 
 class NumericsError(ValueError):
@@ -171,69 +172,74 @@ class Plant:
         mujoco.mj_step(self.model, self.data)
 
     # Measurements -----------------------------------------------------------------------
-    def measure(self, buffers: dict[str, np.ndarray], i: int) -> None:
-        """Write the step just taken (its start state and forces) into row i of trace buffers.
+    def raw_log(self, n: int) -> "RawLog":
+        """Preallocated raw per-step buffers for n steps (see `log_before`, `log_after`)."""
+        return RawLog(n, self.model)
 
-        Call after `step()`, with the start-of-step kinematics already written by
-        `record_state` (the integrator has moved qpos on since).
-        """
-        d, m = self.data, self.model
-        sd = d.sensordata
-        R_O = d.site_xmat[self.site_O].reshape(3, 3)
-        R_block = d.site_xmat[self.site_block].reshape(3, 3)
-        R_rail = d.site_xmat[self.site_rail].reshape(3, 3)
-        buffers["F01"][i] = -(R_O @ sd[self._s_force_O])
-        buffers["F21"][i] = d.efc_force[self._rows_A]
-        buffers["F23"][i] = R_block @ sd[self._s_force_slot]
-        buffers["F03"][i] = -(R_rail @ sd[self._s_force_rail])
-        buffers["M03"][i] = -(R_rail @ sd[self._s_torque_rail])[2]
-        buffers["ddphi"][i] = d.qacc[self.dof_O]
-        drive = self.drive_torque()
-        buffers["tau"][i] = drive + sd[self._s_motor]
-        buffers["fric_total"][i] = self.applied_friction()
-        length = d.ten_length[self.tendons]  # tendon lengths, like sensors, are the step's start
-        buffers["spring_length"][i] = length
-        buffers["spring_force"][i] = self._spring_k * np.maximum(self._spring_free - length, 0.0)
+    def log_before(self, raw: "RawLog", i: int) -> None:
+        """Log the start-of-step kinematics of step i (call before `step()`)."""
+        raw.qpos[i] = self.data.qpos
+        raw.qvel[i] = self.data.qvel
+        raw.time[i] = self.data.time
 
-    def record_state(self, buffers: dict[str, np.ndarray], i: int) -> None:
-        """Write the current kinematics (before a step) into row i."""
+    def log_after(self, raw: "RawLog", i: int) -> None:
+        """Log step i's forces (call after `step()`: MuJoCo reports them for the step's start)."""
         d = self.data
-        buffers["t"][i] = d.time
-        buffers["phi"][i] = d.qpos[self.qpos_O]
-        buffers["dphi"][i] = d.qvel[self.dof_O]
-        buffers["s"][i] = d.qpos[self.qpos_rail]
-        buffers["ds"][i] = d.qvel[self.dof_rail]
-        buffers["block_x"][i] = d.qpos[self.qpos_slot] + self.block_x0
+        raw.sensordata[i] = d.sensordata
+        raw.qacc[i] = d.qacc
+        raw.ten_length[i] = d.ten_length
+        raw.efc_A[i] = d.efc_force[:3]  # connect A: equality 0, the first three efc rows
+        drive_on = d.eq_active[self.eq_drive]
+        raw.drive[i] = d.efc_force[3] if drive_on else 0.0
+        r = 4 if drive_on else 3  # friction rows follow the equality rows, in dof order (O first)
+        if r < d.nefc and d.efc_type[r] == _FRICTION_DOF and d.efc_id[r] == self.dof_O:
+            raw.friction[i] = d.efc_force[r]
+        else:
+            raw.friction[i] = 0.0
 
-    @property
-    def _rows_A(self) -> slice:
-        # equality rows come first in efc, in equality order; A is equality 0 (3 rows)
-        return slice(0, 3)
+    def reaction_magnitudes(self, raw: "RawLog", i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+        """Step i's reactions F01, F21, F23, F03 [N] (world axes) and M03 [N m], for friction."""
+        sd = raw.sensordata[i]
+        c, s = math.cos(raw.qpos[i, self.qpos_O]), math.sin(raw.qpos[i, self.qpos_O])
+        fo = sd[self._s_force_O]
+        F01 = np.array([-(c * fo[0] - s * fo[1]), -(s * fo[0] + c * fo[1]), -fo[2]])
+        return (F01, raw.efc_A[i], sd[self._s_force_slot], -sd[self._s_force_rail], -sd[self._s_torque_rail][2])
 
-    def drive_torque(self) -> float:
-        """Torque [N m] the prescribed-motion equality applied to the crank in the last step."""
-        if not self.data.eq_active[self.eq_drive]:
-            return 0.0
-        return float(self.data.efc_force[3])
-
-    def applied_friction(self) -> float:
-        """Dry-friction torque [N m] MuJoCo applied at joint O in the last step (signed)."""
-        d = self.data
-        rows = np.flatnonzero(d.efc_type[: d.nefc] == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF)
-        for r in rows:
-            if d.efc_id[r] == self.dof_O:
-                return float(d.efc_force[r])
-        return 0.0
+    def decode(self, raw: "RawLog", buffers: dict[str, np.ndarray], start: int, stop: int) -> None:
+        """Turn raw rows start:stop into trace columns (world axes, the paper's signs)."""
+        sl = slice(start, stop)
+        q, v, sd = raw.qpos[sl], raw.qvel[sl], raw.sensordata[sl]
+        phi = q[:, self.qpos_O]
+        buffers["t"][sl] = raw.time[sl]
+        buffers["phi"][sl] = phi
+        buffers["dphi"][sl] = v[:, self.dof_O]
+        buffers["ddphi"][sl] = raw.qacc[sl, self.dof_O]
+        buffers["s"][sl] = q[:, self.qpos_rail]
+        buffers["ds"][sl] = v[:, self.dof_rail]
+        buffers["block_x"][sl] = q[:, self.qpos_slot] + self.block_x0
+        # the site O turns with the crank about z; block and yoke never rotate (slide joints)
+        c, s = np.cos(phi), np.sin(phi)
+        fo = sd[:, self._s_force_O]
+        buffers["F01"][sl] = -np.stack([c * fo[:, 0] - s * fo[:, 1], s * fo[:, 0] + c * fo[:, 1], fo[:, 2]], axis=1)
+        buffers["F21"][sl] = raw.efc_A[sl]
+        buffers["F23"][sl] = sd[:, self._s_force_slot]
+        buffers["F03"][sl] = -sd[:, self._s_force_rail]
+        buffers["M03"][sl] = -sd[:, self._s_torque_rail][:, 2]
+        buffers["tau"][sl] = raw.drive[sl] + sd[:, self._s_motor]
+        buffers["fric_total"][sl] = raw.friction[sl]
+        length = raw.ten_length[sl][:, self.tendons]
+        buffers["spring_length"][sl] = length
+        buffers["spring_force"][sl] = self._spring_k * np.maximum(self._spring_free - length, 0.0)
 
     def check_constraint_rows(self) -> None:
-        """Verify the efc layout `measure` relies on (connect A rows 0-2, drive row 3)."""
+        """Verify the efc layout `log_after` relies on (connect A rows 0-2, drive row 3)."""
         d = self.data
         eq = mujoco.mjtConstraint.mjCNSTR_EQUALITY
         ok = d.nefc >= 3 and all(d.efc_type[r] == eq and d.efc_id[r] == self.eq_A for r in range(3))
         if d.eq_active[self.eq_drive]:
             ok = ok and d.nefc >= 4 and d.efc_type[3] == eq and d.efc_id[3] == self.eq_drive
-        if not ok:
-            raise RuntimeError("unexpected constraint layout: connect A must be the first equality")
+        if not ok or self.dof_O != 0:
+            raise RuntimeError("unexpected constraint layout: connect A must be the first equality, O the first dof")
 
     def geometry(self) -> dict:
         """Dimensions for drawing the mechanism [m] (recorders' 3D views)."""
@@ -255,3 +261,18 @@ class Plant:
             "spring_names": list(SPRING_NAMES),
             "spring_free_length": float(self._spring_free[0]),
         }
+
+
+class RawLog:
+    """MuJoCo's raw per-step outputs, copied once per step; `Plant.decode` makes them columns."""
+
+    def __init__(self, n: int, model: mujoco.MjModel) -> None:
+        self.time = np.zeros(n)
+        self.qpos = np.zeros((n, model.nq))
+        self.qvel = np.zeros((n, model.nv))
+        self.qacc = np.zeros((n, model.nv))
+        self.sensordata = np.zeros((n, model.nsensordata))
+        self.ten_length = np.zeros((n, model.ntendon))
+        self.efc_A = np.zeros((n, 3))
+        self.drive = np.zeros(n)
+        self.friction = np.zeros(n)

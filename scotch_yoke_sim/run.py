@@ -26,6 +26,11 @@ from .plant import Plant
 from .trace import Trace
 
 
+ESTIMATES = ("phi_ref", "dphi_ref", "phi_hat", "dphi_hat", "d_hat", "D_hat", "u")
+"""Controller signals recorded at every update and held between updates."""
+_BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
+
+
 class Recorder(Protocol):
     """Receives the run's samples (see scotch_yoke_sim.recording)."""
 
@@ -102,12 +107,13 @@ class RunResult:
 
 def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         recorders: Sequence[Recorder] = (), scenario: dict | None = None,
-        on_step: Callable[[int, Trace], None] | None = None) -> RunResult:
+        on_step: Callable[[int], None] | None = None) -> RunResult:
     """Simulate `config.duration` seconds and return the samples.
 
     With `controller` None the crank follows phi0 + speed t exactly (prescribed motion);
-    otherwise the controller's torque drives it. `on_step(i, trace)` is called after each step
-    (tests use it to interrupt a run midway).
+    otherwise the controller's torque drives it. `on_step(i)` is called after step i (tests use
+    it to interrupt a run midway). Trace columns are filled from MuJoCo's raw outputs at every
+    recorder chunk and at the end, in vectorised form.
     """
     import time
 
@@ -132,10 +138,12 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     mujoco.mj_forward(plant.model, plant.data)
     plant.check_constraint_rows()
     friction = Friction(plant.params)
-    # reactions at t = 0 seed the first step's friction levels
-    seed = Trace(1)
-    plant.measure(seed.buffers, 0)
-    last = {k: seed.buffers[k][0] for k in ("F01", "F21", "F23", "F03", "M03")}
+    raw = plant.raw_log(n_steps)
+    seed = plant.raw_log(1)  # reactions at t = 0 set the first step's friction levels
+    plant.log_before(seed, 0)
+    plant.log_after(seed, 0)
+    n_updates = -(-n_steps // steps_per_control)
+    estimates = np.full((n_updates, len(ESTIMATES)), np.nan)
 
     has_controller = controller is not None
     geometry = plant.geometry()
@@ -143,12 +151,20 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     complete, reason = False, None
     flushed = 0
     t_wall = time.perf_counter()
+
+    def decode(start: int, stop: int) -> None:
+        plant.decode(raw, buf, start, stop)
+        if has_controller:
+            rows = np.arange(start, stop) // steps_per_control
+            for j, name in enumerate(ESTIMATES):
+                buf[name][start:stop] = estimates[rows, j]
+
     try:
         for rec in recorders:
             rec.open(mjcf_xml=plant.xml, scenario=scenario or {}, geometry=geometry, has_controller=has_controller)
             opened.append(rec)
         d = plant.data
-        tau = 0.0
+        friction_on = False
         for i in range(n_steps):
             t = d.time
             if controller is None:
@@ -156,28 +172,26 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
             elif i % steps_per_control == 0:
                 tau = float(controller.update(t, float(d.qpos[plant.qpos_O])))
                 plant.set_motor_torque(tau)
-            dphi = float(d.qvel[plant.dof_O])
-            if config.friction_start is not None and t >= config.friction_start - 0.5 * dt:
-                lv = friction.levels(last["F01"], last["F21"], last["F23"], last["F03"], last["M03"])
+                est = controller.estimates
+                estimates[i // steps_per_control] = [est[name] for name in ESTIMATES]
+            friction_on = friction_on or (config.friction_start is not None and t >= config.friction_start - 0.5 * dt)
+            if friction_on:
+                lv = friction.levels(*plant.reaction_magnitudes(raw if i else seed, i - 1 if i else 0))
                 plant.set_dry_friction(lv.O + lv.A, lv.slot, lv.rail)
+                dphi = float(d.qvel[plant.dof_O])
                 buf["fric_O"][i] = signed(lv.O, dphi)
                 buf["fric_A"][i] = signed(lv.A, dphi)
             else:
                 buf["fric_O"][i] = buf["fric_A"][i] = 0.0
-            plant.record_state(buf, i)
+            plant.log_before(raw, i)
             plant.step()
-            plant.measure(buf, i)
-            if has_controller:
-                est = controller.estimates
-                for name in ("phi_ref", "dphi_ref", "phi_hat", "dphi_hat", "d_hat", "D_hat", "u"):
-                    buf[name][i] = est[name]
+            plant.log_after(raw, i)
             trace.n = i + 1
-            for k in last:
-                last[k] = buf[k][i]
             _check_divergence(plant, config, t)
             if on_step is not None:
-                on_step(i, trace)
+                on_step(i)
             if trace.n - flushed >= flush_every:
+                decode(flushed, trace.n)
                 _write(opened, trace, flushed, trace.n, every)
                 flushed = trace.n
         complete = True
@@ -189,8 +203,10 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         reason = f"{type(exc).__name__} at t = {trace.n * dt:.4f} s: {exc}\n{traceback.format_exc()}"
     finally:
         try:
-            if trace.n > flushed and opened:
-                _write(opened, trace, flushed, trace.n, every)
+            if trace.n > flushed:
+                decode(flushed, trace.n)
+                if opened:
+                    _write(opened, trace, flushed, trace.n, every)
         finally:
             for rec in opened:
                 rec.close(complete=complete, reason=reason)
@@ -208,8 +224,8 @@ def _write(recorders: Sequence[Recorder], trace: Trace, start: int, stop: int, e
 
 def _check_divergence(plant: Plant, config: RunConfig, t: float) -> None:
     d = plant.data
-    bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+    bad_qacc = d.warning[_BADQACC].number > 0
     speed = float(d.qvel[plant.dof_O])
-    if bad_qacc or not np.all(np.isfinite(d.qpos)) or not math.isfinite(speed) or abs(speed) > config.max_speed:
+    if bad_qacc or not abs(speed) <= config.max_speed:  # also catches NaN
         raise Diverged(f"at t = {t:.4f} s the crank speed is {speed:.4g} rad/s"
                        f"{' (MuJoCo reported a bad acceleration and reset the state)' if bad_qacc else ''}")

@@ -42,7 +42,7 @@ def test_recorders_get_decimated_chunks_on_one_grid():
 def test_an_exception_midway_ends_the_run_and_keeps_what_was_done():
     rec = ListRecorder()
 
-    def fault(i, trace):
+    def fault(i):
         if i == 1234:
             raise RuntimeError("sensor cable cut")
 
@@ -55,7 +55,7 @@ def test_an_exception_midway_ends_the_run_and_keeps_what_was_done():
 
 
 def test_keyboard_interrupt_is_reported_as_such():
-    def ctrl_c(i, trace):
+    def ctrl_c(i):
         if i == 100:
             raise KeyboardInterrupt
 
