@@ -1,0 +1,22 @@
+"""MuJoCo-free speed control of the crank (paper eq. 27-35): design, reference, controller,
+ideal closed loop and metrics.  Depends on numpy, scipy and python-control only."""
+
+from .design import (A, A_E, B, B_E, C, C_E, ControllerConfigError, Design,
+                     controllability_gramian, finite_horizon_gramian, make_design,
+                     natural_frequencies, observability_gramian, observer_poles,
+                     observer_polynomial, regulator_poles, regulator_polynomial)
+from .ideal_plant import IdealRun, simulate_paper
+from .metrics import (SpeedLoopMetrics, rms_ripple, settling_time, speed_dip,
+                      speed_loop_metrics, steady_state_error)
+from .reference import ConstantSpeed, Reference, SmoothStart
+from .velocity import HOLDS, MODES, VelocityController, check_rate, discretise_observer
+
+__all__ = [
+    "A", "A_E", "B", "B_E", "C", "C_E", "ControllerConfigError", "Design",
+    "controllability_gramian", "finite_horizon_gramian", "make_design", "natural_frequencies",
+    "observability_gramian", "observer_poles", "observer_polynomial", "regulator_poles",
+    "regulator_polynomial", "IdealRun", "simulate_paper", "SpeedLoopMetrics", "rms_ripple",
+    "settling_time", "speed_dip", "speed_loop_metrics", "steady_state_error", "ConstantSpeed",
+    "Reference", "SmoothStart", "HOLDS", "MODES", "VelocityController", "check_rate",
+    "discretise_observer",
+]
