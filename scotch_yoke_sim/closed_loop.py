@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from controllers import (ConstantSpeed, SmoothStart, VelocityController, check_rate, make_design,
-                         speed_loop_metrics)
+                         simulate_paper, speed_loop_metrics)
 from controllers.metrics import settling_time
 
 from . import analytic
@@ -26,6 +26,7 @@ from .run import Recorder, RunConfig, RunResult, run
 from .trace import Trace, in_plane
 
 REFERENCES = ("constant", "smooth-start")
+PLANTS = ("mujoco", "ideal")
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,9 @@ class LoopSettings:
         reference: "constant" (phi_R = w t from phi' = w) or "smooth-start" (from rest).
         ramp_time: speed ramp of the smooth start [s].
         record_rate_hz: recorders' sample rate [Hz]; None: every physics step.
+        plant: "mujoco", or "ideal" for the paper's unit-inertia double integrator
+            phi'' = u + d (no MuJoCo), with d the friction torque the balanced MuJoCo plant
+            would have, as a number (eq. 21).
     """
 
     duration: float = 20.0
@@ -61,6 +65,7 @@ class LoopSettings:
     reference: str = "constant"
     ramp_time: float = 2.0
     record_rate_hz: float | None = 500.0
+    plant: str = "mujoco"
 
 
 def build_controller(params: Params, physics_dt: float, c: ControllerSettings, loop: LoopSettings) -> VelocityController:
@@ -86,6 +91,8 @@ def run_closed_loop(params: Params, controller: ControllerSettings = ControllerS
     """Run the closed loop and return the result with its figures (empty if incomplete)."""
     if loop.reference not in REFERENCES:
         raise ValueError(f"reference = {loop.reference!r} is not allowed: must be one of {', '.join(REFERENCES)}")
+    if loop.plant == "ideal":
+        return run_ideal(params, controller, loop, numerics, recorders, scenario)
     plant = Plant(params, numerics)
     ctrl = build_controller(params, numerics.timestep, controller, loop)
     dphi0 = params.design_speed if loop.reference == "constant" else 0.0
@@ -138,3 +145,55 @@ def closed_loop_figures(params: Params, trace: Trace, loop: LoopSettings, window
         out["D_hat_vs_friction"] = out["D_hat_mean_last_s"] / out["friction_mean_last_s"] - 1
         out["torque_vs_friction"] = -out["torque_mean_last_s"] / out["friction_mean_last_s"] - 1
     return out
+
+
+def run_ideal(params: Params, controller: ControllerSettings, loop: LoopSettings, numerics: Numerics,
+              recorders: tuple[Recorder, ...] = (), scenario: dict | None = None) -> tuple[RunResult, dict[str, float]]:
+    """The paper's own closed loop (Figures 8-9): phi'' = u + d on a unit inertia, no MuJoCo.
+
+    d is the balanced mechanism's friction torque from eq. 21 (-0.4839 N m at the paper's
+    values), acting from `friction_start`. The result is laid out as a Trace sampled at the
+    controller rate, with the yoke and block following the crank kinematically (eq. 2) and
+    the reaction columns left NaN.
+    """
+    if loop.reference != "constant":
+        raise ValueError("the ideal plant runs the paper's constant-speed reference only")
+    import time
+
+    F01, F21 = analytic.balanced_reactions(params)
+    d = -float(sum(analytic.bearing_friction(params, F01, F21)))
+    t_dist = loop.friction_start if loop.friction_start is not None else math.inf
+    t0 = time.perf_counter()
+    ideal = simulate_paper(make_design(controller.T_P, controller.T_R), t_end=loop.duration, d=d,
+                           t_disturbance=t_dist, omega=params.design_speed, rate_hz=controller.rate_hz,
+                           mode=controller.mode, encoder_counts=controller.encoder_counts,
+                           noise_std=controller.noise_std, torque_limit=controller.torque_limit,
+                           seed=controller.seed)
+    trace = Trace(len(ideal.t))
+    trace.n = len(ideal.t)
+    b, l = trace.buffers, params.crank_length
+    for name in ("t", "phi", "dphi", "tau", "phi_hat", "dphi_hat", "d_hat", "D_hat", "phi_ref", "dphi_ref", "u"):
+        b[name][:] = getattr(ideal, name)
+    b["ddphi"][:] = ideal.tau + ideal.d
+    b["fric_total"][:] = ideal.d
+    b["s"][:], b["block_x"][:] = l * np.sin(ideal.phi), l * np.cos(ideal.phi)
+    b["ds"][:] = l * np.cos(ideal.phi) * ideal.dphi
+    b["spring_length"][:] = np.nan
+    result = RunResult(trace, True, None, time.perf_counter() - t0)
+    rate = loop.record_rate_hz if loop.record_rate_hz is not None else controller.rate_hz
+    every = max(1, int(round(controller.rate_hz / rate)))
+    geometry = Plant(params, numerics).geometry()
+    opened = []
+    try:
+        for rec in recorders:
+            rec.open(mjcf_xml="", scenario=scenario or {}, geometry=geometry, has_controller=True)
+            opened.append(rec)
+            rec.write(trace.columns(0, None, every))
+    finally:
+        for rec in opened:
+            rec.close(complete=True)
+    figures = closed_loop_figures(params, trace, loop)
+    figures["u_final"] = float(ideal.u[-1])
+    figures["d_hat_final"] = float(ideal.d_hat[-1])
+    figures["disturbance"] = d
+    return result, figures
