@@ -75,7 +75,8 @@ def text_table(rows: Sequence[Row]) -> str:
 def markdown_table(rows: Sequence[Row]) -> str:
     """Rows as a Markdown table (report.md, README)."""
     out = ["| quantity | unit | simulated | analytic | paper | sim/analytic - 1 |", "|---|---|---:|---:|---:|---:|"]
-    out += [f"| {r[0]} | {r[1]} | {_fmt(r[2])} | {_fmt(r[3])} | {_fmt(r[4])} | {_rel(r[2], r[3])} |" for r in rows]
+    out += [f"| {r[0].replace('|', chr(92) + '|')} | {r[1]} | {_fmt(r[2])} | {_fmt(r[3])} | {_fmt(r[4])} | {_rel(r[2], r[3])} |"
+            for r in rows]
     return "\n".join(out)
 
 
@@ -160,3 +161,50 @@ def _save(fig, path: Path, plt) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def closed_loop_rows(name: str, f: dict[str, float], ideal: bool = False) -> list[Row]:
+    """One closed-loop run's table rows; the paper's values where it gives them."""
+    P = paper.CLOSED_LOOP
+    t_ev = f["t_event"]
+    rows: list[Row] = [
+        (f"{name}: peak speed dip after t = {t_ev:g} s", "rad/s", f["speed_dip"], None, None),
+        (f"{name}: peak speed dip, relative", "%", 100 * f["speed_dip_rel"], None, None),
+        (f"{name}: back within 1 % of 10 pi at t", "s", t_ev + f["speed_settle_1pct"], None, None),
+        (f"{name}: back within 0.1 % at t", "s", t_ev + f["speed_settle_01pct"], None, P["speed_recovered_at"] if ideal else None),
+        (f"{name}: back within 0.01 % at t", "s", t_ev + f["speed_settle_0.01pct"], None, None),
+        (f"{name}: mean speed error, last second", "rad/s", f["speed_error_mean_last_s"], 0.0, 0.0),
+        (f"{name}: RMS speed ripple, last second", "rad/s", f["speed_ripple_rms"], None, None),
+        (f"{name}: mean control torque, last second", "N m", f["torque_mean_last_s"], -f["friction_mean_last_s"] if f["friction_mean_last_s"] else None, P["u_final"] if ideal else None),
+        (f"{name}: RMS control torque, last second", "N m", f["torque_rms_last_s"], None, None),
+        (f"{name}: D_hat, last second", "N m", f["D_hat_mean_last_s"], f["friction_mean_last_s"] or None, P["disturbance"] if ideal else None),
+    ]
+    if not ideal:
+        rows += [
+            (f"{name}: |F01| range, last second", "N", f["F01_max_last_s"] - f["F01_min_last_s"], None, None),
+            (f"{name}: |F21| range, last second", "N", f["F21_max_last_s"] - f["F21_min_last_s"], None, None),
+        ]
+    return rows
+
+
+def closed_loop_figures(out_dir: Path, trace: Trace, title: str) -> list[Path]:
+    """Redraw Figures 8 (speed) and 9 (control and disturbance) for one run; return the files."""
+    plt = _pyplot()
+    t = trace["t"]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(t, trace["dphi"], "C0", label="crank speed phi'")
+    ax.plot(t, trace["dphi_ref"], "k--", lw=1, label="reference phi_R'")
+    ax.plot(t, trace["dphi_hat"], "C1", lw=0.8, alpha=0.7, label="observer phi_hat'")
+    ax.set(xlabel="t [s]", ylabel="[rad/s]", title=f"Angular velocity (Fig. 8): {title}")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    paths = [_save(fig, out_dir / "fig8_speed.png", plt)]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(t, trace["tau"], "C0", lw=0.8, label="control torque tau [N m]")
+    ax.plot(t, -trace["fric_total"], "k--", lw=1, label="-friction torque [N m]")
+    ax.plot(t, -trace["D_hat"], "C3", lw=1, label="-D_hat [N m]")
+    ax.set(xlabel="t [s]", ylabel="[N m]", title=f"Control and disturbance (Fig. 9): {title}")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    paths.append(_save(fig, out_dir / "fig9_control.png", plt))
+    return paths

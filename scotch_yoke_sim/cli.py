@@ -1,0 +1,133 @@
+"""The `scotch-yoke` command: the paper's study, single scenarios, viewing runs, controller gains.
+
+    scotch-yoke                      the paper's whole study (scenarios/paper_study.toml)
+    scotch-yoke study [FILE]         a study file: a list of scenario files
+    scotch-yoke run SCENARIO...      one or more scenario files
+    scotch-yoke view RUN_DIR         open a run's recording in the Rerun viewer
+    scotch-yoke gains [--tp T --tr T]  the controller design for horizons T_P, T_R [s]
+
+Exit codes: 0 all runs complete; 1 a run diverged or failed (its folder says why);
+2 bad input (nothing simulated); 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_STUDY = ROOT / "scenarios" / "paper_study.toml"
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="scotch-yoke", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="command")
+    st = sub.add_parser("study", help="run a study file (default: the paper's study)")
+    st.add_argument("file", nargs="?", type=Path, default=DEFAULT_STUDY)
+    rn = sub.add_parser("run", help="run scenario files")
+    rn.add_argument("files", nargs="+", type=Path)
+    for p in (st, rn):
+        p.add_argument("--out", type=Path, default=None, help="output folder (default logs/<date-time>-<name>)")
+        p.add_argument("--no-record", action="store_true", help="skip the MCAP and Rerun recordings")
+    vw = sub.add_parser("view", help="open a run folder's run.rrd in the Rerun viewer")
+    vw.add_argument("run_dir", type=Path)
+    gn = sub.add_parser("gains", help="print the controller design for T_P and T_R")
+    gn.add_argument("--tp", type=float, default=1.0, help="regulator horizon T_P [s]")
+    gn.add_argument("--tr", type=float, default=1.0, help="observer horizon T_R [s]")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    if args.command in (None, "study"):
+        return _study(getattr(args, "file", DEFAULT_STUDY), getattr(args, "out", None), getattr(args, "no_record", False))
+    if args.command == "run":
+        return _run(args.files, args.out, args.no_record)
+    if args.command == "view":
+        from .recording import view
+
+        return view(args.run_dir)
+    return _gains(args.tp, args.tr)
+
+
+def _err(msg: str) -> None:
+    print(f"scotch-yoke: error: {msg}", file=sys.stderr)
+
+
+def _study(file: Path, out: Path | None, no_record: bool) -> int:
+    from .scenario import ScenarioError
+    from .study import default_out, load_study
+
+    try:
+        name, scenarios = load_study(file)
+    except ScenarioError as exc:
+        _err(str(exc))
+        return 2
+    return _execute(name, scenarios, out or default_out(name), no_record)
+
+
+def _run(files: list[Path], out: Path | None, no_record: bool) -> int:
+    from .scenario import ScenarioError, load
+    from .study import default_out
+
+    try:
+        scenarios = [load(f) for f in files]  # every file is checked before anything runs
+    except ScenarioError as exc:
+        _err(str(exc))
+        return 2
+    name = scenarios[0].name if len(scenarios) == 1 else "scenarios"
+    return _execute(name, scenarios, out or default_out(name), no_record)
+
+
+def _execute(name: str, scenarios, out: Path, no_record: bool) -> int:
+    from .recording import RecordingError
+    from .report import markdown_table
+    from .study import print_table, run_scenario
+
+    print(f"{name}: writing to {out}")
+    outcomes = []
+    try:
+        for sc in scenarios:
+            outcomes.append(run_scenario(sc, out, record=not no_record))
+    except RecordingError as exc:
+        _err(str(exc))
+        return 2
+    except KeyboardInterrupt:
+        _err("interrupted; the runs so far are in " + str(out))
+        return 130
+    for o in outcomes:
+        print_table(o)
+    if len(outcomes) > 1:
+        from .recording.run_folder import atomic_write_bytes
+
+        parts = [f"# {name}\n"] + [f"## {o.scenario.name}\n\n{o.scenario.description}\n\n{markdown_table(o.table)}\n"
+                                   for o in outcomes if o.table]
+        atomic_write_bytes(out / "report.md", "\n".join(parts).encode())
+    failed = [(o.scenario.name, r) for o in outcomes for r in o.runs if not r.complete]
+    for sc_name, r in failed:
+        _err(f"{sc_name}/{r.name} did not complete: {str(r.reason).splitlines()[0]} (see {r.dir / 'summary.json'})")
+    print(f"\nresults in {out}")
+    return 1 if failed else 0
+
+
+def _gains(tp: float, tr: float) -> int:
+    from controllers import (ControllerConfigError, make_design, natural_frequencies, observer_polynomial,
+                             observer_poles, regulator_poles)
+
+    try:
+        d = make_design(tp, tr)
+    except ControllerConfigError as exc:
+        _err(str(exc))
+        return 2
+    print(f"T_P = {tp:g} s: G = [g1, g2] = [{d.g1:.4f}, {d.g2:.4f}]  (L = {d.L:.4g})")
+    print(f"T_R = {tr:g} s: K = [k1, k2, k3] = [{d.K[0]:.4f}, {d.K[1]:.4f}, {d.K[2]:.4f}]")
+    print("observer polynomial s^3 + " + " + ".join(f"{c:.4f} s^{2 - i}" for i, c in enumerate(observer_polynomial(d)[1:])))
+    for label, poles in (("regulator", regulator_poles(d)), ("observer", observer_poles(d))):
+        nf = ", ".join(f"w_n = {w:.4f} rad/s, zeta = {z:.4f}" for w, z in natural_frequencies(poles))
+        print(f"{label} poles: {', '.join(f'{p:.4f}' for p in poles)}  ({nf})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

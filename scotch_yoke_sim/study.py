@@ -1,0 +1,171 @@
+"""Running scenarios into run folders: recordings, summaries, tables and figures.
+
+Layout of one invocation (`out` defaults to logs/<date-time>-<study or scenario name>/):
+
+    out/<scenario>/<run>/    scenario.json, model.xml, summary.json, run.mcap, run.rrd, figures
+    out/<scenario>/          report.md, summary.json, figures across its runs
+    out/report.md            every scenario's table (a study)
+
+A constant-speed scenario has one run per case, a closed-loop scenario one per sweep value.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import report
+from .closed_loop import run_closed_loop
+from .constant_speed import CASES, reductions, run_case
+from .recording import McapRecorder, RecordingError, RerunRecorder, RunFolder
+from .recording.run_folder import to_json
+from .scenario import Scenario, ScenarioError, load
+
+
+@dataclass
+class RunOutcome:
+    """One run's folder and how it ended."""
+
+    name: str
+    dir: Path
+    complete: bool
+    reason: str | None
+    figures: dict[str, float]
+    wall_seconds: float
+
+
+@dataclass
+class ScenarioOutcome:
+    """A scenario's runs and its table."""
+
+    scenario: Scenario
+    dir: Path
+    runs: list[RunOutcome] = field(default_factory=list)
+    table: list[report.Row] = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return all(r.complete for r in self.runs)
+
+
+def default_out(name: str, logs: Path = Path("logs")) -> Path:
+    """logs/<YYYYmmdd-HHMMSS>-<name>, made unique if it exists."""
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    out = logs / f"{stamp}-{name}"
+    k = 1
+    while out.exists():
+        k += 1
+        out = logs / f"{stamp}-{name}-{k}"
+    return out
+
+
+def _recorders(folder: RunFolder, record: bool):
+    return (McapRecorder(folder.mcap_path), RerunRecorder(folder.rrd_path)) if record else ()
+
+
+def finite_or_none(figures: dict[str, float]) -> dict[str, float | None]:
+    """Figures for JSON: NaN (not measured, e.g. reactions of the ideal plant) and inf (never
+    settled) become null; `not_finite` in the summary lists which were which."""
+    return {k: (v if isinstance(v, (int, float)) and math.isfinite(v) else None) for k, v in figures.items()}
+
+
+def _summary(folder: RunFolder, scenario: Scenario, run_name: str, complete: bool, reason: str | None,
+             figures: dict, wall: float, samples: int) -> None:
+    folder.write_json("summary.json", {
+        "scenario": scenario.name, "run": run_name, "complete": complete, "reason": reason,
+        "samples_full_rate": samples, "wall_seconds": wall, "figures": finite_or_none(figures),
+        "not_finite": {k: str(v) for k, v in figures.items() if not math.isfinite(v)},
+    })
+
+
+def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print) -> ScenarioOutcome:
+    """Run every case or variant of a scenario under out/<scenario name>/."""
+    base = out / scenario.name
+    outcome = ScenarioOutcome(scenario, base)
+    resolved = scenario.resolved()
+    if scenario.kind == "constant-speed":
+        traces, params_by_case = {}, {}
+        for case in (c for c in CASES if c.name in scenario.cases):
+            folder = RunFolder.create(base, case.name)
+            run_scenario_json = resolved | {"case": {"name": case.name, "springs": case.springs, "friction": case.friction}}
+            folder.write_json("scenario.json", run_scenario_json)
+            p, result, figures = run_case(case, scenario.params, scenario.numerics, scenario.cycles,
+                                          _recorders(folder, record), scenario.loop.record_rate_hz,
+                                          scenario=run_scenario_json)
+            folder.write_text("model.xml", _model_xml(p, scenario))
+            _summary(folder, scenario, case.name, result.complete, result.reason, figures, result.wall_seconds, result.trace.n)
+            outcome.runs.append(RunOutcome(case.name, folder.dir, result.complete, result.reason, figures, result.wall_seconds))
+            log(f"  {scenario.name}/{case.name}: {'complete' if result.complete else 'INCOMPLETE: ' + str(result.reason)} "
+                f"({result.wall_seconds:.1f} s wall)")
+            traces[case.name], params_by_case[case.name] = result.trace, p
+        if outcome.complete and len(traces) == len(CASES):
+            figs = {r.name: r.figures for r in outcome.runs}
+            red = reductions(figs)
+            outcome.table = report.constant_speed_rows(figs, red)
+            report.constant_speed_figures(base, scenario.params, traces)
+            _write(base / "summary.json", to_json({"scenario": scenario.name, "reductions": red,
+                                                   "cases": {k: finite_or_none(v) for k, v in figs.items()}}))
+    else:
+        for name, variant in scenario.variants():
+            folder = RunFolder.create(base, name)
+            run_json = variant.resolved()
+            folder.write_json("scenario.json", run_json)
+            folder.write_text("model.xml", _model_xml(variant.params, variant))
+            result, figures = run_closed_loop(variant.params, variant.controller, variant.loop, variant.numerics,
+                                              _recorders(folder, record), scenario=run_json)
+            _summary(folder, variant, name, result.complete, result.reason, figures, result.wall_seconds, result.trace.n)
+            if result.trace.n > 1:
+                report.closed_loop_figures(folder.dir, result.trace, f"{scenario.name} {name}")
+            outcome.runs.append(RunOutcome(name, folder.dir, result.complete, result.reason, figures, result.wall_seconds))
+            log(f"  {scenario.name}/{name}: {'complete' if result.complete else 'INCOMPLETE: ' + str(result.reason).splitlines()[0]} "
+                f"({result.wall_seconds:.1f} s wall)")
+            if result.complete:
+                outcome.table += report.closed_loop_rows(name, figures, ideal=variant.loop.plant == "ideal")
+        _write(base / "summary.json", to_json({"scenario": scenario.name,
+                                               "runs": {r.name: {"complete": r.complete, "reason": r.reason,
+                                                                 "figures": finite_or_none(r.figures)} for r in outcome.runs}}))
+    if outcome.table:
+        _write(base / "report.md", f"# {scenario.name}\n\n{scenario.description}\n\n{report.markdown_table(outcome.table)}\n")
+    return outcome
+
+
+def _model_xml(params, scenario: Scenario) -> str:
+    from .plant import Plant
+
+    return Plant(params, scenario.numerics).xml
+
+
+def _write(path: Path, text: str) -> None:
+    from .recording.run_folder import atomic_write_bytes
+
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def load_study(path: Path) -> tuple[str, list[Scenario]]:
+    """A study file's name and its scenarios, all validated before anything runs."""
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such study file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    study = raw.get("study")
+    if not isinstance(study, dict) or set(study) - {"name", "scenarios"}:
+        raise ScenarioError(f"{path}: [study] must hold name and scenarios, got {study!r}")
+    files = study.get("scenarios")
+    if not isinstance(files, list) or not files or not all(isinstance(f, str) for f in files):
+        raise ScenarioError(f"{path}: [study] scenarios = {files!r} is not allowed: must be a non-empty list of file names")
+    return str(study.get("name", path.stem)), [load(path.parent / f) for f in files]
+
+
+def print_table(outcome: ScenarioOutcome, log=print) -> None:
+    if outcome.table:
+        log(f"\n{outcome.scenario.name}: {outcome.scenario.description}")
+        log(report.text_table(outcome.table))
+
+
+__all__ = ["RunOutcome", "ScenarioOutcome", "run_scenario", "load_study", "default_out", "print_table",
+           "RecordingError"]
