@@ -22,7 +22,7 @@ from controllers.metrics import settling_time
 from . import analytic
 from .params import Params
 from .plant import Numerics, Plant
-from .run import Recorder, RunConfig, RunResult, run
+from .run import DEFAULT_RECORD_RATE_HZ, Recorder, RunConfig, RunResult, run
 from .trace import Trace, in_plane
 
 REFERENCES = ("constant", "smooth-start")
@@ -64,7 +64,7 @@ class LoopSettings:
     friction_start: float | None = 4.0
     reference: str = "constant"
     ramp_time: float = 2.0
-    record_rate_hz: float | None = 500.0
+    record_rate_hz: float | None = DEFAULT_RECORD_RATE_HZ
     plant: str = "mujoco"
 
 

@@ -15,7 +15,7 @@ import numpy as np
 from . import analytic
 from .params import Params
 from .plant import Numerics, Plant
-from .run import Recorder, RunConfig, RunResult, run
+from .run import DEFAULT_RECORD_RATE_HZ, Recorder, RunConfig, RunResult, run
 from .trace import Trace, in_plane
 
 
@@ -106,7 +106,7 @@ def cycle_figures(params: Params, trace: Trace, friction: bool) -> dict[str, flo
 
 
 def run_case(case: Case, params: Params = Params(), numerics: Numerics = Numerics(), cycles: int = 2,
-             recorders: tuple[Recorder, ...] = (), record_rate_hz: float | None = 500.0,
+             recorders: tuple[Recorder, ...] = (), record_rate_hz: float | None = DEFAULT_RECORD_RATE_HZ,
              scenario: dict | None = None) -> tuple[Params, RunResult, dict[str, float]]:
     """Run one case at the design speed for `cycles` revolutions; return its figures too."""
     p = params.replace(springs=case.springs)

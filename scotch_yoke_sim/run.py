@@ -26,13 +26,19 @@ from .plant import Plant
 from .trace import Trace
 
 
+DEFAULT_RECORD_RATE_HZ = 200.0
+"""Recorders' default sample rate [Hz]: 40 samples a crank turn at the design speed (5 rev/s),
+20 per period of the sin(2 phi) torque (peaks within 1.2 %). A 20 s closed-loop run takes
+about 4.5 MB (MCAP + RRD); every step (10 kHz) would take about 200 MB."""
+
 ESTIMATES = ("phi_ref", "dphi_ref", "phi_hat", "dphi_hat", "d_hat", "D_hat", "u")
 """Controller signals recorded at every update and held between updates."""
 _BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
 
 
 class Recorder(Protocol):
-    """Receives the run's samples (see scotch_yoke_sim.recording)."""
+    """Receives the run's samples (see scotch_yoke_sim.recording). `close` is always called,
+    also after an exception, and must be idempotent."""
 
     def open(self, *, mjcf_xml: str, scenario: dict, geometry: dict, has_controller: bool) -> None: ...
     def write(self, chunk: dict[str, np.ndarray]) -> None: ...
@@ -75,7 +81,7 @@ class RunConfig:
     phi0: float = 0.0
     dphi0: float | None = None
     friction_start: float | None = None
-    record_rate_hz: float | None = 500.0
+    record_rate_hz: float | None = DEFAULT_RECORD_RATE_HZ
     chunk_seconds: float = 0.5
     max_speed: float = 1e3
 
@@ -149,10 +155,13 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     geometry = plant.geometry()
     opened: list[Recorder] = []
     complete, reason = False, None
-    flushed = 0
+    decoded = 0  # rows turned into trace columns
+    written = [0] * len(recorders)  # rows handed to each recorder
     t_wall = time.perf_counter()
 
     def decode(start: int, stop: int) -> None:
+        if stop <= start:
+            return
         plant.decode(raw, buf, start, stop)
         if has_controller:
             rows = np.arange(start, stop) // steps_per_control
@@ -190,10 +199,12 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
             _check_divergence(plant, config, t)
             if on_step is not None:
                 on_step(i)
-            if trace.n - flushed >= flush_every:
-                decode(flushed, trace.n)
-                _write(opened, trace, flushed, trace.n, every)
-                flushed = trace.n
+            if trace.n - decoded >= flush_every:
+                decode(decoded, trace.n)
+                decoded = trace.n
+                for k, rec in enumerate(opened):
+                    _write(rec, trace, written[k], decoded, every)
+                    written[k] = decoded
         complete = True
     except KeyboardInterrupt:
         reason = f"interrupted (Ctrl-C) at t = {trace.n * dt:.4f} s"
@@ -201,25 +212,24 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         reason = f"diverged: {exc}"
     except Exception as exc:  # a controller or recorder fault ends the run, recorded as such
         reason = f"{type(exc).__name__} at t = {trace.n * dt:.4f} s: {exc}\n{traceback.format_exc()}"
-    finally:
+    decode(decoded, trace.n)
+    for k, rec in enumerate(opened):  # every recorder gets its last rows and is closed, whatever the others do
         try:
-            if trace.n > flushed:
-                decode(flushed, trace.n)
-                if opened:
-                    _write(opened, trace, flushed, trace.n, every)
-        finally:
-            for rec in opened:
-                rec.close(complete=complete, reason=reason)
+            _write(rec, trace, written[k], trace.n, every)
+        except Exception as exc:
+            complete, reason = False, reason or f"recording failed: {type(exc).__name__}: {exc}"
+        try:
+            rec.close(complete=complete, reason=reason)
+        except Exception as exc:
+            complete, reason = False, reason or f"recording failed: {type(exc).__name__}: {exc}"
     return RunResult(trace, complete, reason, time.perf_counter() - t_wall)
 
 
-def _write(recorders: Sequence[Recorder], trace: Trace, start: int, stop: int, every: int) -> None:
+def _write(recorder: Recorder, trace: Trace, start: int, stop: int, every: int) -> None:
     first = start + (-start) % every  # keep the decimation grid global across chunks
     chunk = trace.columns(first, stop, every)
-    if len(chunk["t"]) == 0:
-        return
-    for rec in recorders:
-        rec.write(chunk)
+    if len(chunk["t"]):
+        recorder.write(chunk)
 
 
 def _check_divergence(plant: Plant, config: RunConfig, t: float) -> None:

@@ -31,6 +31,7 @@ from .closed_loop import PLANTS, REFERENCES, ControllerSettings, LoopSettings
 from .constant_speed import CASES
 from .params import ParameterError, Params, from_mapping
 from .plant import Numerics, NumericsError
+from .run import DEFAULT_RECORD_RATE_HZ
 
 KINDS = ("constant-speed", "closed-loop")
 CASE_NAMES = tuple(c.name for c in CASES)
@@ -212,7 +213,7 @@ def _to_raw(s: Scenario) -> dict[str, Any]:
 
 
 def _rate(run_raw: dict[str, Any], source: str) -> float | None:
-    rate = run_raw.get("record_rate_hz", 500.0)
+    rate = run_raw.get("record_rate_hz", DEFAULT_RECORD_RATE_HZ)
     if rate is False:
         return None
     if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not math.isfinite(rate) or rate <= 0:

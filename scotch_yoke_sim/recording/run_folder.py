@@ -1,0 +1,280 @@
+"""One run = one folder: `out_dir/name/` holding `run.mcap`, `run.rrd` and small JSON/text files.
+
+Nothing in a run folder poses as complete before it is: every file is written
+under a temporary name (`<file>.part`) and renamed into place only once it has
+been written and synced. A write that fails (a full disk, ENOSPC, or any other
+OSError) raises `RecordingError` with the path and the reason, and leaves at
+most the `.part` file behind, never a file under its final name.
+
+`RunFolder.create` checks up front that the run folder can be made and written
+to, and leaves nothing behind when it cannot (not even the run folder).
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..trace import COLUMNS
+
+MCAP_NAME = "run.mcap"
+RRD_NAME = "run.rrd"
+PART_SUFFIX = ".part"
+
+
+class RecordingError(RuntimeError):
+    """A run folder or a recording file could not be created or written.
+
+    `path` is the file or folder concerned; the message names it and says why.
+    The OSError behind it, if any, is the exception's `__cause__`.
+    """
+
+    def __init__(self, message: str, path: Path | str | None = None) -> None:
+        super().__init__(message)
+        self.path = None if path is None else Path(path)
+
+
+def os_error_reason(exc: OSError) -> str:
+    """A short human reason for an OSError, with a hint for the common cases."""
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    hints = {
+        errno.ENOSPC: "the disk is full",
+        errno.EDQUOT: "the disk quota is exceeded",
+        errno.EFBIG: "the file size limit is exceeded",
+        errno.EROFS: "the file system is read-only",
+    }
+    hint = hints.get(exc.errno)
+    return f"{reason} ({hint})" if hint and hint.lower() != reason.lower() else reason
+
+
+def recording_error(action: str, path: Path | str, exc: OSError) -> RecordingError:
+    """RecordingError for `action` ("could not write", ...) on `path` failing with `exc`."""
+    return RecordingError(f"{action} {path}: {os_error_reason(exc)}", path)
+
+
+def part_path(final: Path | str) -> Path:
+    """The temporary name a file is written under before it is renamed to `final`."""
+    final = Path(final)
+    return final.with_name(final.name + PART_SUFFIX)
+
+
+def fsync_dir(directory: Path) -> None:
+    """Make a rename in `directory` durable (best effort where directories cannot be opened)."""
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def commit_part(part: Path, final: Path) -> None:
+    """Rename a fully written and closed `part` file to `final`; RecordingError on failure."""
+    try:
+        os.replace(part, final)
+    except OSError as exc:
+        raise recording_error("could not rename the finished file to", final, exc) from exc
+    fsync_dir(final.parent)
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> Path:
+    """Write `data` to `path` atomically: `<path>.part`, fsync, rename. RecordingError on failure.
+
+    On failure the temporary file is removed and `path` is left as it was.
+    """
+    path = Path(path)
+    tmp = part_path(path)
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+    except OSError as exc:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+        raise recording_error("could not write", path, exc) from exc
+    commit_part(tmp, path)
+    return path
+
+
+def _json_default(obj: Any) -> Any:
+    """JSON for numpy scalars and arrays, paths and other odd values of a scenario."""
+    if hasattr(obj, "tolist"):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    if isinstance(obj, (set, frozenset, tuple)):
+        return list(obj)
+    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
+
+
+def to_json(obj: Any) -> str:
+    """Stable, readable JSON (sorted keys, numpy values as lists); NaN/inf are refused."""
+    return json.dumps(obj, indent=2, sort_keys=True, default=_json_default, allow_nan=False)
+
+
+@dataclass(frozen=True)
+class RunFolder:
+    """The folder of one run. Paths: `dir`, `mcap_path` (run.mcap), `rrd_path` (run.rrd)."""
+
+    dir: Path
+
+    @property
+    def mcap_path(self) -> Path:
+        return self.dir / MCAP_NAME
+
+    @property
+    def rrd_path(self) -> Path:
+        return self.dir / RRD_NAME
+
+    def path(self, name: str) -> Path:
+        """Path of the file `name` in this run folder (a plain file name, no folders)."""
+        _check_plain_name(name, "file name")
+        return self.dir / name
+
+    @classmethod
+    def create(cls, out_dir: Path | str, name: str) -> RunFolder:
+        """Make `out_dir/name` and check it can be written to.
+
+        `out_dir` is made if missing. Raises RecordingError naming the path when
+        `out_dir` is not a directory or not writable, when the run folder exists
+        already, or when a probe file cannot be written in it; in that case
+        nothing is left behind (neither the run folder nor any part of `out_dir`
+        that this call made).
+        """
+        _check_plain_name(name, "run name")
+        out_dir = Path(out_dir)
+        if out_dir.exists() and not out_dir.is_dir():
+            raise RecordingError(f"output folder {out_dir} exists and is not a directory", out_dir)
+        made = _make_dirs(out_dir)
+        run_dir = out_dir / name
+        try:
+            try:
+                run_dir.mkdir()
+            except FileExistsError as exc:
+                raise RecordingError(
+                    f"run folder {run_dir} exists already; choose another run name", run_dir
+                ) from exc
+            except OSError as exc:
+                raise recording_error("cannot create the run folder", run_dir, exc) from exc
+            try:
+                _probe_writable(run_dir)
+            except OSError as exc:
+                _remove_tree(run_dir)
+                raise recording_error("cannot write in the run folder", run_dir, exc) from exc
+        except RecordingError:
+            for d in reversed(made):
+                try:
+                    d.rmdir()
+                except OSError:
+                    pass
+            raise
+        return cls(run_dir)
+
+    def write_json(self, name: str, obj: Any) -> Path:
+        """Write `obj` as JSON to `name` in the run folder, atomically. Returns the path."""
+        return atomic_write_bytes(self.path(name), (to_json(obj) + "\n").encode("utf-8"))
+
+    def write_text(self, name: str, text: str) -> Path:
+        """Write `text` (UTF-8) to `name` in the run folder, atomically. Returns the path."""
+        return atomic_write_bytes(self.path(name), text.encode("utf-8"))
+
+
+def _check_plain_name(name: str, what: str) -> None:
+    if not name or name in (".", "..") or "/" in name or "\\" in name or "\0" in name:
+        raise ValueError(f"{what} must be a plain, non-empty name without folders, got {name!r}")
+
+
+def _make_dirs(out_dir: Path) -> list[Path]:
+    """mkdir -p out_dir; returns the folders made (outermost first). RecordingError if impossible."""
+    missing: list[Path] = []
+    p = out_dir
+    while not p.exists():
+        missing.append(p)
+        if p.parent == p:
+            break
+        p = p.parent
+    missing.reverse()
+    made: list[Path] = []
+    for d in missing:
+        try:
+            d.mkdir()
+        except FileExistsError:
+            if not d.is_dir():
+                _rmdirs(made)
+                raise RecordingError(f"output folder {d} exists and is not a directory", d)
+        except OSError as exc:
+            _rmdirs(made)
+            raise recording_error("cannot create the output folder", out_dir, exc) from exc
+        else:
+            made.append(d)
+    if not out_dir.is_dir():
+        _rmdirs(made)
+        raise RecordingError(f"output folder {out_dir} is not a directory", out_dir)
+    return made
+
+
+def _rmdirs(made: list[Path]) -> None:
+    for d in reversed(made):
+        try:
+            d.rmdir()
+        except OSError:
+            pass
+
+
+def _probe_writable(run_dir: Path) -> None:
+    """Write, sync and remove a small file in `run_dir` (raises the OSError if that fails)."""
+    fd, probe = tempfile.mkstemp(prefix=".write-probe-", dir=run_dir)
+    try:
+        os.write(fd, b"probe")
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+        os.unlink(probe)
+
+
+def _remove_tree(d: Path) -> None:
+    for child in d.iterdir():
+        try:
+            child.unlink()
+        except OSError:
+            pass
+    try:
+        d.rmdir()
+    except OSError:
+        pass
+
+
+def validate_chunk(chunk: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The trace columns of `chunk` (shared by the recorders) as float64 arrays of one length.
+
+    Extra keys are ignored; a missing column or a wrong per-sample shape is a ValueError.
+    """
+    missing = [c.name for c in COLUMNS if c.name not in chunk]
+    if missing:
+        raise ValueError(f"chunk lacks trace columns: {', '.join(missing)}")
+    out: dict[str, np.ndarray] = {}
+    n = None
+    for c in COLUMNS:
+        a = np.asarray(chunk[c.name], dtype=np.float64)
+        if a.shape[1:] != c.shape:
+            raise ValueError(f"column {c.name}: per-sample shape {a.shape[1:]}, expected {c.shape}")
+        if n is None:
+            n = a.shape[0]
+        elif a.shape[0] != n:
+            raise ValueError(f"column {c.name} has {a.shape[0]} rows, column t has {n}")
+        out[c.name] = a
+    return out

@@ -1,0 +1,369 @@
+"""RerunRecorder: written with synthetic closed-form motion, read back with Rerun's own reader.
+
+Reading uses `rerun.chunk.RrdReader` (the chunks as stored, as Arrow record
+batches) and, once, the `rerun rrd verify` CLI. The data is the same
+closed-form balanced motion as in test_mcap_recorder.py (copied, as the test
+modules do not import each other): phi = w t, s = l sin phi, |F01| = 197.39 N...
+Also here: the size per simulated second of both files (MCAP + RRD).
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pytest
+import rerun as rr
+
+from scotch_yoke_sim.recording import DEFAULT_RECORD_RATE_HZ, McapRecorder, RerunRecorder, RunFolder
+from scotch_yoke_sim.recording.rerun_recorder import GREY, RED
+from scotch_yoke_sim.trace import SPRING_NAMES, Trace, in_plane
+
+L, W = 0.1, 10 * math.pi
+M1, M2, M3 = 3.0, 0.5, 5.0
+K = M3 * W**2
+F01_ABS = (M1 * L / 2 + M2 * L) * W**2
+F21_ABS = M2 * L * W**2
+GEOMETRY = {
+    "crank_length": L,
+    "pin_radius": 0.01,
+    "block_half_size": [0.02, 0.015],
+    "yoke_half_size": [0.16, 0.05],
+    "slot_half_length": 0.12,
+    "rail_half_length": 0.2,
+    "spring_frame_anchors": [[-0.1, 0.25, 0.0], [0.1, 0.25, 0.0], [-0.1, -0.25, 0.0], [0.1, -0.25, 0.0]],
+    "spring_yoke_anchors": [[-0.1, 0.05, 0.0], [0.1, 0.05, 0.0], [-0.1, -0.05, 0.0], [0.1, -0.05, 0.0]],
+    "spring_names": list(SPRING_NAMES),
+    "spring_free_length": 0.2,
+}
+MJCF = '<mujoco model="scotch_yoke"><worldbody/></mujoco>'
+SCENARIO = {"name": "synthetic", "duration": 2.0, "omega": W, "params": {"l": L, "m3": M3}}
+
+EXPECTED_TOPICS = {"/joint_states", "/actuator", "/reactions", "/springs", "/friction", "/tf", "/scene"}
+
+
+def constant_speed_trace(duration: float, rate: float, *, controller: bool) -> Trace:
+    """Closed-form balanced motion at constant speed, sampled at `rate`."""
+    n = int(round(duration * rate)) + 1
+    tr = Trace(n)
+    b = tr.buffers
+    t = np.arange(n) / rate
+    phi = W * t
+    c, s, z = np.cos(phi), np.sin(phi), np.zeros(n)
+    b["t"][:] = t
+    b["phi"][:] = phi
+    b["dphi"][:] = W
+    b["ddphi"][:] = 0.0
+    b["s"][:] = L * s
+    b["ds"][:] = L * W * c
+    b["block_x"][:] = L * c
+    b["tau"][:] = 0.4839
+    b["F01"][:] = F01_ABS * np.stack([c, s, z], axis=1)
+    b["F21"][:] = -F21_ABS * np.stack([c, s, z], axis=1)
+    b["F23"][:] = 0.0
+    b["F03"][:] = np.stack([z, z, np.full(n, M3 * 9.81)], axis=1)
+    b["M03"][:] = 0.0
+    y = L * s
+    b["spring_length"][:] = np.stack([0.2 - y, 0.2 - y, 0.2 + y, 0.2 + y], axis=1)
+    up, down = K / 2 * np.maximum(y, 0), K / 2 * np.maximum(-y, 0)
+    b["spring_force"][:] = np.stack([up, up, down, down], axis=1)
+    b["fric_O"][:] = 0.3871
+    b["fric_A"][:] = 0.0968
+    if controller:
+        e = np.exp(-t)
+        b["phi_ref"][:] = phi
+        b["dphi_ref"][:] = W
+        b["phi_hat"][:] = phi + 1e-3 * e
+        b["dphi_hat"][:] = W - 0.1 * e
+        b["d_hat"][:] = -0.48 * (1 - e)
+        b["D_hat"][:] = -0.4839 * (1 - e)
+        b["u"][:] = 0.48 * (1 - e)
+    tr.n = n
+    return tr
+
+
+def record(path: Path, tr: Trace, *, chunk: int, controller: bool, stop_after: int | None = None,
+           reason: str | None = None, **kwargs) -> int:
+    """Record `tr` in chunks of `chunk` rows; stop after `stop_after` chunks (interrupted). Rows written."""
+    rec = RerunRecorder(path, **kwargs)
+    rec.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=controller)
+    rows = 0
+    try:
+        for k, start in enumerate(range(0, tr.n, chunk)):
+            if stop_after is not None and k == stop_after:
+                raise KeyboardInterrupt
+            cols = tr.columns(start, start + chunk)
+            rec.write(cols)
+            rows += len(cols["t"])
+    except KeyboardInterrupt:
+        rec.close(complete=False, reason=reason)
+    else:
+        rec.close(complete=True)
+    return rows
+
+
+class Rrd:
+    """What Rerun's reader finds in an .rrd: per entity, the rows on `sim_time` and the static data."""
+
+    def __init__(self, path: Path) -> None:
+        reader = rr.chunk.RrdReader(path)
+        self.recordings = reader.recordings()
+        self.blueprints = reader.blueprints()
+        self.static: dict[str, dict[str, list]] = defaultdict(dict)
+        rows: dict[str, list[tuple[int, dict]]] = defaultdict(list)
+        for chunk in reader.stream():
+            rb = chunk.to_record_batch()
+            comps = [n for n in rb.schema.names if ":" in n]
+            if chunk.is_static:
+                for n in comps:
+                    self.static[chunk.entity_path][n] = rb.column(n).to_pylist()
+            elif "sim_time" in chunk.timeline_names:
+                t = rb.column("sim_time").cast(pa.int64()).to_numpy()
+                cols = {n: rb.column(n).to_pylist() for n in comps}
+                for i, ti in enumerate(t):
+                    rows[chunk.entity_path].append((int(ti), {n: v[i] for n, v in cols.items() if v[i] is not None}))
+        self.rows = {e: sorted(r, key=lambda x: x[0]) for e, r in rows.items()}
+        self.view_names: set[str] = set()
+        for bp in self.blueprints:
+            for chunk in reader.stream(store=bp):
+                rb = chunk.to_record_batch()
+                if "ViewBlueprint:display_name" in rb.schema.names:
+                    self.view_names.update(v[0] for v in rb.column("ViewBlueprint:display_name").to_pylist() if v)
+
+    def times(self, entity: str) -> np.ndarray:
+        return np.array([t for t, _ in self.rows[entity]], dtype=np.int64)
+
+    def component(self, entity: str, name: str) -> list:
+        return [c[name] for _, c in self.rows[entity] if name in c]
+
+    def scalars(self, entity: str) -> np.ndarray:
+        return np.array([v[0] for v in self.component(entity, "Scalars:scalars")])
+
+
+@pytest.fixture(scope="module")
+def controlled(tmp_path_factory: pytest.TempPathFactory) -> tuple[Trace, Rrd, Path]:
+    path = tmp_path_factory.mktemp("rrd") / "run.rrd"
+    tr = constant_speed_trace(2.0, 500.0, controller=True)
+    record(path, tr, chunk=97, controller=True, batch_rows=300)
+    return tr, Rrd(path), path
+
+
+def test_time_series_read_back_on_sim_time(controlled) -> None:
+    tr, rrd, path = controlled
+    assert path.exists() and not path.with_name("run.rrd.part").exists()
+    assert [r.application_id for r in rrd.recordings] == ["scotch_yoke_sim"]
+    ns = np.rint(tr["t"] * 1e9).astype(np.int64)
+    expected = {
+        "plots/torque/tau": tr["tau"],
+        "plots/speed/dphi": tr["dphi"],
+        "plots/speed/dphi_ref": tr["dphi_ref"],
+        "plots/speed/dphi_hat": tr["dphi_hat"],
+        "plots/reactions/F01": in_plane(tr["F01"]),
+        "plots/reactions/F21": in_plane(tr["F21"]),
+        "plots/reactions/F23": in_plane(tr["F23"]),
+        "plots/reactions/F03": in_plane(tr["F03"]),
+        "plots/rail_moment/M03": tr["M03"],
+        "plots/friction/fric_O": tr["fric_O"],
+        "plots/friction/fric_A": tr["fric_A"],
+        "plots/friction/D_hat": tr["D_hat"],
+        "plots/control/u": tr["u"],
+        "plots/control/d_hat": tr["d_hat"],
+        "plots/stroke/s": tr["s"],
+        "plots/tracking/phi_error": tr["phi"] - tr["phi_ref"],
+        "plots/tracking/observer_error": tr["phi_hat"] - tr["phi"],
+    }
+    for k, name in enumerate(SPRING_NAMES):
+        expected[f"plots/springs/force/{name}"] = tr["spring_force"][:, k]
+        expected[f"plots/springs/length/{name}"] = tr["spring_length"][:, k]
+    for entity, values in expected.items():
+        key = "/" + entity
+        assert key in rrd.rows, entity
+        np.testing.assert_array_equal(rrd.times(key), ns, err_msg=entity)
+        np.testing.assert_array_equal(rrd.scalars(key), values, err_msg=entity)
+        assert rrd.static[key]["SeriesLines:names"][0], entity
+    assert rrd.scalars("/plots/reactions/F01").max() == in_plane(tr["F01"]).max()
+    assert rrd.scalars("/plots/reactions/F01").max() == pytest.approx(197.392, abs=1e-3)
+
+
+def test_static_geometry_is_logged_once(controlled) -> None:
+    _, rrd, _ = controlled
+    for entity, comp in (
+        ("/mechanism/frame/rails", "Boxes3D:half_sizes"),
+        ("/mechanism/frame/O", "Points3D:positions"),
+        ("/mechanism/frame/spring_anchors", "Points3D:positions"),
+        ("/mechanism/crank/arm", "Boxes3D:half_sizes"),
+        ("/mechanism/crank/pin", "Points3D:positions"),
+        ("/mechanism/block/body", "Boxes3D:half_sizes"),
+        ("/mechanism/yoke/frame", "Boxes3D:half_sizes"),
+        ("/mechanism/yoke/spring_anchors", "Points3D:positions"),
+        ("/run/scenario", "TextDocument:text"),
+        ("/run/model", "TextDocument:text"),
+    ):
+        assert comp in rrd.static[entity], entity
+        assert entity not in rrd.rows, entity
+    np.testing.assert_allclose(rrd.static["/mechanism/crank/pin"]["Points3D:positions"][0], [[L, 0, 0]])
+    np.testing.assert_allclose(rrd.static["/mechanism/block/body"]["Boxes3D:half_sizes"][0][0][:2], [0.02, 0.015])
+    np.testing.assert_allclose(
+        rrd.static["/mechanism/frame/spring_anchors"]["Points3D:positions"][0], GEOMETRY["spring_frame_anchors"]
+    )
+    assert rrd.static["/run/model"]["TextDocument:text"][0] == [MJCF]
+
+
+def test_mechanism_animation_is_decimated_to_100_hz(controlled) -> None:
+    tr, rrd, _ = controlled
+    keep = np.arange(0, tr.n, 5)  # 500 Hz rows -> one pose each 10 ms
+    ns = np.rint(tr["t"][keep] * 1e9).astype(np.int64)
+    for entity in ("/mechanism/crank", "/mechanism/block", "/mechanism/yoke", "/mechanism/springs",
+                   "/mechanism/forces/F01"):
+        np.testing.assert_array_equal(rrd.times(entity), ns, err_msg=entity)
+    phi = tr["phi"][keep]
+    quat = np.array([q[0] for q in rrd.component("/mechanism/crank", "Transform3D:quaternion")])
+    np.testing.assert_allclose(quat[:, 2], np.sin(phi / 2), atol=1e-6)
+    np.testing.assert_allclose(quat[:, 3], np.cos(phi / 2), atol=1e-6)
+    yoke = np.array([p[0] for p in rrd.component("/mechanism/yoke", "Transform3D:translation")])
+    np.testing.assert_allclose(yoke[:, 1], tr["s"][keep], atol=1e-7)
+    block = np.array([p[0] for p in rrd.component("/mechanism/block", "Transform3D:translation")])
+    np.testing.assert_allclose(block[:, 0], tr["block_x"][keep], atol=1e-7)
+    arrows = np.array([v[0] for v in rrd.component("/mechanism/forces/F01", "Arrows3D:vectors")])
+    np.testing.assert_allclose(arrows[:, :2], tr["F01"][keep, :2] * L / 400.0, rtol=1e-6, atol=1e-7)
+
+
+def test_springs_are_coloured_by_force(controlled) -> None:
+    tr, rrd, _ = controlled
+    strips = rrd.component("/mechanism/springs", "LineStrips3D:strips")
+    colours = rrd.component("/mechanism/springs", "LineStrips3D:colors")
+    assert all(len(s) == 4 for s in strips) and all(len(c) == 4 for c in colours)
+    keep = np.arange(0, tr.n, 5)
+    i_top = int(np.argmax(tr["s"][keep]))  # s = l: upper springs fully compressed
+    rgba = lambda u: ((u >> 24) & 255, (u >> 16) & 255, (u >> 8) & 255)  # noqa: E731
+    upper, lower = rgba(colours[i_top][0]), rgba(colours[i_top][2])
+    np.testing.assert_allclose(upper, RED, atol=3)
+    np.testing.assert_allclose(lower, GREY, atol=0.5)
+    # line from the frame anchor to the yoke anchor moved by s
+    s = tr["s"][keep][i_top]
+    np.testing.assert_allclose(strips[i_top][0], [GEOMETRY["spring_frame_anchors"][0],
+                                                  np.add(GEOMETRY["spring_yoke_anchors"][0], [0, s, 0])], atol=1e-7)
+
+
+def test_blueprint_lays_out_the_papers_figures(controlled) -> None:
+    _, rrd, _ = controlled
+    assert rrd.blueprints
+    assert {
+        "Mechanism",
+        "Input torque τ (Fig. 2, 7)",
+        "Reactions, in-plane |F| (Fig. 6)",
+        "Crank speed φ' (Fig. 8)",
+        "Control u and disturbance d̂ (Fig. 9)",
+        "Run events",
+    } <= rrd.view_names
+
+
+def test_complete_run_logs_its_status(controlled) -> None:
+    _, rrd, _ = controlled
+    [(t, entry)] = rrd.rows["/events"]
+    assert t == 2_000_000_000
+    assert entry["TextLog:text"][0].startswith("run complete: 1001 rows")
+    assert entry["TextLog:level"] == ["INFO"]
+
+
+def test_without_controller_no_controller_series_nor_figure(tmp_path: Path) -> None:
+    tr = constant_speed_trace(0.5, 200.0, controller=False)
+    path = tmp_path / "run.rrd"
+    record(path, tr, chunk=1, controller=False)
+    rrd = Rrd(path)
+    assert not [e for e in rrd.rows if e.startswith(("/plots/control", "/plots/tracking"))]
+    assert "/plots/speed/dphi_ref" not in rrd.rows and "/plots/friction/D_hat" not in rrd.rows
+    assert "Control u and disturbance d̂ (Fig. 9)" not in rrd.view_names
+    assert len(rrd.scalars("/plots/torque/tau")) == tr.n
+
+
+def test_interrupted_run_is_readable_and_says_why(tmp_path: Path) -> None:
+    tr = constant_speed_trace(2.0, 500.0, controller=True)
+    path = tmp_path / "run.rrd"
+    rows = record(path, tr, chunk=100, controller=True, stop_after=3, reason="diverged: |dphi| > 1e3")
+    rrd = Rrd(path)
+    np.testing.assert_array_equal(rrd.scalars("/plots/reactions/F01"), in_plane(tr["F01"][:rows]))
+    [(t, entry)] = rrd.rows["/events"]
+    assert t == round(tr["t"][rows - 1] * 1e9)
+    assert "interrupted" in entry["TextLog:text"][0] and "diverged: |dphi| > 1e3" in entry["TextLog:text"][0]
+    assert entry["TextLog:level"] == ["WARN"]
+
+
+def test_pose_decimation_does_not_depend_on_chunk_boundaries(tmp_path: Path) -> None:
+    tr = constant_speed_trace(0.5, 1000.0, controller=False)
+    record(tmp_path / "a.rrd", tr, chunk=1, controller=False)
+    record(tmp_path / "b.rrd", tr, chunk=333, controller=False)
+    a, b = Rrd(tmp_path / "a.rrd"), Rrd(tmp_path / "b.rrd")
+    assert len(a.times("/mechanism/crank")) == 51  # 0.5 s at 100 Hz, both ends
+    np.testing.assert_array_equal(a.times("/mechanism/crank"), b.times("/mechanism/crank"))
+    np.testing.assert_array_equal(a.scalars("/plots/reactions/F01"), b.scalars("/plots/reactions/F01"))
+
+
+def test_two_recorders_in_one_process_keep_their_own_data(tmp_path: Path) -> None:
+    slow = constant_speed_trace(0.2, 100.0, controller=False)
+    fast = constant_speed_trace(0.3, 100.0, controller=False)
+    fast.buffers["tau"][:] = 7.0
+    ra, rb = RerunRecorder(tmp_path / "a.rrd"), RerunRecorder(tmp_path / "b.rrd")
+    for r in (ra, rb):
+        r.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=False)
+    ra.write(slow.columns())
+    rb.write(fast.columns())
+    rb.close(complete=True)
+    ra.close(complete=True)
+    a, b = Rrd(tmp_path / "a.rrd"), Rrd(tmp_path / "b.rrd")
+    assert a.recordings[0].recording_id != b.recordings[0].recording_id
+    np.testing.assert_array_equal(a.scalars("/plots/torque/tau"), slow["tau"])
+    np.testing.assert_array_equal(b.scalars("/plots/torque/tau"), fast["tau"])
+
+
+def test_rerun_cli_verifies_the_file(controlled) -> None:
+    _, _, path = controlled
+    res = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(path)],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr[-2000:]
+
+
+def test_close_is_idempotent(tmp_path: Path) -> None:
+    tr = constant_speed_trace(0.1, 100.0, controller=False)
+    rec = RerunRecorder(tmp_path / "run.rrd")
+    rec.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=False)
+    rec.write(tr.columns())
+    rec.close(complete=True)
+    size = (tmp_path / "run.rrd").stat().st_size
+    rec.close(complete=False, reason="again")
+    assert (tmp_path / "run.rrd").stat().st_size == size
+    with pytest.raises(RuntimeError):
+        rec.write(tr.columns())
+
+
+def _record_both(folder: RunFolder, tr: Trace) -> tuple[int, int]:
+    recs = [McapRecorder(folder.mcap_path), RerunRecorder(folder.rrd_path)]
+    for r in recs:
+        r.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=True)
+    for start in range(0, tr.n, 500):
+        for r in recs:
+            r.write(tr.columns(start, start + 500))
+    for r in recs:
+        r.close(complete=True)
+    return folder.mcap_path.stat().st_size, folder.rrd_path.stat().st_size
+
+
+def test_bytes_per_simulated_second(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """Sizes of MCAP + RRD (controller run: every channel) at 1000 Hz and at the default rate."""
+    lines = []
+    for rate, duration in ((1000.0, 5.0), (DEFAULT_RECORD_RATE_HZ, 20.0)):
+        tr = constant_speed_trace(duration, rate, controller=True)
+        mcap, rrd = _record_both(RunFolder.create(tmp_path, f"r{int(rate)}"), tr)
+        lines.append(
+            f"recording at {rate:g} Hz: MCAP {mcap / duration / 1e3:.1f} kB/s + RRD {rrd / duration / 1e3:.1f} kB/s"
+            f" = {(mcap + rrd) / duration / 1e3:.1f} kB per simulated s; a 20 s run: {(mcap + rrd) * 20 / duration / 1e6:.2f} MB"
+        )
+        if rate == DEFAULT_RECORD_RATE_HZ:
+            assert mcap + rrd < 5e6, lines[-1]  # "a few MB at most" for a 20 s run
+    with capsys.disabled():
+        print("\n" + "\n".join(lines))

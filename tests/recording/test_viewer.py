@@ -1,0 +1,106 @@
+"""viewer.view: never hangs; clear messages and non-zero codes when it cannot show the run."""
+
+from __future__ import annotations
+
+import io
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+from scotch_yoke_sim.recording import RerunRecorder, RunFolder, view
+from scotch_yoke_sim.recording.viewer import (
+    EXIT_HEADLESS,
+    EXIT_MISSING,
+    EXIT_VIEWER_FAILED,
+    has_display,
+)
+from scotch_yoke_sim.trace import Trace
+
+GEOMETRY = {
+    "crank_length": 0.1,
+    "pin_radius": 0.01,
+    "block_half_size": [0.02, 0.015],
+    "yoke_half_size": [0.16, 0.05],
+    "slot_half_length": 0.12,
+    "rail_half_length": 0.2,
+    "spring_frame_anchors": [[-0.1, 0.25, 0.0], [0.1, 0.25, 0.0], [-0.1, -0.25, 0.0], [0.1, -0.25, 0.0]],
+    "spring_yoke_anchors": [[-0.1, 0.05, 0.0], [0.1, 0.05, 0.0], [-0.1, -0.05, 0.0], [0.1, -0.05, 0.0]],
+    "spring_names": ["upper_left", "upper_right", "lower_left", "lower_right"],
+    "spring_free_length": 0.2,
+}
+
+
+def headless_env() -> dict[str, str]:
+    return {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+
+
+@pytest.fixture
+def run_dir(tmp_path: Path) -> Path:
+    """A run folder with a small, real run.rrd."""
+    folder = RunFolder.create(tmp_path, "run")
+    tr = Trace(11)
+    for name, buf in tr.buffers.items():
+        buf[...] = 0.0
+    tr.buffers["t"][:] = [i / 10 for i in range(11)]
+    tr.n = 11
+    rec = RerunRecorder(folder.rrd_path)
+    rec.open(mjcf_xml="<mujoco/>", scenario={}, geometry=GEOMETRY, has_controller=False)
+    rec.write(tr.columns())
+    rec.close(complete=True)
+    return folder.dir
+
+
+def test_display_detection() -> None:
+    assert has_display({"DISPLAY": ":0"}, "linux")
+    assert has_display({"WAYLAND_DISPLAY": "wayland-0"}, "linux")
+    assert not has_display({}, "linux")
+    assert not has_display({"DISPLAY": ""}, "linux")
+    assert has_display({}, "darwin") and has_display({}, "win32")
+
+
+@pytest.mark.skipif(not os.sys.platform.startswith("linux"), reason="headless detection is for Linux")
+def test_headless_says_how_to_view_elsewhere_and_fails_fast(run_dir: Path) -> None:
+    out = io.StringIO()
+    t0 = time.monotonic()
+    code = view(run_dir, env=headless_env(), out=out)
+    assert code == EXIT_HEADLESS != 0
+    assert time.monotonic() - t0 < 1.0
+    msg = out.getvalue()
+    assert "DISPLAY" in msg and str(run_dir / "run.rrd") in msg
+    assert "rerun run.rrd" in msg and "rerun --web-viewer" in msg and "Foxglove" in msg
+
+
+def test_missing_run_folder(tmp_path: Path) -> None:
+    out = io.StringIO()
+    assert view(tmp_path / "nope", env=headless_env(), out=out) == EXIT_MISSING
+    assert "No run folder" in out.getvalue() and str(tmp_path / "nope") in out.getvalue()
+
+
+def test_missing_rrd_points_to_the_mcap(tmp_path: Path) -> None:
+    folder = RunFolder.create(tmp_path, "run")
+    (folder.dir / "run.mcap").write_bytes(b"")
+    out = io.StringIO()
+    assert view(folder.dir, env={"DISPLAY": ":0"}, out=out) == EXIT_MISSING
+    assert "has no run.rrd" in out.getvalue() and "run.mcap" in out.getvalue()
+
+
+def test_unfinished_rrd_is_reported(tmp_path: Path) -> None:
+    folder = RunFolder.create(tmp_path, "run")
+    (folder.dir / "run.rrd.part").write_bytes(b"RRF2")
+    out = io.StringIO()
+    assert view(folder.dir, env={"DISPLAY": ":0"}, out=out) == EXIT_MISSING
+    assert "never finished" in out.getvalue()
+
+
+@pytest.mark.skipif(not os.sys.platform.startswith("linux"), reason="X11 display names are Linux")
+def test_viewer_that_cannot_open_its_window_is_reported_not_waited_for(run_dir: Path) -> None:
+    env = headless_env()
+    env["DISPLAY"] = ":4242"  # no X server there
+    out = io.StringIO()
+    t0 = time.monotonic()
+    code = view(run_dir, env=env, out=out, startup_wait_s=20.0)
+    assert code == EXIT_VIEWER_FAILED, out.getvalue()
+    assert time.monotonic() - t0 < 20.0
+    assert "failed to start" in out.getvalue() and "rerun --web-viewer" in out.getvalue()
