@@ -121,8 +121,7 @@ def run_case(case: Case, params: Params = Params(), numerics: Numerics = Numeric
 
 def reductions(figures: dict[str, dict[str, float]]) -> dict[str, float]:
     """Reductions [%] from unbalanced to balanced: peak reactions at A and O, and input torque."""
-    u, b = figures["unbalanced"], figures["balanced"]
-    uf, bf = figures["unbalanced_friction"], figures["balanced_friction"]
+    u, b, bf = figures["unbalanced"], figures["balanced"], figures["balanced_friction"]
     return {
         "joint_A_sim": 100 * (1 - b["F21_max_sim"] / u["F21_max_sim"]),
         "joint_A_analytic": 100 * (1 - b["F21_max_analytic"] / u["F21_max_analytic"]),

@@ -6,7 +6,6 @@ import mujoco
 import numpy as np
 import pytest
 
-from scotch_yoke_sim import analytic
 from scotch_yoke_sim.constant_speed import Case, run_case
 from scotch_yoke_sim.params import Params
 from scotch_yoke_sim.plant import MODEL_PATH, Numerics, NumericsError, Plant

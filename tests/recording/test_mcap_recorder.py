@@ -16,106 +16,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcap.reader import make_reader
-from mcap_protobuf.decoder import DecoderFactory
 
 from scotch_yoke_sim.recording import McapRecorder, RecordingError
 from scotch_yoke_sim.trace import SPRING_NAMES, Trace, in_plane
+from support import EXPECTED_TOPICS, GEOMETRY, MJCF, SCENARIO, K, L, constant_speed_trace, read_mcap
+from support import record as support_record
 
-L, W = 0.1, 10 * math.pi
-M1, M2, M3 = 3.0, 0.5, 5.0
-K = M3 * W**2
-F01_ABS = (M1 * L / 2 + M2 * L) * W**2
-F21_ABS = M2 * L * W**2
-GEOMETRY = {
-    "crank_length": L,
-    "pin_radius": 0.01,
-    "block_half_size": [0.02, 0.015],
-    "yoke_half_size": [0.16, 0.05],
-    "slot_half_length": 0.12,
-    "rail_half_length": 0.2,
-    "spring_frame_anchors": [[-0.1, 0.25, 0.0], [0.1, 0.25, 0.0], [-0.1, -0.25, 0.0], [0.1, -0.25, 0.0]],
-    "spring_yoke_anchors": [[-0.1, 0.05, 0.0], [0.1, 0.05, 0.0], [-0.1, -0.05, 0.0], [0.1, -0.05, 0.0]],
-    "spring_names": list(SPRING_NAMES),
-    "spring_free_length": 0.2,
-}
-MJCF = '<mujoco model="scotch_yoke"><worldbody/></mujoco>'
-SCENARIO = {"name": "synthetic", "duration": 2.0, "omega": W, "params": {"l": L, "m3": M3}}
-
-EXPECTED_TOPICS = {"/joint_states", "/actuator", "/reactions", "/springs", "/friction", "/tf", "/scene"}
-
-
-def constant_speed_trace(duration: float, rate: float, *, controller: bool) -> Trace:
-    """Closed-form balanced motion at constant speed, sampled at `rate`."""
-    n = int(round(duration * rate)) + 1
-    tr = Trace(n)
-    b = tr.buffers
-    t = np.arange(n) / rate
-    phi = W * t
-    c, s, z = np.cos(phi), np.sin(phi), np.zeros(n)
-    b["t"][:] = t
-    b["phi"][:] = phi
-    b["dphi"][:] = W
-    b["ddphi"][:] = 0.0
-    b["s"][:] = L * s
-    b["ds"][:] = L * W * c
-    b["block_x"][:] = L * c
-    b["tau"][:] = 0.4839
-    b["F01"][:] = F01_ABS * np.stack([c, s, z], axis=1)
-    b["F21"][:] = -F21_ABS * np.stack([c, s, z], axis=1)
-    b["F23"][:] = 0.0
-    b["F03"][:] = np.stack([z, z, np.full(n, M3 * 9.81)], axis=1)
-    b["M03"][:] = 0.0
-    y = L * s
-    b["spring_length"][:] = np.stack([0.2 - y, 0.2 - y, 0.2 + y, 0.2 + y], axis=1)
-    up, down = K / 2 * np.maximum(y, 0), K / 2 * np.maximum(-y, 0)
-    b["spring_force"][:] = np.stack([up, up, down, down], axis=1)
-    b["fric_O"][:] = 0.3871
-    b["fric_A"][:] = 0.0968
-    if controller:
-        e = np.exp(-t)
-        b["phi_ref"][:] = phi
-        b["dphi_ref"][:] = W
-        b["phi_hat"][:] = phi + 1e-3 * e
-        b["dphi_hat"][:] = W - 0.1 * e
-        b["d_hat"][:] = -0.48 * (1 - e)
-        b["D_hat"][:] = -0.4839 * (1 - e)
-        b["u"][:] = 0.48 * (1 - e)
-    tr.n = n
-    return tr
-
-
-def record(path: Path, tr: Trace, *, chunk: int, controller: bool, stop_after: int | None = None,
-           reason: str | None = None) -> int:
-    """Record `tr` in chunks of `chunk` rows; stop after `stop_after` chunks (interrupted). Rows written."""
-    rec = McapRecorder(path)
-    rec.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=controller)
-    rows = 0
-    try:
-        for k, start in enumerate(range(0, tr.n, chunk)):
-            if stop_after is not None and k == stop_after:
-                raise KeyboardInterrupt
-            cols = tr.columns(start, start + chunk)
-            rec.write(cols)
-            rows += len(cols["t"])
-    except KeyboardInterrupt:
-        rec.close(complete=False, reason=reason)
-    else:
-        rec.close(complete=True)
-    return rows
-
-
-def read_mcap(path: Path) -> dict:
-    """Everything in the file, decoded with mcap's reader and the protobuf DecoderFactory."""
-    with open(path, "rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        summary = reader.get_summary()
-        messages: dict[str, list] = defaultdict(list)
-        for schema, channel, message, decoded in reader.iter_decoded_messages():
-            messages[channel.topic].append((message.log_time, message.publish_time, decoded))
-        attachments = {a.name: a for a in reader.iter_attachments()}
-        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-    return {"summary": summary, "messages": messages, "attachments": attachments, "metadata": metadata}
+def record(path: Path, tr: Trace, **kwargs) -> int:
+    return support_record(McapRecorder(path), tr, **kwargs)
 
 
 @pytest.fixture(scope="module")
