@@ -107,14 +107,14 @@ def cycle_figures(params: Params, trace: Trace, friction: bool) -> dict[str, flo
 
 def run_case(case: Case, params: Params = Params(), numerics: Numerics = Numerics(), cycles: int = 2,
              recorders: tuple[Recorder, ...] = (), record_rate_hz: float | None = DEFAULT_RECORD_RATE_HZ,
-             scenario: dict | None = None) -> tuple[Params, RunResult, dict[str, float]]:
+             scenario: dict | None = None, on_step=None) -> tuple[Params, RunResult, dict[str, float]]:
     """Run one case at the design speed for `cycles` revolutions; return its figures too."""
     p = params.replace(springs=case.springs)
     plant = Plant(p, numerics)
     period = 2 * math.pi / abs(p.design_speed)
     config = RunConfig(duration=cycles * period, speed=p.design_speed,
                        friction_start=0.0 if case.friction else None, record_rate_hz=record_rate_hz)
-    result = run(plant, config, recorders=recorders, scenario=scenario)
+    result = run(plant, config, recorders=recorders, scenario=scenario, on_step=on_step)
     figures = cycle_figures(p, result.trace, case.friction) if result.complete else {}
     return p, result, figures
 

@@ -119,6 +119,8 @@ class Plant:
         self.eq_A, self.eq_drive = m.equality("A").id, m.equality("drive").id
         self.site_O, self.site_block, self.site_rail = (m.site(n).id for n in ("O", "block_centre", "rail"))
         self.block_x0 = float(m.body("block").pos[0])
+        tc, dampratio = m.eq_solref[self.eq_drive]
+        self._drive_lead = 2.0 * tc * dampratio**2  # b / k of the drive equality [s]
         self.tendons = np.array([m.tendon(f"spring_{n}").id for n in SPRING_NAMES])
         self._spring_k = m.tendon_stiffness[self.tendons].copy()
         self._spring_free = m.tendon_lengthspring[self.tendons, 0].copy()
@@ -145,13 +147,20 @@ class Plant:
         self.prescribe(phi)
         mujoco.mj_forward(self.model, d)
 
-    def prescribe(self, phi: float | None) -> None:
-        """Hold the crank at angle phi [rad] through the drive equality; None releases it."""
+    def prescribe(self, phi: float | None, speed: float = 0.0) -> None:
+        """Drive the crank to angle phi [rad], moving at `speed` [rad/s], through the drive
+        equality; None releases it.
+
+        MuJoCo's equality sees a fixed target, so its reference acceleration -b v - k r brakes
+        a crank that follows a moving one until it lags by r = (b / k) v. The target is led by
+        that lag (b / k = 2 tc dampratio^2 for solimp dmin = dmax): the crank then turns at
+        `speed` from the first step, with no start-up transient.
+        """
         if phi is None:
             self.data.eq_active[self.eq_drive] = 0
         else:
             self.data.eq_active[self.eq_drive] = 1
-            self.model.eq_data[self.eq_drive, 0] = phi
+            self.model.eq_data[self.eq_drive, 0] = phi + self._drive_lead * speed
 
     def set_motor_torque(self, tau: float) -> None:
         """Motor torque on the crank [N m], held until changed."""

@@ -139,7 +139,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
 
     dphi0 = config.dphi0 if config.dphi0 is not None else (config.speed or 0.0)
     plant.set_state(config.phi0, dphi0)
-    plant.prescribe(config.phi0 if controller is None else None)
+    plant.prescribe(config.phi0 if controller is None else None, config.speed or 0.0)
     plant.set_dry_friction(0.0)
     mujoco.mj_forward(plant.model, plant.data)
     plant.check_constraint_rows()
@@ -177,7 +177,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         for i in range(n_steps):
             t = d.time
             if controller is None:
-                plant.prescribe(config.phi0 + config.speed * t)
+                plant.prescribe(config.phi0 + config.speed * t, config.speed)
             elif i % steps_per_control == 0:
                 tau = float(controller.update(t, float(d.qpos[plant.qpos_O])))
                 plant.set_motor_torque(tau)

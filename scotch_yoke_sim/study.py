@@ -81,8 +81,10 @@ def _summary(folder: RunFolder, scenario: Scenario, run_name: str, complete: boo
     })
 
 
-def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print) -> ScenarioOutcome:
-    """Run every case or variant of a scenario under out/<scenario name>/."""
+def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, on_step=None) -> ScenarioOutcome:
+    """Run every case or variant of a scenario under out/<scenario name>/.
+
+    `on_step(i)` is passed to every run loop (tests interrupt runs with it)."""
     base = out / scenario.name
     outcome = ScenarioOutcome(scenario, base)
     resolved = scenario.resolved()
@@ -94,7 +96,7 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print) 
             folder.write_json("scenario.json", run_scenario_json)
             p, result, figures = run_case(case, scenario.params, scenario.numerics, scenario.cycles,
                                           _recorders(folder, record), scenario.loop.record_rate_hz,
-                                          scenario=run_scenario_json)
+                                          scenario=run_scenario_json, on_step=on_step)
             folder.write_text("model.xml", _model_xml(p, scenario))
             _summary(folder, scenario, case.name, result.complete, result.reason, figures, result.wall_seconds, result.trace.n)
             outcome.runs.append(RunOutcome(case.name, folder.dir, result.complete, result.reason, figures, result.wall_seconds))
@@ -115,7 +117,7 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print) 
             folder.write_json("scenario.json", run_json)
             folder.write_text("model.xml", _model_xml(variant.params, variant))
             result, figures = run_closed_loop(variant.params, variant.controller, variant.loop, variant.numerics,
-                                              _recorders(folder, record), scenario=run_json)
+                                              _recorders(folder, record), scenario=run_json, on_step=on_step)
             _summary(folder, variant, name, result.complete, result.reason, figures, result.wall_seconds, result.trace.n)
             if result.trace.n > 1:
                 report.closed_loop_figures(folder.dir, result.trace, f"{scenario.name} {name}")

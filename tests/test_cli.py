@@ -1,0 +1,87 @@
+"""The scotch-yoke command as a user runs it: exit codes, messages, and nothing half-written."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from scotch_yoke_sim.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def scenario(tmp_path, text, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+SHORT = '[scenario]\nname = "short"\nkind = "constant-speed"\n[run]\ncases = ["balanced"]\n'
+
+
+def test_run_writes_a_run_folder_and_prints_the_result(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(scenario(tmp_path, SHORT)), "--out", str(out)]) == 0
+    run = out / "short" / "balanced"
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["complete"] is True
+    assert summary["figures"]["F21_max_sim"] == pytest.approx(49.348, rel=1e-4)
+    assert (run / "run.mcap").stat().st_size > 0 and (run / "run.rrd").stat().st_size > 0
+    assert "balanced: complete" in capsys.readouterr().out
+
+
+def test_bad_scenario_exits_2_naming_file_and_field_and_writes_nothing(tmp_path, capsys):
+    bad = scenario(tmp_path, SHORT + "[params]\nyoke_mass = -5\n", "bad.toml")
+    out = tmp_path / "out"
+    assert main(["run", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "[params]" in err and "yoke_mass = -5" in err and "> 0" in err
+    assert not out.exists()
+
+
+def test_every_file_is_checked_before_anything_runs(tmp_path):
+    good, bad = scenario(tmp_path, SHORT, "good.toml"), scenario(tmp_path, "[scenario]\nname = 1\n", "bad.toml")
+    out = tmp_path / "out"
+    assert main(["run", str(good), str(bad), "--out", str(out)]) == 2
+    assert not out.exists()
+
+
+def test_unwritable_output_exits_2_and_leaves_no_run_folder(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    out = blocker / "out"
+    assert main(["run", str(scenario(tmp_path, SHORT)), "--out", str(out)]) == 2
+    assert str(blocker) in capsys.readouterr().err
+    assert blocker.read_text() == "not a folder" and not out.exists()
+
+
+def test_view_on_a_headless_machine_says_what_to_do(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "out"
+    assert main(["run", str(scenario(tmp_path, SHORT)), "--out", str(out)]) == 0
+    capsys.readouterr()
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["view", str(out / "short" / "balanced")]) == 1
+    captured = capsys.readouterr()
+    assert "No display" in captured.err and "run.rrd" in captured.err
+    assert main(["view", str(tmp_path / "nowhere")]) == 2
+
+
+def test_gains_prints_the_papers_numbers(capsys):
+    assert main(["gains", "--tp", "1", "--tr", "1"]) == 0
+    text = capsys.readouterr().out
+    assert "1.7321, 1.8612" in text and "7.1983, 21.4080, 26.8328" in text
+    assert main(["gains", "--tp", "0"]) == 2
+
+
+def test_the_installed_command_runs_as_a_process(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    proc = subprocess.run([sys.executable, "-m", "scotch_yoke_sim", "run", str(scenario(tmp_path, SHORT)),
+                           "--out", str(tmp_path / "o"), "--no-record"], capture_output=True, text=True, env=env,
+                          cwd=ROOT, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "balanced: |F21| joint A, min" not in proc.stdout  # one case: no four-case table
+    assert not list((tmp_path / "o" / "short" / "balanced").glob("run.*"))
