@@ -55,7 +55,6 @@ from __future__ import annotations
 import contextlib
 import json
 import math
-import os
 from pathlib import Path
 from typing import IO, Any, Iterator, Mapping
 
@@ -75,7 +74,8 @@ from .. import __version__
 from ..trace import COLUMN_BY_NAME, SPRING_NAMES, in_plane
 from .run_folder import (
     RecordingError,
-    commit_part,
+    close_quietly,
+    seal_part,
     part_path,
     recording_error,
     to_json,
@@ -282,16 +282,17 @@ class McapRecorder:
                 },
             )
             self._writer.finish()
-            assert self._file is not None
-            self._file.flush()
-            os.fsync(self._file.fileno())
-            self._file.close()
         except OSError as exc:
             self._release_file()
             self._failed = recording_error("could not write", self.part_path, exc)
             raise self._failed from exc
-        self._file = None
-        commit_part(self.part_path, self.path)
+        f, self._file = self._file, None
+        assert f is not None
+        try:
+            seal_part(f, self.part_path, self.path)
+        except RecordingError as exc:
+            self._failed = exc
+            raise
 
     # --- internals -----------------------------------------------------------------------
 
@@ -315,12 +316,8 @@ class McapRecorder:
             raise self._failed from exc
 
     def _release_file(self) -> None:
-        if self._file is not None:
-            try:
-                self._file.close()
-            except OSError:
-                pass
-            self._file = None
+        close_quietly(self._file)
+        self._file = None
 
     def _register_channels(self, w: Writer) -> None:
         schema_ids: dict[str, int] = {}

@@ -47,7 +47,6 @@ memory of about the file's size, and a run killed without `close()` leaves no
 
 from __future__ import annotations
 
-import os
 import uuid
 from pathlib import Path
 from typing import IO, Any, Mapping
@@ -59,7 +58,8 @@ import rerun.blueprint as rrb
 from ..trace import SPRING_NAMES, in_plane
 from .run_folder import (
     RecordingError,
-    commit_part,
+    close_quietly,
+    seal_part,
     part_path,
     recording_error,
     to_json,
@@ -303,28 +303,26 @@ class RerunRecorder:
             rec.disconnect()
             self._rec = None
             self._stream = None
-        assert self._file is not None
+        f = self._file
+        assert f is not None
         try:
-            self._file.write(data)
-            self._file.flush()
-            os.fsync(self._file.fileno())
-            self._file.close()
+            f.write(data)
+            seal_part(f, self.part_path, self.path)
         except OSError as exc:
             self._discard_part()
             self._failed = recording_error("could not write", self.part_path, exc)
             raise self._failed from exc
+        except RecordingError as exc:
+            self._discard_part()
+            self._failed = exc
+            raise
         self._file = None
-        commit_part(self.part_path, self.path)
 
     # --- internals -----------------------------------------------------------------------
 
     def _release_file(self) -> None:
-        if self._file is not None:
-            try:
-                self._file.close()
-            except OSError:
-                pass
-            self._file = None
+        close_quietly(self._file)
+        self._file = None
 
     def _discard_part(self) -> None:
         """Close and remove the `.part` file (an .rrd is written whole or not at all)."""

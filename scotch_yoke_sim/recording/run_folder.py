@@ -18,7 +18,7 @@ import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import IO, Any, Mapping
 
 import numpy as np
 
@@ -86,6 +86,29 @@ def commit_part(part: Path, final: Path) -> None:
     except OSError as exc:
         raise recording_error("could not rename the finished file to", final, exc) from exc
     fsync_dir(final.parent)
+
+
+def close_quietly(f: IO[bytes] | None) -> None:
+    """Close a file whose contents no longer matter (after a failure), ignoring errors."""
+    if f is not None:
+        try:
+            f.close()
+        except OSError:
+            pass
+
+
+def seal_part(f: IO[bytes], part: Path, final: Path) -> None:
+    """Flush, fsync and close the open `part` file, then rename it to `final`.
+
+    An OSError while writing closes the file and raises RecordingError naming `part`."""
+    try:
+        f.flush()
+        os.fsync(f.fileno())
+        f.close()
+    except OSError as exc:
+        close_quietly(f)
+        raise recording_error("could not write", part, exc) from exc
+    commit_part(part, final)
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> Path:

@@ -18,24 +18,13 @@ from typing import Iterator
 
 import numpy as np
 import pytest
+from support import GEOMETRY
 import rerun as rr
 from mcap.reader import make_reader
 
 from scotch_yoke_sim.recording import McapRecorder, RecordingError, RerunRecorder, RunFolder
 from scotch_yoke_sim.trace import COLUMNS
 
-GEOMETRY = {
-    "crank_length": 0.1,
-    "pin_radius": 0.01,
-    "block_half_size": [0.02, 0.015],
-    "yoke_half_size": [0.16, 0.05],
-    "slot_half_length": 0.12,
-    "rail_half_length": 0.2,
-    "spring_frame_anchors": [[-0.1, 0.25, 0.0], [0.1, 0.25, 0.0], [-0.1, -0.25, 0.0], [0.1, -0.25, 0.0]],
-    "spring_yoke_anchors": [[-0.1, 0.05, 0.0], [0.1, 0.05, 0.0], [-0.1, -0.05, 0.0], [0.1, -0.05, 0.0]],
-    "spring_names": ["upper_left", "upper_right", "lower_left", "lower_right"],
-    "spring_free_length": 0.2,
-}
 OPEN = dict(mjcf_xml="<mujoco/>", scenario={"name": "noise"}, geometry=GEOMETRY, has_controller=True)
 
 

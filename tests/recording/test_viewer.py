@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 import pytest
+from support import GEOMETRY
 
 from scotch_yoke_sim.recording import RerunRecorder, RunFolder, view
 from scotch_yoke_sim.recording.viewer import (
@@ -18,18 +19,6 @@ from scotch_yoke_sim.recording.viewer import (
 )
 from scotch_yoke_sim.trace import Trace
 
-GEOMETRY = {
-    "crank_length": 0.1,
-    "pin_radius": 0.01,
-    "block_half_size": [0.02, 0.015],
-    "yoke_half_size": [0.16, 0.05],
-    "slot_half_length": 0.12,
-    "rail_half_length": 0.2,
-    "spring_frame_anchors": [[-0.1, 0.25, 0.0], [0.1, 0.25, 0.0], [-0.1, -0.25, 0.0], [0.1, -0.25, 0.0]],
-    "spring_yoke_anchors": [[-0.1, 0.05, 0.0], [0.1, 0.05, 0.0], [-0.1, -0.05, 0.0], [0.1, -0.05, 0.0]],
-    "spring_names": ["upper_left", "upper_right", "lower_left", "lower_right"],
-    "spring_free_length": 0.2,
-}
 
 
 def headless_env() -> dict[str, str]:
