@@ -154,7 +154,9 @@ class Plant:
         MuJoCo's equality sees a fixed target, so its reference acceleration -b v - k r brakes
         a crank that follows a moving one until it lags by r = (b / k) v. The target is led by
         that lag (b / k = 2 tc dampratio^2 for solimp dmin = dmax): the crank then turns at
-        `speed` from the first step, with no start-up transient.
+        `speed` from the first step instead of being braked to find it. (The loop-closing
+        equality A still settles into its own steady violation over the first ~2 ms: up to
+        3 % in |F01| there, which is why studies analyse a later revolution.)
         """
         if phi is None:
             self.data.eq_active[self.eq_drive] = 0
