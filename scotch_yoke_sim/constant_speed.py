@@ -98,7 +98,8 @@ def cycle_figures(params: Params, trace: Trace, friction: bool) -> dict[str, flo
             "friction_mean_analytic": float(np.mean(fr_O + fr_A)),
             "friction_min_sim": float(np.abs(fr_sim).min()),
             "friction_max_sim": float(np.abs(fr_sim).max()),
-            "friction_vs_eq20_max_rel_error": float(np.max(np.abs(np.abs(fr_sim) - fr_formula_sim) / fr_formula_sim)),
+            "friction_vs_eq20_max_rel_error": float(np.max(np.abs(np.abs(fr_sim) - fr_formula_sim) / fr_formula_sim))
+            if np.all(fr_formula_sim > 0) else math.nan,  # NaN: no bearing friction to compare with
             "friction_O_mean_sim": float(np.mean(np.abs(trace["fric_O"][sl]))),
             "friction_A_mean_sim": float(np.mean(np.abs(trace["fric_A"][sl]))),
         }

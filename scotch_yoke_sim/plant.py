@@ -100,6 +100,12 @@ def build_spec(params: Params, numerics: Numerics, model_path: Path = MODEL_PATH
     for eq in spec.equalities:
         eq.solref = [numerics.constraint_timeconst_steps * numerics.timestep, 1.0]
         eq.solimp = [numerics.impedance, numerics.impedance, 0.001, 0.5, 2.0]
+    # MuJoCo's dry friction opposes a + b v (its reference-corrected acceleration), not v alone:
+    # with the default b = 100 1/s the slot's friction flipped sign while the block was still
+    # sliding but decelerating hard. The same short time constant as the equalities keeps the
+    # friction opposing the velocity to within a fraction of a degree of each reversal.
+    for joint in spec.joints:
+        joint.solref_friction = [numerics.constraint_timeconst_steps * numerics.timestep, 1.0]
     return spec
 
 

@@ -107,9 +107,10 @@ def test_start_up_from_rest_needs_the_residual_compensated():
             for comp in (True, False)}
     for comp, (result, f) in runs.items():
         assert result.complete and result.trace["dphi"][0] == 0.0
-        assert abs(f["speed_mean_last_s"] - W) < 1e-3  # both end at the design speed
-        assert abs(f["D_hat_vs_friction"]) < 0.01
+    f = runs[True][1]
+    assert abs(f["speed_mean_last_s"] - W) < 1e-3  # compensated: at the design speed 3 s after the ramp
+    assert abs(f["D_hat_vs_friction"]) < 0.01
     err = {comp: np.abs(r.trace["dphi"] - r.trace["dphi_ref"]).max() for comp, (r, _) in runs.items()}
     assert err[True] < 0.2 * W  # compensated: follows the ramp (measured 4.3 rad/s at most)
-    assert err[False] > 0.5 * W  # uncompensated: the springs throw the crank about (measured 64 rad/s)
+    assert err[False] > 0.5 * W  # uncompensated: the springs throw the crank about (measured 91 rad/s)
     assert runs[False][0].trace["dphi"].min() < 0  # ... even backwards

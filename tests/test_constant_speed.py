@@ -110,3 +110,20 @@ def test_other_parameter_sets_follow_their_closed_forms(changes):
         else:
             assert f["torque_amplitude_sim"] == pytest.approx(analytic.unbalanced_peaks(p)["torque"], rel=2e-3)
             assert f["F01_max_sim"] == pytest.approx(F01_a.max(), rel=2e-4)
+
+
+def test_coulomb_friction_in_the_slot_dissipates_mu_N_v():
+    """Optional prismatic friction: the extra input power is mu |N| |v_slot| sample by sample."""
+    base, mu = Params(springs=False), 0.1
+    _, dry, _ = run_case(Case("c", False, True), base.replace(friction_O=0.0, friction_A=0.0, friction_slot=mu),
+                         record_rate_hz=None)
+    tr = dry.trace
+    sl = last_cycle(tr, base.design_speed)
+    frictionless = analytic.drive_torque(base, tr["phi"][sl], tr["dphi"][sl], tr["ddphi"][sl])
+    power = (tr["tau"][sl] - frictionless) * tr["dphi"][sl]  # W, what the slot friction takes
+    N = np.hypot(tr["F23"][sl][:, 1], tr["F23"][sl][:, 2])  # across the slot, block weight included
+    v_slot = np.abs(np.gradient(tr["block_x"][sl], tr["t"][sl]))
+    moving = v_slot > 0.2 * v_slot.max()  # away from the slot's reversal points
+    expected = mu * N * v_slot
+    assert np.allclose(power[moving], expected[moving], rtol=0.03)
+    assert expected.max() > 10.0  # a real load: up to 0.1 * 493 N * 3.1 m/s
