@@ -187,18 +187,51 @@ def closed_loop_rows(name: str, f: dict[str, float], ideal: bool = False) -> lis
     return rows
 
 
+def design_rows(T_P: float, T_R: float) -> list[Row]:
+    """The controller design: gains, poles' natural frequencies and damping (paper at T = 1 s)."""
+    from controllers import make_design, natural_frequencies, observer_poles, regulator_poles
+
+    d = make_design(T_P, T_R)
+    P = paper.CLOSED_LOOP
+    ref = lambda key: P[key] if (T_P == 1.0 and key in ("g1", "g2")) or (T_R == 1.0 and key[0] == "c") else None  # noqa: E731
+    rows: list[Row] = [
+        (f"design T_P = {T_P:g} s: g1", "1/s^2", d.g1, None, ref("g1")),
+        (f"design T_P = {T_P:g} s: g2", "1/s", d.g2, None, ref("g2")),
+        (f"design T_R = {T_R:g} s: k1", "1/s", float(d.K[0]), None, ref("c1")),
+        (f"design T_R = {T_R:g} s: k2", "1/s^2", float(d.K[1]), None, ref("c2")),
+        (f"design T_R = {T_R:g} s: k3", "1/s^3", float(d.K[2]), None, ref("c3")),
+    ]
+    for label, poles in (("regulator", regulator_poles(d)), ("observer", observer_poles(d))):
+        for k, (wn, zeta) in enumerate(natural_frequencies(poles)):
+            rows.append((f"design: {label} pole pair/pole {k + 1}, natural frequency", "rad/s", wn, None, None))
+            rows.append((f"design: {label} pole pair/pole {k + 1}, damping", "-", zeta, None, None))
+    return rows
+
+
 def closed_loop_figures(out_dir: Path, trace: Trace, title: str) -> list[Path]:
-    """Redraw Figures 8 (speed) and 9 (control and disturbance) for one run; return the files."""
+    """Redraw Figures 8 (speed) and 9 (control and disturbance) for one run, plus the joint
+    reactions during the run; return the files."""
     plt = _pyplot()
     t = trace["t"]
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, (ax, ax_e) = plt.subplots(2, 1, figsize=(7, 6), sharex=True, height_ratios=(2, 1))
     ax.plot(t, trace["dphi"], "C0", label="crank speed phi'")
     ax.plot(t, trace["dphi_ref"], "k--", lw=1, label="reference phi_R'")
     ax.plot(t, trace["dphi_hat"], "C1", lw=0.8, alpha=0.7, label="observer phi_hat'")
-    ax.set(xlabel="t [s]", ylabel="[rad/s]", title=f"Angular velocity (Fig. 8): {title}")
+    ax.set(ylabel="[rad/s]", title=f"Angular velocity (Fig. 8): {title}")
     ax.grid(alpha=0.3)
     ax.legend()
+    ax_e.plot(t, trace["dphi"] - trace["dphi_ref"], "C0", lw=0.8)
+    ax_e.set(xlabel="t [s]", ylabel="speed error [rad/s]")
+    ax_e.grid(alpha=0.3)
     paths = [_save(fig, out_dir / "fig8_speed.png", plt)]
+    if np.isfinite(trace["F01"]).any():
+        fig, ax = plt.subplots(figsize=(7, 4))
+        ax.plot(t, in_plane(trace["F01"]), "C0", lw=0.8, label="|F01| joint O")
+        ax.plot(t, in_plane(trace["F21"]), "C3", lw=0.8, label="|F21| joint A")
+        ax.set(xlabel="t [s]", ylabel="[N]", title=f"Joint reactions during the run: {title}")
+        ax.grid(alpha=0.3)
+        ax.legend()
+        paths.append(_save(fig, out_dir / "reactions_during_run.png", plt))
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(t, trace["tau"], "C0", lw=0.8, label="control torque tau [N m]")
     ax.plot(t, -trace["fric_total"], "k--", lw=1, label="-friction torque [N m]")

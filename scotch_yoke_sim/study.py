@@ -120,12 +120,14 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
                                               _recorders(folder, record), scenario=run_json, on_step=on_step)
             _summary(folder, variant, name, result.complete, result.reason, figures, result.wall_seconds, result.trace.n)
             if result.trace.n > 1:
-                report.closed_loop_figures(folder.dir, result.trace, f"{scenario.name} {name}")
+                report.closed_loop_figures(folder.dir, result.trace, scenario.name if name == scenario.name else f"{scenario.name} {name}")
             outcome.runs.append(RunOutcome(name, folder.dir, result.complete, result.reason, figures, result.wall_seconds))
             log(f"  {scenario.name}/{name}: {'complete' if result.complete else 'INCOMPLETE: ' + str(result.reason).splitlines()[0]} "
                 f"({result.wall_seconds:.1f} s wall)")
             if result.complete:
                 outcome.table += report.closed_loop_rows(name, figures, ideal=variant.loop.plant == "ideal")
+        designs = sorted({(v.controller.T_P, v.controller.T_R) for _, v in scenario.variants()})
+        outcome.table += [row for T_P, T_R in designs for row in report.design_rows(T_P, T_R)]
         _write(base / "summary.json", to_json({"scenario": scenario.name,
                                                "runs": {r.name: {"complete": r.complete, "reason": r.reason,
                                                                  "figures": finite_or_none(r.figures)} for r in outcome.runs}}))
