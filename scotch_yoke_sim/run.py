@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import traceback
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Protocol, Sequence
 
 import mujoco
@@ -108,7 +108,7 @@ class RunResult:
     complete: bool
     reason: str | None = None
     wall_seconds: float = 0.0
-    extra: dict = field(default_factory=dict)
+    mjcf_xml: str = ""  # the compiled model the run used ("" for the ideal plant)
 
 
 def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
@@ -222,7 +222,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
             rec.close(complete=complete, reason=reason)
         except Exception as exc:
             complete, reason = False, reason or f"recording failed: {type(exc).__name__}: {exc}"
-    return RunResult(trace, complete, reason, time.perf_counter() - t_wall)
+    return RunResult(trace, complete, reason, time.perf_counter() - t_wall, plant.xml)
 
 
 def _write(recorder: Recorder, trace: Trace, start: int, stop: int, every: int) -> None:

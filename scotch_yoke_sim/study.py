@@ -97,7 +97,7 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
             p, result, figures = run_case(case, scenario.params, scenario.numerics, scenario.cycles,
                                           _recorders(folder, record), scenario.loop.record_rate_hz,
                                           scenario=run_scenario_json, on_step=on_step)
-            folder.write_text("model.xml", _model_xml(p, scenario))
+            folder.write_text("model.xml", result.mjcf_xml)
             _summary(folder, scenario, case.name, result.complete, result.reason, figures, result.wall_seconds, result.trace.n)
             outcome.runs.append(RunOutcome(case.name, folder.dir, result.complete, result.reason, figures, result.wall_seconds))
             log(f"  {scenario.name}/{case.name}: {'complete' if result.complete else 'INCOMPLETE: ' + str(result.reason)} "
@@ -115,9 +115,10 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
             folder = RunFolder.create(base, name)
             run_json = variant.resolved()
             folder.write_json("scenario.json", run_json)
-            folder.write_text("model.xml", _model_xml(variant.params, variant))
             result, figures = run_closed_loop(variant.params, variant.controller, variant.loop, variant.numerics,
                                               _recorders(folder, record), scenario=run_json, on_step=on_step)
+            if result.mjcf_xml:  # the ideal plant has no MuJoCo model
+                folder.write_text("model.xml", result.mjcf_xml)
             _summary(folder, variant, name, result.complete, result.reason, figures, result.wall_seconds, result.trace.n)
             if result.trace.n > 1:
                 report.closed_loop_figures(folder.dir, result.trace, scenario.name if name == scenario.name else f"{scenario.name} {name}")
@@ -134,12 +135,6 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
     if outcome.table:
         _write(base / "report.md", f"# {scenario.name}\n\n{scenario.description}\n\n{report.markdown_table(outcome.table)}\n")
     return outcome
-
-
-def _model_xml(params, scenario: Scenario) -> str:
-    from .plant import Plant
-
-    return Plant(params, scenario.numerics).xml
 
 
 def _write(path: Path, text: str) -> None:

@@ -16,7 +16,7 @@ Controller columns are NaN when the run has no controller.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Iterator, Mapping
+from typing import Mapping
 
 import numpy as np
 
@@ -97,9 +97,6 @@ class Trace:
         """Filled rows start:stop:step of every column, as a dict of arrays (views)."""
         stop = self.n if stop is None else min(stop, self.n)
         return {name: arr[start:stop:step] for name, arr in self._data.items()}
-
-    def names(self) -> Iterator[str]:
-        return iter(self._data)
 
     def __len__(self) -> int:
         return self.n
