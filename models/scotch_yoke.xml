@@ -17,9 +17,9 @@
   masses, spring stiffness) are rewritten by scotch_yoke_sim.plant through MjSpec; the values here
   are the paper's.
 
-  Solver settings, see README "Numerical settings": implicitfast (implicit actuator damping for the
-  stiff velocity servo), dt = 1e-4 s, equality solref time constant 2 dt with solimp close to 1,
-  Newton solver to 1e-12.
+  Solver settings, see README "Numerical settings": implicitfast, dt = 1e-4 s, equality solref
+  time constant 2 dt with solimp close to 1, Newton solver to 1e-12 (plant.py sets the timestep,
+  the equalities' solref/solimp and every joint's friction solref from its Numerics).
 -->
 <mujoco model="scotch_yoke">
   <compiler angle="radian" autolimits="true"/>

@@ -6,8 +6,9 @@
     scotch-yoke view RUN_DIR         open a run's recording in the Rerun viewer
     scotch-yoke gains [--tp T --tr T]  the controller design for horizons T_P, T_R [s]
 
-Exit codes: 0 all runs complete; 1 a run diverged or failed (its folder says why);
-2 bad input (nothing simulated); 130 interrupted.
+Exit codes: 0 every run ended as its scenario expects (complete, or diverged where a scenario
+demonstrates an instability); 1 a run did not (its summary.json says why); 2 bad input
+(nothing simulated) or an output folder that cannot be written; 130 interrupted (Ctrl-C).
 """
 
 from __future__ import annotations
@@ -22,14 +23,14 @@ DEFAULT_STUDY = ROOT / "scenarios" / "paper_study.toml"
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="scotch-yoke", description=__doc__.split("\n\n")[0])
+    _output_options(ap)  # for the bare command, which runs the paper's study
     sub = ap.add_subparsers(dest="command")
     st = sub.add_parser("study", help="run a study file (default: the paper's study)")
     st.add_argument("file", nargs="?", type=Path, default=DEFAULT_STUDY)
     rn = sub.add_parser("run", help="run scenario files")
     rn.add_argument("files", nargs="+", type=Path)
     for p in (st, rn):
-        p.add_argument("--out", type=Path, default=None, help="output folder (default logs/<date-time>-<name>)")
-        p.add_argument("--no-record", action="store_true", help="skip the MCAP and Rerun recordings")
+        _output_options(p)
     vw = sub.add_parser("view", help="open a run folder's run.rrd in the Rerun viewer")
     vw.add_argument("run_dir", type=Path)
     gn = sub.add_parser("gains", help="print the controller design for T_P and T_R")
@@ -38,12 +39,18 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _output_options(p: argparse.ArgumentParser) -> None:
+    # SUPPRESS: an option given before the subcommand is not reset by the subcommand's default
+    p.add_argument("--out", type=Path, default=argparse.SUPPRESS, help="output folder (default logs/<date-time>-<name>)")
+    p.add_argument("--no-record", action="store_true", default=argparse.SUPPRESS, help="skip the MCAP and Rerun recordings")
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command in (None, "study"):
         return _study(getattr(args, "file", DEFAULT_STUDY), getattr(args, "out", None), getattr(args, "no_record", False))
     if args.command == "run":
-        return _run(args.files, args.out, args.no_record)
+        return _run(args.files, getattr(args, "out", None), getattr(args, "no_record", False))
     if args.command == "view":
         from .recording import view
 
@@ -104,9 +111,10 @@ def _execute(name: str, scenarios, out: Path, no_record: bool) -> int:
         parts = [f"# {name}\n"] + [f"## {o.scenario.name}\n\n{o.scenario.description}\n\n{markdown_table(o.table)}\n"
                                    for o in outcomes if o.table]
         atomic_write_bytes(out / "report.md", "\n".join(parts).encode())
-    failed = [(o.scenario.name, r) for o in outcomes for r in o.runs if not r.complete]
+    failed = [(o.scenario.name, r) for o in outcomes for r in o.runs if not r.as_expected]
     for sc_name, r in failed:
-        _err(f"{sc_name}/{r.name} did not complete: {str(r.reason).splitlines()[0]} (see {r.dir / 'summary.json'})")
+        what = f"did not complete: {str(r.reason).splitlines()[0]}" if not r.complete else "completed but was expected to diverge"
+        _err(f"{sc_name}/{r.name} {what} (see {r.dir / 'summary.json'})")
     print(f"\nresults in {out}")
     return 1 if failed else 0
 

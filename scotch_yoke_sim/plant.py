@@ -67,7 +67,8 @@ class Numerics:
 def build_spec(params: Params, numerics: Numerics, model_path: Path = MODEL_PATH) -> mujoco.MjSpec:
     """The model's MjSpec with the parameters and numerics applied (not yet compiled)."""
     if not model_path.is_file():
-        raise FileNotFoundError(f"model file {model_path} not found")
+        raise FileNotFoundError(f"model file {model_path} not found (the package reads models/ from its "
+                                "checkout: install it editable, pip install -e .)")
     spec = mujoco.MjSpec.from_file(str(model_path))
     l_model = float(spec.site("crank_pin").pos[0])  # crank length drawn in the file
     scale = params.crank_length / l_model
@@ -130,7 +131,9 @@ class Plant:
         self.tendons = np.array([m.tendon(f"spring_{n}").id for n in SPRING_NAMES])
         self._spring_k = m.tendon_stiffness[self.tendons].copy()
         self._spring_free = m.tendon_lengthspring[self.tendons, 0].copy()
-        adr = {n: m.sensor(n).adr[0] for n in ("force_O", "force_slot", "force_rail", "torque_rail", "motor_torque")}
+        adr = {n: m.sensor(n).adr[0] for n in ("force_O", "force_slot", "force_rail", "torque_rail", "motor_torque",
+                                                "crank_angle")}
+        self._s_angle = adr["crank_angle"]
         self._s_force_O = slice(adr["force_O"], adr["force_O"] + 3)
         self._s_force_slot = slice(adr["force_slot"], adr["force_slot"] + 3)
         self._s_force_rail = slice(adr["force_rail"], adr["force_rail"] + 3)
@@ -184,9 +187,19 @@ class Plant:
         fl = self.model.dof_frictionloss
         fl[self.dof_O], fl[self.dof_slot], fl[self.dof_rail] = crank, slot, rail
 
-    def step(self) -> None:
-        """One physics step. Afterwards, sensors and constraint forces describe its start."""
-        mujoco.mj_step(self.model, self.data)
+    def sense(self) -> float:
+        """First half of a physics step (mj_step1: positions, velocities, their sensors) at the
+        current state; returns the crank angle [rad] from the `crank_angle` joint sensor.
+
+        Set the drive target and friction levels before, the motor torque after, then `finish()`.
+        """
+        mujoco.mj_step1(self.model, self.data)
+        return float(self.data.sensordata[self._s_angle])
+
+    def finish(self) -> None:
+        """Second half of the step (mj_step2: forces, accelerations, force sensors, integration).
+        Afterwards sensors and constraint forces describe the step's start."""
+        mujoco.mj_step2(self.model, self.data)
 
     # Measurements -----------------------------------------------------------------------
     def raw_log(self, n: int) -> "RawLog":
@@ -194,13 +207,13 @@ class Plant:
         return RawLog(n, self.model)
 
     def log_before(self, raw: "RawLog", i: int) -> None:
-        """Log the start-of-step kinematics of step i (call before `step()`)."""
+        """Log the start-of-step kinematics of step i (call before `finish()`)."""
         raw.qpos[i] = self.data.qpos
         raw.qvel[i] = self.data.qvel
         raw.time[i] = self.data.time
 
     def log_after(self, raw: "RawLog", i: int) -> None:
-        """Log step i's forces (call after `step()`: MuJoCo reports them for the step's start)."""
+        """Log step i's forces (call after `finish()`: MuJoCo reports them for the step's start)."""
         d = self.data
         raw.sensordata[i] = d.sensordata
         raw.qacc[i] = d.qacc

@@ -163,21 +163,30 @@ def _save(fig, path: Path, plt) -> Path:
     return path
 
 
-def closed_loop_rows(name: str, f: dict[str, float], ideal: bool = False) -> list[Row]:
-    """One closed-loop run's table rows; the paper's values where it gives them."""
+def closed_loop_rows(name: str, f: dict[str, float], params: Params, ideal: bool = False) -> list[Row]:
+    """One closed-loop run's table rows. The analytic column holds the closed form where one
+    exists: the bearing friction torque at the design speed (eq. 20-21 with the closed-form
+    reactions, averaged over a revolution), which the control torque must balance and D_hat
+    estimate. The paper column holds the paper's values for its own (ideal) plant only."""
     P = paper.CLOSED_LOOP
     t_ev = f["t_event"]
+    phi = np.linspace(0.0, 2 * math.pi, 3600, endpoint=False)
+    mags = analytic.constant_speed_reaction_magnitudes(params, phi)
+    friction = float(np.mean(sum(analytic.bearing_friction(params, mags["F01"], mags["F21"]))))
+    friction = friction if math.isfinite(f["friction_mean_last_s"]) and f["friction_mean_last_s"] != 0 else None
     rows: list[Row] = [
         (f"{name}: peak speed dip after t = {t_ev:g} s", "rad/s", f["speed_dip"], None, None),
         (f"{name}: peak speed dip, relative", "%", 100 * f["speed_dip_rel"], None, None),
         (f"{name}: back within 1 % of 10 pi at t", "s", t_ev + f["speed_settle_1pct"], None, None),
         (f"{name}: back within 0.1 % at t", "s", t_ev + f["speed_settle_01pct"], None, P["speed_recovered_at"] if ideal else None),
         (f"{name}: back within 0.01 % at t", "s", t_ev + f["speed_settle_0.01pct"], None, None),
-        (f"{name}: mean speed error, last second", "rad/s", f["speed_error_mean_last_s"], 0.0, 0.0),
+        (f"{name}: mean speed error, last second", "rad/s", f["speed_error_mean_last_s"], 0.0, 0.0 if ideal else None),
         (f"{name}: RMS speed ripple, last second", "rad/s", f["speed_ripple_rms"], None, None),
-        (f"{name}: mean control torque, last second", "N m", f["torque_mean_last_s"], -f["friction_mean_last_s"] if f["friction_mean_last_s"] else None, P["u_final"] if ideal else None),
+        (f"{name}: mean control torque, last second", "N m", f["torque_mean_last_s"], friction, P["u_final"] if ideal else None),
         (f"{name}: RMS control torque, last second", "N m", f["torque_rms_last_s"], None, None),
-        (f"{name}: D_hat, last second", "N m", f["D_hat_mean_last_s"], f["friction_mean_last_s"] or None, P["disturbance"] if ideal else None),
+        (f"{name}: plant's friction torque, last second", "N m", -f["friction_mean_last_s"], friction, None),
+        (f"{name}: D_hat, last second", "N m", f["D_hat_mean_last_s"], None if friction is None else -friction,
+         P["disturbance"] if ideal else None),
     ]
     if not ideal:
         rows += [

@@ -109,6 +109,7 @@ class RunResult:
     reason: str | None = None
     wall_seconds: float = 0.0
     mjcf_xml: str = ""  # the compiled model the run used ("" for the ideal plant)
+    interrupted: bool = False  # ended by Ctrl-C: callers stop after recording what was done
 
 
 def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
@@ -129,7 +130,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     n_steps = int(round(config.duration / dt))
     trace = Trace(n_steps)
     buf = trace.buffers
-    every = 1 if config.record_rate_hz is None else max(1, int(round(1.0 / (config.record_rate_hz * dt))))
+    every = 1 if config.record_rate_hz is None else record_every(config.record_rate_hz, dt)
     flush_every = every * max(1, int(round(config.chunk_seconds / (every * dt))))
     steps_per_control = 1
     if controller is not None:
@@ -154,7 +155,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     has_controller = controller is not None
     geometry = plant.geometry()
     opened: list[Recorder] = []
-    complete, reason = False, None
+    complete, reason, interrupted = False, None, False
     decoded = 0  # rows turned into trace columns
     written = [0] * len(recorders)  # rows handed to each recorder
     t_wall = time.perf_counter()
@@ -178,11 +179,6 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
             t = d.time
             if controller is None:
                 plant.prescribe(config.phi0 + config.speed * t, config.speed)
-            elif i % steps_per_control == 0:
-                tau = float(controller.update(t, float(d.qpos[plant.qpos_O])))
-                plant.set_motor_torque(tau)
-                est = controller.estimates
-                estimates[i // steps_per_control] = [est[name] for name in ESTIMATES]
             friction_on = friction_on or (config.friction_start is not None and t >= config.friction_start - 0.5 * dt)
             if friction_on:
                 lv = friction.levels(*plant.reaction_magnitudes(raw if i else seed, i - 1 if i else 0))
@@ -190,13 +186,20 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
                 dphi = float(d.qvel[plant.dof_O])
                 buf["fric_O"][i] = signed(lv.O, dphi)
                 buf["fric_A"][i] = signed(lv.A, dphi)
+                buf["fric_slot"][i] = signed(lv.slot, float(d.qvel[plant.dof_slot]))
+                buf["fric_rail"][i] = signed(lv.rail, float(d.qvel[plant.dof_rail]))
             else:
-                buf["fric_O"][i] = buf["fric_A"][i] = 0.0
+                buf["fric_O"][i] = buf["fric_A"][i] = buf["fric_slot"][i] = buf["fric_rail"][i] = 0.0
             plant.log_before(raw, i)
-            plant.step()
+            phi_measured = plant.sense()  # mj_step1: the crank_angle sensor at time t
+            if controller is not None and i % steps_per_control == 0:
+                plant.set_motor_torque(float(controller.update(t, phi_measured)))
+                est = controller.estimates
+                estimates[i // steps_per_control] = [est[name] for name in ESTIMATES]
+            plant.finish()  # mj_step2
             plant.log_after(raw, i)
+            _check_divergence(plant, config, t)  # a diverged step is not kept
             trace.n = i + 1
-            _check_divergence(plant, config, t)
             if on_step is not None:
                 on_step(i)
             if trace.n - decoded >= flush_every:
@@ -207,7 +210,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
                     written[k] = decoded
         complete = True
     except KeyboardInterrupt:
-        reason = f"interrupted (Ctrl-C) at t = {trace.n * dt:.4f} s"
+        reason, interrupted = f"interrupted (Ctrl-C) at t = {trace.n * dt:.4f} s", True
     except Diverged as exc:
         reason = f"diverged: {exc}"
     except Exception as exc:  # a controller or recorder fault ends the run, recorded as such
@@ -222,7 +225,17 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
             rec.close(complete=complete, reason=reason)
         except Exception as exc:
             complete, reason = False, reason or f"recording failed: {type(exc).__name__}: {exc}"
-    return RunResult(trace, complete, reason, time.perf_counter() - t_wall, plant.xml)
+    return RunResult(trace, complete, reason, time.perf_counter() - t_wall, plant.xml, interrupted)
+
+
+def record_every(rate_hz: float, dt: float) -> int:
+    """Physics steps between recorded samples; the rate must divide the physics rate 1/dt."""
+    ratio = 1.0 / (rate_hz * dt)
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-9 * ratio:
+        raise RunConfigError(f"record_rate_hz = {rate_hz!r} is not allowed: must divide the physics rate "
+                             f"{1 / dt:g} Hz into a whole number of steps (e.g. {1 / (dt * max(1, n)):g} Hz)")
+    return int(n)
 
 
 def _write(recorder: Recorder, trace: Trace, start: int, stop: int, every: int) -> None:

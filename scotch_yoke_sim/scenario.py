@@ -31,9 +31,11 @@ from .closed_loop import PLANTS, REFERENCES, ControllerSettings, LoopSettings
 from .constant_speed import CASES
 from .params import ParameterError, Params, from_mapping
 from .plant import Numerics, NumericsError
-from .run import DEFAULT_RECORD_RATE_HZ
+from .run import DEFAULT_RECORD_RATE_HZ, RunConfigError, record_every
 
 KINDS = ("constant-speed", "closed-loop")
+EXPECTED = ("completes", "diverges")
+"""What a scenario's runs are expected to do; "diverges" marks a demonstration of instability."""
 CASE_NAMES = tuple(c.name for c in CASES)
 _TABLES = ("scenario", "params", "numerics", "run", "controller", "sweep")
 _RUN_KEYS = {
@@ -62,11 +64,12 @@ class Scenario:
     sweep_field: str | None = None
     sweep_values: tuple[Any, ...] = ()
     source: str = "<scenario>"
+    expected: str = "completes"
 
     def resolved(self) -> dict[str, Any]:
         """Every setting, derived values included, as plain data (for scenario.json)."""
         out: dict[str, Any] = {"name": self.name, "kind": self.kind, "description": self.description,
-                               "source": self.source, "params": self.params.resolved(),
+                               "expected": self.expected, "source": self.source, "params": self.params.resolved(),
                                "numerics": asdict(self.numerics)}
         if self.kind == "constant-speed":
             out["run"] = {"cases": list(self.cases), "cycles": self.cycles,
@@ -131,8 +134,11 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool) -> Scenario:
     if unknown:
         raise ScenarioError(f"{source}: unknown table(s) {', '.join(unknown)}; allowed: {', '.join(_TABLES)}")
     head = _table(raw, "scenario", source)
-    _keys(head, ("name", "kind", "description"), source, "scenario")
+    _keys(head, ("name", "kind", "description", "expected"), source, "scenario")
     name, kind = head.get("name"), head.get("kind")
+    expected = head.get("expected", "completes")
+    if expected not in EXPECTED:
+        raise _fail(source, "scenario", f"expected = {expected!r} is not allowed: must be one of {', '.join(EXPECTED)}")
     if not isinstance(name, str) or not name or "/" in name:
         raise _fail(source, "scenario", f"name = {name!r} is not allowed: must be a non-empty string without '/'")
     if kind not in KINDS:
@@ -153,8 +159,14 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool) -> Scenario:
     run_raw = _table(raw, "run", source)
     _keys(run_raw, _RUN_KEYS[kind], source, "run")
     rate = _rate(run_raw, source)
+    if rate is not None:
+        try:
+            record_every(run_raw.get("record_rate_hz", rate), numerics.timestep)  # the value as written
+        except RunConfigError as exc:
+            raise _fail(source, "run", str(exc)) from None
     scenario = Scenario(name=name, kind=kind, description=str(description), params=params,
-                        numerics=numerics, source=source, loop=LoopSettings(record_rate_hz=rate))
+                        numerics=numerics, source=source, loop=LoopSettings(record_rate_hz=rate),
+                        expected=expected)
     if kind == "constant-speed":
         if "controller" in raw:
             raise _fail(source, "controller", "is not allowed in a constant-speed scenario (the crank motion is prescribed)")
@@ -180,6 +192,12 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool) -> Scenario:
             raise _fail(source, "sweep", f"field = {target!r} is not allowed: must be 'table.key' with table params, numerics, run or controller")
         if not isinstance(values, list) or not values:
             raise _fail(source, "sweep", f"values = {values!r} is not allowed: must be a non-empty list")
+        names = [f"{parts[1]}={v}" for v in values]
+        if len(set(names)) != len(names):
+            raise _fail(source, "sweep", f"values = {values!r} is not allowed: each value must appear once")
+        bad = [v for v in values if "/" in str(v) or str(v).startswith(".")]
+        if bad:
+            raise _fail(source, "sweep", f"values {bad!r} are not allowed: they name run folders, so no '/' or leading '.'")
         scenario = replace(scenario, sweep_field=target, sweep_values=tuple(values))
         for value in values:  # every variant must be valid before anything runs
             _build(_raw_with(scenario, parts[0], parts[1], value, raw), source, allow_sweep=False)
@@ -197,7 +215,8 @@ def _raw_with(s: Scenario, table: str, key: str, value: Any, raw: dict[str, Any]
 def _to_raw(s: Scenario) -> dict[str, Any]:
     from .params import _FIELD_NAMES
 
-    out: dict[str, Any] = {"scenario": {"name": s.name, "kind": s.kind, "description": s.description},
+    out: dict[str, Any] = {"scenario": {"name": s.name, "kind": s.kind, "description": s.description,
+                                        "expected": s.expected},
                            "params": {k: getattr(s.params, k) for k in _FIELD_NAMES},
                            "numerics": asdict(s.numerics)}
     rate = s.loop.record_rate_hz if s.loop.record_rate_hz is not None else False
@@ -240,13 +259,38 @@ def _loop(run_raw: dict[str, Any], rate: float | None, source: str) -> LoopSetti
         raise _fail(source, "run", f"plant = {plant!r} is not allowed: must be one of {', '.join(PLANTS)}")
     if plant == "ideal" and reference != "constant":
         raise _fail(source, "run", "plant = 'ideal' runs the paper's constant reference only: set reference = 'constant'")
+    if friction_start is not None and friction_start >= duration:
+        raise _fail(source, "run", f"friction_start = {friction_start!r} is not allowed: must be before the end of "
+                                   f"the run (duration = {duration!r} s), or false for no friction")
     return LoopSettings(duration=duration, friction_start=friction_start, reference=reference,
                         ramp_time=ramp, record_rate_hz=rate, plant=plant)
+
+
+_CONTROLLER_TYPES: dict[str, tuple[str, Any]] = {
+    # field: (what is allowed, check)
+    "mode": ("a string", lambda v: isinstance(v, str)),
+    "T_P": ("a number [s]", lambda v: _is_number(v)),
+    "T_R": ("a number [s]", lambda v: _is_number(v)),
+    "rate_hz": ("a number [Hz]", lambda v: _is_number(v)),
+    "compensate_residual": ("true or false", lambda v: isinstance(v, bool)),
+    "encoder_counts": ("a whole number of counts per revolution", lambda v: isinstance(v, int) and not isinstance(v, bool)),
+    "noise_std": ("a number [rad]", lambda v: _is_number(v)),
+    "torque_limit": ("a number [N m]", lambda v: _is_number(v)),
+    "seed": ("a whole number", lambda v: isinstance(v, int) and not isinstance(v, bool)),
+}
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 def _controller(table: dict[str, Any], params: Params, numerics: Numerics, source: str) -> ControllerSettings:
     allowed = tuple(f.name for f in fields(ControllerSettings))
     _keys(table, allowed, source, "controller")
+    for key, value in table.items():
+        what, ok = _CONTROLLER_TYPES[key]
+        if not ok(value):
+            raise _fail(source, "controller", f"{key} = {value!r} is not allowed: must be {what}")
     settings = ControllerSettings(**table)
     try:  # the controllers package checks its own settings; build one to let it
         check_rate(settings.rate_hz, numerics.timestep)

@@ -27,7 +27,8 @@ from .scenario import Scenario, ScenarioError, load
 
 @dataclass
 class RunOutcome:
-    """One run's folder and how it ended."""
+    """One run's folder and how it ended; `as_expected` compares that with the scenario's
+    `expected` ("completes", or "diverges" for a demonstration of instability)."""
 
     name: str
     dir: Path
@@ -35,6 +36,7 @@ class RunOutcome:
     reason: str | None
     figures: dict[str, float]
     wall_seconds: float
+    as_expected: bool = True
 
 
 @dataclass
@@ -49,6 +51,23 @@ class ScenarioOutcome:
     @property
     def complete(self) -> bool:
         return all(r.complete for r in self.runs)
+
+    @property
+    def as_expected(self) -> bool:
+        return all(r.as_expected for r in self.runs)
+
+
+def _as_expected(scenario: Scenario, complete: bool, reason: str | None) -> bool:
+    if scenario.expected == "diverges":
+        return not complete and str(reason).startswith("diverged")
+    return complete
+
+
+def _status(complete: bool, reason: str | None, as_expected: bool) -> str:
+    if complete:
+        return "complete" if as_expected else "complete, NOT AS EXPECTED (expected to diverge)"
+    first = str(reason).splitlines()[0]
+    return f"ended early, as expected: {first}" if as_expected else f"INCOMPLETE: {first}"
 
 
 def default_out(name: str, logs: Path = Path("logs")) -> Path:
@@ -73,9 +92,10 @@ def finite_or_none(figures: dict[str, float]) -> dict[str, float | None]:
 
 
 def _summary(folder: RunFolder, scenario: Scenario, run_name: str, complete: bool, reason: str | None,
-             figures: dict, wall: float, samples: int) -> None:
+             figures: dict, wall: float, samples: int, as_expected: bool) -> None:
     folder.write_json("summary.json", {
         "scenario": scenario.name, "run": run_name, "complete": complete, "reason": reason,
+        "expected": scenario.expected, "as_expected": as_expected,
         "samples_full_rate": samples, "wall_seconds": wall, "figures": finite_or_none(figures),
         "not_finite": {k: str(v) for k, v in figures.items() if not math.isfinite(v)},
     })
@@ -98,10 +118,14 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
                                           _recorders(folder, record), scenario.loop.record_rate_hz,
                                           scenario=run_scenario_json, on_step=on_step)
             folder.write_text("model.xml", result.mjcf_xml)
-            _summary(folder, scenario, case.name, result.complete, result.reason, figures, result.wall_seconds, result.trace.n)
-            outcome.runs.append(RunOutcome(case.name, folder.dir, result.complete, result.reason, figures, result.wall_seconds))
-            log(f"  {scenario.name}/{case.name}: {'complete' if result.complete else 'INCOMPLETE: ' + str(result.reason)} "
-                f"({result.wall_seconds:.1f} s wall)")
+            ok = _as_expected(scenario, result.complete, result.reason)
+            _summary(folder, scenario, case.name, result.complete, result.reason, figures, result.wall_seconds,
+                     result.trace.n, ok)
+            outcome.runs.append(RunOutcome(case.name, folder.dir, result.complete, result.reason, figures,
+                                           result.wall_seconds, ok))
+            log(f"  {scenario.name}/{case.name}: {_status(result.complete, result.reason, ok)} ({result.wall_seconds:.1f} s wall)")
+            if result.interrupted:
+                raise KeyboardInterrupt
             traces[case.name], params_by_case[case.name] = result.trace, p
         if outcome.complete and len(traces) == len(CASES):
             figs = {r.name: r.figures for r in outcome.runs}
@@ -119,14 +143,22 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
                                               _recorders(folder, record), scenario=run_json, on_step=on_step)
             if result.mjcf_xml:  # the ideal plant has no MuJoCo model
                 folder.write_text("model.xml", result.mjcf_xml)
-            _summary(folder, variant, name, result.complete, result.reason, figures, result.wall_seconds, result.trace.n)
+            ok = _as_expected(variant, result.complete, result.reason)
+            _summary(folder, variant, name, result.complete, result.reason, figures, result.wall_seconds,
+                     result.trace.n, ok)
             if result.trace.n > 1:
                 report.closed_loop_figures(folder.dir, result.trace, scenario.name if name == scenario.name else f"{scenario.name} {name}")
-            outcome.runs.append(RunOutcome(name, folder.dir, result.complete, result.reason, figures, result.wall_seconds))
-            log(f"  {scenario.name}/{name}: {'complete' if result.complete else 'INCOMPLETE: ' + str(result.reason).splitlines()[0]} "
-                f"({result.wall_seconds:.1f} s wall)")
+            outcome.runs.append(RunOutcome(name, folder.dir, result.complete, result.reason, figures,
+                                           result.wall_seconds, ok))
+            log(f"  {scenario.name}/{name}: {_status(result.complete, result.reason, ok)} ({result.wall_seconds:.1f} s wall)")
+            if result.interrupted:
+                raise KeyboardInterrupt
             if result.complete:
-                outcome.table += report.closed_loop_rows(name, figures, ideal=variant.loop.plant == "ideal")
+                outcome.table += report.closed_loop_rows(name, figures, variant.params, ideal=variant.loop.plant == "ideal")
+            else:
+                t_end = float(result.trace["t"][-1]) if result.trace.n else 0.0
+                outcome.table.append((f"{name}: ended early ({str(result.reason).splitlines()[0][:60]}) at t", "s",
+                                      t_end, None, None))
         designs = sorted({(v.controller.T_P, v.controller.T_R) for _, v in scenario.variants()})
         outcome.table += [row for T_P, T_R in designs for row in report.design_rows(T_P, T_R)]
         _write(base / "summary.json", to_json({"scenario": scenario.name,

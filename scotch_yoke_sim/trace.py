@@ -53,6 +53,8 @@ COLUMNS: tuple[Column, ...] = (
     Column("fric_O", (), "N m", "bearing friction torque at joint O on the crank (eq. 20), signed"),
     Column("fric_A", (), "N m", "bearing friction torque at joint A on the crank (eq. 20), signed"),
     Column("fric_total", (), "N m", "dry-friction torque MuJoCo applied on the crank (frictionloss), signed"),
+    Column("fric_slot", (), "N", "Coulomb friction force on the block along the slot, signed (0 when off)"),
+    Column("fric_rail", (), "N", "Coulomb friction force on the yoke along the rail, signed (0 when off)"),
     Column("phi_ref", (), "rad", "controller reference angle phi_R"),
     Column("dphi_ref", (), "rad/s", "controller reference speed phi_R'"),
     Column("phi_hat", (), "rad", "observer estimate of the crank angle"),

@@ -65,6 +65,9 @@ def constant_speed_trace(duration: float, rate: float, *, controller: bool) -> T
     b["spring_force"][:] = np.stack([up, up, down, down], axis=1)
     b["fric_O"][:] = 0.3871
     b["fric_A"][:] = 0.0968
+    b["fric_total"][:] = -0.4839
+    b["fric_slot"][:] = 0.0
+    b["fric_rail"][:] = 0.0
     if controller:
         e = np.exp(-t)
         b["phi_ref"][:] = phi

@@ -2,8 +2,10 @@
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -85,3 +87,41 @@ def test_the_installed_command_runs_as_a_process(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "balanced: |F21| joint A, min" not in proc.stdout  # one case: no four-case table
     assert not list((tmp_path / "o" / "short" / "balanced").glob("run.*"))
+
+
+def test_top_level_out_option_reaches_the_study(tmp_path):
+    (tmp_path / "short.toml").write_text(SHORT)
+    study = tmp_path / "study.toml"
+    study.write_text('[study]\nname = "tiny"\nscenarios = ["short.toml"]\n')
+    out = tmp_path / "chosen"
+    assert main(["--out", str(out), "--no-record", "study", str(study)]) == 0
+    assert (out / "short" / "balanced" / "summary.json").is_file()
+    assert not list((out / "short" / "balanced").glob("run.*"))
+
+
+def test_ctrl_c_stops_the_command_with_130_and_keeps_readable_recordings(tmp_path):
+    from support import read_mcap
+
+    long = tmp_path / "long.toml"
+    long.write_text('[scenario]\nname = "long"\nkind = "closed-loop"\n[run]\nduration = 60.0\n')
+    second = tmp_path / "second.toml"
+    second.write_text(SHORT.replace('"short"', '"second"'))
+    out = tmp_path / "o"
+    proc = subprocess.Popen([sys.executable, "-m", "scotch_yoke_sim", "run", str(long), str(second), "--out", str(out)],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    run_dir = out / "long" / "long"
+    deadline = time.time() + 120
+    while not (run_dir / "run.mcap.part").exists() and time.time() < deadline:
+        time.sleep(0.1)
+    time.sleep(2.0)  # a few simulated seconds
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["complete"] is False and summary["reason"].startswith("interrupted (Ctrl-C)")
+    mcap = read_mcap(run_dir / "run.mcap")
+    assert mcap["metadata"]["run_status"]["complete"] == "false"
+    assert 0 < len(mcap["messages"]["/joint_states"]) < 60 * 200
+    assert (run_dir / "run.rrd").is_file() and not list(run_dir.glob("*.part"))
+    assert not (out / "second").exists()  # the command stopped: nothing after the interrupted run

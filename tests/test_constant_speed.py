@@ -75,6 +75,10 @@ def test_unbalanced_friction_follows_the_load_sample_by_sample(paper_runs):
     eq20 = sum(analytic.bearing_friction(p, in_plane(tr["F01"][sl]), in_plane(tr["F21"][sl])))
     assert np.all(np.abs(measured / eq20 - 1) < 0.02)
     assert eq20.max() / eq20.min() > 4  # it really varies with the load over the cycle
+    # and it is eq. 20-21 with the closed-form reactions: e mu cos(atan mu) (|F01| + |F21|)
+    ideal = analytic.constant_speed_reaction_magnitudes(p, tr["phi"][sl])
+    c = 0.01 * 0.2 * math.cos(math.atan(0.2))
+    assert np.allclose(measured, c * (ideal["F01"] + ideal["F21"]), rtol=0.02)
 
 
 def test_spring_displacement_and_half_strokes(paper_runs):

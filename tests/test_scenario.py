@@ -53,6 +53,14 @@ def write(tmp_path, text):
     ('[scenario]\nname = "x"\nkind = "closed-loop"\n[extra]\n', r"unknown table\(s\) extra"),
     ('[scenario]\nkind = "closed-loop"\n', r"\[scenario\] name = None is not allowed"),
     ('[scenario\nname = "x"', r"not valid TOML"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\n[controller]\ncompensate_residual = "no"\n', r"\[controller\] compensate_residual = 'no' is not allowed: must be true or false"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\n[controller]\nT_P = true\n', r"\[controller\] T_P = True is not allowed: must be a number"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\n[controller]\nencoder_counts = 4096.5\n', r"\[controller\] encoder_counts = 4096.5 is not allowed: must be a whole number"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\n[run]\nduration = 1.0\nfriction_start = 5.0\n', r"\[run\] friction_start = 5.0 is not allowed: must be before the end of the run"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\n[run]\nrecord_rate_hz = 300\n', r"\[run\] record_rate_hz = 300 is not allowed: must divide the physics rate 10000 Hz"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\n[sweep]\nfield = "controller.T_P"\nvalues = [0.1, 0.1]\n', r"\[sweep\] values = \[0.1, 0.1\] is not allowed: each value must appear once"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\n[sweep]\nfield = "controller.mode"\nvalues = ["a/b"]\n', r"\[sweep\] values \['a/b'\] are not allowed"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\nexpected = "explodes"\n', r"\[scenario\] expected = 'explodes' is not allowed: must be one of completes, diverges"),
 ])
 def test_bad_scenarios_are_refused_naming_file_table_and_field(tmp_path, body, message):
     path = write(tmp_path, body)

@@ -95,3 +95,17 @@ def test_closed_loop_run_folder_is_complete(tmp_path):
     assert resolved["controller"]["T_P"] == 0.1
     summary = json.loads((run.dir / "summary.json").read_text())
     assert summary["complete"] is True and summary["figures"]["speed_mean_last_s"] == pytest.approx(10 * math.pi, rel=1e-2)
+
+
+def test_a_scenario_expected_to_diverge_is_as_expected_only_when_it_does(tmp_path):
+    raw = {"scenario": {"name": "literal", "kind": "closed-loop", "expected": "diverges"},
+           "run": {"duration": 8.0, "friction_start": 4.0}, "controller": {"mode": "paper", "T_P": 1.0, "T_R": 1.0}}
+    outcome = run_scenario(from_dict(raw), tmp_path, log=lambda *a: None)
+    run = outcome.runs[0]
+    assert not run.complete and run.reason.startswith("diverged") and run.as_expected
+    summary = json.loads((run.dir / "summary.json").read_text())
+    assert summary["expected"] == "diverges" and summary["as_expected"] is True
+    assert any("ended early" in row[0] for row in outcome.table)
+    stable = {**raw, "controller": {"mode": "torque-observer", "T_P": 1.0, "T_R": 1.0}}
+    outcome = run_scenario(from_dict(stable), tmp_path / "stable", log=lambda *a: None)
+    assert outcome.runs[0].complete and not outcome.as_expected

@@ -29,7 +29,7 @@ about five times faster.
 | /actuator      | scotch_yoke.v1.ActuatorTorque | tau                                                      |
 | /reactions     | scotch_yoke.v1.Reactions      | O (F01), A (F21), slot (F23), rail (F03): .fx .fy .fz .magnitude_xy; rail.moment_z (M03) |
 | /springs       | scotch_yoke.v1.Springs        | upper_left, upper_right, lower_left, lower_right: .length .force |
-| /friction      | scotch_yoke.v1.Friction       | fric_O, fric_A                                           |
+| /friction      | scotch_yoke.v1.Friction       | fric_O, fric_A, fric_total [N m]; fric_slot, fric_rail [N] |
 | /controller    | scotch_yoke.v1.Controller     | reference.phi_ref/.dphi_ref, observer.phi_hat/.dphi_hat/.d_hat/.D_hat_torque (D_hat), command.u (only if has_controller) |
 | /tf            | foxglove.FrameTransforms      | world->crank (rotation phi about z), world->block (block_x, s, 0), world->yoke (0, s, 0) |
 | /scene         | foxglove.SceneUpdate          | one message at t = 0: static shapes, frame-locked to the /tf frames (springs not drawn) |
@@ -97,7 +97,7 @@ _MESSAGES: dict[str, tuple[tuple[str, str], ...]] = {
     "Reactions": (("O", "Reaction"), ("A", "Reaction"), ("slot", "Reaction"), ("rail", "RailReaction")),
     "Spring": (("length", _D), ("force", _D)),
     "Springs": tuple((name, "Spring") for name in SPRING_NAMES),
-    "Friction": (("fric_O", _D), ("fric_A", _D)),
+    "Friction": (("fric_O", _D), ("fric_A", _D), ("fric_total", _D), ("fric_slot", _D), ("fric_rail", _D)),
     "ControllerReference": (("phi_ref", _D), ("dphi_ref", _D)),
     "ObserverEstimate": (("phi_hat", _D), ("dphi_hat", _D), ("d_hat", _D), ("D_hat_torque", _D)),
     "ControllerCommand": (("u", _D),),
@@ -371,7 +371,7 @@ class McapRecorder:
         channel(
             "/friction",
             PROTO["Friction"],
-            _meta(*_columns_meta({"fric_O": "fric_O", "fric_A": "fric_A"})),
+            _meta(*_columns_meta({k: k for k in ("fric_O", "fric_A", "fric_total", "fric_slot", "fric_rail")})),
         )
         if self._has_controller:
             units, docs = {}, []
@@ -525,7 +525,8 @@ class McapRecorder:
                 m.length, m.force = lengths[k], forces[k]
             add(c_spr, t_ns, springs.SerializeToString(), t_ns)
 
-            fric.fric_O, fric.fric_A = L["fric_O"][i], L["fric_A"][i]
+            fric.fric_O, fric.fric_A, fric.fric_total = L["fric_O"][i], L["fric_A"][i], L["fric_total"][i]
+            fric.fric_slot, fric.fric_rail = L["fric_slot"][i], L["fric_rail"][i]
             add(c_fric, t_ns, fric.SerializeToString(), t_ns)
 
             if ctrl is not None:

@@ -77,7 +77,8 @@ _C = {
     "dphi": (31, 119, 180), "dphi_ref": (127, 127, 127), "dphi_hat": (255, 127, 14),
     "F01": (214, 39, 40), "F21": (31, 119, 180), "F23": (44, 160, 44), "F03": (148, 103, 189),
     "M03": (148, 103, 189),
-    "fric_O": (214, 39, 40), "fric_A": (31, 119, 180), "D_hat": (255, 127, 14),
+    "fric_O": (214, 39, 40), "fric_A": (31, 119, 180), "D_hat": (255, 127, 14), "fric_total": (44, 160, 44),
+    "fric_slot": (214, 39, 40), "fric_rail": (31, 119, 180),
     "u": (31, 119, 180), "d_hat": (255, 127, 14),
     "s": (31, 119, 180), "block_x": (44, 160, 44), "ds": (31, 119, 180),
     "phi": (31, 119, 180), "phi_ref": (127, 127, 127), "phi_hat": (255, 127, 14), "ddphi": (31, 119, 180),
@@ -98,6 +99,9 @@ def _series() -> list[tuple[str, str, str]]:
         ("plots/rail_moment/M03", "M03", "M03 rail moment [N m]"),
         ("plots/friction/fric_O", "fric_O", "friction torque at O [N m]"),
         ("plots/friction/fric_A", "fric_A", "friction torque at A [N m]"),
+        ("plots/friction/fric_total", "fric_total", "friction torque MuJoCo applied [N m]"),
+        ("plots/prismatic_friction/fric_slot", "fric_slot", "Coulomb friction in the slot [N]"),
+        ("plots/prismatic_friction/fric_rail", "fric_rail", "Coulomb friction on the rail [N]"),
         ("plots/stroke/s", "s", "s yoke displacement [m]"),
         ("plots/stroke/block_x", "block_x", "block position in the slot [m]"),
         ("plots/stroke_speed/ds", "ds", "s' yoke speed [m/s]"),
@@ -159,6 +163,7 @@ def build_blueprint(has_controller: bool, *, view_distance: float = 0.8) -> rrb.
         rrb.TimeSeriesView(origin="plots/springs/length", name="Spring lengths"),
         rrb.TimeSeriesView(origin="plots/stroke", name="Stroke"),
         rrb.TimeSeriesView(origin="plots/rail_moment", name="Rail moment"),
+        rrb.TimeSeriesView(origin="plots/prismatic_friction", name="Slot and rail friction"),
     ]
     if has_controller:
         more.insert(1, rrb.TimeSeriesView(origin="plots/friction", name="Friction and its estimate"))

@@ -111,6 +111,8 @@ def test_values_read_back_equal_the_written_arrays(controlled) -> None:
     fric = [d for _, _, d in m["/friction"]]
     np.testing.assert_array_equal([f.fric_O for f in fric], tr["fric_O"])
     np.testing.assert_array_equal([f.fric_A for f in fric], tr["fric_A"])
+    np.testing.assert_array_equal([f.fric_total for f in fric], tr["fric_total"])
+    np.testing.assert_array_equal([f.fric_slot for f in fric], tr["fric_slot"])
 
     ctrl = [d for _, _, d in m["/controller"]]
     np.testing.assert_array_equal([c.reference.phi_ref for c in ctrl], tr["phi_ref"])

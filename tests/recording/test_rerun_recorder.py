@@ -52,6 +52,8 @@ def test_time_series_read_back_on_sim_time(controlled) -> None:
         "plots/rail_moment/M03": tr["M03"],
         "plots/friction/fric_O": tr["fric_O"],
         "plots/friction/fric_A": tr["fric_A"],
+        "plots/friction/fric_total": tr["fric_total"],
+        "plots/prismatic_friction/fric_rail": tr["fric_rail"],
         "plots/friction/D_hat": tr["D_hat"],
         "plots/control/u": tr["u"],
         "plots/control/d_hat": tr["d_hat"],
