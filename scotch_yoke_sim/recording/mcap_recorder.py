@@ -75,9 +75,9 @@ from ..trace import COLUMN_BY_NAME, SPRING_NAMES, in_plane
 from .run_folder import (
     RecordingError,
     close_quietly,
-    seal_part,
     part_path,
     recording_error,
+    seal_part,
     to_json,
     validate_chunk,
 )

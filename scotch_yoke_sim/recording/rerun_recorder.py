@@ -59,9 +59,9 @@ from ..trace import SPRING_NAMES, in_plane
 from .run_folder import (
     RecordingError,
     close_quietly,
-    seal_part,
     part_path,
     recording_error,
+    seal_part,
     to_json,
     validate_chunk,
 )
