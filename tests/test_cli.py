@@ -107,8 +107,11 @@ def test_ctrl_c_stops_the_command_with_130_and_keeps_readable_recordings(tmp_pat
     second = tmp_path / "second.toml"
     second.write_text(SHORT.replace('"short"', '"second"'))
     out = tmp_path / "o"
+    # a shell that starts jobs in the background (as CI may) ignores SIGINT in them, and Python
+    # keeps an ignored SIGINT ignored: give the child the default disposition, as a terminal does
     proc = subprocess.Popen([sys.executable, "-m", "scotch_yoke_sim", "run", str(long), str(second), "--out", str(out)],
-                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     run_dir = out / "long" / "long"
     deadline = time.time() + 120
     while not (run_dir / "run.mcap.part").exists() and time.time() < deadline:
