@@ -56,7 +56,7 @@ import contextlib
 import json
 import math
 from pathlib import Path
-from typing import IO, Any, Iterator, Mapping
+from typing import Any, Iterator, Mapping
 
 import numpy as np
 from foxglove_schemas_protobuf.Color_pb2 import Color
@@ -73,9 +73,8 @@ from mcap.writer import CompressionType, Writer
 from .. import __version__
 from ..trace import COLUMN_BY_NAME, SPRING_NAMES, in_plane
 from .run_folder import (
+    PartFileRecorder,
     RecordingError,
-    close_quietly,
-    part_path,
     recording_error,
     seal_part,
     to_json,
@@ -175,7 +174,7 @@ def _quat_z(angle: float) -> tuple[float, float, float, float]:
     return 0.0, 0.0, math.sin(0.5 * angle), math.cos(0.5 * angle)
 
 
-class McapRecorder:
+class McapRecorder(PartFileRecorder):
     """Records a run to an MCAP file at `path` (written as `<path>.part`, renamed at close).
 
     Implements the Recorder protocol: open(...), write(chunk) many times, close(...).
@@ -188,8 +187,7 @@ class McapRecorder:
         compression: str = "zstd",
         chunk_size: int = 512 * 1024,
     ) -> None:
-        self.path = Path(path)
-        self.part_path = part_path(self.path)
+        super().__init__(path)
         if compression not in ("zstd", "lz4", "none"):
             raise ValueError(f"compression must be 'zstd', 'lz4' or 'none', got {compression!r}")
         self._compression = {
@@ -198,31 +196,21 @@ class McapRecorder:
             "none": CompressionType.NONE,
         }[compression]
         self._chunk_size = chunk_size
-        self._file: IO[bytes] | None = None
         self._writer: Writer | None = None
         self._channels: dict[str, int] = {}
         self._has_controller = False
         self._rows = 0
         self._last_ns: int | None = None
-        self._failed: RecordingError | None = None
-        self._closed = False
-        self._opened = False
 
     # --- Recorder protocol ---------------------------------------------------------------
 
     def open(self, *, mjcf_xml: str, scenario: dict, geometry: dict, has_controller: bool) -> None:
         """Create the file, write header, schemas, channels, attachments, metadata and /scene."""
-        if self._opened:
-            raise RuntimeError("McapRecorder.open() called twice")
-        self._opened = True
+        self._mark_opened()
         self._has_controller = bool(has_controller)
         # JSON first: a scenario or geometry that is not JSON fails before any file exists.
         scenario_json, geometry_json = to_json(scenario), to_json(geometry)
-        try:
-            self._file = open(self.part_path, "wb")
-        except OSError as exc:
-            self._failed = recording_error("cannot create", self.part_path, exc)
-            raise self._failed from exc
+        self._create_part()
         with self._guard():
             w = Writer(self._file, chunk_size=self._chunk_size, compression=self._compression)
             self._writer = w
@@ -314,10 +302,6 @@ class McapRecorder:
         except OSError as exc:
             self._failed = recording_error("could not write", self.part_path, exc)
             raise self._failed from exc
-
-    def _release_file(self) -> None:
-        close_quietly(self._file)
-        self._file = None
 
     def _register_channels(self, w: Writer) -> None:
         schema_ids: dict[str, int] = {}

@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import uuid
 from pathlib import Path
-from typing import IO, Any, Mapping
+from typing import Any, Mapping
 
 import numpy as np
 import rerun as rr
@@ -57,9 +57,8 @@ import rerun.blueprint as rrb
 
 from ..trace import SPRING_NAMES, in_plane
 from .run_folder import (
+    PartFileRecorder,
     RecordingError,
-    close_quietly,
-    part_path,
     recording_error,
     seal_part,
     to_json,
@@ -190,7 +189,7 @@ def _half_thickness(geometry: Mapping[str, Any]) -> float:
     return max(float(geometry["pin_radius"]), 0.005)
 
 
-class RerunRecorder:
+class RerunRecorder(PartFileRecorder):
     """Records a run to a Rerun `.rrd` at `path` (own RecordingStream, not the global one).
 
     Implements the Recorder protocol: open(...), write(chunk) many times, close(...).
@@ -211,8 +210,7 @@ class RerunRecorder:
         recording_id: str | None = None,
         flush_timeout_s: float = 120.0,
     ) -> None:
-        self.path = Path(path)
-        self.part_path = part_path(self.path)
+        super().__init__(path)
         self.application_id = application_id
         self.recording_id = recording_id or str(uuid.uuid4())
         self.pose_rate_hz = pose_rate_hz
@@ -222,7 +220,6 @@ class RerunRecorder:
         self._flush_timeout_s = flush_timeout_s
         self._rec: rr.RecordingStream | None = None
         self._stream: rr.BinaryStream | None = None
-        self._file: IO[bytes] | None = None
         self._pending: list[dict[str, np.ndarray]] = []
         self._pending_rows = 0
         self._series: list[tuple[str, str, str]] = []
@@ -233,25 +230,16 @@ class RerunRecorder:
         self._rows = 0
         self._spring_k: float | None = None
         self._spring_seen_max = 0.0
-        self._opened = False
-        self._closed = False
-        self._failed: RecordingError | None = None
 
     # --- Recorder protocol ---------------------------------------------------------------
 
     def open(self, *, mjcf_xml: str, scenario: dict, geometry: dict, has_controller: bool) -> None:
         """Create the stream, the `.part` file, the blueprint and the static entities."""
-        if self._opened:
-            raise RuntimeError("RerunRecorder.open() called twice")
-        self._opened = True
+        self._mark_opened()
         self._has_controller = bool(has_controller)
         self._geometry = dict(geometry)
         scenario_json = to_json(scenario)  # a scenario that is not JSON fails before any file exists
-        try:
-            self._file = open(self.part_path, "wb")
-        except OSError as exc:
-            self._failed = recording_error("cannot create", self.part_path, exc)
-            raise self._failed from exc
+        self._create_part()
         rec = rr.RecordingStream(self.application_id, recording_id=self.recording_id)
         self._rec = rec
         self._stream = rec.binary_stream()
@@ -324,10 +312,6 @@ class RerunRecorder:
         self._file = None
 
     # --- internals -----------------------------------------------------------------------
-
-    def _release_file(self) -> None:
-        close_quietly(self._file)
-        self._file = None
 
     def _discard_part(self) -> None:
         """Close and remove the `.part` file (an .rrd is written whole or not at all)."""

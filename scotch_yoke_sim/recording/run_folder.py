@@ -111,6 +111,36 @@ def seal_part(f: IO[bytes], part: Path, final: Path) -> None:
     commit_part(part, final)
 
 
+class PartFileRecorder:
+    """The life cycle both recorders share: one file written under its `.part` name, opened
+    once, the first write error remembered, closed idempotently, renamed when sealed."""
+
+    def __init__(self, path: Path | str) -> None:
+        self.path = Path(path)
+        self.part_path = part_path(self.path)
+        self._file: IO[bytes] | None = None
+        self._failed: RecordingError | None = None
+        self._opened = False
+        self._closed = False
+
+    def _mark_opened(self) -> None:
+        if self._opened:
+            raise RuntimeError(f"{type(self).__name__}.open() called twice")
+        self._opened = True
+
+    def _create_part(self) -> None:
+        """Create the `.part` file; RecordingError (remembered) if it cannot be created."""
+        try:
+            self._file = open(self.part_path, "wb")
+        except OSError as exc:
+            self._failed = recording_error("cannot create", self.part_path, exc)
+            raise self._failed from exc
+
+    def _release_file(self) -> None:
+        close_quietly(self._file)
+        self._file = None
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> Path:
     """Write `data` to `path` atomically: `<path>.part`, fsync, rename. RecordingError on failure.
 
