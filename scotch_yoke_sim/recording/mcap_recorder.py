@@ -78,7 +78,6 @@ from .run_folder import (
     recording_error,
     seal_part,
     to_json,
-    validate_chunk,
 )
 
 APPLICATION = "scotch_yoke_sim"
@@ -200,7 +199,6 @@ class McapRecorder(PartFileRecorder):
         self._channels: dict[str, int] = {}
         self._has_controller = False
         self._rows = 0
-        self._last_ns: int | None = None
 
     # --- Recorder protocol ---------------------------------------------------------------
 
@@ -233,17 +231,13 @@ class McapRecorder(PartFileRecorder):
 
     def write(self, chunk: Mapping[str, np.ndarray]) -> None:
         """Write the rows of `chunk` (every trace column, rows in time order) as messages."""
-        self._check_writable()
-        cols = validate_chunk(chunk)
-        n = len(cols["t"])
-        if n == 0:
+        accepted = self._accept(chunk, ready=self._writer is not None)
+        if accepted is None:
             return
-        ns = np.rint(cols["t"] * 1e9).astype(np.int64)
-        if np.any(np.diff(ns) < 0) or (self._last_ns is not None and ns[0] < self._last_ns):
-            raise ValueError("rows must be written in time order (t is not non-decreasing)")
+        cols, ns = accepted
         with self._guard():
             self._write_rows(cols, ns.tolist())
-            self._rows += n
+            self._rows += len(ns)
             self._last_ns = int(ns[-1])
 
     def close(self, *, complete: bool, reason: str | None = None) -> None:
@@ -283,16 +277,6 @@ class McapRecorder(PartFileRecorder):
             raise
 
     # --- internals -----------------------------------------------------------------------
-
-    def _check_writable(self) -> None:
-        if not self._opened or self._writer is None:
-            if self._failed is not None:
-                raise self._failed
-            raise RuntimeError("McapRecorder.write() before open()")
-        if self._closed:
-            raise RuntimeError("McapRecorder.write() after close()")
-        if self._failed is not None:
-            raise self._failed
 
     @contextlib.contextmanager
     def _guard(self) -> Iterator[None]:

@@ -62,7 +62,6 @@ from .run_folder import (
     recording_error,
     seal_part,
     to_json,
-    validate_chunk,
 )
 
 TIMELINE = "sim_time"
@@ -226,7 +225,6 @@ class RerunRecorder(PartFileRecorder):
         self._geometry: dict[str, Any] = {}
         self._has_controller = False
         self._last_bin: int | None = None
-        self._last_ns: int | None = None
         self._rows = 0
         self._spring_k: float | None = None
         self._spring_seen_max = 0.0
@@ -250,19 +248,11 @@ class RerunRecorder(PartFileRecorder):
 
     def write(self, chunk: Mapping[str, np.ndarray]) -> None:
         """Queue the rows of `chunk`; sent with send_columns once `batch_rows` are queued."""
-        if not self._opened or self._rec is None:
-            if self._failed is not None:
-                raise self._failed
-            raise RuntimeError("RerunRecorder.write() before open()")
-        if self._closed:
-            raise RuntimeError("RerunRecorder.write() after close()")
-        cols = validate_chunk(chunk)
-        n = len(cols["t"])
-        if n == 0:
+        accepted = self._accept(chunk, ready=self._rec is not None)
+        if accepted is None:
             return
-        ns = np.rint(cols["t"] * 1e9).astype(np.int64)
-        if np.any(np.diff(ns) < 0) or (self._last_ns is not None and ns[0] < self._last_ns):
-            raise ValueError("rows must be written in time order (t is not non-decreasing)")
+        cols, ns = accepted
+        n = len(ns)
         self._last_ns = int(ns[-1])
         cols["_ns"] = ns
         # Copy: the run loop may hand views of buffers it goes on filling.

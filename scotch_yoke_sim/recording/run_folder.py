@@ -122,6 +122,28 @@ class PartFileRecorder:
         self._failed: RecordingError | None = None
         self._opened = False
         self._closed = False
+        self._last_ns: int | None = None  # time of the last row accepted [ns]
+
+    def _accept(self, chunk: Mapping[str, np.ndarray], ready: bool) -> tuple[dict[str, np.ndarray], np.ndarray] | None:
+        """The checks of write(): opened (`ready`: its writer exists), not closed, no earlier
+        error, every column present, times non-decreasing and after the last row. Returns the
+        columns and their times [ns], or None for an empty chunk."""
+        name = type(self).__name__
+        if not self._opened or not ready:
+            if self._failed is not None:
+                raise self._failed
+            raise RuntimeError(f"{name}.write() before open()")
+        if self._closed:
+            raise RuntimeError(f"{name}.write() after close()")
+        if self._failed is not None:
+            raise self._failed
+        cols = validate_chunk(chunk)
+        if len(cols["t"]) == 0:
+            return None
+        ns = np.rint(cols["t"] * 1e9).astype(np.int64)
+        if np.any(np.diff(ns) < 0) or (self._last_ns is not None and ns[0] < self._last_ns):
+            raise ValueError("rows must be written in time order (t is not non-decreasing)")
+        return cols, ns
 
     def _mark_opened(self) -> None:
         if self._opened:
