@@ -19,11 +19,13 @@ from .trace import Trace, in_plane
 Row = tuple[str, str, float, float | None, float | None]  # label, unit, simulated, analytic, paper
 
 
-def constant_speed_rows(figures: dict[str, dict[str, float]], reductions: dict[str, float]) -> list[Row]:
-    """The constant-speed table: simulated, analytic and the paper's value for each figure."""
+def constant_speed_rows(figures: dict[str, dict[str, float]], reductions: dict[str, float],
+                        with_paper: bool = True) -> list[Row]:
+    """The constant-speed table: simulated, analytic and (for the paper's parameters,
+    `with_paper`) the paper's value for each figure."""
     u, uf = figures["unbalanced"], figures["unbalanced_friction"]
     b, bf = figures["balanced"], figures["balanced_friction"]
-    P = paper.CONSTANT_SPEED
+    P = paper.CONSTANT_SPEED if with_paper else {k: None for k in paper.CONSTANT_SPEED}
     return [
         ("unbalanced: input torque amplitude (Fig. 2)", "N m", u["torque_amplitude_sim"], u["torque_amplitude_analytic"], P["torque_amplitude_unbalanced"]),
         ("unbalanced: peak |F01| joint O (Fig. 6)", "N", u["F01_max_sim"], u["F01_max_analytic"], None),

@@ -20,6 +20,7 @@ from pathlib import Path
 from . import report
 from .closed_loop import run_closed_loop
 from .constant_speed import CASES, reductions, run_case
+from .params import Params
 from .recording import McapRecorder, RecordingError, RerunRecorder, RunFolder
 from .recording.run_folder import to_json
 from .scenario import Scenario, ScenarioError, load
@@ -107,33 +108,12 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
     `on_step(i)` is passed to every run loop (tests interrupt runs with it)."""
     base = out / scenario.name
     outcome = ScenarioOutcome(scenario, base)
-    resolved = scenario.resolved()
     if scenario.kind == "constant-speed":
-        traces, params_by_case = {}, {}
-        for case in (c for c in CASES if c.name in scenario.cases):
-            folder = RunFolder.create(base, case.name)
-            run_scenario_json = resolved | {"case": {"name": case.name, "springs": case.springs, "friction": case.friction}}
-            folder.write_json("scenario.json", run_scenario_json)
-            p, result, figures = run_case(case, scenario.params, scenario.numerics, scenario.cycles,
-                                          _recorders(folder, record), scenario.loop.record_rate_hz,
-                                          scenario=run_scenario_json, on_step=on_step)
-            folder.write_text("model.xml", result.mjcf_xml)
-            ok = _as_expected(scenario, result.complete, result.reason)
-            _summary(folder, scenario, case.name, result.complete, result.reason, figures, result.wall_seconds,
-                     result.trace.n, ok)
-            outcome.runs.append(RunOutcome(case.name, folder.dir, result.complete, result.reason, figures,
-                                           result.wall_seconds, ok))
-            log(f"  {scenario.name}/{case.name}: {_status(result.complete, result.reason, ok)} ({result.wall_seconds:.1f} s wall)")
-            if result.interrupted:
-                raise KeyboardInterrupt
-            traces[case.name], params_by_case[case.name] = result.trace, p
-        if outcome.complete and len(traces) == len(CASES):
-            figs = {r.name: r.figures for r in outcome.runs}
-            red = reductions(figs)
-            outcome.table = report.constant_speed_rows(figs, red)
-            report.constant_speed_figures(base, scenario.params, traces)
-            _write(base / "summary.json", to_json({"scenario": scenario.name, "reductions": red,
-                                                   "cases": {k: finite_or_none(v) for k, v in figs.items()}}))
+        variants = scenario.variants()
+        for name, variant in variants:
+            swept = len(variants) > 1 or scenario.sweep_field is not None
+            _constant_speed_variant(variant, base / name if swept else base, f"{name}: " if swept else "",
+                                    outcome, record, log, on_step)
     else:
         for name, variant in scenario.variants():
             folder = RunFolder.create(base, name)
@@ -167,6 +147,39 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
     if outcome.table:
         _write(base / "report.md", f"# {scenario.name}\n\n{scenario.description}\n\n{report.markdown_table(outcome.table)}\n")
     return outcome
+
+
+def _constant_speed_variant(scenario: Scenario, vdir: Path, prefix: str, outcome: ScenarioOutcome, record: bool,
+                            log, on_step) -> None:
+    """The cases of one constant-speed variant under vdir; its table rows and figures there."""
+    resolved = scenario.resolved()
+    traces, figs = {}, {}
+    for case in (c for c in CASES if c.name in scenario.cases):
+        folder = RunFolder.create(vdir, case.name)
+        run_json = resolved | {"case": {"name": case.name, "springs": case.springs, "friction": case.friction}}
+        folder.write_json("scenario.json", run_json)
+        _, result, figures = run_case(case, scenario.params, scenario.numerics, scenario.cycles,
+                                      _recorders(folder, record), scenario.loop.record_rate_hz,
+                                      scenario=run_json, on_step=on_step)
+        folder.write_text("model.xml", result.mjcf_xml)
+        ok = _as_expected(scenario, result.complete, result.reason)
+        _summary(folder, scenario, case.name, result.complete, result.reason, figures, result.wall_seconds,
+                 result.trace.n, ok)
+        label = f"{vdir.name}/{case.name}" if prefix else case.name
+        outcome.runs.append(RunOutcome(label, folder.dir, result.complete, result.reason, figures,
+                                       result.wall_seconds, ok))
+        log(f"  {outcome.scenario.name}/{label}: {_status(result.complete, result.reason, ok)} ({result.wall_seconds:.1f} s wall)")
+        if result.interrupted:
+            raise KeyboardInterrupt
+        if result.complete:
+            traces[case.name], figs[case.name] = result.trace, figures
+    if len(traces) == len(CASES):
+        red = reductions(figs)
+        rows = report.constant_speed_rows(figs, red, with_paper=scenario.params == Params())
+        outcome.table += [(prefix + r[0], *r[1:]) for r in rows]
+        report.constant_speed_figures(vdir, scenario.params, traces)
+        _write(vdir / "summary.json", to_json({"scenario": scenario.name, "reductions": red,
+                                               "cases": {k: finite_or_none(v) for k, v in figs.items()}}))
 
 
 def _write(path: Path, text: str) -> None:

@@ -109,3 +109,17 @@ def test_a_scenario_expected_to_diverge_is_as_expected_only_when_it_does(tmp_pat
     stable = {**raw, "controller": {"mode": "torque-observer", "T_P": 1.0, "T_R": 1.0}}
     outcome = run_scenario(from_dict(stable), tmp_path / "stable", log=lambda *a: None)
     assert outcome.runs[0].complete and not outcome.as_expected
+
+
+def test_a_constant_speed_sweep_runs_every_value_against_its_own_closed_form(tmp_path):
+    raw = {"scenario": {"name": "yokes", "kind": "constant-speed"}, "run": {"cases": list(c.name for c in CASES)},
+           "sweep": {"field": "params.yoke_mass", "values": [3.0, 7.0]}}
+    outcome = run_scenario(from_dict(raw), tmp_path, record=False, log=lambda *a: None)
+    assert outcome.as_expected and len(outcome.runs) == 8
+    for m3 in (3.0, 7.0):
+        summary = json.loads((tmp_path / "yokes" / f"yoke_mass={m3}" / "unbalanced" / "summary.json").read_text())
+        amplitude = 0.5 * m3 * 0.1**2 * (10 * math.pi) ** 2  # eq. 6
+        assert summary["figures"]["torque_amplitude_sim"] == pytest.approx(amplitude, rel=2e-4)
+    rows = {r[0]: r for r in outcome.table}
+    assert rows["yoke_mass=7.0: unbalanced: input torque amplitude (Fig. 2)"][4] is None  # not the paper's mechanism
+    assert (tmp_path / "yokes" / "report.md").is_file()
