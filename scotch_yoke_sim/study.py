@@ -102,6 +102,22 @@ def _summary(folder: RunFolder, scenario: Scenario, run_name: str, complete: boo
     })
 
 
+def _finish_run(folder: RunFolder, scenario: Scenario, run_name: str, label: str, result, figures: dict,
+                outcome: ScenarioOutcome, log) -> None:
+    """Everything after a run: its model.xml, summary.json, outcome entry and log line; a run
+    ended by Ctrl-C then stops the scenario (KeyboardInterrupt)."""
+    if result.mjcf_xml:  # the ideal plant has no MuJoCo model
+        folder.write_text("model.xml", result.mjcf_xml)
+    ok = _as_expected(scenario, result.complete, result.reason)
+    _summary(folder, scenario, run_name, result.complete, result.reason, figures, result.wall_seconds,
+             result.trace.n, ok)
+    outcome.runs.append(RunOutcome(label, folder.dir, result.complete, result.reason, figures,
+                                   result.wall_seconds, ok))
+    log(f"  {outcome.scenario.name}/{label}: {_status(result.complete, result.reason, ok)} ({result.wall_seconds:.1f} s wall)")
+    if result.interrupted:
+        raise KeyboardInterrupt
+
+
 def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, on_step=None) -> ScenarioOutcome:
     """Run every case or variant of a scenario under out/<scenario name>/.
 
@@ -121,18 +137,9 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
             folder.write_json("scenario.json", run_json)
             result, figures = run_closed_loop(variant.params, variant.controller, variant.loop, variant.numerics,
                                               _recorders(folder, record), scenario=run_json, on_step=on_step)
-            if result.mjcf_xml:  # the ideal plant has no MuJoCo model
-                folder.write_text("model.xml", result.mjcf_xml)
-            ok = _as_expected(variant, result.complete, result.reason)
-            _summary(folder, variant, name, result.complete, result.reason, figures, result.wall_seconds,
-                     result.trace.n, ok)
             if result.trace.n > 1:
                 report.closed_loop_figures(folder.dir, result.trace, scenario.name if name == scenario.name else f"{scenario.name} {name}")
-            outcome.runs.append(RunOutcome(name, folder.dir, result.complete, result.reason, figures,
-                                           result.wall_seconds, ok))
-            log(f"  {scenario.name}/{name}: {_status(result.complete, result.reason, ok)} ({result.wall_seconds:.1f} s wall)")
-            if result.interrupted:
-                raise KeyboardInterrupt
+            _finish_run(folder, variant, name, name, result, figures, outcome, log)
             if result.complete:
                 outcome.table += report.closed_loop_rows(name, figures, variant.params, ideal=variant.loop.plant == "ideal")
             else:
@@ -161,16 +168,8 @@ def _constant_speed_variant(scenario: Scenario, vdir: Path, prefix: str, outcome
         _, result, figures = run_case(case, scenario.params, scenario.numerics, scenario.cycles,
                                       _recorders(folder, record), scenario.loop.record_rate_hz,
                                       scenario=run_json, on_step=on_step)
-        folder.write_text("model.xml", result.mjcf_xml)
-        ok = _as_expected(scenario, result.complete, result.reason)
-        _summary(folder, scenario, case.name, result.complete, result.reason, figures, result.wall_seconds,
-                 result.trace.n, ok)
         label = f"{vdir.name}/{case.name}" if prefix else case.name
-        outcome.runs.append(RunOutcome(label, folder.dir, result.complete, result.reason, figures,
-                                       result.wall_seconds, ok))
-        log(f"  {outcome.scenario.name}/{label}: {_status(result.complete, result.reason, ok)} ({result.wall_seconds:.1f} s wall)")
-        if result.interrupted:
-            raise KeyboardInterrupt
+        _finish_run(folder, scenario, case.name, label, result, figures, outcome, log)
         if result.complete:
             traces[case.name], figs[case.name] = result.trace, figures
     if len(traces) == len(CASES):
