@@ -17,8 +17,9 @@ import argparse
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_STUDY = ROOT / "scenarios" / "paper_study.toml"
+from . import resources
+
+DEFAULT_STUDY = resources.shipped_scenarios()["paper_study"]
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -120,7 +121,7 @@ def _execute(name: str, scenarios, out: Path, no_record: bool) -> int:
 
 
 def _gains(tp: float, tr: float) -> int:
-    from controllers import (ControllerConfigError, make_design, natural_frequencies, observer_polynomial,
+    from .controllers import (ControllerConfigError, make_design, natural_frequencies, observer_polynomial,
                              observer_poles, regulator_poles)
 
     try:

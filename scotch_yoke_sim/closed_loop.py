@@ -15,9 +15,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from controllers import (ConstantSpeed, SmoothStart, VelocityController, check_rate, make_design,
+from .controllers import (ConstantSpeed, SmoothStart, VelocityController, check_rate, make_design,
                          simulate_paper, speed_loop_metrics)
-from controllers.metrics import settling_time
+from .controllers.metrics import settling_time
 
 from . import analytic
 from .params import Params

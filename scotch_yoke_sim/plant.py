@@ -21,15 +21,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from . import resources
 from .params import Params
 from .trace import SPRING_NAMES
 
-MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "scotch_yoke.xml"
 _FRICTION_DOF = mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF
 
 
@@ -64,12 +63,11 @@ class Numerics:
             raise NumericsError(f"impedance = {self.impedance!r} is not allowed: must be in (0, 1)")
 
 
-def build_spec(params: Params, numerics: Numerics, model_path: Path = MODEL_PATH) -> mujoco.MjSpec:
-    """The model's MjSpec with the parameters and numerics applied (not yet compiled)."""
-    if not model_path.is_file():
-        raise FileNotFoundError(f"model file {model_path} not found (the package reads models/ from its "
-                                "checkout: install it editable, pip install -e .)")
-    spec = mujoco.MjSpec.from_file(str(model_path))
+def build_spec(params: Params, numerics: Numerics, model_xml: str | None = None) -> mujoco.MjSpec:
+    """The model's MjSpec with the parameters and numerics applied (not yet compiled).
+
+    `model_xml` is the MJCF text to start from; None: the shipped models/scotch_yoke.xml."""
+    spec = mujoco.MjSpec.from_string(model_xml if model_xml is not None else resources.model_xml())
     l_model = float(spec.site("crank_pin").pos[0])  # crank length drawn in the file
     scale = params.crank_length / l_model
     for body in spec.bodies:
@@ -113,10 +111,10 @@ def build_spec(params: Params, numerics: Numerics, model_path: Path = MODEL_PATH
 class Plant:
     """A compiled Scotch yoke with its names resolved to indices."""
 
-    def __init__(self, params: Params, numerics: Numerics = Numerics(), model_path: Path = MODEL_PATH) -> None:
+    def __init__(self, params: Params, numerics: Numerics = Numerics(), model_xml: str | None = None) -> None:
         self.params = params
         self.numerics = numerics
-        self.spec = build_spec(params, numerics, model_path)
+        self.spec = build_spec(params, numerics, model_xml)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         self.xml = self.spec.to_xml()

@@ -200,7 +200,7 @@ def closed_loop_rows(name: str, f: dict[str, float], params: Params, ideal: bool
 
 def design_rows(T_P: float, T_R: float) -> list[Row]:
     """The controller design: gains, poles' natural frequencies and damping (paper at T = 1 s)."""
-    from controllers import make_design, natural_frequencies, observer_poles, regulator_poles
+    from .controllers import make_design, natural_frequencies, observer_poles, regulator_poles
 
     d = make_design(T_P, T_R)
     P = paper.CLOSED_LOOP

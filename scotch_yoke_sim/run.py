@@ -134,7 +134,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     flush_every = every * max(1, int(round(config.chunk_seconds / (every * dt))))
     steps_per_control = 1
     if controller is not None:
-        from controllers import check_rate
+        from .controllers import check_rate
 
         steps_per_control = check_rate(1.0 / controller.period, dt)
 

@@ -24,8 +24,8 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
-from controllers import ControllerConfigError, VelocityController, check_rate, make_design
-from controllers.reference import ConstantSpeed
+from .controllers import ControllerConfigError, VelocityController, check_rate, make_design
+from .controllers.reference import ConstantSpeed
 
 from .closed_loop import PLANTS, REFERENCES, ControllerSettings, LoopSettings
 from .constant_speed import CASES

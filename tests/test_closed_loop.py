@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from controllers import make_design
+from scotch_yoke_sim.controllers import make_design
 from scotch_yoke_sim import analytic
 from scotch_yoke_sim.closed_loop import ControllerSettings, LoopSettings, run_closed_loop
 from scotch_yoke_sim.params import Params

@@ -8,11 +8,12 @@ import pytest
 
 from scotch_yoke_sim.constant_speed import Case, run_case
 from scotch_yoke_sim.params import Params
-from scotch_yoke_sim.plant import MODEL_PATH, Numerics, NumericsError, Plant
+from scotch_yoke_sim import resources
+from scotch_yoke_sim.plant import Numerics, NumericsError, Plant
 
 
 def test_model_file_compiles_on_its_own_with_the_papers_names():
-    m = mujoco.MjModel.from_xml_path(str(MODEL_PATH))
+    m = mujoco.MjModel.from_xml_string(resources.model_xml())
     for name in ("crank", "block", "yoke"):
         assert m.body(name).id > 0
     assert m.joint("O").type == mujoco.mjtJoint.mjJNT_HINGE

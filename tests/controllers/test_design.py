@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import quad_vec
 from scipy.linalg import expm
 
-import controllers as c
+import scotch_yoke_sim.controllers as c
 
 # paper's published values (after eq. 31 and 35), used only as references here
 G1_PAPER, G2_PAPER = 1.732, 1.861

@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
-import controllers as c
+import scotch_yoke_sim.controllers as c
 
 OMEGA = 10 * math.pi
 D_PAPER, T_DIST = -0.48, 4.0  # the paper's test: d = -0.48 from t = 4 s

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-import controllers as c
+import scotch_yoke_sim.controllers as c
 
 REF, T0, A, TAU = 10.0, 2.0, 0.5, 0.3  # reference, disturbance time, dip, time constant
 t = np.arange(0.0, 8.0 + 1e-12, 1e-3)

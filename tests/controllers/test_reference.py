@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-import controllers as c
+import scotch_yoke_sim.controllers as c
 
 
 def test_constant_speed():

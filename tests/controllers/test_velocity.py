@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 from scipy.signal import cont2discrete
 
-import controllers as c
+import scotch_yoke_sim.controllers as c
 
 OMEGA = 10 * math.pi
 

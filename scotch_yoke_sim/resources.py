@@ -1,0 +1,39 @@
+"""The files that travel inside the package: the MJCF model and the shipped scenarios.
+
+In the repository they live in `models/` and `scenarios/` at the top (the design card's layout);
+the build maps them into the package as `scotch_yoke_sim.models` and `scotch_yoke_sim.scenarios`,
+so an installed wheel and an editable checkout find them the same way, through
+`importlib.resources`, never through a path relative to a source file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from importlib import resources
+from pathlib import Path
+from typing import Iterator
+
+MODEL_FILE = "scotch_yoke.xml"
+STUDY_FILE = "paper_study.toml"
+
+
+def model_xml() -> str:
+    """The text of the shipped MJCF model (models/scotch_yoke.xml)."""
+    return resources.files("scotch_yoke_sim.models").joinpath(MODEL_FILE).read_text(encoding="utf-8")
+
+
+@contextlib.contextmanager
+def scenarios_dir() -> Iterator[Path]:
+    """The folder of the shipped scenario and study files, as a real path while in use."""
+    with resources.as_file(resources.files("scotch_yoke_sim.scenarios")) as path:
+        yield Path(path)
+
+
+def shipped_scenarios() -> dict[str, Path]:
+    """Shipped scenario and study files by name (file stem) -> path.
+
+    The paths stay valid while the package is installed as files (a wheel or a checkout), which
+    is how pip installs it; a zipped install would need `scenarios_dir()` held open.
+    """
+    with scenarios_dir() as d:
+        return {p.stem: p for p in sorted(d.glob("*.toml"))}
