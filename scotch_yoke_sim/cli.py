@@ -6,8 +6,8 @@
     scotch-yoke view RUN_DIR         open a run's recording in the Rerun viewer
     scotch-yoke gains [--tp T --tr T]  the controller design for horizons T_P, T_R [s]
 
-Exit codes: 0 every run ended as its scenario expects (complete, or diverged where a scenario
-demonstrates an instability); 1 a run did not (its summary.json says why); 2 bad input
+Exit codes: 0 every run got the verdict its scenario expects (settled or held, or e.g. diverged
+where a scenario demonstrates an instability); 1 a run did not (its summary.json says why); 2 bad input
 (nothing simulated) or an output folder that cannot be written; 130 interrupted (Ctrl-C).
 """
 
@@ -114,8 +114,8 @@ def _execute(name: str, scenarios, out: Path, no_record: bool) -> int:
         atomic_write_bytes(out / "report.md", "\n".join(parts).encode())
     failed = [(o.scenario.name, r) for o in outcomes for r in o.runs if not r.as_expected]
     for sc_name, r in failed:
-        what = f"did not complete: {str(r.reason).splitlines()[0]}" if not r.complete else "completed but was expected to diverge"
-        _err(f"{sc_name}/{r.name} {what} (see {r.dir / 'summary.json'})")
+        ended = "" if r.complete else f", ended early: {str(r.reason).splitlines()[0]}"
+        _err(f"{sc_name}/{r.name}: verdict {r.verdict}{ended} (see {r.dir / 'summary.json'})")
     print(f"\nresults in {out}")
     return 1 if failed else 0
 

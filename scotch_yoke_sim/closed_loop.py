@@ -11,21 +11,22 @@ The friction is not given to it: the plant's load-dependent bearing friction swi
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
-from .controllers import (ConstantSpeed, SmoothStart, VelocityController, check_rate, make_design,
-                         simulate_paper, speed_loop_metrics)
-from .controllers.metrics import settling_time
-
 from . import analytic
+from .controllers import ConstantSpeed, SmoothStart, VelocityController, check_rate, make_design, simulate_paper
+from .figures.closed_loop import ClosedLoopFigures
+from .figures.verdict import VerdictSettings, closed_loop_verdict
 from .params import Params
 from .plant import Numerics, Plant
 from .run import DEFAULT_RECORD_RATE_HZ, Recorder, RunConfig, RunResult, run
-from .trace import Trace, in_plane
+from .trace import History, Trace, Window
 
 REFERENCES = ("constant", "smooth-start")
+FIGURE_WINDOW = 1.0
+"""Steady-state window of the closed-loop figures: the last second of a run [s]."""
 PLANTS = ("mujoco", "ideal")
 
 
@@ -84,77 +85,53 @@ def build_controller(params: Params, physics_dt: float, c: ControllerSettings, l
         noise_std=c.noise_std, torque_limit=c.torque_limit, seed=c.seed, phi0=0.0, dphi0=dphi0)
 
 
+def t_event(loop: LoopSettings) -> float:
+    """The disturbance instant [s]: friction_start, else the end of a smooth start's ramp, else 0."""
+    if loop.friction_start is not None:
+        return loop.friction_start
+    return loop.ramp_time if loop.reference == "smooth-start" else 0.0
+
+
 def run_closed_loop(params: Params, controller: ControllerSettings = ControllerSettings(),
                     loop: LoopSettings = LoopSettings(), numerics: Numerics = Numerics(),
                     recorders: tuple[Recorder, ...] = (), scenario: dict | None = None,
-                    on_step=None) -> tuple[RunResult, dict[str, float]]:
-    """Run the closed loop and return the result with its figures (empty if incomplete)."""
+                    on_step=None, verdict: VerdictSettings = VerdictSettings(),
+                    window_seconds: float = FIGURE_WINDOW) -> tuple[RunResult, dict[str, float]]:
+    """Run the closed loop; return the result and its figures (computed as the run went;
+    empty if it did not complete). `window_seconds` of the run's end stay at full rate in
+    `result.trace` (at least the figures' window)."""
     if loop.reference not in REFERENCES:
         raise ValueError(f"reference = {loop.reference!r} is not allowed: must be one of {', '.join(REFERENCES)}")
     if loop.plant == "ideal":
-        return run_ideal(params, controller, loop, numerics, recorders, scenario)
+        return run_ideal(params, controller, loop, numerics, recorders, scenario, verdict)
     plant = Plant(params, numerics)
     ctrl = build_controller(params, numerics.timestep, controller, loop)
     dphi0 = params.design_speed if loop.reference == "constant" else 0.0
     config = RunConfig(duration=loop.duration, dphi0=dphi0, friction_start=loop.friction_start,
-                       record_rate_hz=loop.record_rate_hz)
-    result = run(plant, config, controller=ctrl, recorders=recorders, scenario=scenario, on_step=on_step)
-    figures = closed_loop_figures(params, result.trace, loop) if result.complete else {}
+                       record_rate_hz=loop.record_rate_hz, window_seconds=max(window_seconds, FIGURE_WINDOW))
+    dt = numerics.timestep
+    stream = ClosedLoopFigures(int(round(loop.duration / dt)), dt, t_event(loop), FIGURE_WINDOW, verdict.band)
+    friction_on = loop.friction_start is not None
+
+    def judge(complete: bool, reason: str | None) -> str:
+        figures = stream.result(friction_on) if complete else {}
+        return closed_loop_verdict(figures, verdict, complete, reason, params.design_speed)
+
+    result = run(plant, config, controller=ctrl, recorders=recorders, scenario=scenario, on_step=on_step,
+                 figures=(stream,), judge=judge)
+    figures = stream.result(friction_on) if result.complete else {}
     return result, figures
 
 
-def closed_loop_figures(params: Params, trace: Trace, loop: LoopSettings, window: float = 1.0) -> dict[str, float]:
-    """Speed-loop and load figures of a closed-loop run (rad/s, s, N m, N).
-
-    The disturbance instant is `friction_start` (the start of the ramp's end for a smooth start
-    without friction). Steady-state figures are means over the last `window` seconds.
-    """
-    t, dphi, ref = trace["t"], trace["dphi"], trace["dphi_ref"]
-    if loop.friction_start is not None:
-        t_event = loop.friction_start
-    else:
-        t_event = loop.ramp_time if loop.reference == "smooth-start" else 0.0
-    m = speed_loop_metrics(t, dphi, ref, t_event, window=window)
-    last = t >= t[-1] - window
-    friction = trace["fric_total"][last]  # friction torque on the crank [N m], opposing rotation
-    tau = trace["tau"]
-    before = (t < t_event) & (t >= max(0.0, t_event - window)) if t_event > 0 else last
-    out = {
-        **{f"speed_{k}": float(v) for k, v in asdict(m).items()},
-        "speed_settle_0.01pct": float(settling_time(t, dphi, ref, t_event, 1e-4)),
-        "speed_mean_last_s": float(dphi[last].mean()),
-        "speed_error_mean_last_s": float((dphi - ref)[last].mean()),
-        "speed_ripple_peak_last_s": float(np.abs(dphi - ref)[last].max()),
-        "speed_ripple_rms_before_event": float(np.sqrt(np.mean((dphi - ref)[before] ** 2))),
-        "torque_mean_last_s": float(tau[last].mean()),
-        "torque_rms_last_s": float(np.sqrt(np.mean(tau[last] ** 2))),
-        "torque_peak_abs": float(np.abs(tau).max()),
-        "torque_peak_abs_last_s": float(np.abs(tau[last]).max()),
-        "friction_mean_last_s": float(friction.mean()),
-        "D_hat_mean_last_s": float(trace["D_hat"][last].mean()),
-        "d_hat_mean_last_s": float(trace["d_hat"][last].mean()),
-        "u_mean_last_s": float(trace["u"][last].mean()),
-        "F01_min_last_s": float(in_plane(trace["F01"][last]).min()),
-        "F01_max_last_s": float(in_plane(trace["F01"][last]).max()),
-        "F21_min_last_s": float(in_plane(trace["F21"][last]).min()),
-        "F21_max_last_s": float(in_plane(trace["F21"][last]).max()),
-        "t_event": float(t_event),
-    }
-    if loop.friction_start is not None and out["friction_mean_last_s"] != 0:
-        # the observer's disturbance is the friction torque itself; the drive cancels it
-        out["D_hat_vs_friction"] = out["D_hat_mean_last_s"] / out["friction_mean_last_s"] - 1
-        out["torque_vs_friction"] = -out["torque_mean_last_s"] / out["friction_mean_last_s"] - 1
-    return out
-
-
 def run_ideal(params: Params, controller: ControllerSettings, loop: LoopSettings, numerics: Numerics,
-              recorders: tuple[Recorder, ...] = (), scenario: dict | None = None) -> tuple[RunResult, dict[str, float]]:
+              recorders: tuple[Recorder, ...] = (), scenario: dict | None = None,
+              verdict: VerdictSettings = VerdictSettings()) -> tuple[RunResult, dict[str, float]]:
     """The paper's own closed loop (Figures 8-9): phi'' = u + d on a unit inertia, no MuJoCo.
 
     d is the balanced mechanism's friction torque from eq. 21 (-0.4839 N m at the paper's
-    values), acting from `friction_start`. The result is laid out as a Trace sampled at the
-    controller rate, with the yoke and block following the crank kinematically (eq. 2) and
-    the reaction columns left NaN.
+    values), acting from `friction_start`. The samples come at the controller rate, with the yoke
+    and block following the crank kinematically (eq. 2) and the reaction columns left NaN; they
+    go through the same figures as a MuJoCo run.
     """
     if loop.reference != "constant":
         raise ValueError("the ideal plant runs the paper's constant-speed reference only")
@@ -169,8 +146,9 @@ def run_ideal(params: Params, controller: ControllerSettings, loop: LoopSettings
                            mode=controller.mode, encoder_counts=controller.encoder_counts,
                            noise_std=controller.noise_std, torque_limit=controller.torque_limit,
                            seed=controller.seed)
-    trace = Trace(len(ideal.t))
-    trace.n = len(ideal.t)
+    n = len(ideal.t)
+    trace = Trace(n)
+    trace.n = n
     b, l = trace.buffers, params.crank_length
     for name in ("t", "phi", "dphi", "tau", "phi_hat", "dphi_hat", "d_hat", "D_hat", "phi_ref", "dphi_ref", "u"):
         b[name][:] = getattr(ideal, name)
@@ -179,7 +157,14 @@ def run_ideal(params: Params, controller: ControllerSettings, loop: LoopSettings
     b["s"][:], b["block_x"][:] = l * np.sin(ideal.phi), l * np.cos(ideal.phi)
     b["ds"][:] = l * np.cos(ideal.phi) * ideal.dphi
     b["spring_length"][:] = np.nan
-    result = RunResult(trace, True, None, time.perf_counter() - t0)
+    stream = ClosedLoopFigures(n, 1.0 / controller.rate_hz, t_event(loop), FIGURE_WINDOW, verdict.band)
+    stream.update(trace.columns(), 0)
+    window, history = Window(n), History()
+    window.append(trace.buffers, n)
+    history.append(trace.buffers, n)
+    figures = stream.result(loop.friction_start is not None)
+    result = RunResult(window, history, n, True, None, time.perf_counter() - t0, t_end=float(ideal.t[-1]),
+                       verdict=closed_loop_verdict(figures, verdict, True, None, params.design_speed))
     rate = loop.record_rate_hz if loop.record_rate_hz is not None else controller.rate_hz
     every = max(1, int(round(controller.rate_hz / rate)))
     geometry = Plant(params, numerics).geometry()
@@ -191,8 +176,7 @@ def run_ideal(params: Params, controller: ControllerSettings, loop: LoopSettings
             rec.write(trace.columns(0, None, every))
     finally:
         for rec in opened:
-            rec.close(complete=True)
-    figures = closed_loop_figures(params, trace, loop)
+            rec.close(complete=True, verdict=result.verdict)
     figures["u_final"] = float(ideal.u[-1])
     figures["d_hat_final"] = float(ideal.d_hat[-1])
     figures["disturbance"] = d

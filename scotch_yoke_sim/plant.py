@@ -4,8 +4,9 @@
 (geometry scaled to the crank length, masses and inertias, spring stiffness) and the numerical
 settings, compiles, and resolves every name to an index once. Per step it offers three inputs:
 the prescribed crank angle (the `drive` joint equality, for constant-speed runs), the motor
-torque (closed-loop runs) and the dry-friction torques of the joints; and one output, `measure`,
-that writes the step's signals into a `Trace` row.
+torque (closed-loop runs) and the dry-friction torques of the joints. Its outputs are logged raw
+per step (`log_before`, `log_after` into a `RawLog`) and decoded into trace columns in chunks
+(`decode`).
 
 Where each reaction comes from (signs: F_ji is the force of link j on link i, world axes):
 - F01: force sensor at site O (crank onto frame, crank-site frame), rotated to world, negated.
@@ -304,3 +305,9 @@ class RawLog:
         self.efc_A = np.zeros((n, 3))
         self.drive = np.zeros(n)
         self.friction = np.zeros(n)
+
+    def copy_row(self, src: int, dst: int) -> None:
+        """Copy row src to row dst (the last step of a chunk becomes the next chunk's row 0)."""
+        for arr in (self.time, self.qpos, self.qvel, self.qacc, self.sensordata, self.ten_length, self.efc_A,
+                    self.drive, self.friction):
+            arr[dst] = arr[src]

@@ -6,8 +6,11 @@ One physics step per iteration:
   2. the dry-friction levels from the reactions measured in the previous step (eq. 20);
   3. record the start-of-step state, step, then record the step's forces (MuJoCo reports the
      forces of a step after it, for the state at its start).
-Every sample lands in a preallocated `Trace` at full rate; recorders get decimated chunks as
-the run goes, so an interrupted or diverging run still leaves what it did on disk. Any exception
+Samples are logged into a preallocated chunk buffer (`chunk_seconds` long); every full chunk
+is decoded and streamed to the run's figures (computed as it goes), a full-rate window of the
+run's end, a coarsening history for plots and, decimated, the recorders. Memory therefore
+stays the same whatever the duration, and an interrupted or diverging run still leaves what it
+did on disk. Any exception
 (Ctrl-C included) ends the run early: `RunResult.complete` is False and `reason` says why.
 """
 
@@ -16,14 +19,14 @@ from __future__ import annotations
 import math
 import traceback
 from dataclasses import dataclass
-from typing import Callable, Protocol, Sequence
+from typing import Callable, Mapping, Protocol, Sequence
 
 import mujoco
 import numpy as np
 
 from .friction import Friction, signed
 from .plant import Plant
-from .trace import Trace
+from .trace import History, Trace, Window
 
 
 DEFAULT_RECORD_RATE_HZ = 200.0
@@ -42,7 +45,7 @@ class Recorder(Protocol):
 
     def open(self, *, mjcf_xml: str, scenario: dict, geometry: dict, has_controller: bool) -> None: ...
     def write(self, chunk: dict[str, np.ndarray]) -> None: ...
-    def close(self, *, complete: bool, reason: str | None = None) -> None: ...
+    def close(self, *, complete: bool, reason: str | None = None, verdict: str | None = None) -> None: ...
 
 
 class Controller(Protocol):
@@ -74,6 +77,7 @@ class RunConfig:
         record_rate_hz: rate of the samples handed to recorders [Hz]; None: every step.
         chunk_seconds: simulated time between recorder writes [s].
         max_speed: |crank speed| [rad/s] beyond which the run is declared diverged.
+        window_seconds: how much of the run's end is kept at full rate in `RunResult.trace` [s].
     """
 
     duration: float
@@ -84,12 +88,14 @@ class RunConfig:
     record_rate_hz: float | None = DEFAULT_RECORD_RATE_HZ
     chunk_seconds: float = 0.5
     max_speed: float = 1e3
+    window_seconds: float = 1.0
 
     def __post_init__(self) -> None:
         checks = [
             ("duration", self.duration, self.duration > 0, "> 0 s"),
             ("chunk_seconds", self.chunk_seconds, self.chunk_seconds > 0, "> 0 s"),
             ("max_speed", self.max_speed, self.max_speed > 0, "> 0 rad/s"),
+            ("window_seconds", self.window_seconds, self.window_seconds > 0, "> 0 s"),
         ]
         if self.record_rate_hz is not None:
             checks.append(("record_rate_hz", self.record_rate_hz, self.record_rate_hz > 0, "> 0 Hz or omitted"))
@@ -102,25 +108,43 @@ class RunConfig:
 
 @dataclass
 class RunResult:
-    """A run's full-rate samples and how it ended."""
+    """How a run ended, with its samples in bounded memory.
 
-    trace: Trace
+    `trace` is the last `RunConfig.window_seconds` at full rate (a `Window`), `history` the whole
+    run at a coarser, evenly spaced rate (for plots), `steps` the physics steps completed."""
+
+    trace: Window
+    history: History
+    steps: int
     complete: bool
     reason: str | None = None
     wall_seconds: float = 0.0
     mjcf_xml: str = ""  # the compiled model the run used ("" for the ideal plant)
     interrupted: bool = False  # ended by Ctrl-C: callers stop after recording what was done
+    t_end: float = 0.0  # simulated time reached [s]
+    verdict: str | None = None  # what the run's figures say (scotch_yoke_sim.figures.verdict)
+
+
+class Figures(Protocol):
+    """Figures computed as the run goes (see scotch_yoke_sim.streaming): `update` gets every
+    chunk of full-rate samples with the index of its first row in the run."""
+
+    def update(self, chunk: Mapping[str, np.ndarray], start: int) -> None: ...
 
 
 def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         recorders: Sequence[Recorder] = (), scenario: dict | None = None,
-        on_step: Callable[[int], None] | None = None) -> RunResult:
-    """Simulate `config.duration` seconds and return the samples.
+        on_step: Callable[[int], None] | None = None, figures: Sequence[Figures] = (),
+        judge: Callable[[bool, str | None], str] | None = None) -> RunResult:
+    """Simulate `config.duration` seconds; stream the samples to figures and recorders.
 
     With `controller` None the crank follows phi0 + speed t exactly (prescribed motion);
     otherwise the controller's torque drives it. `on_step(i)` is called after step i (tests use
-    it to interrupt a run midway). Trace columns are filled from MuJoCo's raw outputs at every
-    recorder chunk and at the end, in vectorised form.
+    it to interrupt a run midway). MuJoCo's raw outputs are logged per step into a chunk buffer
+    of `chunk_seconds`; each full chunk is decoded into trace columns in vectorised form and
+    handed to `figures`, the window, the history and (decimated) the recorders, so memory does
+    not grow with the duration. `judge(complete, reason)` gives the run's verdict once the
+    figures are final; the recorders get it when they are closed.
     """
     import time
 
@@ -128,8 +152,6 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         raise RunConfigError("give either a constant speed (prescribed motion) or a controller, not both")
     dt = plant.model.opt.timestep
     n_steps = int(round(config.duration / dt))
-    trace = Trace(n_steps)
-    buf = trace.buffers
     every = 1 if config.record_rate_hz is None else record_every(config.record_rate_hz, dt)
     flush_every = every * max(1, int(round(config.chunk_seconds / (every * dt))))
     steps_per_control = 1
@@ -138,6 +160,15 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
 
         steps_per_control = check_rate(1.0 / controller.period, dt)
 
+    window = Window(min(n_steps, int(math.ceil(config.window_seconds / dt)) + 1))
+    history = History()
+    # raw row 0 holds the step before the chunk (its reactions set the first step's friction)
+    raw = plant.raw_log(flush_every + 1)
+    chunk = Trace(flush_every + 1)
+    buf = chunk.buffers
+    n_est = flush_every // steps_per_control + 2  # update rows a chunk can span, as a ring
+    estimates = np.full((n_est, len(ESTIMATES)), np.nan)
+
     dphi0 = config.dphi0 if config.dphi0 is not None else (config.speed or 0.0)
     plant.set_state(config.phi0, dphi0)
     plant.prescribe(config.phi0 if controller is None else None, config.speed or 0.0)
@@ -145,87 +176,103 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     mujoco.mj_forward(plant.model, plant.data)
     plant.check_constraint_rows()
     friction = Friction(plant.params)
-    raw = plant.raw_log(n_steps)
-    seed = plant.raw_log(1)  # reactions at t = 0 set the first step's friction levels
-    plant.log_before(seed, 0)
-    plant.log_after(seed, 0)
-    n_updates = -(-n_steps // steps_per_control)
-    estimates = np.full((n_updates, len(ESTIMATES)), np.nan)
+    plant.log_before(raw, 0)  # reactions at t = 0 set the first step's friction levels
+    plant.log_after(raw, 0)
 
     has_controller = controller is not None
     geometry = plant.geometry()
     opened: list[Recorder] = []
     complete, reason, interrupted = False, None, False
-    decoded = 0  # rows turned into trace columns
-    written = [0] * len(recorders)  # rows handed to each recorder
+    base = 0  # run index of the chunk's first step (raw row 1)
+    rows = 0  # steps logged in the chunk
     t_wall = time.perf_counter()
 
-    def decode(start: int, stop: int) -> None:
-        if stop <= start:
+    def flush(final: bool = False) -> None:
+        nonlocal base, rows, complete, reason
+        if rows == 0:
             return
-        plant.decode(raw, buf, start, stop)
+        plant.decode(raw, buf, 1, rows + 1)
         if has_controller:
-            rows = np.arange(start, stop) // steps_per_control
+            ring = (np.arange(base, base + rows) // steps_per_control) % n_est
             for j, name in enumerate(ESTIMATES):
-                buf[name][start:stop] = estimates[rows, j]
+                buf[name][1:rows + 1] = estimates[ring, j]
+        cols = {name: arr[1:rows + 1] for name, arr in buf.items()}
+        window.append(cols, rows)
+        history.append(cols, rows)
+        for f in figures:
+            f.update(cols, base)
+        first = (-base) % every  # keep the decimation grid global across chunks
+        part = {name: arr[first::every] for name, arr in cols.items()} if first < rows else None
+        raw.copy_row(rows, 0)  # the chunk is accounted for before any recorder can fail
+        base, rows = base + rows, 0
+        for rec in opened if part is not None else ():
+            if not final:
+                rec.write(part)  # a failure ends the run (caught below)
+                continue
+            try:  # the last rows: each recorder on its own, so one failure does not starve the others
+                rec.write(part)
+            except Exception as exc:
+                complete, reason = False, reason or f"recording failed: {type(exc).__name__}: {exc}"
 
     try:
         for rec in recorders:
             rec.open(mjcf_xml=plant.xml, scenario=scenario or {}, geometry=geometry, has_controller=has_controller)
             opened.append(rec)
         d = plant.data
+        dof_O, dof_slot, dof_rail = plant.dof_O, plant.dof_slot, plant.dof_rail
+        fric_O, fric_A, fric_slot, fric_rail = buf["fric_O"], buf["fric_A"], buf["fric_slot"], buf["fric_rail"]
         friction_on = False
         for i in range(n_steps):
             t = d.time
+            j = rows + 1
             if controller is None:
                 plant.prescribe(config.phi0 + config.speed * t, config.speed)
             friction_on = friction_on or (config.friction_start is not None and t >= config.friction_start - 0.5 * dt)
             if friction_on:
-                lv = friction.levels(*plant.reaction_magnitudes(raw if i else seed, i - 1 if i else 0))
+                lv = friction.levels(*plant.reaction_magnitudes(raw, j - 1))
                 plant.set_dry_friction(lv.O + lv.A, lv.slot, lv.rail)
-                dphi = float(d.qvel[plant.dof_O])
-                buf["fric_O"][i] = signed(lv.O, dphi)
-                buf["fric_A"][i] = signed(lv.A, dphi)
-                buf["fric_slot"][i] = signed(lv.slot, float(d.qvel[plant.dof_slot]))
-                buf["fric_rail"][i] = signed(lv.rail, float(d.qvel[plant.dof_rail]))
+                dphi = float(d.qvel[dof_O])
+                fric_O[j] = signed(lv.O, dphi)
+                fric_A[j] = signed(lv.A, dphi)
+                fric_slot[j] = signed(lv.slot, float(d.qvel[dof_slot]))
+                fric_rail[j] = signed(lv.rail, float(d.qvel[dof_rail]))
             else:
-                buf["fric_O"][i] = buf["fric_A"][i] = buf["fric_slot"][i] = buf["fric_rail"][i] = 0.0
-            plant.log_before(raw, i)
+                fric_O[j] = fric_A[j] = fric_slot[j] = fric_rail[j] = 0.0
+            plant.log_before(raw, j)
             phi_measured = plant.sense()  # mj_step1: the crank_angle sensor at time t
             if controller is not None and i % steps_per_control == 0:
                 plant.set_motor_torque(float(controller.update(t, phi_measured)))
                 est = controller.estimates
-                estimates[i // steps_per_control] = [est[name] for name in ESTIMATES]
+                estimates[(i // steps_per_control) % n_est] = [est[name] for name in ESTIMATES]
             plant.finish()  # mj_step2
-            plant.log_after(raw, i)
+            plant.log_after(raw, j)
             _check_divergence(plant, config, t)  # a diverged step is not kept
-            trace.n = i + 1
+            rows += 1
             if on_step is not None:
                 on_step(i)
-            if trace.n - decoded >= flush_every:
-                decode(decoded, trace.n)
-                decoded = trace.n
-                for k, rec in enumerate(opened):
-                    _write(rec, trace, written[k], decoded, every)
-                    written[k] = decoded
+            if rows == flush_every:
+                flush()
         complete = True
     except KeyboardInterrupt:
-        reason, interrupted = f"interrupted (Ctrl-C) at t = {trace.n * dt:.4f} s", True
+        reason, interrupted = f"interrupted (Ctrl-C) at t = {(base + rows) * dt:.4f} s", True
     except Diverged as exc:
         reason = f"diverged: {exc}"
     except Exception as exc:  # a controller or recorder fault ends the run, recorded as such
-        reason = f"{type(exc).__name__} at t = {trace.n * dt:.4f} s: {exc}\n{traceback.format_exc()}"
-    decode(decoded, trace.n)
-    for k, rec in enumerate(opened):  # every recorder gets its last rows and is closed, whatever the others do
+        reason = f"{type(exc).__name__} at t = {(base + rows) * dt:.4f} s: {exc}\n{traceback.format_exc()}"
+    flush(final=True)  # the last rows reach the window, the figures and every recorder that still works
+    verdict = _judge(judge, complete, reason)
+    for rec in opened:  # every recorder is closed, whatever the others do
         try:
-            _write(rec, trace, written[k], trace.n, every)
+            rec.close(complete=complete, reason=reason, verdict=verdict)
         except Exception as exc:
             complete, reason = False, reason or f"recording failed: {type(exc).__name__}: {exc}"
-        try:
-            rec.close(complete=complete, reason=reason)
-        except Exception as exc:
-            complete, reason = False, reason or f"recording failed: {type(exc).__name__}: {exc}"
-    return RunResult(trace, complete, reason, time.perf_counter() - t_wall, plant.xml, interrupted)
+            verdict = _judge(judge, complete, reason)
+    return RunResult(window, history, base, complete, reason, time.perf_counter() - t_wall, plant.xml,
+                     interrupted, base * dt, verdict)
+
+
+def _judge(judge: Callable[[bool, str | None], str] | None, complete: bool, reason: str | None) -> str | None:
+    return None if judge is None else judge(complete, reason)
 
 
 def record_every(rate_hz: float, dt: float) -> int:
@@ -236,13 +283,6 @@ def record_every(rate_hz: float, dt: float) -> int:
         raise RunConfigError(f"record_rate_hz = {rate_hz!r} is not allowed: must divide the physics rate "
                              f"{1 / dt:g} Hz into a whole number of steps (e.g. {1 / (dt * max(1, n)):g} Hz)")
     return int(n)
-
-
-def _write(recorder: Recorder, trace: Trace, start: int, stop: int, every: int) -> None:
-    first = start + (-start) % every  # keep the decimation grid global across chunks
-    chunk = trace.columns(first, stop, every)
-    if len(chunk["t"]):
-        recorder.write(chunk)
 
 
 def _check_divergence(plant: Plant, config: RunConfig, t: float) -> None:

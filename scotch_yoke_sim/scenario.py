@@ -11,6 +11,8 @@ A scenario names its kind and overrides what differs from the paper:
                                 plant ("mujoco", or "ideal": the paper's double integrator)
     [controller] closed-loop only: mode, T_P, T_R, rate_hz, compensate_residual,
                 encoder_counts, noise_std, torque_limit, seed
+    [verdict]   thresholds of the run's verdict: band, hold [s], oscillation, speed_tolerance
+                (see figures.verdict); [scenario] expected = the verdict the runs should get
     [sweep]     field = "table.key", values = [...]: one variant per value
 
 Every error names the file, the table and field, the value and what is allowed.
@@ -27,6 +29,8 @@ from typing import Any
 from .controllers import ControllerConfigError, VelocityController, check_rate, make_design
 from .controllers.reference import ConstantSpeed
 
+from .figures.verdict import (CLOSED_LOOP_VERDICTS, CONSTANT_SPEED_VERDICTS, LEGACY_EXPECTED, VerdictSettings,
+                              VerdictSettingsError, expected_verdict, settings_from_table)
 from .closed_loop import PLANTS, REFERENCES, ControllerSettings, LoopSettings
 from .constant_speed import CASES
 from .params import ParameterError, Params, from_mapping
@@ -34,10 +38,11 @@ from .plant import Numerics, NumericsError
 from .run import DEFAULT_RECORD_RATE_HZ, RunConfigError, record_every
 
 KINDS = ("constant-speed", "closed-loop")
-EXPECTED = ("completes", "diverges")
-"""What a scenario's runs are expected to do; "diverges" marks a demonstration of instability."""
+EXPECTED = CLOSED_LOOP_VERDICTS + CONSTANT_SPEED_VERDICTS[:2] + tuple(LEGACY_EXPECTED)
+"""What a scenario's runs may be expected to do: a verdict of its kind (see figures.verdict), or
+"completes" (settled, or held) and "diverges" (a demonstration of instability)."""
 CASE_NAMES = tuple(c.name for c in CASES)
-_TABLES = ("scenario", "params", "numerics", "run", "controller", "sweep")
+_TABLES = ("scenario", "params", "numerics", "run", "controller", "verdict", "sweep")
 _RUN_KEYS = {
     "constant-speed": ("cases", "cycles", "record_rate_hz"),
     "closed-loop": ("duration", "friction_start", "reference", "ramp_time", "record_rate_hz", "plant"),
@@ -64,13 +69,14 @@ class Scenario:
     sweep_field: str | None = None
     sweep_values: tuple[Any, ...] = ()
     source: str = "<scenario>"
-    expected: str = "completes"
+    expected: str = "settled"
+    verdict: VerdictSettings = field(default_factory=VerdictSettings)
 
     def resolved(self) -> dict[str, Any]:
         """Every setting, derived values included, as plain data (for scenario.json)."""
         out: dict[str, Any] = {"name": self.name, "kind": self.kind, "description": self.description,
                                "expected": self.expected, "source": self.source, "params": self.params.resolved(),
-                               "numerics": asdict(self.numerics)}
+                               "numerics": asdict(self.numerics), "verdict": asdict(self.verdict)}
         if self.kind == "constant-speed":
             out["run"] = {"cases": list(self.cases), "cycles": self.cycles,
                           "record_rate_hz": self.loop.record_rate_hz}
@@ -137,12 +143,18 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool) -> Scenario:
     _keys(head, ("name", "kind", "description", "expected"), source, "scenario")
     name, kind = head.get("name"), head.get("kind")
     expected = head.get("expected", "completes")
-    if expected not in EXPECTED:
-        raise _fail(source, "scenario", f"expected = {expected!r} is not allowed: must be one of {', '.join(EXPECTED)}")
     if not isinstance(name, str) or not name or "/" in name:
         raise _fail(source, "scenario", f"name = {name!r} is not allowed: must be a non-empty string without '/'")
     if kind not in KINDS:
         raise _fail(source, "scenario", f"kind = {kind!r} is not allowed: must be one of {', '.join(KINDS)}")
+    try:
+        expected = expected_verdict(expected, kind)
+    except ValueError as exc:
+        raise _fail(source, "scenario", str(exc)) from None
+    try:
+        verdict = settings_from_table(_table(raw, "verdict", source))
+    except (VerdictSettingsError, TypeError) as exc:
+        raise _fail(source, "verdict", str(exc)) from None
     description = head.get("description", "")
 
     try:
@@ -166,7 +178,7 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool) -> Scenario:
             raise _fail(source, "run", str(exc)) from None
     scenario = Scenario(name=name, kind=kind, description=str(description), params=params,
                         numerics=numerics, source=source, loop=LoopSettings(record_rate_hz=rate),
-                        expected=expected)
+                        expected=expected, verdict=verdict)
     if kind == "constant-speed":
         if "controller" in raw:
             raise _fail(source, "controller", "is not allowed in a constant-speed scenario (the crank motion is prescribed)")
@@ -217,6 +229,7 @@ def _to_raw(s: Scenario) -> dict[str, Any]:
 
     out: dict[str, Any] = {"scenario": {"name": s.name, "kind": s.kind, "description": s.description,
                                         "expected": s.expected},
+                           "verdict": asdict(s.verdict),
                            "params": {k: getattr(s.params, k) for k in _FIELD_NAMES},
                            "numerics": asdict(s.numerics)}
     rate = s.loop.record_rate_hz if s.loop.record_rate_hz is not None else False

@@ -14,7 +14,7 @@ from __future__ import annotations
 import datetime as _dt
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from . import report
@@ -28,8 +28,8 @@ from .scenario import Scenario, ScenarioError, load
 
 @dataclass
 class RunOutcome:
-    """One run's folder and how it ended; `as_expected` compares that with the scenario's
-    `expected` ("completes", or "diverges" for a demonstration of instability)."""
+    """One run's folder, how it ended and its verdict; `as_expected` compares the verdict with
+    the scenario's `expected` one."""
 
     name: str
     dir: Path
@@ -38,6 +38,7 @@ class RunOutcome:
     figures: dict[str, float]
     wall_seconds: float
     as_expected: bool = True
+    verdict: str | None = None
 
 
 @dataclass
@@ -58,17 +59,11 @@ class ScenarioOutcome:
         return all(r.as_expected for r in self.runs)
 
 
-def _as_expected(scenario: Scenario, complete: bool, reason: str | None) -> bool:
-    if scenario.expected == "diverges":
-        return not complete and str(reason).startswith("diverged")
-    return complete
-
-
-def _status(complete: bool, reason: str | None, as_expected: bool) -> str:
-    if complete:
-        return "complete" if as_expected else "complete, NOT AS EXPECTED (expected to diverge)"
-    first = str(reason).splitlines()[0]
-    return f"ended early, as expected: {first}" if as_expected else f"INCOMPLETE: {first}"
+def _status(complete: bool, reason: str | None, verdict: str | None, expected: str) -> str:
+    finished = "finished" if complete else f"ended early: {str(reason).splitlines()[0]}"
+    if verdict == expected:
+        return f"{finished}; {verdict}, as expected"
+    return f"{finished}; {verdict} (expected {expected})"
 
 
 def default_out(name: str, logs: Path = Path("logs")) -> Path:
@@ -92,12 +87,12 @@ def finite_or_none(figures: dict[str, float]) -> dict[str, float | None]:
     return {k: (v if isinstance(v, (int, float)) and math.isfinite(v) else None) for k, v in figures.items()}
 
 
-def _summary(folder: RunFolder, scenario: Scenario, run_name: str, complete: bool, reason: str | None,
-             figures: dict, wall: float, samples: int, as_expected: bool) -> None:
+def _summary(folder: RunFolder, scenario: Scenario, run_name: str, result, figures: dict, as_expected: bool) -> None:
     folder.write_json("summary.json", {
-        "scenario": scenario.name, "run": run_name, "complete": complete, "reason": reason,
-        "expected": scenario.expected, "as_expected": as_expected,
-        "samples_full_rate": samples, "wall_seconds": wall, "figures": finite_or_none(figures),
+        "scenario": scenario.name, "run": run_name, "complete": result.complete, "reason": result.reason,
+        "verdict": result.verdict, "expected": scenario.expected, "as_expected": as_expected,
+        "verdict_settings": asdict(scenario.verdict), "t_end": result.t_end,
+        "samples_full_rate": result.steps, "wall_seconds": result.wall_seconds, "figures": finite_or_none(figures),
         "not_finite": {k: str(v) for k, v in figures.items() if not math.isfinite(v)},
     })
 
@@ -108,12 +103,15 @@ def _finish_run(folder: RunFolder, scenario: Scenario, run_name: str, label: str
     ended by Ctrl-C then stops the scenario (KeyboardInterrupt)."""
     if result.mjcf_xml:  # the ideal plant has no MuJoCo model
         folder.write_text("model.xml", result.mjcf_xml)
-    ok = _as_expected(scenario, result.complete, result.reason)
-    _summary(folder, scenario, run_name, result.complete, result.reason, figures, result.wall_seconds,
-             result.trace.n, ok)
+    ok = result.verdict == scenario.expected
+    _summary(folder, scenario, run_name, result, figures, ok)
     outcome.runs.append(RunOutcome(label, folder.dir, result.complete, result.reason, figures,
-                                   result.wall_seconds, ok))
-    log(f"  {outcome.scenario.name}/{label}: {_status(result.complete, result.reason, ok)} ({result.wall_seconds:.1f} s wall)")
+                                   result.wall_seconds, ok, result.verdict))
+    status = _status(result.complete, result.reason, result.verdict, scenario.expected)
+    log(f"  {outcome.scenario.name}/{label}: {status} ({result.wall_seconds:.1f} s wall)")
+    if not ok:
+        log(f"WARNING: {outcome.scenario.name}/{label}: verdict {result.verdict}, expected {scenario.expected} "
+            f"(see {folder.dir / 'summary.json'})")
     if result.interrupted:
         raise KeyboardInterrupt
 
@@ -136,21 +134,22 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
             run_json = variant.resolved()
             folder.write_json("scenario.json", run_json)
             result, figures = run_closed_loop(variant.params, variant.controller, variant.loop, variant.numerics,
-                                              _recorders(folder, record), scenario=run_json, on_step=on_step)
-            if result.trace.n > 1:
-                report.closed_loop_figures(folder.dir, result.trace, scenario.name if name == scenario.name else f"{scenario.name} {name}")
+                                              _recorders(folder, record), scenario=run_json, on_step=on_step,
+                                              verdict=variant.verdict)
+            if result.history.n > 1:
+                report.closed_loop_figures(folder.dir, result.history, scenario.name if name == scenario.name else f"{scenario.name} {name}")
             _finish_run(folder, variant, name, name, result, figures, outcome, log)
             if result.complete:
                 outcome.table += report.closed_loop_rows(name, figures, variant.params, ideal=variant.loop.plant == "ideal")
             else:
-                t_end = float(result.trace["t"][-1]) if result.trace.n else 0.0
                 outcome.table.append((f"{name}: ended early ({str(result.reason).splitlines()[0][:60]}) at t", "s",
-                                      t_end, None, None))
+                                      result.t_end, None, None))
         designs = sorted({(v.controller.T_P, v.controller.T_R) for _, v in scenario.variants()})
         outcome.table += [row for T_P, T_R in designs for row in report.design_rows(T_P, T_R)]
         _write(base / "summary.json", to_json({"scenario": scenario.name,
                                                "runs": {r.name: {"complete": r.complete, "reason": r.reason,
-                                                                 "figures": finite_or_none(r.figures)} for r in outcome.runs}}))
+                                                                 "verdict": r.verdict, "as_expected": r.as_expected,
+                                                               "figures": finite_or_none(r.figures)} for r in outcome.runs}}))
     if outcome.table:
         _write(base / "report.md", f"# {scenario.name}\n\n{scenario.description}\n\n{report.markdown_table(outcome.table)}\n")
     return outcome
@@ -167,7 +166,7 @@ def _constant_speed_variant(scenario: Scenario, vdir: Path, prefix: str, outcome
         folder.write_json("scenario.json", run_json)
         _, result, figures = run_case(case, scenario.params, scenario.numerics, scenario.cycles,
                                       _recorders(folder, record), scenario.loop.record_rate_hz,
-                                      scenario=run_json, on_step=on_step)
+                                      scenario=run_json, on_step=on_step, verdict=scenario.verdict)
         label = f"{vdir.name}/{case.name}" if prefix else case.name
         _finish_run(folder, scenario, case.name, label, result, figures, outcome, log)
         if result.complete:

@@ -102,3 +102,107 @@ class Trace:
 
     def __len__(self) -> int:
         return self.n
+
+
+class Window:
+    """The last `capacity` samples of a run, every column, at full rate (a ring buffer).
+
+    Reads return the filled rows in time order (a copy once the ring has wrapped), so a window
+    reads like a `Trace` of its last rows: `window["dphi"]`, `window.columns()`, `len(window)`.
+    `total` counts every sample appended since the run started.
+    """
+
+    def __init__(self, capacity: int) -> None:
+        self._ring = Trace(capacity)
+        self.capacity = capacity
+        self.total = 0
+
+    @property
+    def n(self) -> int:
+        """Samples held (at most `capacity`)."""
+        return min(self.total, self.capacity)
+
+    def append(self, chunk: Mapping[str, np.ndarray], n: int) -> None:
+        """Append rows 0:n of every column of `chunk` (arrays shaped (>= n, ...))."""
+        cap, buf = self.capacity, self._ring.buffers
+        skip = max(0, n - cap)  # only the last `cap` rows of a long chunk can stay
+        head = (self.total + skip) % cap
+        k = n - skip
+        first = min(k, cap - head)
+        for name, arr in buf.items():
+            src = chunk[name]
+            arr[head:head + first] = src[skip:skip + first]
+            arr[:k - first] = src[skip + first:n]
+        self.total += n
+        self._ring.n = self.n
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        arr = self._ring.buffers[name]
+        if self.total <= self.capacity:
+            return arr[: self.total]
+        head = self.total % self.capacity
+        return np.concatenate([arr[head:], arr[:head]])
+
+    def columns(self, start: int = 0, stop: int | None = None, step: int = 1) -> dict[str, np.ndarray]:
+        """Held rows start:stop:step of every column, in time order."""
+        return {c.name: self[c.name][start:stop:step] for c in COLUMNS}
+
+    def __len__(self) -> int:
+        return self.n
+
+
+class History:
+    """A whole run at a coarsening rate, in bounded memory (for plots of the run).
+
+    Every `stride`-th sample is kept; when `capacity` rows are full, every other row is dropped
+    and the stride doubles. A run of any length keeps between capacity/2 and capacity rows,
+    evenly spaced in time, starting at its first sample.
+    """
+
+    def __init__(self, capacity: int = 1 << 15) -> None:
+        if capacity < 2 or capacity % 2:
+            raise ValueError(f"history capacity must be an even number >= 2, got {capacity}")
+        self._rows = Trace(capacity)
+        self.capacity = capacity
+        self.stride = 1
+        self.total = 0
+
+    @property
+    def n(self) -> int:
+        return self._rows.n
+
+    def append(self, chunk: Mapping[str, np.ndarray], n: int) -> None:
+        """Offer rows 0:n of `chunk` (the run's samples total .. total+n-1)."""
+        start = self.total
+        while True:
+            first = (-start) % self.stride
+            picks = np.arange(first, n, self.stride)
+            room = self.capacity - self._rows.n
+            take = picks[:room]
+            if len(take):
+                buf, m = self._rows.buffers, self._rows.n
+                for name, arr in buf.items():
+                    arr[m:m + len(take)] = chunk[name][take]
+                self._rows.n += len(take)
+            if len(take) == len(picks):
+                break
+            # full: keep every other row, double the stride, then place the rest of the chunk
+            buf, m = self._rows.buffers, self._rows.n
+            for arr in buf.values():
+                kept = arr[0:m:2].copy()
+                arr[: len(kept)] = kept
+            self._rows.n = (m + 1) // 2
+            self.stride *= 2
+            done = int(take[-1]) + 1 if len(take) else 0
+            chunk = {k: v[done:] for k, v in chunk.items()}
+            start, n = start + done, n - done
+        self.total = start + n
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._rows[name]
+
+    def columns(self, start: int = 0, stop: int | None = None, step: int = 1) -> dict[str, np.ndarray]:
+        return self._rows.columns(start, stop, step)
+
+    def __len__(self) -> int:
+        return self.n

@@ -32,7 +32,7 @@ def test_run_writes_a_run_folder_and_prints_the_result(tmp_path, capsys):
     assert summary["complete"] is True
     assert summary["figures"]["F21_max_sim"] == pytest.approx(49.348, rel=1e-4)
     assert (run / "run.mcap").stat().st_size > 0 and (run / "run.rrd").stat().st_size > 0
-    assert "balanced: complete" in capsys.readouterr().out
+    assert "balanced: finished; held, as expected" in capsys.readouterr().out
 
 
 def test_bad_scenario_exits_2_naming_file_and_field_and_writes_nothing(tmp_path, capsys):

@@ -34,7 +34,8 @@ def test_torque_observer_holds_the_speed_and_finds_the_friction(fast):
     assert abs(f["torque_vs_friction"]) < 0.01
     assert f["speed_dip_rel"] < 0.06  # a few percent
     assert f["speed_settle_0.01pct"] < 3.0  # back to 1e-4 within about 2 s
-    tr = result.trace
+    assert result.verdict == "settled"
+    tr = result.history  # the whole run, every few steps
     assert np.all(np.isnan(tr["D_hat"])) == False  # noqa: E712  (the estimates were recorded)
     # before the friction starts the observer sees no disturbance
     before = (tr["t"] > 1.0) & (tr["t"] < 4.0)
@@ -51,7 +52,7 @@ def test_encoder_quantisation_4096_counts(fast):
 
 def test_balancing_helps_control(fast, unbalanced):
     (_, b), (ur, u) = fast, unbalanced
-    assert ur.complete  # stable, but ...
+    assert ur.complete and ur.verdict == "oscillating"  # stable, but ...
     torque_ratio = u["torque_rms_last_s"] / b["torque_rms_last_s"]
     ripple_ratio = u["speed_ripple_rms"] / b["speed_ripple_rms"]
     assert torque_ratio > 5  # measured about 12
@@ -103,7 +104,8 @@ def test_paper_mode_on_the_papers_plant_reproduces_figures_8_and_9():
 def test_start_up_from_rest_needs_the_residual_compensated():
     """Springs tuned for 10 pi push a slow crank with up to 24.7 N m (eq. 14 at phi' = 0)."""
     loop = LoopSettings(duration=5.0, friction_start=0.0, reference="smooth-start", ramp_time=2.0)
-    runs = {comp: run_closed_loop(Params(), ControllerSettings(T_P=0.1, T_R=0.1, compensate_residual=comp), loop)
+    runs = {comp: run_closed_loop(Params(), ControllerSettings(T_P=0.1, T_R=0.1, compensate_residual=comp), loop,
+                                  window_seconds=loop.duration)  # keep the whole run at full rate
             for comp in (True, False)}
     for comp, (result, f) in runs.items():
         assert result.complete and result.trace["dphi"][0] == 0.0

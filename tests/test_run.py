@@ -22,8 +22,9 @@ class ListRecorder:
     def write(self, chunk):
         self.chunks.append({k: v.copy() for k, v in chunk.items()})
 
-    def close(self, *, complete, reason=None):
+    def close(self, *, complete, reason=None, verdict=None):
         self.closed = (complete, reason)
+        self.verdict = verdict
 
 
 def test_recorders_get_decimated_chunks_on_one_grid():
@@ -34,7 +35,7 @@ def test_recorders_get_decimated_chunks_on_one_grid():
     t = np.concatenate([c["t"] for c in rec.chunks])
     assert len(rec.chunks) > 2
     assert np.allclose(np.diff(t), 1e-3) and t[0] == 0.0  # every 10th step, across chunk boundaries
-    assert len(t) == result.trace.n // 10
+    assert len(t) == result.steps // 10
     assert "<mujoco" in rec.opened["xml"] and rec.opened["has_controller"] is False
     assert rec.opened["geometry"]["crank_length"] == 0.1
 
@@ -49,7 +50,7 @@ def test_an_exception_midway_ends_the_run_and_keeps_what_was_done():
     result = run(Plant(Params()), RunConfig(duration=0.3, speed=10 * math.pi, record_rate_hz=None),
                  recorders=[rec], on_step=fault)
     assert not result.complete and "sensor cable cut" in result.reason
-    assert result.trace.n == 1235
+    assert result.steps == 1235 and result.trace.n == 1235
     assert rec.closed[0] is False and "sensor cable cut" in rec.closed[1]
     assert sum(len(c["t"]) for c in rec.chunks) == 1235  # everything up to the fault was written
 
@@ -76,7 +77,7 @@ class RunawayController:
 def test_divergence_is_detected_and_reported():
     result = run(Plant(Params()), RunConfig(duration=1.0, max_speed=500.0), controller=RunawayController())
     assert not result.complete and result.reason.startswith("diverged")
-    assert abs(result.trace["dphi"][-1]) <= 600 and result.trace.n < 10000
+    assert abs(result.trace["dphi"][-1]) <= 600 and result.steps < 10000
 
 
 @pytest.mark.parametrize("kwargs, field", [

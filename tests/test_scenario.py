@@ -60,7 +60,10 @@ def write(tmp_path, text):
     ('[scenario]\nname = "x"\nkind = "closed-loop"\n[run]\nrecord_rate_hz = 300\n', r"\[run\] record_rate_hz = 300 is not allowed: must divide the physics rate 10000 Hz"),
     ('[scenario]\nname = "x"\nkind = "closed-loop"\n[sweep]\nfield = "controller.T_P"\nvalues = [0.1, 0.1]\n', r"\[sweep\] values = \[0.1, 0.1\] is not allowed: each value must appear once"),
     ('[scenario]\nname = "x"\nkind = "closed-loop"\n[sweep]\nfield = "controller.mode"\nvalues = ["a/b"]\n', r"\[sweep\] values \['a/b'\] are not allowed"),
-    ('[scenario]\nname = "x"\nkind = "closed-loop"\nexpected = "explodes"\n', r"\[scenario\] expected = 'explodes' is not allowed: must be one of completes, diverges"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\nexpected = "explodes"\n', r"\[scenario\] expected = 'explodes' is not allowed: must be one of settled, not settled, oscillating, diverged"),
+    ('[scenario]\nname = "x"\nkind = "constant-speed"\nexpected = "settled"\n', r"must be one of held, not held, diverged"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\n[verdict]\nband = 0\n', r"\[verdict\] band = 0 is not allowed"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\n[verdict]\nbend = 0.1\n', r"\[verdict\] unknown field\(s\) bend"),
 ])
 def test_bad_scenarios_are_refused_naming_file_table_and_field(tmp_path, body, message):
     path = write(tmp_path, body)

@@ -27,9 +27,10 @@ def balanced_run(tmp_path_factory):
 
 def test_mcap_holds_the_run_at_the_recording_rate(balanced_run):
     result, figures, mcap, _ = balanced_run
-    rows = result.trace.columns(0, None, 10)
+    assert result.history.stride == 1  # a short run: the history holds every step
+    rows = result.history.columns(0, None, 10)
     n = len(rows["t"])
-    assert n == math.ceil(result.trace.n / 10)
+    assert n == math.ceil(result.steps / 10)
     for topic in ("/joint_states", "/reactions", "/springs", "/friction", "/actuator"):
         msgs = mcap["messages"][topic]
         assert len(msgs) == n, topic
@@ -48,7 +49,7 @@ def test_mcap_holds_the_run_at_the_recording_rate(balanced_run):
 
 def test_rrd_holds_the_same_values_on_the_simulation_timeline(balanced_run):
     result, _, _, rrd = balanced_run
-    rows = result.trace.columns(0, None, 10)
+    rows = result.history.columns(0, None, 10)
     t_ns = rrd.times("/plots/reactions/F21")
     assert np.array_equal(t_ns, np.round(rows["t"] * 1e9).astype(np.int64))
     assert np.allclose(rrd.scalars("/plots/reactions/F21"), in_plane(rows["F21"]), rtol=1e-12)
@@ -104,7 +105,7 @@ def test_a_scenario_expected_to_diverge_is_as_expected_only_when_it_does(tmp_pat
     run = outcome.runs[0]
     assert not run.complete and run.reason.startswith("diverged") and run.as_expected
     summary = json.loads((run.dir / "summary.json").read_text())
-    assert summary["expected"] == "diverges" and summary["as_expected"] is True
+    assert summary["expected"] == "diverged" and summary["verdict"] == "diverged" and summary["as_expected"] is True
     assert any("ended early" in row[0] for row in outcome.table)
     stable = {**raw, "controller": {"mode": "torque-observer", "T_P": 1.0, "T_R": 1.0}}
     outcome = run_scenario(from_dict(stable), tmp_path / "stable", log=lambda *a: None)

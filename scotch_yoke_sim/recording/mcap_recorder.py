@@ -240,8 +240,9 @@ class McapRecorder(PartFileRecorder):
             self._rows += len(ns)
             self._last_ns = int(ns[-1])
 
-    def close(self, *, complete: bool, reason: str | None = None) -> None:
-        """Write `run_status`, the summary and the footer, and rename the file. Idempotent.
+    def close(self, *, complete: bool, reason: str | None = None, verdict: str | None = None) -> None:
+        """Write `run_status` (complete, reason, verdict), the summary and the footer, and rename
+        the file. Idempotent.
 
         Raises RecordingError if finishing or renaming fails (the file then keeps
         its `.part` name). After an earlier write error it only releases the file,
@@ -259,6 +260,7 @@ class McapRecorder(PartFileRecorder):
                 {
                     "complete": "true" if complete else "false",
                     "reason": reason or "",
+                    "verdict": verdict or "",
                     "rows": str(self._rows),
                     "t_end_s": "" if self._last_ns is None else repr(self._last_ns / 1e9),
                 },

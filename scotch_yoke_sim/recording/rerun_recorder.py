@@ -262,8 +262,9 @@ class RerunRecorder(PartFileRecorder):
         if self._pending_rows >= self.batch_rows:
             self._send_pending()
 
-    def close(self, *, complete: bool, reason: str | None = None) -> None:
-        """Send what is queued, log the run status, write the file and rename it. Idempotent.
+    def close(self, *, complete: bool, reason: str | None = None, verdict: str | None = None) -> None:
+        """Send what is queued, log the run status (with the verdict), write the file and rename
+        it. Idempotent.
 
         Raises RecordingError when the file cannot be written (the `.part` is
         then removed: an .rrd is written in one go, a partial one is of no use).
@@ -277,7 +278,7 @@ class RerunRecorder(PartFileRecorder):
             return
         try:
             self._send_pending()
-            self._log_status(complete, reason)
+            self._log_status(complete, reason, verdict)
             data = stream.read(flush=True, flush_timeout_sec=self._flush_timeout_s) or b""
         except BaseException:
             self._discard_part()
@@ -505,7 +506,7 @@ class RerunRecorder(PartFileRecorder):
             return float(self._force_arrow_scale)
         return float(self._geometry["crank_length"]) / 400.0  # one crank length per 400 N
 
-    def _log_status(self, complete: bool, reason: str | None) -> None:
+    def _log_status(self, complete: bool, reason: str | None, verdict: str | None = None) -> None:
         rec = self._rec
         assert rec is not None
         t_end = 0.0 if self._last_ns is None else self._last_ns / 1e9
@@ -517,4 +518,8 @@ class RerunRecorder(PartFileRecorder):
         else:
             text = f"run interrupted at t = {t_end:.6g} s after {self._rows} rows: {reason or 'no reason given'}"
             level = rr.TextLogLevel.WARN
+        if verdict:
+            text += f"; verdict: {verdict}"
+            if verdict not in ("settled", "held"):
+                level = rr.TextLogLevel.WARN
         rec.log("events", rr.TextLog(text, level=level))

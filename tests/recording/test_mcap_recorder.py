@@ -172,7 +172,7 @@ def test_interrupted_run_is_readable_with_the_rows_so_far(tmp_path: Path) -> Non
     assert rows == 300
     got = read_mcap(path)
     status = got["metadata"]["run_status"]
-    assert status == {"complete": "false", "reason": "diverged: |dphi| > 1e3", "rows": "300",
+    assert status == {"complete": "false", "reason": "diverged: |dphi| > 1e3", "verdict": "", "rows": "300",
                       "t_end_s": repr(299 / 500.0)}
     for topic, msgs in got["messages"].items():
         assert len(msgs) == (1 if topic == "/scene" else rows), topic

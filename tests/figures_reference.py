@@ -1,0 +1,113 @@
+"""The figures computed from a whole trace kept in memory, as the project did before it streamed
+them: the reference the streaming figures must equal (to round-off). Windows are by sample
+index: the last round(window / dt) + 1 samples, the last revolution's samples."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict
+
+import numpy as np
+
+from scotch_yoke_sim import analytic
+from scotch_yoke_sim.controllers.metrics import settling_time, speed_dip
+from scotch_yoke_sim.trace import in_plane
+
+
+def closed_loop_figures(trace, t_event: float, dt: float, friction_on: bool, window: float = 1.0) -> dict:
+    t, dphi, ref = trace["t"], trace["dphi"], trace["dphi_ref"]
+    e = dphi - ref
+    n = len(t)
+    last = np.arange(n) >= n - 1 - int(round(window / dt))
+    dip, dip_rel, t_dip = speed_dip(t, dphi, ref, t_event)
+    before = (t < t_event) & (t >= max(0.0, t_event - window)) if t_event > 0 else last
+    tau, friction = trace["tau"], trace["fric_total"][last]
+    out = {
+        "speed_dip": dip, "speed_dip_rel": dip_rel, "speed_t_dip": t_dip,
+        "speed_settle_1pct": settling_time(t, dphi, ref, t_event, 0.01),
+        "speed_settle_01pct": settling_time(t, dphi, ref, t_event, 0.001),
+        "speed_settle_0.01pct": settling_time(t, dphi, ref, t_event, 1e-4),
+        "speed_steady_state_error": float(e[last].mean()),
+        "speed_ripple_rms": float(np.sqrt(np.mean((e[last] - e[last].mean()) ** 2))),
+        "speed_mean_last_s": float(dphi[last].mean()),
+        "speed_error_mean_last_s": float(e[last].mean()),
+        "speed_ripple_peak_last_s": float(np.abs(e[last]).max()),
+        "speed_ripple_rms_before_event": float(np.sqrt(np.mean(e[before] ** 2))),
+        "torque_mean_last_s": float(tau[last].mean()),
+        "torque_rms_last_s": float(np.sqrt(np.mean(tau[last] ** 2))),
+        "torque_peak_abs": float(np.abs(tau).max()),
+        "torque_peak_abs_last_s": float(np.abs(tau[last]).max()),
+        "friction_mean_last_s": float(friction.mean()),
+        "D_hat_mean_last_s": float(trace["D_hat"][last].mean()),
+        "d_hat_mean_last_s": float(trace["d_hat"][last].mean()),
+        "u_mean_last_s": float(trace["u"][last].mean()),
+        "F01_min_last_s": float(in_plane(trace["F01"][last]).min()),
+        "F01_max_last_s": float(in_plane(trace["F01"][last]).max()),
+        "F21_min_last_s": float(in_plane(trace["F21"][last]).min()),
+        "F21_max_last_s": float(in_plane(trace["F21"][last]).max()),
+    }
+    if friction_on and out["friction_mean_last_s"] != 0:
+        out["D_hat_vs_friction"] = out["D_hat_mean_last_s"] / out["friction_mean_last_s"] - 1
+        out["torque_vs_friction"] = -out["torque_mean_last_s"] / out["friction_mean_last_s"] - 1
+    return out
+
+
+def last_cycle(trace, dt: float, speed: float) -> slice:
+    n = int(round(2 * math.pi / abs(speed) / dt))
+    return slice(trace.n - n, trace.n)
+
+
+def cycle_figures(params, trace, friction: bool, dt: float) -> dict:
+    sl = last_cycle(trace, dt, params.design_speed)
+    phi, dphi, ddphi = trace["phi"][sl], trace["dphi"][sl], trace["ddphi"][sl]
+    tau = trace["tau"][sl]
+    F01, F21 = in_plane(trace["F01"][sl]), in_plane(trace["F21"][sl])
+    F23, F03 = in_plane(trace["F23"][sl]), in_plane(trace["F03"][sl])
+    M03 = trace["M03"][sl]
+    s, forces = trace["s"][sl], trace["spring_force"][sl]
+    ideal = analytic.constant_speed_reaction_magnitudes(params, phi)
+    fr_O, fr_A = analytic.bearing_friction(params, ideal["F01"], ideal["F21"])
+    tau_ideal = analytic.residual_torque(params, phi, params.design_speed)  # eq. 6 plus the springs
+    if friction:
+        tau_ideal = tau_ideal + np.sign(params.design_speed) * (fr_O + fr_A)
+    # friction measured: input torque minus the frictionless inverse dynamics of the same motion
+    fr_sim = tau - analytic.drive_torque(params, phi, dphi, ddphi)
+    fr_formula_sim = sum(analytic.bearing_friction(params, F01, F21))  # eq. 20 with simulated |F|
+    upper = forces[:, :2].sum(axis=1)
+    lower = forces[:, 2:].sum(axis=1)
+    out = {
+        "torque_amplitude_sim": float((tau.max() - tau.min()) / 2),
+        "torque_amplitude_analytic": float((tau_ideal.max() - tau_ideal.min()) / 2),
+        "torque_mean_sim": float(tau.mean()),
+        "torque_mean_analytic": float(tau_ideal.mean()),
+        "torque_peak_sim": float(np.abs(tau).max()),
+        "torque_peak_analytic": float(np.abs(tau_ideal).max()),
+        "F01_min_sim": float(F01.min()), "F01_max_sim": float(F01.max()),
+        "F01_min_analytic": float(ideal["F01"].min()), "F01_max_analytic": float(ideal["F01"].max()),
+        "F21_min_sim": float(F21.min()), "F21_max_sim": float(F21.max()),
+        "F21_min_analytic": float(ideal["F21"].min()), "F21_max_analytic": float(ideal["F21"].max()),
+        "F01_max_rel_error": float(np.max(np.abs(F01 - ideal["F01"])) / ideal["F01"].max()),
+        "F21_max_rel_error": float(np.max(np.abs(F21 - ideal["F21"])) / ideal["F21"].max()),
+        "F23_max_sim": float(F23.max()), "F23_max_analytic": float(ideal["F23"].max()),
+        "F03_max_sim": float(F03.max()),
+        "M03_max_sim": float(np.abs(M03).max()),
+        "M03_max_analytic": float(np.abs(analytic.rail_moment(params, phi, params.design_speed)).max()),
+        "spring_x_max_error": float(np.max(np.abs(s - analytic.spring_displacement(params, phi)))),
+        "spring_upper_force_when_s_negative": float(upper[s < 0].max(initial=0.0)),
+        "spring_lower_force_when_s_positive": float(lower[s > 0].max(initial=0.0)),
+        "spring_pair_force_max": float(max(upper.max(), lower.max())),
+        "spring_pair_force_max_analytic": float(params.k_active * params.x_max),
+        "speed_max_deviation": float(np.max(np.abs(dphi - params.design_speed))),
+    }
+    if friction:
+        out |= {
+            "friction_mean_sim": float(np.mean(np.abs(fr_sim))),
+            "friction_mean_analytic": float(np.mean(fr_O + fr_A)),
+            "friction_min_sim": float(np.abs(fr_sim).min()),
+            "friction_max_sim": float(np.abs(fr_sim).max()),
+            "friction_vs_eq20_max_rel_error": float(np.max(np.abs(np.abs(fr_sim) - fr_formula_sim) / fr_formula_sim))
+            if np.all(fr_formula_sim > 0) else math.nan,  # NaN: no bearing friction to compare with
+            "friction_O_mean_sim": float(np.mean(np.abs(trace["fric_O"][sl]))),
+            "friction_A_mean_sim": float(np.mean(np.abs(trace["fric_A"][sl]))),
+        }
+    return out
