@@ -90,8 +90,7 @@ def _run(files: list[Path], out: Path | None, no_record: bool) -> int:
 
 def _execute(name: str, scenarios, out: Path, no_record: bool) -> int:
     from .recording import RecordingError
-    from .report import markdown_table
-    from .study import print_table, run_scenario
+    from .study import print_table, run_scenario, scenario_report
 
     print(f"{name}: writing to {out}")
     outcomes = []
@@ -109,8 +108,7 @@ def _execute(name: str, scenarios, out: Path, no_record: bool) -> int:
     if len(outcomes) > 1:
         from .recording.run_folder import atomic_write_bytes
 
-        parts = [f"# {name}\n"] + [f"## {o.scenario.name}\n\n{o.scenario.description}\n\n{markdown_table(o.table)}\n"
-                                   for o in outcomes if o.table]
+        parts = [f"# {name}\n"] + [f"## {o.scenario.name}\n\n{scenario_report(o)}" for o in outcomes if o.runs]
         atomic_write_bytes(out / "report.md", "\n".join(parts).encode())
     failed = [(o.scenario.name, r) for o in outcomes for r in o.runs if not r.as_expected]
     for sc_name, r in failed:

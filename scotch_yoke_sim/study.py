@@ -150,9 +150,17 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
                                                "runs": {r.name: {"complete": r.complete, "reason": r.reason,
                                                                  "verdict": r.verdict, "as_expected": r.as_expected,
                                                                "figures": finite_or_none(r.figures)} for r in outcome.runs}}))
-    if outcome.table:
-        _write(base / "report.md", f"# {scenario.name}\n\n{scenario.description}\n\n{report.markdown_table(outcome.table)}\n")
+    if outcome.runs:
+        _write(base / "report.md", f"# {scenario.name}\n\n{scenario_report(outcome)}")
     return outcome
+
+
+def scenario_report(outcome: ScenarioOutcome) -> str:
+    """A scenario's report body (markdown): its description, each run's verdict, its table."""
+    verdicts = report.verdict_table([(r.name, r.verdict, outcome.scenario.expected, r.complete, r.reason)
+                                     for r in outcome.runs])
+    table = f"\n{report.markdown_table(outcome.table)}\n" if outcome.table else ""
+    return f"{outcome.scenario.description}\n\n{verdicts}\n{table}"
 
 
 def _constant_speed_variant(scenario: Scenario, vdir: Path, prefix: str, outcome: ScenarioOutcome, record: bool,
