@@ -96,7 +96,7 @@ def run_closed_loop(params: Params, controller: ControllerSettings = ControllerS
                     loop: LoopSettings = LoopSettings(), numerics: Numerics = Numerics(),
                     recorders: tuple[Recorder, ...] = (), scenario: dict | None = None,
                     on_step=None, verdict: VerdictSettings = VerdictSettings(),
-                    window_seconds: float = FIGURE_WINDOW) -> tuple[RunResult, dict[str, float]]:
+                    window_seconds: float = FIGURE_WINDOW, progress=None) -> tuple[RunResult, dict[str, float]]:
     """Run the closed loop; return the result and its figures (computed as the run went;
     empty if it did not complete). `window_seconds` of the run's end stay at full rate in
     `result.trace` (at least the figures' window)."""
@@ -118,7 +118,7 @@ def run_closed_loop(params: Params, controller: ControllerSettings = ControllerS
         return closed_loop_verdict(figures, verdict, complete, reason, params.design_speed)
 
     result = run(plant, config, controller=ctrl, recorders=recorders, scenario=scenario, on_step=on_step,
-                 figures=(stream,), judge=judge)
+                 figures=(stream,), judge=judge, progress=progress)
     figures = stream.result(friction_on) if result.complete else {}
     return result, figures
 

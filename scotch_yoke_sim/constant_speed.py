@@ -46,7 +46,7 @@ def last_cycle(trace, speed: float) -> slice:
 def run_case(case: Case, params: Params = Params(), numerics: Numerics = Numerics(), cycles: int = 2,
              recorders: tuple[Recorder, ...] = (), record_rate_hz: float | None = DEFAULT_RECORD_RATE_HZ,
              scenario: dict | None = None, on_step=None,
-             verdict: VerdictSettings = VerdictSettings()) -> tuple[Params, RunResult, dict[str, float]]:
+             verdict: VerdictSettings = VerdictSettings(), progress=None) -> tuple[Params, RunResult, dict[str, float]]:
     """Run one case at the design speed for `cycles` revolutions; return its figures too (computed
     as the run went, empty if it did not complete). The last revolution stays at full rate in
     `result.trace` (for the figures' plots)."""
@@ -63,7 +63,7 @@ def run_case(case: Case, params: Params = Params(), numerics: Numerics = Numeric
         return constant_speed_verdict(stream.result() if complete else {}, verdict, complete, reason, p.design_speed)
 
     result = run(plant, config, recorders=recorders, scenario=scenario, on_step=on_step, figures=(stream,),
-                 judge=judge)
+                 judge=judge, progress=progress)
     figures = stream.result() if result.complete else {}
     return p, result, figures
 

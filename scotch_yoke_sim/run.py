@@ -135,7 +135,8 @@ class Figures(Protocol):
 def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         recorders: Sequence[Recorder] = (), scenario: dict | None = None,
         on_step: Callable[[int], None] | None = None, figures: Sequence[Figures] = (),
-        judge: Callable[[bool, str | None], str] | None = None) -> RunResult:
+        judge: Callable[[bool, str | None], str] | None = None,
+        progress: Callable[[float, float], None] | None = None) -> RunResult:
     """Simulate `config.duration` seconds; stream the samples to figures and recorders.
 
     With `controller` None the crank follows phi0 + speed t exactly (prescribed motion);
@@ -144,7 +145,8 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     of `chunk_seconds`; each full chunk is decoded into trace columns in vectorised form and
     handed to `figures`, the window, the history and (decimated) the recorders, so memory does
     not grow with the duration. `judge(complete, reason)` gives the run's verdict once the
-    figures are final; the recorders get it when they are closed.
+    figures are final; the recorders get it when they are closed. `progress(t, duration)` is
+    called after every chunk with the simulated time reached [s] (for progress bars).
     """
     import time
 
@@ -252,6 +254,8 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
                 on_step(i)
             if rows == flush_every:
                 flush()
+                if progress is not None:
+                    progress(base * dt, config.duration)
         complete = True
     except KeyboardInterrupt:
         reason, interrupted = f"interrupted (Ctrl-C) at t = {(base + rows) * dt:.4f} s", True
