@@ -21,6 +21,7 @@ from typing import Callable, Protocol, Sequence
 import mujoco
 import numpy as np
 
+from . import signals
 from .friction import Friction, signed
 from .plant import Plant
 from .trace import Trace
@@ -109,7 +110,7 @@ class RunResult:
     reason: str | None = None
     wall_seconds: float = 0.0
     mjcf_xml: str = ""  # the compiled model the run used ("" for the ideal plant)
-    interrupted: bool = False  # ended by Ctrl-C: callers stop after recording what was done
+    interrupted: KeyboardInterrupt | None = None  # Ctrl-C, SIGTERM, SIGHUP: callers write the files, then raise it
 
 
 def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
@@ -155,7 +156,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     has_controller = controller is not None
     geometry = plant.geometry()
     opened: list[Recorder] = []
-    complete, reason, interrupted = False, None, False
+    complete, reason, interrupted = False, None, None
     decoded = 0  # rows turned into trace columns
     written = [0] * len(recorders)  # rows handed to each recorder
     t_wall = time.perf_counter()
@@ -202,6 +203,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
             trace.n = i + 1
             if on_step is not None:
                 on_step(i)
+            signals.check()  # a signal held by the caller's signals.deferred_interrupts() ends the run here
             if trace.n - decoded >= flush_every:
                 decode(decoded, trace.n)
                 decoded = trace.n
@@ -209,8 +211,8 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
                     _write(rec, trace, written[k], decoded, every)
                     written[k] = decoded
         complete = True
-    except KeyboardInterrupt:
-        reason, interrupted = f"interrupted (Ctrl-C) at t = {trace.n * dt:.4f} s", True
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM / SIGHUP as signals.Interrupted
+        reason, interrupted = f"{signals.describe(exc)} at t = {trace.n * dt:.4f} s", exc
     except Diverged as exc:
         reason = f"diverged: {exc}"
     except Exception as exc:  # a controller or recorder fault ends the run, recorded as such

@@ -17,7 +17,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import report
+from . import report, signals
 from .closed_loop import run_closed_loop
 from .constant_speed import CASES, reductions, run_case
 from .params import Params
@@ -105,7 +105,7 @@ def _summary(folder: RunFolder, scenario: Scenario, run_name: str, complete: boo
 def _finish_run(folder: RunFolder, scenario: Scenario, run_name: str, label: str, result, figures: dict,
                 outcome: ScenarioOutcome, log) -> None:
     """Everything after a run: its model.xml, summary.json, outcome entry and log line; a run
-    ended by Ctrl-C then stops the scenario (KeyboardInterrupt)."""
+    ended by Ctrl-C, SIGTERM or SIGHUP then stops the scenario (raises its KeyboardInterrupt)."""
     if result.mjcf_xml:  # the ideal plant has no MuJoCo model
         folder.write_text("model.xml", result.mjcf_xml)
     ok = _as_expected(scenario, result.complete, result.reason)
@@ -115,13 +115,16 @@ def _finish_run(folder: RunFolder, scenario: Scenario, run_name: str, label: str
                                    result.wall_seconds, ok))
     log(f"  {outcome.scenario.name}/{label}: {_status(result.complete, result.reason, ok)} ({result.wall_seconds:.1f} s wall)")
     if result.interrupted:
-        raise KeyboardInterrupt
+        raise result.interrupted
 
 
+@signals.deferred_interrupts()  # see the docstring: files under way are finished first
 def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, on_step=None) -> ScenarioOutcome:
     """Run every case or variant of a scenario under out/<scenario name>/.
 
-    `on_step(i)` is passed to every run loop (tests interrupt runs with it)."""
+    A signal (Ctrl-C, SIGTERM, SIGHUP) ends the run loop under way; one arriving while files
+    are written is held until they are, then stops the scenario before its next run or at its
+    end. `on_step(i)` is passed to every run loop (tests interrupt runs with it)."""
     base = out / scenario.name
     outcome = ScenarioOutcome(scenario, base)
     if scenario.kind == "constant-speed":
@@ -132,6 +135,7 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
                                     outcome, record, log, on_step)
     else:
         for name, variant in scenario.variants():
+            signals.check()  # a signal held while the last run's files were written stops here
             folder = RunFolder.create(base, name)
             run_json = variant.resolved()
             folder.write_json("scenario.json", run_json)
@@ -162,6 +166,7 @@ def _constant_speed_variant(scenario: Scenario, vdir: Path, prefix: str, outcome
     resolved = scenario.resolved()
     traces, figs = {}, {}
     for case in (c for c in CASES if c.name in scenario.cases):
+        signals.check()  # a signal held while the last run's files were written stops here
         folder = RunFolder.create(vdir, case.name)
         run_json = resolved | {"case": {"name": case.name, "springs": case.springs, "friction": case.friction}}
         folder.write_json("scenario.json", run_json)

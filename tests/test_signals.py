@@ -1,16 +1,15 @@
 """SIGINT, SIGTERM and SIGHUP as exceptions, and holding them while files are written: real
 signals sent to this process with os.kill."""
 
+import json
 import os
 import signal
 
 import pytest
 
-from scotch_yoke_sim import signals
+from scotch_yoke_sim import signals, study
+from scotch_yoke_sim.scenario import from_dict
 from scotch_yoke_sim.signals import Interrupted, deferred_interrupts, handle_signals
-
-
-# --- in-process: real signals to this process ----------------------------------------------
 
 
 @pytest.fixture
@@ -97,3 +96,41 @@ def test_a_block_that_ends_with_keyboardinterrupt_drops_the_held_signal(own_hand
                 os.kill(os.getpid(), signal.SIGTERM)
                 raise KeyboardInterrupt  # e.g. the interrupted run's own, re-raised after its files
         assert type(caught.value) is KeyboardInterrupt
+
+
+def test_a_signal_during_a_run_ends_it_and_the_summary_names_it(tmp_path, own_handlers):
+    def term(i):
+        if i == 2000:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    sc = from_dict({"scenario": {"name": "cl", "kind": "closed-loop"}, "run": {"duration": 1.0, "friction_start": 0.2}})
+    with handle_signals(), pytest.raises(Interrupted) as caught:
+        study.run_scenario(sc, tmp_path, log=lambda *a: None, on_step=term)
+    assert caught.value.signum == signal.SIGTERM
+    run_dir = tmp_path / "cl" / "cl"
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["complete"] is False and summary["reason"] == "terminated (SIGTERM) at t = 0.2001 s"
+    assert summary["samples_full_rate"] == 2001 and (run_dir / "run.rrd").is_file()
+
+
+def test_signals_while_a_runs_files_are_written_wait_for_them(tmp_path, monkeypatch, own_handlers):
+    """Ctrl-C twice and a SIGTERM while the figures are drawn: the figures, model.xml and
+    summary.json are all written, then the first signal stops the scenario before its next run."""
+    draw = study.report.closed_loop_figures
+
+    def interrupted_drawing(*args, **kwargs):
+        for sig in (signal.SIGINT, signal.SIGINT, signal.SIGTERM):
+            os.kill(os.getpid(), sig)
+        return draw(*args, **kwargs)
+
+    monkeypatch.setattr(study.report, "closed_loop_figures", interrupted_drawing)
+    sc = from_dict({"scenario": {"name": "cl", "kind": "closed-loop"}, "run": {"duration": 0.5, "friction_start": 0.2},
+                    "sweep": {"field": "run.duration", "values": [0.5, 0.6]}})
+    with handle_signals(), pytest.raises(Interrupted) as caught:
+        study.run_scenario(sc, tmp_path, log=lambda *a: None)
+    assert caught.value.signum == signal.SIGINT
+    run_dir = tmp_path / "cl" / "duration=0.5"
+    assert json.loads((run_dir / "summary.json").read_text())["complete"] is True
+    for name in ("model.xml", "run.mcap", "run.rrd", "fig8_speed.png", "fig9_control.png"):
+        assert (run_dir / name).is_file(), name
+    assert not (tmp_path / "cl" / "duration=0.6").exists()  # stopped before the next run
