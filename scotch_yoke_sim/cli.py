@@ -8,7 +8,9 @@
 
 Exit codes: 0 every run ended as its scenario expects (complete, or diverged where a scenario
 demonstrates an instability); 1 a run did not (its summary.json says why); 2 bad input
-(nothing simulated) or an output folder that cannot be written; 130 interrupted (Ctrl-C).
+(nothing simulated) or an output folder that cannot be written; 130 interrupted (Ctrl-C), 143
+terminated (SIGTERM), 129 (SIGHUP, the terminal closed): 128 + the signal number, after the run
+under way has been closed and summarised (scotch_yoke_sim.signals says what each signal does).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import resources
+from . import resources, signals  # nothing heavy: mujoco, rerun and matplotlib load inside main()
 
 DEFAULT_STUDY = resources.shipped_scenarios()["paper_study"]
 
@@ -47,6 +49,18 @@ def _output_options(p: argparse.ArgumentParser) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command; returns its exit code. SIGINT, SIGTERM and SIGHUP stop it at any moment,
+    imports included, without a traceback (exit 128 + the signal number); the signal handlers
+    it installs are removed again when it returns."""
+    try:
+        with signals.handle_signals():
+            return _main(argv)
+    except KeyboardInterrupt as exc:  # outside a run: while importing, loading, or between runs
+        print(f"scotch-yoke: {signals.describe(exc)}", file=sys.stderr)
+        return signals.exit_code(exc)
+
+
+def _main(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
     if args.command in (None, "study"):
         return _study(getattr(args, "file", DEFAULT_STUDY), getattr(args, "out", None), getattr(args, "no_record", False))
@@ -101,9 +115,9 @@ def _execute(name: str, scenarios, out: Path, no_record: bool) -> int:
     except RecordingError as exc:
         _err(str(exc))
         return 2
-    except KeyboardInterrupt:
-        _err("interrupted; the runs so far are in " + str(out))
-        return 130
+    except KeyboardInterrupt as exc:  # the interrupted run's files are written (study.run_scenario)
+        _err(f"{signals.describe(exc)}; the runs so far are in {out}")
+        return signals.exit_code(exc)
     for o in outcomes:
         print_table(o)
     if len(outcomes) > 1:

@@ -113,10 +113,21 @@ def test_ctrl_c_stops_the_command_with_130_and_keeps_readable_recordings(tmp_pat
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     run_dir = out / "long" / "long"
-    deadline = time.time() + 120
-    while not (run_dir / "run.mcap.part").exists() and time.time() < deadline:
-        time.sleep(0.1)
-    time.sleep(2.0)  # a few simulated seconds
+    part = run_dir / "run.mcap.part"
+
+    def size():
+        try:
+            return part.stat().st_size
+        except FileNotFoundError:
+            return -1
+
+    deadline = time.time() + 180
+    while size() <= 0 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    opened = size()
+    while size() <= opened and time.time() < deadline and proc.poll() is None:  # samples recorded: the loop runs
+        time.sleep(0.02)
+    assert proc.poll() is None and size() > opened, "the run did not get under way"
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err

@@ -1,15 +1,159 @@
-"""SIGINT, SIGTERM and SIGHUP as exceptions, and holding them while files are written: real
-signals sent to this process with os.kill."""
+"""SIGINT, SIGTERM and SIGHUP stop the command like Ctrl-C, at any moment, without a traceback,
+and never cut the writing of a run's files short.
+
+The command tests send real signals to real `python -m scotch_yoke_sim` processes, at moments
+they wait for (a file growing, a line on the child's stdout), never after a fixed sleep. The
+in-process tests send real signals to this process with os.kill.
+"""
 
 import json
 import os
 import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
+from support import Rrd, read_mcap
 
 from scotch_yoke_sim import signals, study
 from scotch_yoke_sim.scenario import from_dict
 from scotch_yoke_sim.signals import Interrupted, deferred_interrupts, handle_signals
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# Run the rest of the command line with SIGINT, SIGTERM and SIGHUP at their defaults, as from a
+# terminal: a shell that starts jobs in the background ignores SIGINT in them, nohup ignores
+# SIGHUP, and an ignored signal stays ignored across exec (and in the command, by design).
+WITH_DEFAULT_SIGNALS = ("import os, signal, sys\n"
+                        "for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP): signal.signal(s, signal.SIG_DFL)\n"
+                        "os.execv(sys.executable, [sys.executable, *sys.argv[1:]])\n")
+
+# `python -m scotch_yoke_sim ARGS...` whose import of module TARGET stalls until a signal arrives
+# (printing "importing TARGET" first), so the signal lands inside that import for certain.
+STALLED_IMPORT = '''
+import runpy, sys, time
+TARGET = sys.argv[1]
+class Stall:
+    def find_spec(self, name, path=None, target=None):
+        if name == TARGET:
+            sys.meta_path.remove(self)
+            print("importing", name, flush=True)
+            while True:  # a signal's exception ends this; polling leaves no window for a lost wake-up
+                time.sleep(0.01)
+        return None
+sys.meta_path.insert(0, Stall())
+sys.argv = ["scotch_yoke_sim", *sys.argv[2:]]
+runpy.run_module("scotch_yoke_sim", run_name="__main__", alter_sys=True)
+'''
+
+
+def closed_loop(tmp_path: Path, name: str, duration: float) -> Path:
+    p = tmp_path / f"{name}.toml"
+    p.write_text(f'[scenario]\nname = "{name}"\nkind = "closed-loop"\n[run]\nduration = {duration}\n'
+                 'friction_start = 0.5\n')
+    return p
+
+
+def start(*args: str) -> subprocess.Popen:
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    return subprocess.Popen([sys.executable, "-c", WITH_DEFAULT_SIGNALS, *args], cwd=ROOT, env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+
+def size(path: Path) -> int:
+    try:
+        return path.stat().st_size
+    except FileNotFoundError:
+        return -1
+
+
+def wait_until(condition, proc: subprocess.Popen, what: str, timeout: float = 180.0) -> None:
+    """Poll `condition` until it holds; fail if the command ends first or takes too long."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if proc.poll() is not None:
+            out, err = proc.communicate()
+            pytest.fail(f"the command ended (exit {proc.returncode}) before {what}\n{out}\n{err}")
+        if time.monotonic() > deadline:
+            proc.kill()
+            proc.communicate()
+            pytest.fail(f"no {what} after {timeout} s")
+        time.sleep(0.02)
+
+
+def finish(proc: subprocess.Popen) -> tuple[int, str, str]:
+    out, err = proc.communicate(timeout=180)
+    return proc.returncode, out, err
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGHUP, 129)], ids=["SIGTERM", "SIGHUP"])
+def test_sigterm_and_sighup_end_the_run_like_ctrl_c(tmp_path, sig, code):
+    out = tmp_path / "o"
+    second = closed_loop(tmp_path, "second", 1.0)
+    proc = start("-m", "scotch_yoke_sim", "run", str(closed_loop(tmp_path, "long", 60.0)), str(second), "--out", str(out))
+    run_dir = out / "long" / "long"
+    part = run_dir / "run.mcap.part"
+    wait_until(lambda: size(part) > 0, proc, "a run.mcap.part")
+    opened = size(part)
+    wait_until(lambda: size(part) > opened, proc, "recorded samples in run.mcap.part")  # the loop is under way
+    proc.send_signal(sig)
+    rc, _, err = finish(proc)
+    name = signal.Signals(sig).name
+    assert rc == code, err
+    assert "Traceback" not in err and f"terminated ({name})" in err
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["complete"] is False and summary["reason"].startswith(f"terminated ({name}) at t = ")
+    assert not list(run_dir.glob("*.part"))
+    mcap = read_mcap(run_dir / "run.mcap")
+    assert mcap["metadata"]["run_status"]["complete"] == "false" and name in mcap["metadata"]["run_status"]["reason"]
+    assert 0 < len(mcap["messages"]["/joint_states"]) < 60 * 200
+    assert Rrd(run_dir / "run.rrd").recordings
+    assert (run_dir / "model.xml").is_file() and (run_dir / "fig8_speed.png").is_file()
+    assert not (out / "second").exists()  # the command stopped
+
+
+@pytest.mark.parametrize("target", ["scotch_yoke_sim.cli", "mujoco"],
+                         ids=["loading the command", "lazy import in main"])
+def test_ctrl_c_during_imports_exits_130_without_a_traceback(tmp_path, target):
+    out = tmp_path / "o"
+    proc = start("-c", STALLED_IMPORT, target, "run", str(closed_loop(tmp_path, "s", 1.0)), "--out", str(out))
+    assert proc.stdout.readline().strip() == f"importing {target}"
+    proc.send_signal(signal.SIGINT)
+    rc, _, err = finish(proc)
+    assert rc == 130, err
+    assert "Traceback" not in err and "interrupted (Ctrl-C)" in err
+    assert not out.exists()  # nothing ran
+
+
+def test_ctrl_c_after_the_loop_still_leaves_every_file_of_the_run(tmp_path):
+    """The signal arrives once run.mcap is closed, i.e. after the loop, while run.rrd, the figures,
+    model.xml and summary.json are (most likely) still being written: they all are, then the
+    command stops. (Wherever it lands the files must be whole; the in-process tests below
+    place a signal inside the writing for certain.)"""
+    out = tmp_path / "o"
+    proc = start("-m", "scotch_yoke_sim", "run", str(closed_loop(tmp_path, "short", 1.0)),
+                 str(closed_loop(tmp_path, "long", 60.0)), "--out", str(out))
+    run_dir = out / "short" / "short"
+    wait_until(lambda: (run_dir / "run.mcap").exists(), proc, "a closed run.mcap")
+    proc.send_signal(signal.SIGINT)
+    rc, _, err = finish(proc)
+    assert rc == 130, err
+    assert "Traceback" not in err
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["complete"] is True and summary["figures"]
+    for name in ("model.xml", "run.mcap", "run.rrd", "fig8_speed.png", "fig9_control.png"):
+        assert (run_dir / name).stat().st_size > 0, name
+    assert not list(run_dir.glob("*.part"))
+    assert Rrd(run_dir / "run.rrd").recordings
+    assert (out / "short" / "summary.json").is_file() and (out / "short" / "report.md").is_file()
+    later = out / "long" / "long"
+    if later.exists():  # only if the signal came late: then it ended the next run
+        assert json.loads((later / "summary.json").read_text())["reason"].startswith("interrupted (Ctrl-C)")
+
+
+# --- in-process: real signals to this process ----------------------------------------------
 
 
 @pytest.fixture
@@ -38,6 +182,12 @@ def test_handled_signals_raise_interrupted_with_exit_code_128_plus_n(own_handler
     assert signals.exit_code(KeyboardInterrupt()) == 130
     assert signals.describe(KeyboardInterrupt()) == "interrupted (Ctrl-C)"
     assert signals.describe(Interrupted(signal.SIGTERM)) == "terminated (SIGTERM)"
+
+
+def test_main_puts_the_handlers_back(own_handlers, capsys):
+    from scotch_yoke_sim.cli import main
+
+    assert main(["gains"]) == 0  # the fixture checks the handlers
 
 
 def test_an_ignored_signal_stays_ignored(own_handlers):
