@@ -24,6 +24,7 @@ from typing import Callable, Mapping, Protocol, Sequence
 import mujoco
 import numpy as np
 
+from . import signals
 from .friction import Friction, signed
 from .plant import Plant
 from .trace import History, Trace, Window
@@ -120,7 +121,7 @@ class RunResult:
     reason: str | None = None
     wall_seconds: float = 0.0
     mjcf_xml: str = ""  # the compiled model the run used ("" for the ideal plant)
-    interrupted: bool = False  # ended by Ctrl-C: callers stop after recording what was done
+    interrupted: KeyboardInterrupt | None = None  # Ctrl-C, SIGTERM, SIGHUP: callers write the files, then raise it
     t_end: float = 0.0  # simulated time reached [s]
     verdict: str | None = None  # what the run's figures say (scotch_yoke_sim.figures.verdict)
 
@@ -184,7 +185,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     has_controller = controller is not None
     geometry = plant.geometry()
     opened: list[Recorder] = []
-    complete, reason, interrupted = False, None, False
+    complete, reason, interrupted = False, None, None
     base = 0  # run index of the chunk's first step (raw row 1)
     rows = 0  # steps logged in the chunk
     t_wall = time.perf_counter()
@@ -252,13 +253,14 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
             rows += 1
             if on_step is not None:
                 on_step(i)
+            signals.check()  # a signal held by the caller's signals.deferred_interrupts() ends the run here
             if rows == flush_every:
                 flush()
                 if progress is not None:
                     progress(base * dt, config.duration)
         complete = True
-    except KeyboardInterrupt:
-        reason, interrupted = f"interrupted (Ctrl-C) at t = {(base + rows) * dt:.4f} s", True
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM / SIGHUP as signals.Interrupted
+        reason, interrupted = f"{signals.describe(exc)} at t = {(base + rows) * dt:.4f} s", exc
     except Diverged as exc:
         reason = f"diverged: {exc}"
     except Exception as exc:  # a controller or recorder fault ends the run, recorded as such
