@@ -122,8 +122,9 @@
     <jointvel name="yoke_speed" joint="rail"/>
     <jointpos name="block_position" joint="slot"/>
     <actuatorfrc name="motor_torque" actuator="crank_motor"/>
-    <!-- force sensors: child body on parent body, in the site's frame -->
+    <!-- force and torque sensors: the parent body's force on the site's body (cfrc_int), in the site's frame -->
     <force name="force_O" site="O"/>
+    <torque name="torque_O" site="O"/>
     <force name="force_slot" site="block_centre"/>
     <force name="force_rail" site="rail"/>
     <torque name="torque_rail" site="rail"/>

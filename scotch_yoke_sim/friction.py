@@ -41,15 +41,15 @@ class Friction:
         self._c_O = params.bearing_radius_O * friction_torque_factor(params.friction_O)
         self._c_A = params.bearing_radius_A * friction_torque_factor(params.friction_A)
 
-    def levels(self, F01: np.ndarray, F21: np.ndarray, F23: np.ndarray, F03: np.ndarray,
-               M03: float) -> FrictionLevels:
-        """Friction levels from one sample of reaction vectors [N] (world axes) and M03 [N m]."""
+    def levels(self, F01: float, F21: float, N_slot: float, N_rail: float, M03: float) -> FrictionLevels:
+        """Friction levels from one sample of the loads (Plant.reaction_magnitudes): in-plane
+        |F01|, |F21| [N], the slot's normal force [N], the rail's load [N] and |M03| [N m]."""
         p = self.params
         return FrictionLevels(
-            O=self._c_O * math.hypot(F01[0], F01[1]),
-            A=self._c_A * math.hypot(F21[0], F21[1]),
-            slot=p.friction_slot * math.hypot(F23[1], F23[2]),
-            rail=p.friction_rail * (math.hypot(F03[0], F03[2]) + 2 * abs(M03) / p.rail_guide_spacing),
+            O=self._c_O * F01,
+            A=self._c_A * F21,
+            slot=p.friction_slot * N_slot,
+            rail=p.friction_rail * (N_rail + 2 * M03 / p.rail_guide_spacing),
         )
 
 

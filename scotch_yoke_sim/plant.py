@@ -8,14 +8,20 @@ torque (closed-loop runs) and the dry-friction torques of the joints. Its output
 per step (`log_before`, `log_after` into a `RawLog`) and decoded into trace columns in chunks
 (`decode`).
 
-Where each reaction comes from (signs: F_ji is the force of link j on link i, world axes):
-- F01: force sensor at site O (crank onto frame, crank-site frame), rotated to world, negated.
-- F21: the constraint force of the connect equality A, which MuJoCo applies to the crank at the
-  pin (its body1) in world axes.
-- F23: force sensor at the block (block onto yoke, block frame).
-- F03, M03: force and torque sensors at the yoke's rail site (yoke onto frame), negated.
-MuJoCo 4's mj_rnePostConstraint counts connect forces and spatial-tendon spring forces as
-external forces on the bodies, so the sensors report the joint reactions proper (tested).
+Where each reaction comes from (signs: F_ji is the force of link j on link i, world axes). A
+force or torque sensor reports the parent body's force on the site's body, in the site's frame
+(MuJoCo's cfrc_int), and MuJoCo 4's mj_rnePostConstraint counts connect forces and spatial-tendon
+spring forces as external forces on the bodies, so the sensors report the joint reactions proper:
+- F01: force sensor at site O (frame on crank), rotated from the crank's frame to world.
+- F23: force sensor at the block (yoke on block), negated.
+- F21: Newton's law for the block, which does not rotate: m2 (a_block - g) = -F21 - F23, with
+  a_block = (slot, rail) accelerations; it equals the connect equality A's constraint force.
+- F03, M03: force and torque sensors at the yoke's rail site (frame on yoke).
+- input torque: the torque sensor at O (about z) carries every joint-space torque on the crank:
+  drive equality or motor, plus the bearing friction applied at O; the friction is applied by the
+  run loop itself (`set_friction`), so the input torque is the sensor's minus it.
+Nothing is read from MuJoCo's constraint rows (efc_*), so the same decoding serves a
+mujoco.batch.Batch, which does not expose them.
 """
 
 from __future__ import annotations
@@ -130,10 +136,12 @@ class Plant:
         self.tendons = np.array([m.tendon(f"spring_{n}").id for n in SPRING_NAMES])
         self._spring_k = m.tendon_stiffness[self.tendons].copy()
         self._spring_free = m.tendon_lengthspring[self.tendons, 0].copy()
-        adr = {n: m.sensor(n).adr[0] for n in ("force_O", "force_slot", "force_rail", "torque_rail", "motor_torque",
-                                                "crank_angle")}
+        adr = {n: m.sensor(n).adr[0] for n in ("force_O", "torque_O", "force_slot", "force_rail", "torque_rail",
+                                                "motor_torque", "crank_angle")}
+        self._gravity = m.opt.gravity.copy()
         self._s_angle = adr["crank_angle"]
         self._s_force_O = slice(adr["force_O"], adr["force_O"] + 3)
+        self._s_torque_O = slice(adr["torque_O"], adr["torque_O"] + 3)
         self._s_force_slot = slice(adr["force_slot"], adr["force_slot"] + 3)
         self._s_force_rail = slice(adr["force_rail"], adr["force_rail"] + 3)
         self._s_torque_rail = slice(adr["torque_rail"], adr["torque_rail"] + 3)
@@ -176,15 +184,23 @@ class Plant:
         """Motor torque on the crank [N m], held until changed."""
         self.data.ctrl[0] = tau
 
-    def set_dry_friction(self, crank: float, slot: float = 0.0, rail: float = 0.0) -> None:
-        """Dry-friction levels [N m on joint O; N on slot and rail] for the next step.
+    def set_friction(self, crank: float, slot: float = 0.0, rail: float = 0.0) -> float:
+        """Friction levels for the next step [N m at joint O; N on slot and rail]; returns the
+        signed torque applied at O [N m].
 
-        MuJoCo's frictionloss opposes the joint's motion with at most this value. The block does
-        not rotate, so the pin bearing A turns at the crank's speed: its friction torque on the
-        crank acts exactly like one at O, and both are applied through joint O.
+        The bearing friction on the crank (joints O and A together: the block does not rotate,
+        so the pin bearing A turns at the crank's speed and its torque acts exactly like one at
+        O) is applied as a torque -level sgn(phi') at O (eq. 20), from the speed at the step's
+        start. At speed this is what MuJoCo's saturated dry-friction row gives; applying it
+        ourselves keeps the input torque measurable (the sensor at O minus this) without the
+        solver's rows. Slot and rail use MuJoCo's frictionloss (dry friction opposing their
+        motion with at most the level).
         """
+        applied = -math.copysign(crank, self.data.qvel[self.dof_O]) if self.data.qvel[self.dof_O] != 0 else 0.0
+        self.data.qfrc_applied[self.dof_O] = applied
         fl = self.model.dof_frictionloss
-        fl[self.dof_O], fl[self.dof_slot], fl[self.dof_rail] = crank, slot, rail
+        fl[self.dof_slot], fl[self.dof_rail] = slot, rail
+        return applied
 
     def sense(self) -> float:
         """First half of a physics step (mj_step1: positions, velocities, their sensors) at the
@@ -217,22 +233,17 @@ class Plant:
         raw.sensordata[i] = d.sensordata
         raw.qacc[i] = d.qacc
         raw.ten_length[i] = d.ten_length
-        raw.efc_A[i] = d.efc_force[:3]  # connect A: equality 0, the first three efc rows
-        drive_on = d.eq_active[self.eq_drive]
-        raw.drive[i] = d.efc_force[3] if drive_on else 0.0
-        r = 4 if drive_on else 3  # friction rows follow the equality rows, in dof order (O first)
-        if r < d.nefc and d.efc_type[r] == _FRICTION_DOF and d.efc_id[r] == self.dof_O:
-            raw.friction[i] = d.efc_force[r]
-        else:
-            raw.friction[i] = 0.0
+        raw.applied[i] = d.qfrc_applied[self.dof_O]
 
-    def reaction_magnitudes(self, raw: "RawLog", i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-        """Step i's reactions F01, F21, F23, F03 [N] (world axes) and M03 [N m], for friction."""
-        sd = raw.sensordata[i]
-        c, s = math.cos(raw.qpos[i, self.qpos_O]), math.sin(raw.qpos[i, self.qpos_O])
-        fo = sd[self._s_force_O]
-        F01 = np.array([-(c * fo[0] - s * fo[1]), -(s * fo[0] + c * fo[1]), -fo[2]])
-        return (F01, raw.efc_A[i], sd[self._s_force_slot], -sd[self._s_force_rail], -sd[self._s_torque_rail][2])
+    def reaction_magnitudes(self, raw: "RawLog", i: int) -> tuple[float, float, float, float]:
+        """Step i's |F01|, |F21| in-plane [N], the slot's normal force |(F23_y, F23_z)| [N] and
+        the rail's load |(F03_x, F03_z)| [N] with its moment |M03| [N m]: what friction needs."""
+        sd, acc = raw.sensordata[i], raw.qacc[i]
+        fo, fs, fr = sd[self._s_force_O], sd[self._s_force_slot], sd[self._s_force_rail]
+        m2 = self.params.block_mass
+        F21_x, F21_y = fs[0] - m2 * acc[self.dof_slot], fs[1] - m2 * acc[self.dof_rail]
+        return (math.hypot(fo[0], fo[1]), math.hypot(F21_x, F21_y), math.hypot(fs[1], fs[2]),
+                math.hypot(fr[0], fr[2]), abs(sd[self._s_torque_rail][2]))
 
     def decode(self, raw: "RawLog", buffers: dict[str, np.ndarray], start: int, stop: int) -> None:
         """Turn raw rows start:stop into trace columns (world axes, the paper's signs)."""
@@ -248,27 +259,18 @@ class Plant:
         buffers["block_x"][sl] = q[:, self.qpos_slot] + self.block_x0
         # the site O turns with the crank about z; block and yoke never rotate (slide joints)
         c, s = np.cos(phi), np.sin(phi)
-        fo = sd[:, self._s_force_O]
-        buffers["F01"][sl] = -np.stack([c * fo[:, 0] - s * fo[:, 1], s * fo[:, 0] + c * fo[:, 1], fo[:, 2]], axis=1)
-        buffers["F21"][sl] = raw.efc_A[sl]
-        buffers["F23"][sl] = sd[:, self._s_force_slot]
-        buffers["F03"][sl] = -sd[:, self._s_force_rail]
-        buffers["M03"][sl] = -sd[:, self._s_torque_rail][:, 2]
-        buffers["tau"][sl] = raw.drive[sl] + sd[:, self._s_motor]
-        buffers["fric_total"][sl] = raw.friction[sl]
+        fo, fs = sd[:, self._s_force_O], sd[:, self._s_force_slot]
+        buffers["F01"][sl] = np.stack([c * fo[:, 0] - s * fo[:, 1], s * fo[:, 0] + c * fo[:, 1], fo[:, 2]], axis=1)
+        buffers["F23"][sl] = -fs
+        a_block = np.stack([raw.qacc[sl, self.dof_slot], raw.qacc[sl, self.dof_rail], np.zeros(stop - start)], axis=1)
+        buffers["F21"][sl] = fs - self.params.block_mass * (a_block - self._gravity)  # Newton for the block
+        buffers["F03"][sl] = sd[:, self._s_force_rail]
+        buffers["M03"][sl] = sd[:, self._s_torque_rail][:, 2]
+        buffers["tau"][sl] = sd[:, self._s_torque_O][:, 2] - raw.applied[sl]  # drive or motor
+        buffers["fric_total"][sl] = raw.applied[sl]
         length = raw.ten_length[sl][:, self.tendons]
         buffers["spring_length"][sl] = length
         buffers["spring_force"][sl] = self._spring_k * np.maximum(self._spring_free - length, 0.0)
-
-    def check_constraint_rows(self) -> None:
-        """Verify the efc layout `log_after` relies on (connect A rows 0-2, drive row 3)."""
-        d = self.data
-        eq = mujoco.mjtConstraint.mjCNSTR_EQUALITY
-        ok = d.nefc >= 3 and all(d.efc_type[r] == eq and d.efc_id[r] == self.eq_A for r in range(3))
-        if d.eq_active[self.eq_drive]:
-            ok = ok and d.nefc >= 4 and d.efc_type[3] == eq and d.efc_id[3] == self.eq_drive
-        if not ok or self.dof_O != 0:
-            raise RuntimeError("unexpected constraint layout: connect A must be the first equality, O the first dof")
 
     def geometry(self) -> dict:
         """Dimensions for drawing the mechanism [m] (recorders' 3D views)."""
@@ -293,7 +295,8 @@ class Plant:
 
 
 class RawLog:
-    """MuJoCo's raw per-step outputs, copied once per step; `Plant.decode` makes them columns."""
+    """MuJoCo's raw per-step outputs (and the friction torque applied), copied once per step;
+    `Plant.decode` makes them columns."""
 
     def __init__(self, n: int, model: mujoco.MjModel) -> None:
         self.time = np.zeros(n)
@@ -302,12 +305,9 @@ class RawLog:
         self.qacc = np.zeros((n, model.nv))
         self.sensordata = np.zeros((n, model.nsensordata))
         self.ten_length = np.zeros((n, model.ntendon))
-        self.efc_A = np.zeros((n, 3))
-        self.drive = np.zeros(n)
-        self.friction = np.zeros(n)
+        self.applied = np.zeros(n)  # bearing friction torque applied at O [N m]
 
     def copy_row(self, src: int, dst: int) -> None:
         """Copy row src to row dst (the last step of a chunk becomes the next chunk's row 0)."""
-        for arr in (self.time, self.qpos, self.qvel, self.qacc, self.sensordata, self.ten_length, self.efc_A,
-                    self.drive, self.friction):
+        for arr in (self.time, self.qpos, self.qvel, self.qacc, self.sensordata, self.ten_length, self.applied):
             arr[dst] = arr[src]

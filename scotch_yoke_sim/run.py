@@ -175,9 +175,8 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     dphi0 = config.dphi0 if config.dphi0 is not None else (config.speed or 0.0)
     plant.set_state(config.phi0, dphi0)
     plant.prescribe(config.phi0 if controller is None else None, config.speed or 0.0)
-    plant.set_dry_friction(0.0)
+    plant.set_friction(0.0)
     mujoco.mj_forward(plant.model, plant.data)
-    plant.check_constraint_rows()
     friction = Friction(plant.params)
     plant.log_before(raw, 0)  # reactions at t = 0 set the first step's friction levels
     plant.log_after(raw, 0)
@@ -233,7 +232,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
             friction_on = friction_on or (config.friction_start is not None and t >= config.friction_start - 0.5 * dt)
             if friction_on:
                 lv = friction.levels(*plant.reaction_magnitudes(raw, j - 1))
-                plant.set_dry_friction(lv.O + lv.A, lv.slot, lv.rail)
+                plant.set_friction(lv.O + lv.A, lv.slot, lv.rail)
                 dphi = float(d.qvel[dof_O])
                 fric_O[j] = signed(lv.O, dphi)
                 fric_A[j] = signed(lv.A, dphi)
