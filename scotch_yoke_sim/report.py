@@ -159,10 +159,19 @@ def constant_speed_figures(out_dir: Path, params: Params, traces: dict[str, Trac
 
 
 def _save(fig, path: Path, plt) -> Path:
+    """Draw `fig` as PNG into memory and write it atomically (`<name>.part`, fsync, rename):
+    a full disk gives RecordingError and no PNG under its final name."""
+    import io
+
+    from .recording.run_folder import atomic_write_bytes
+
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, format="png", dpi=110)
+    finally:
+        plt.close(fig)
+    return atomic_write_bytes(path, buf.getvalue())
 
 
 def closed_loop_rows(name: str, f: dict[str, float], params: Params, ideal: bool = False) -> list[Row]:

@@ -45,9 +45,14 @@ has_controller, geometry JSON), `scenario` (JSON) and, written by `close()`,
 
 The file is written as `run.mcap.part` and renamed to its final name by
 `close()` (also when `complete=False`: the file is valid and says so in
-`run_status`). Chunks are flushed as they fill, so a run killed without
-`close()` leaves a `.part` that `mcap recover` can repair. A write error
-raises RecordingError and the file keeps its `.part` name.
+`run_status`). Every `write()` ends with the writer's current chunk closed
+and handed to the OS (`Writer.flush()`: one chunk per write, 0.5 s of
+simulation in a run), so a process killed outright (SIGKILL) loses at most the
+chunk being written; the `.part` it leaves then lacks only the summary and
+footer, and `recording.recover` (`scotch-yoke recover RUN_DIR`) rewrites it as
+a valid `run.mcap`. Writes are not fsynced until `close()` (a power loss may
+lose more). A write error raises RecordingError and the file keeps its `.part`
+name.
 """
 
 from __future__ import annotations
@@ -228,15 +233,20 @@ class McapRecorder(PartFileRecorder):
             )
             w.add_metadata("scenario", {"json": scenario_json})
             self._write_scene(w, geometry)
+            w.flush()  # schemas, channels and /scene on disk before the first row
 
     def write(self, chunk: Mapping[str, np.ndarray]) -> None:
-        """Write the rows of `chunk` (every trace column, rows in time order) as messages."""
+        """Write the rows of `chunk` (every trace column, rows in time order) as messages, then
+        close the MCAP chunk and flush it to the OS, so that a killed process loses at most the
+        rows of the write under way."""
         accepted = self._accept(chunk, ready=self._writer is not None)
         if accepted is None:
             return
         cols, ns = accepted
         with self._guard():
             self._write_rows(cols, ns.tolist())
+            assert self._writer is not None
+            self._writer.flush()
             self._rows += len(ns)
             self._last_ns = int(ns[-1])
 

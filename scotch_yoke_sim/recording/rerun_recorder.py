@@ -27,22 +27,30 @@ exactly round(t * 1e9) ns, the same stamps as the MCAP). Entities:
 - `run/scenario` (JSON) and `run/model` (MJCF) as static TextDocuments.
 
 Which series exist is fixed at `open()` by `has_controller`. Time series go
-out with `send_columns`, batched to at least `batch_rows` rows per call.
+out with `send_columns`, batched to at least `batch_rows` rows per call
+(default 400: 2 s at the default 200 Hz; sending every 0.5 s write on its own
+makes the file 1.6 times larger). Queued rows are the recorder's only
+growing memory, so it stays bounded; the file on disk lags the MCAP by at
+most that batch (`recover` rebuilds a killed run's RRD from the MCAP).
 
 The blueprint (sent with the recording) lays out the 3D view and the paper's
 figures: input torque (Fig. 2, 7), reactions (Fig. 6), crank speed (Fig. 8),
 control and disturbance estimate (Fig. 9, with a controller), and tabs for
 springs, friction, stroke and rail moment.
 
-How the file is written: the SDK encodes into an in-memory binary stream and
-`close()` writes it in one go to `run.rrd.part`, syncs it and renames it to
-`run.rrd` (also for an interrupted run, whose `events` log says so). Not
-Rerun's own file sink, because in rerun-sdk 0.41 a write error there (a full
-disk) is only printed by its writer thread, after which `flush()` and
-`disconnect()` block forever (seen with a 64 kB tmpfs); and an .rrd made of
-several binary-stream reads is not readable (one footer per read). The cost is
-memory of about the file's size, and a run killed without `close()` leaves no
-.rrd (the MCAP is written incrementally).
+How the file is written: the SDK encodes into a binary stream in memory, and
+every batch sent (as well as `open()` and `close()`) drains what it has
+encoded so far and appends it to `run.rrd.part` with ordinary file writes
+(`rrd_stream.RrdAppender`: one stream header, the messages, no per-read
+footer), flushed to the OS. Memory stays at about one batch whatever the
+run's length, a run killed outright leaves a `.part` readable up to its last
+batch, and a write error (full disk, EACCES, file size limit) is an
+OSError in this process, raised as RecordingError at once. `close()` syncs the
+file and renames it to `run.rrd` (also for an interrupted run, whose `events`
+log says so). Not Rerun's own file sink: in rerun-sdk 0.41 a write error there
+is only printed by its writer thread, after which `flush()` and `disconnect()`
+block forever (seen with a 64 kB tmpfs). The file has no RRD footer (see
+`rrd_stream`); `rerun.chunk.RrdReader` and the viewer read it by scanning.
 """
 
 from __future__ import annotations
@@ -56,6 +64,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from ..trace import SPRING_NAMES, in_plane
+from .rrd_stream import RrdAppender, RrdFormatError
 from .run_folder import (
     PartFileRecorder,
     RecordingError,
@@ -203,7 +212,7 @@ class RerunRecorder(PartFileRecorder):
         application_id: str = "scotch_yoke_sim",
         *,
         pose_rate_hz: float | None = 100.0,
-        batch_rows: int = 2000,
+        batch_rows: int = 400,
         spring_force_scale: float | None = None,
         force_arrow_scale: float | None = None,
         recording_id: str | None = None,
@@ -219,6 +228,7 @@ class RerunRecorder(PartFileRecorder):
         self._flush_timeout_s = flush_timeout_s
         self._rec: rr.RecordingStream | None = None
         self._stream: rr.BinaryStream | None = None
+        self._appender: RrdAppender | None = None
         self._pending: list[dict[str, np.ndarray]] = []
         self._pending_rows = 0
         self._series: list[tuple[str, str, str]] = []
@@ -238,6 +248,8 @@ class RerunRecorder(PartFileRecorder):
         self._geometry = dict(geometry)
         scenario_json = to_json(scenario)  # a scenario that is not JSON fails before any file exists
         self._create_part()
+        assert self._file is not None
+        self._appender = RrdAppender(self._file)
         rec = rr.RecordingStream(self.application_id, recording_id=self.recording_id)
         self._rec = rec
         self._stream = rec.binary_stream()
@@ -245,9 +257,11 @@ class RerunRecorder(PartFileRecorder):
         rec.send_blueprint(build_blueprint(self._has_controller), make_active=True, make_default=True)
         self._series = _series() + (_controller_series() if self._has_controller else [])
         self._log_static(mjcf_xml, scenario_json)
+        self._drain()
 
     def write(self, chunk: Mapping[str, np.ndarray]) -> None:
-        """Queue the rows of `chunk`; sent with send_columns once `batch_rows` are queued."""
+        """Queue the rows of `chunk`; once `batch_rows` are queued, send them with send_columns
+        and append the encoded bytes to the `.part` file. RecordingError if that write fails."""
         accepted = self._accept(chunk, ready=self._rec is not None)
         if accepted is None:
             return
@@ -261,55 +275,71 @@ class RerunRecorder(PartFileRecorder):
         self._rows += n
         if self._pending_rows >= self.batch_rows:
             self._send_pending()
+            self._drain()
 
     def close(self, *, complete: bool, reason: str | None = None) -> None:
-        """Send what is queued, log the run status, write the file and rename it. Idempotent.
+        """Send what is queued, log the run status, append the rest, sync the file and rename
+        it. Idempotent.
 
-        Raises RecordingError when the file cannot be written (the `.part` is
-        then removed: an .rrd is written in one go, a partial one is of no use).
+        Raises RecordingError when the file cannot be written; the `.part` then
+        stays (it holds what was written before, readable). After an earlier
+        write error it only releases the file and does not raise again.
         """
         if self._closed:
             return
         self._closed = True
-        rec, stream = self._rec, self._stream
-        if rec is None or stream is None or self._failed is not None:
+        rec = self._rec
+        if rec is None or self._failed is not None:
+            self._disconnect()
             self._release_file()
             return
         try:
             self._send_pending()
             self._log_status(complete, reason)
-            data = stream.read(flush=True, flush_timeout_sec=self._flush_timeout_s) or b""
+            self._drain()
         except BaseException:
-            self._discard_part()
+            self._disconnect()
+            self._release_file()
             raise
-        finally:
-            rec.disconnect()
-            self._rec = None
-            self._stream = None
-        f = self._file
+        self._disconnect()
+        f, self._file = self._file, None
         assert f is not None
         try:
-            f.write(data)
             seal_part(f, self.part_path, self.path)
-        except OSError as exc:
-            self._discard_part()
-            self._failed = recording_error("could not write", self.part_path, exc)
-            raise self._failed from exc
         except RecordingError as exc:
-            self._discard_part()
             self._failed = exc
             raise
-        self._file = None
 
     # --- internals -----------------------------------------------------------------------
 
-    def _discard_part(self) -> None:
-        """Close and remove the `.part` file (an .rrd is written whole or not at all)."""
-        self._release_file()
+    def _drain(self) -> None:
+        """Append everything the SDK has encoded so far to the `.part` file, flushed to the OS.
+
+        The SDK's flush waits at most `flush_timeout_s`; an OSError of the file (or a timeout)
+        becomes this recorder's RecordingError, remembered."""
+        stream, appender = self._stream, self._appender
+        assert stream is not None and appender is not None
         try:
-            self.part_path.unlink()
-        except OSError:
-            pass
+            data = stream.read(flush=True, flush_timeout_sec=self._flush_timeout_s)
+        except Exception as exc:  # the SDK's flush timed out or failed
+            self._failed = RecordingError(f"could not encode the Rerun recording for {self.part_path}: {exc}",
+                                          self.part_path)
+            raise self._failed from exc
+        try:
+            appender.append(data)
+        except OSError as exc:
+            self._failed = recording_error("could not write", self.part_path, exc)
+            raise self._failed from exc
+        except RrdFormatError as exc:
+            self._failed = RecordingError(f"could not write {self.part_path}: {exc}", self.part_path)
+            raise self._failed from exc
+
+    def _disconnect(self) -> None:
+        """Detach the SDK stream (whatever it still holds is dropped)."""
+        if self._rec is not None:
+            self._rec.disconnect()
+        self._rec = None
+        self._stream = None
 
     def _log_static(self, mjcf_xml: str, scenario_json: str) -> None:
         rec = self._rec

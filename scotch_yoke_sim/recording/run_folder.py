@@ -16,6 +16,7 @@ import errno
 import json
 import os
 import tempfile
+import unicodedata
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any, Mapping
@@ -27,6 +28,7 @@ from ..trace import COLUMNS
 MCAP_NAME = "run.mcap"
 RRD_NAME = "run.rrd"
 PART_SUFFIX = ".part"
+MAX_NAME_LENGTH = 100
 
 
 class RecordingError(RuntimeError):
@@ -216,9 +218,8 @@ class RunFolder:
         return self.dir / RRD_NAME
 
     def path(self, name: str) -> Path:
-        """Path of the file `name` in this run folder (a plain file name, no folders)."""
-        _check_plain_name(name, "file name")
-        return self.dir / name
+        """Path of the file `name` in this run folder (a safe single name, see check_path_name)."""
+        return inside(self.dir, name, "file name")
 
     @classmethod
     def create(cls, out_dir: Path | str, name: str) -> RunFolder:
@@ -228,14 +229,16 @@ class RunFolder:
         `out_dir` is not a directory or not writable, when the run folder exists
         already, or when a probe file cannot be written in it; in that case
         nothing is left behind (neither the run folder nor any part of `out_dir`
-        that this call made).
+        that this call made). A `name` that is not a safe single path component
+        (check_path_name), or whose resolved path is not inside the resolved
+        `out_dir` (a symbolic link leading out), is a ValueError raised before
+        anything is created.
         """
-        _check_plain_name(name, "run name")
         out_dir = Path(out_dir)
+        run_dir = inside(out_dir, name, "run name")
         if out_dir.exists() and not out_dir.is_dir():
             raise RecordingError(f"output folder {out_dir} exists and is not a directory", out_dir)
         made = _make_dirs(out_dir)
-        run_dir = out_dir / name
         try:
             try:
                 run_dir.mkdir()
@@ -268,9 +271,45 @@ class RunFolder:
         return atomic_write_bytes(self.path(name), text.encode("utf-8"))
 
 
-def _check_plain_name(name: str, what: str) -> None:
-    if not name or name in (".", "..") or "/" in name or "\\" in name or "\0" in name:
-        raise ValueError(f"{what} must be a plain, non-empty name without folders, got {name!r}")
+def check_path_name(name: str, what: str) -> None:
+    """Refuse a `name` that is not a safe single path component (ValueError naming `what`).
+
+    Refused: a non-string; empty, '.', '..'; '/' or '\\' in it; control or format characters
+    (Unicode categories Cc and Cf: NUL, newlines, escapes, bidirectional marks such as U+200F
+    and U+202E); whitespace only, or leading or trailing whitespace; more than
+    MAX_NAME_LENGTH (100) characters.
+    """
+    def refuse(why: str) -> None:
+        raise ValueError(f"{what} {name!r} is not allowed: {why}; use a plain name such as 'run-001'")
+
+    if not isinstance(name, str):
+        raise ValueError(f"{what} must be a string, got {type(name).__name__}")
+    if not name.strip():
+        refuse("it is empty or whitespace only")
+    if name in (".", ".."):
+        refuse("'.' and '..' are not names of their own")
+    if "/" in name or "\\" in name:
+        refuse("it contains a path separator ('/' or '\\'): it must be one name, not a path")
+    bad = sorted({f"U+{ord(c):04X}" for c in name if unicodedata.category(c) in ("Cc", "Cf")})
+    if bad:
+        refuse(f"it contains control or invisible formatting characters ({', '.join(bad)})")
+    if name != name.strip():
+        refuse("it starts or ends with whitespace")
+    if len(name) > MAX_NAME_LENGTH:
+        refuse(f"it has {len(name)} characters, more than {MAX_NAME_LENGTH}")
+
+
+def inside(folder: Path | str, name: str, what: str) -> Path:
+    """`folder / name` after check_path_name, verified to resolve inside the resolved `folder`
+    (symbolic links followed); ValueError otherwise. Creates nothing."""
+    check_path_name(name, what)
+    folder = Path(folder)
+    target = folder / name
+    base = folder.resolve()
+    resolved = target.resolve()
+    if resolved.parent != base:
+        raise ValueError(f"{what} {name!r} is not allowed: {target} resolves to {resolved}, outside {base}")
+    return target
 
 
 def _make_dirs(out_dir: Path) -> list[Path]:

@@ -232,3 +232,30 @@ def test_rerun_imports_the_mcap(controlled) -> None:
     np.testing.assert_array_equal([r[0]["O"]["fx"] for r in rows], tr["F01"][:, 0])
     times = np.concatenate([rb.column("message_log_time").cast("int64").to_numpy() for rb in by_entity["/reactions"]])
     np.testing.assert_array_equal(times, np.rint(tr["t"] * 1e9).astype(np.int64))
+
+
+def test_every_write_is_on_disk_when_it_returns(tmp_path: Path) -> None:
+    """After each write() the .part holds every message so far in closed chunks: mcap's own
+    StreamReader reads them all before it meets the (not yet written) end of the file."""
+    from mcap.exceptions import EndOfFile
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
+
+    tr = constant_speed_trace(1.0, 200.0, controller=True)
+    path = tmp_path / "run.mcap"
+    rec = McapRecorder(path)
+    rec.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=True)
+    part = tmp_path / "run.mcap.part"
+    for start in range(0, 200, 50):
+        rec.write(tr.columns(start, start + 50))
+        topics, times = {}, []
+        with open(part, "rb") as f:
+            with pytest.raises(EndOfFile):  # no footer yet: the reader runs off the end
+                for r in StreamReader(f, validate_crcs=True).records:
+                    if isinstance(r, Channel):
+                        topics[r.id] = r.topic
+                    elif isinstance(r, Message) and topics[r.channel_id] == "/joint_states":
+                        times.append(r.log_time)
+        np.testing.assert_array_equal(times, np.rint(tr["t"][: start + 50] * 1e9))
+    rec.close(complete=True)
+    assert read_mcap(path)["summary"].statistics.channel_message_counts

@@ -205,11 +205,51 @@ def test_two_recorders_in_one_process_keep_their_own_data(tmp_path: Path) -> Non
     np.testing.assert_array_equal(b.scalars("/plots/torque/tau"), fast["tau"])
 
 
-def test_rerun_cli_verifies_the_file(controlled) -> None:
-    _, _, path = controlled
-    res = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(path)],
-                         capture_output=True, text=True, timeout=120)
-    assert res.returncode == 0, res.stderr[-2000:]
+def _rerun_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "rerun_cli", *args], capture_output=True, text=True, timeout=120)
+
+
+def test_rerun_cli_reads_the_whole_file(controlled, tmp_path: Path) -> None:
+    """The file is a footerless RRD stream (as FileSink(write_footer=False) writes it):
+    `rerun rrd verify` refuses it for that reason alone, `rerun rrd optimize` decodes every
+    chunk of it and writes a file with a footer, which `verify` then passes. (`python -m
+    rerun_cli` exits 0 even when verification fails, so stderr is checked too.)"""
+    tr, _, path = controlled
+    raw = _rerun_cli("rrd", "verify", str(path))
+    assert "Missing RRD footer" in raw.stderr and raw.stderr.count("\n") <= 3, raw.stderr[-2000:]
+    optimized = tmp_path / "optimized.rrd"
+    res = _rerun_cli("rrd", "optimize", str(path), "-o", str(optimized))
+    assert res.returncode == 0 and optimized.exists(), res.stderr[-2000:]
+    res = _rerun_cli("rrd", "verify", str(optimized))
+    assert res.returncode == 0 and "Verification failed" not in res.stderr, res.stderr[-2000:]
+    rrd = Rrd(optimized)
+    np.testing.assert_array_equal(rrd.scalars("/plots/reactions/F01"), in_plane(tr["F01"]))
+    assert "Reactions, in-plane |F| (Fig. 6)" in rrd.view_names
+
+
+def test_the_file_streams_to_disk_as_the_run_goes(tmp_path: Path) -> None:
+    """After every batch the .part holds every row sent so far, readable by Rerun's reader
+    without close(): nothing of the recording is held back in memory beyond one batch."""
+    tr = constant_speed_trace(2.0, 200.0, controller=True)
+    path = tmp_path / "run.rrd"
+    rec = RerunRecorder(path, batch_rows=100)
+    rec.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=True)
+    part = tmp_path / "run.rrd.part"
+    sizes = [part.stat().st_size]
+    assert Rrd(part).static["/mechanism/frame/rails"]  # the static scene is there at once
+    for k, start in enumerate(range(0, 400, 50)):
+        rec.write(tr.columns(start, start + 50))
+        sizes.append(part.stat().st_size)
+        rows = start + 50
+        if k % 2 == 1:  # a batch of 100 rows was sent
+            assert sizes[-1] > sizes[-2]
+            rrd = Rrd(part)
+            np.testing.assert_array_equal(rrd.scalars("/plots/torque/tau"), tr["tau"][:rows])
+            np.testing.assert_array_equal(rrd.times("/plots/speed/dphi"), np.rint(tr["t"][:rows] * 1e9))
+        else:  # 50 rows queued, not yet sent
+            assert sizes[-1] == sizes[-2]
+    rec.close(complete=True)
+    assert not part.exists() and len(Rrd(path).scalars("/plots/torque/tau")) == 400
 
 
 def test_close_is_idempotent(tmp_path: Path) -> None:

@@ -7,8 +7,10 @@ is set in a child process and works for any user.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -23,6 +25,7 @@ import rerun as rr
 from mcap.reader import make_reader
 
 from scotch_yoke_sim.recording import McapRecorder, RecordingError, RerunRecorder, RunFolder
+from scotch_yoke_sim.recording.run_folder import check_path_name
 from scotch_yoke_sim.trace import COLUMNS
 
 OPEN = dict(mjcf_xml="<mujoco/>", scenario={"name": "noise"}, geometry=GEOMETRY, has_controller=True)
@@ -87,11 +90,57 @@ def test_existing_run_folder_is_not_reused(tmp_path: Path) -> None:
     assert first.path("notes.txt").read_text() == "first run"
 
 
-@pytest.mark.parametrize("name", ["", ".", "..", "a/b", "a\\b"])
-def test_run_names_are_plain(tmp_path: Path, name: str) -> None:
+HOSTILE_NAMES = [
+    "", ".", "..", " ", "\t", "   ", "a/b", "a\\b", "/abs", "../escape", "..\\escape", "a\0b", "line\nbreak",
+    "esc\x1b[31m", "del\x7f", "rtl\u202eexe.gpj", "rlm\u200f", "zw\u200bspace", "bom\ufeff", " lead", "trail ",
+    "x" * 101,
+]
+
+
+@pytest.mark.parametrize("name", HOSTILE_NAMES, ids=repr)
+def test_hostile_names_are_refused_before_anything_is_created(tmp_path: Path, name: str) -> None:
+    out = tmp_path / "out"
+    with pytest.raises(ValueError, match="run name") as err:
+        RunFolder.create(out, name)
+    assert repr(name) in str(err.value)  # the message shows the name, escapes visible
     with pytest.raises(ValueError):
-        RunFolder.create(tmp_path, name)
-    assert listing(tmp_path) == []
+        check_path_name(name, "run name")
+    assert listing(tmp_path) == []  # not even the output folder
+
+
+@pytest.mark.parametrize("name", ["run-001", "a.b", "ünïcødé", "名前", "x" * 100, "with space", ".hidden"])
+def test_ordinary_names_are_accepted(tmp_path: Path, name: str) -> None:
+    check_path_name(name, "run name")
+    assert RunFolder.create(tmp_path, name).dir == tmp_path / name
+
+
+def test_name_check_says_what_and_why() -> None:
+    with pytest.raises(ValueError, match=r"scenario name '\.\.' is not allowed"):
+        check_path_name("..", "scenario name")
+    with pytest.raises(ValueError, match="U\\+202E"):
+        check_path_name("a\u202eb", "scenario name")
+    with pytest.raises(ValueError, match="101 characters, more than 100"):
+        check_path_name("y" * 101, "scenario name")
+    with pytest.raises(ValueError, match="must be a string"):
+        check_path_name(None, "scenario name")  # type: ignore[arg-type]
+
+
+def test_a_symlink_leading_out_of_the_output_folder_is_refused(tmp_path: Path) -> None:
+    out, elsewhere = tmp_path / "out", tmp_path / "elsewhere"
+    out.mkdir()
+    elsewhere.mkdir()
+    (out / "link").symlink_to(elsewhere)
+    with pytest.raises(ValueError, match="outside"):
+        RunFolder.create(out, "link")
+    assert listing(elsewhere) == [] and listing(out) == ["link"]
+    folder = RunFolder.create(out, "run")
+    (folder.dir / "notes.txt").symlink_to(elsewhere / "notes.txt")
+    with pytest.raises(ValueError, match="outside"):
+        folder.write_text("notes.txt", "x")
+    assert listing(elsewhere) == []
+    for bad in ("../x.txt", "sub/x.txt", "\u202ex.txt"):
+        with pytest.raises(ValueError):
+            folder.path(bad)
 
 
 # --- small files ------------------------------------------------------------------------------
@@ -147,21 +196,37 @@ def test_interrupted_run_leaves_both_files_readable(tmp_path: Path) -> None:
 # --- disk errors --------------------------------------------------------------------------------
 
 
-@pytest.fixture
-def tiny_fs() -> Iterator[Path]:
-    """A 64 kB tmpfs: writes past it fail with ENOSPC."""
+@contextlib.contextmanager
+def tmpfs(size: str) -> Iterator[Path]:
+    """A tmpfs of `size` (mount's syntax, e.g. "64k", "1m"): writes past it fail with ENOSPC.
+    Skips the test when this process may not mount (not root, or mount not permitted)."""
     if not hasattr(os, "geteuid") or os.geteuid() != 0:
         pytest.skip("mounting a tmpfs needs root")
-    mnt = Path(tempfile.mkdtemp(prefix="tiny-fs-"))
-    res = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)], capture_output=True)
+    mnt = Path(tempfile.mkdtemp(prefix=f"tmpfs-{size}-"))
+    res = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mnt)], capture_output=True)
     if res.returncode != 0:
         mnt.rmdir()
         pytest.skip(f"cannot mount a tmpfs here: {res.stderr.decode().strip()}")
     try:
         yield mnt
     finally:
-        subprocess.run(["umount", str(mnt)], check=False)
+        if subprocess.run(["umount", str(mnt)], capture_output=True).returncode != 0:
+            subprocess.run(["umount", "-l", str(mnt)], check=False)  # a file still open: detach lazily
         mnt.rmdir()
+
+
+@pytest.fixture
+def tiny_fs() -> Iterator[Path]:
+    """A 64 kB tmpfs."""
+    with tmpfs("64k") as mnt:
+        yield mnt
+
+
+@pytest.fixture
+def fs_1mb() -> Iterator[Path]:
+    """A 1 MB tmpfs."""
+    with tmpfs("1m") as mnt:
+        yield mnt
 
 
 def test_full_disk_small_file(tiny_fs: Path) -> None:
@@ -184,17 +249,111 @@ def test_full_disk_mcap(tiny_fs: Path) -> None:
     assert not folder.mcap_path.exists()  # nothing poses as a complete file
 
 
-def test_full_disk_rrd(tiny_fs: Path) -> None:
-    folder = RunFolder.create(tiny_fs, "run")
-    rec = RerunRecorder(folder.rrd_path)
+def test_full_disk_rrd(fs_1mb: Path) -> None:
+    folder = RunFolder.create(fs_1mb, "run")
+    rec = RerunRecorder(folder.rrd_path, batch_rows=100)
     rec.open(**OPEN)
-    for k in range(10):
-        rec.write(noise_chunk(100 * k, 100))
-    with pytest.raises(RecordingError) as err:
-        rec.close(complete=True)
+    with pytest.raises(RecordingError) as err:  # raised by a write, not held back until close
+        for k in range(100):
+            rec.write(noise_chunk(100 * k, 100))
     assert "No space left on device" in str(err.value) and "run.rrd.part" in str(err.value)
-    assert listing(folder.dir) == []  # no run.rrd, and the useless .part is removed
-    rec.close(complete=True)  # idempotent, no second error
+    rec.close(complete=False, reason=str(err.value))  # after the error: releases, does not raise
+    assert listing(folder.dir) == ["run.rrd.part"]  # no run.rrd
+    rows = rrd_rows(folder.dir / "run.rrd.part")  # cut back to whole messages: still readable
+    assert 0 < rows < 100 * 100 and rows % 100 == 0
+
+
+def rrd_rows(path: Path, entity: str = "/plots/torque/tau") -> int:
+    return sum(c.num_rows for c in rr.chunk.RrdReader(path).stream() if c.entity_path == entity and not c.is_static)
+
+
+def _to_dev_full(part: Path) -> None:
+    """Make the next file written at `part` land on /dev/full: every write fails with ENOSPC."""
+    part.symlink_to("/dev/full")
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
+@pytest.mark.parametrize("cls", [McapRecorder, RerunRecorder])
+def test_enospc_on_every_write_is_a_recording_error_not_a_hang(tmp_path: Path, cls) -> None:
+    """/dev/full (a real device: write() fails with ENOSPC) behind the recorder's .part."""
+    folder = RunFolder.create(tmp_path, "run")
+    path = folder.mcap_path if cls is McapRecorder else folder.rrd_path
+    _to_dev_full(folder.dir / (path.name + ".part"))
+    rec = cls(path) if cls is McapRecorder else cls(path, batch_rows=1)
+    with pytest.raises(RecordingError) as err:
+        rec.open(**OPEN)
+        for k in range(5):
+            rec.write(noise_chunk(50 * k, 50))
+    assert "No space left on device" in str(err.value) and path.name + ".part" in str(err.value)
+    rec.close(complete=False, reason="disk full")  # no second error, no hang
+    assert not path.exists()
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
+def test_enospc_small_file_leaves_neither_file_nor_part(tmp_path: Path) -> None:
+    folder = RunFolder.create(tmp_path, "run")
+    _to_dev_full(folder.dir / "summary.json.part")
+    with pytest.raises(RecordingError, match="No space left on device"):
+        folder.write_json("summary.json", {"complete": True})
+    assert listing(folder.dir) == []
+
+
+_EACCES_SCRIPT = textwrap.dedent(
+    """
+    import os, sys
+    from pathlib import Path
+    import numpy as np
+    from scotch_yoke_sim.recording import McapRecorder, RecordingError, RerunRecorder, RunFolder
+    from scotch_yoke_sim.trace import COLUMNS
+
+    def chunk(start, n):
+        rng = np.random.default_rng(start)
+        c = {col.name: rng.normal(size=(n, *col.shape)) for col in COLUMNS}
+        c["t"] = (start + np.arange(n)) / 1000.0
+        return c
+
+    folder = RunFolder.create(Path(sys.argv[1]), "run")
+    recs = [McapRecorder(folder.mcap_path), RerunRecorder(folder.rrd_path, batch_rows=50)]
+    for r in recs:
+        r.open(mjcf_xml="<mujoco/>", scenario={}, geometry=eval(sys.argv[2]), has_controller=True)
+    for k in range(4):
+        for r in recs:
+            r.write(chunk(50 * k, 50))
+    os.chmod(folder.dir, 0o555)  # the run folder turns read-only while the run writes
+    errors = []
+    for r in recs:
+        try:
+            r.close(complete=True)
+        except RecordingError as e:
+            errors.append(str(e))
+    try:
+        folder.write_json("summary.json", {"complete": True})
+    except RecordingError as e:
+        errors.append(str(e))
+    print("\\n".join(errors))
+    """
+)
+
+
+# root passes every permission check through CAP_DAC_OVERRIDE: the child runs without it
+_NO_DAC = ["setpriv", "--bounding-set=-dac_override,-dac_read_search", "--inh-caps=-dac_override,-dac_read_search"]
+
+
+@pytest.mark.skipif(shutil.which("setpriv") is None, reason="needs util-linux setpriv to drop CAP_DAC_OVERRIDE")
+def test_permission_error_while_writing_gives_recording_errors(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-c", _EACCES_SCRIPT, str(out), repr(GEOMETRY)]
+    if hasattr(os, "geteuid") and os.geteuid() == 0:
+        cmd = _NO_DAC + cmd
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=Path(__file__).resolve().parents[2])
+    assert res.returncode == 0, res.stderr[-3000:]
+    errors = res.stdout.strip().splitlines()
+    assert len(errors) == 3, res.stdout
+    for e, name in zip(errors, ("run.mcap", "run.rrd", "summary.json")):
+        assert name in e and "Permission denied" in e, e
+    # the recordings keep their .part names (readable); nothing under a final name
+    assert listing(out / "run") == ["run.mcap.part", "run.rrd.part"]
+    assert rrd_rows(out / "run" / "run.rrd.part") == 200
 
 
 _FSIZE_SCRIPT = textwrap.dedent(
@@ -219,7 +378,7 @@ _FSIZE_SCRIPT = textwrap.dedent(
     except RecordingError as e:
         errors.append(str(e))
     for cls in (McapRecorder, RerunRecorder):
-        rec = cls(folder.mcap_path if cls is McapRecorder else folder.rrd_path)
+        rec = McapRecorder(folder.mcap_path) if cls is McapRecorder else RerunRecorder(folder.rrd_path, batch_rows=50)
         rec.open(mjcf_xml="<mujoco/>", scenario={}, geometry=geometry, has_controller=True)
         try:
             for k in range(60):
@@ -238,7 +397,7 @@ def _limit_file_size() -> None:
     import signal
 
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # write() then fails with EFBIG instead of killing
-    resource.setrlimit(resource.RLIMIT_FSIZE, (100_000, 100_000))
+    resource.setrlimit(resource.RLIMIT_FSIZE, (250_000, 250_000))  # an RRD opens with ~120 kB
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="RLIMIT_FSIZE is POSIX")
@@ -253,5 +412,6 @@ def test_file_size_limit_gives_recording_errors_and_no_complete_files(tmp_path: 
     assert len(errors) == 3, res.stdout
     for e, name in zip(errors, ("big.txt", "run.mcap.part", "run.rrd.part")):
         assert name in e and "File too large" in e, e
-    # only the MCAP's .part remains (recoverable with `mcap recover`); nothing under a final name
-    assert listing(tmp_path / "run") == ["run.mcap.part"]
+    # the .part files remain (the MCAP repairable with `scotch-yoke recover`); nothing under a final name
+    assert listing(tmp_path / "run") == ["run.mcap.part", "run.rrd.part"]
+    assert rrd_rows(tmp_path / "run" / "run.rrd.part") > 0  # cut back to whole messages
