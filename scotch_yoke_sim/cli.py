@@ -4,6 +4,8 @@
     scotch-yoke study [FILE]         a study file: a list of scenario files
     scotch-yoke run SCENARIO...      one or more scenario files
     scotch-yoke view RUN_DIR         open a run's recording in the Rerun viewer
+    scotch-yoke recover RUN_DIR      repair the folder of a killed run (exit 0 recovered, 1 nothing
+                                     to recover or failed, 2 no such folder)
     scotch-yoke gains [--tp T --tr T]  the controller design for horizons T_P, T_R [s]
 
 Exit codes: 0 every run ended as its scenario expects (complete, or diverged where a scenario
@@ -34,6 +36,8 @@ def _parser() -> argparse.ArgumentParser:
         _output_options(p)
     vw = sub.add_parser("view", help="open a run folder's run.rrd in the Rerun viewer")
     vw.add_argument("run_dir", type=Path)
+    rc = sub.add_parser("recover", help="repair the folder of a killed run (run.mcap.part left, no summary.json)")
+    rc.add_argument("run_dir", type=Path)
     gn = sub.add_parser("gains", help="print the controller design for T_P and T_R")
     gn.add_argument("--tp", type=float, default=1.0, help="regulator horizon T_P [s]")
     gn.add_argument("--tr", type=float, default=1.0, help="observer horizon T_R [s]")
@@ -56,6 +60,8 @@ def main(argv: list[str] | None = None) -> int:
         from .recording import view
 
         return view(args.run_dir)
+    if args.command == "recover":
+        return _recover(args.run_dir)
     return _gains(args.tp, args.tr)
 
 
@@ -118,6 +124,32 @@ def _execute(name: str, scenarios, out: Path, no_record: bool) -> int:
         _err(f"{sc_name}/{r.name} {what} (see {r.dir / 'summary.json'})")
     print(f"\nresults in {out}")
     return 1 if failed else 0
+
+
+def _recover(run_dir: Path) -> int:
+    """`recover RUN_DIR`: exit 0 recovered, 1 nothing to recover or the recovery failed, 2 no such folder."""
+    from .recording import RecordingError
+    from .recording.recover import NothingToRecover, recover
+
+    if not run_dir.is_dir():
+        _err(f"{run_dir} is not a run folder (no such directory)")
+        return 2
+    try:
+        recover(run_dir)
+    except NothingToRecover as exc:
+        _err(str(exc))
+        return 1
+    except RecordingError as exc:
+        _err(f"recovery of {run_dir} failed: {exc}")
+        return 1
+    import json
+
+    summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    rec = summary["recorded"]
+    print(f"{run_dir}: {summary['reason']}")
+    print(f"  recovered {rec['rows']} rows, t = {rec['t_start_s']} to {rec['t_end_s']} s; "
+          "wrote run.mcap, run.rrd and summary.json (complete: false)")
+    return 0
 
 
 def _gains(tp: float, tr: float) -> int:

@@ -7,16 +7,13 @@ is set in a child process and works for any user.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import shutil
 import subprocess
 import sys
-import tempfile
 import textwrap
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 import pytest
@@ -194,39 +191,6 @@ def test_interrupted_run_leaves_both_files_readable(tmp_path: Path) -> None:
 
 
 # --- disk errors --------------------------------------------------------------------------------
-
-
-@contextlib.contextmanager
-def tmpfs(size: str) -> Iterator[Path]:
-    """A tmpfs of `size` (mount's syntax, e.g. "64k", "1m"): writes past it fail with ENOSPC.
-    Skips the test when this process may not mount (not root, or mount not permitted)."""
-    if not hasattr(os, "geteuid") or os.geteuid() != 0:
-        pytest.skip("mounting a tmpfs needs root")
-    mnt = Path(tempfile.mkdtemp(prefix=f"tmpfs-{size}-"))
-    res = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mnt)], capture_output=True)
-    if res.returncode != 0:
-        mnt.rmdir()
-        pytest.skip(f"cannot mount a tmpfs here: {res.stderr.decode().strip()}")
-    try:
-        yield mnt
-    finally:
-        if subprocess.run(["umount", str(mnt)], capture_output=True).returncode != 0:
-            subprocess.run(["umount", "-l", str(mnt)], check=False)  # a file still open: detach lazily
-        mnt.rmdir()
-
-
-@pytest.fixture
-def tiny_fs() -> Iterator[Path]:
-    """A 64 kB tmpfs."""
-    with tmpfs("64k") as mnt:
-        yield mnt
-
-
-@pytest.fixture
-def fs_1mb() -> Iterator[Path]:
-    """A 1 MB tmpfs."""
-    with tmpfs("1m") as mnt:
-        yield mnt
 
 
 def test_full_disk_small_file(tiny_fs: Path) -> None:
