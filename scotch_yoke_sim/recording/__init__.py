@@ -7,6 +7,9 @@
         for r in recorders: r.write(chunk)
     for r in recorders: r.close(complete=True)   # always, also after an exception
 
+Both files are on disk as the run goes (`<file>.part` until close); a run killed
+outright is repaired by `recover(run_dir)` (`scotch-yoke recover RUN_DIR`).
+`check_path_name(name, what)` is the rule for names that become folders or files.
 `view(run_dir)` opens the run's `run.rrd` in the Rerun viewer.
 """
 
@@ -15,16 +18,21 @@ from __future__ import annotations
 from ..run import DEFAULT_RECORD_RATE_HZ, Recorder
 from .mcap_recorder import McapRecorder
 from .rerun_recorder import RerunRecorder, build_blueprint
-from .run_folder import RecordingError, RunFolder
+from .recover import NothingToRecover, read_columns, recover
+from .run_folder import RecordingError, RunFolder, check_path_name
 from .viewer import view
 
 __all__ = [
     "DEFAULT_RECORD_RATE_HZ",
     "McapRecorder",
+    "NothingToRecover",
     "Recorder",
     "RecordingError",
     "RerunRecorder",
     "RunFolder",
     "build_blueprint",
+    "check_path_name",
+    "read_columns",
+    "recover",
     "view",
 ]

@@ -97,7 +97,9 @@ def view(
         if part.exists():
             print(
                 f"{run_dir} has no {RRD_NAME}, only {part.name}: the run's Rerun recording was never "
-                f"finished (the run was killed, or writing it failed).",
+                f"finished (the run was killed, or writing it failed). `scotch-yoke recover {run_dir}` "
+                f"rebuilds {RRD_NAME} from the MCAP of a killed run; the {part.name} itself opens with "
+                f"`rerun {part}` up to where it was written.",
                 file=out,
             )
         else:

@@ -152,14 +152,21 @@ def _killed_mcap(folder: RunFolder, rows_per_write: int = 50, writes: int = 8):
     return tr, sizes, rec
 
 
-@pytest.mark.parametrize("cut", [0.35, 0.5, 0.77, 0.999, 1.0])
-def test_every_complete_chunk_survives_a_cut_anywhere(tmp_path: Path, cut: float) -> None:
+CUTS = [("fraction", f) for f in (0.35, 0.5, 0.77, 0.999, 1.0)] + [
+    ("after write", (k, d)) for k in (0, 3, 7) for d in (-1, 0, 1)]
+
+
+@pytest.mark.parametrize("how, where", CUTS, ids=[f"{h} {w}" for h, w in CUTS])
+def test_every_complete_chunk_survives_a_cut_anywhere(tmp_path: Path, how: str, where) -> None:
+    """The .part cut at a fraction of its length, or a byte before, at, or after the end of a
+    write (chunk plus message indexes): every write wholly before the cut is recovered, the
+    one the cut falls in at most, and the values are exactly the ones written."""
     src = RunFolder.create(tmp_path, "src")
     tr, sizes, rec = _killed_mcap(src)
     data = (src.dir / "run.mcap.part").read_bytes()
     rec.close(complete=True)
     folder = RunFolder.create(tmp_path, "killed")
-    n_bytes = int(len(data) * cut)
+    n_bytes = int(len(data) * where) if how == "fraction" else sizes[where[0]] + where[1]
     (folder.dir / "run.mcap.part").write_bytes(data[:n_bytes])
     whole = sum(s <= n_bytes for s in sizes)  # writes whose chunk and indexes are all before the cut
 
@@ -176,6 +183,20 @@ def test_every_complete_chunk_survives_a_cut_anywhere(tmp_path: Path, cut: float
     assert summary["recorded"]["messages"]["/scene"] == 1
     assert sorted(p.name for p in folder.dir.iterdir()) == ["run.mcap", "run.rrd", "summary.json"]
     assert len(Rrd(folder.dir / "run.rrd").scalars("/plots/torque/tau")) == n
+
+
+def test_a_run_killed_before_its_first_row(tmp_path: Path) -> None:
+    src, folder = RunFolder.create(tmp_path, "src"), RunFolder.create(tmp_path, "killed")
+    rec = McapRecorder(src.mcap_path)
+    rec.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=True)
+    (folder.dir / "run.mcap.part").write_bytes((src.dir / "run.mcap.part").read_bytes())  # killed here
+    rec.close(complete=False)
+    recover(folder.dir)
+    summary = json.loads((folder.dir / "summary.json").read_text())
+    assert summary["reason"] == "recovered: the run was killed before any sample was recorded"
+    assert summary["recorded"]["rows"] == 0 and summary["recorded"]["t_end_s"] is None
+    assert read_mcap(folder.mcap_path)["metadata"]["run_status"]["complete"] == "false"
+    assert Rrd(folder.rrd_path).static["/mechanism/frame/rails"]
 
 
 def test_read_columns_of_a_run_without_controller(tmp_path: Path) -> None:
