@@ -89,6 +89,13 @@ def _kill_when(proc: subprocess.Popen, t_kill: float, timeout_s: float = 300.0) 
     return last
 
 
+def _mcap_check(path: Path) -> str:
+    """`rerun mcap check` output (stdout and stderr: `python -m rerun_cli` exits 0 on errors)."""
+    res = subprocess.run([sys.executable, "-m", "rerun_cli", "mcap", "check", str(path)],
+                         capture_output=True, text=True, timeout=120)
+    return res.stdout + res.stderr
+
+
 @pytest.mark.slow
 def test_a_sigkilled_run_is_recovered(tmp_path: Path) -> None:
     scenario = tmp_path / "killed.toml"
@@ -102,6 +109,7 @@ def test_a_sigkilled_run_is_recovered(tmp_path: Path) -> None:
     assert "run.mcap.part" in left and "summary.json" not in left and "run.mcap" not in left, left
     with open(run_dir / "run.mcap.part", "rb") as f, pytest.raises(Exception):
         make_reader(f).get_summary()  # as the kill left it, no reader opens it
+    assert "Error" in _mcap_check(run_dir / "run.mcap.part")
 
     res = subprocess.run([sys.executable, "-m", "scotch_yoke_sim", "recover", str(run_dir)], cwd=ROOT,
                          capture_output=True, text=True, timeout=300)
@@ -118,6 +126,11 @@ def test_a_sigkilled_run_is_recovered(tmp_path: Path) -> None:
     assert m["summary"].statistics.channel_message_counts
     assert m["metadata"]["run_status"]["complete"] == "false"
     assert set(m["attachments"]) == {"model.xml", "scenario.json"}
+
+    check = _mcap_check(run_dir / "run.mcap")  # Rerun's MCAP checker: every topic ok
+    topic_lines = [line for line in check.splitlines() if " /" in line]
+    assert "Error" not in check and len(topic_lines) == 8, check
+    assert all(line.split()[0] == "ok" for line in topic_lines), check
 
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["complete"] is False and summary["reason"].startswith("recovered: the run was killed at about t = ")
