@@ -214,6 +214,14 @@ class McapRecorder(PartFileRecorder):
         # JSON first: a scenario or geometry that is not JSON fails before any file exists.
         scenario_json, geometry_json = to_json(scenario), to_json(geometry)
         self._create_part()
+        try:
+            self._write_start(mjcf_xml, scenario_json, geometry_json, geometry)
+        except RecordingError:  # the run loop does not close a recorder whose open() failed
+            self._release_file()
+            raise
+
+    def _write_start(self, mjcf_xml: str, scenario_json: str, geometry_json: str, geometry: dict) -> None:
+        """Everything open() writes, flushed to the OS; RecordingError (remembered) on failure."""
         with self._guard():
             w = Writer(self._file, chunk_size=self._chunk_size, compression=self._compression)
             self._writer = w

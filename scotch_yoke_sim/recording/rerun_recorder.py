@@ -257,7 +257,12 @@ class RerunRecorder(PartFileRecorder):
         rec.send_blueprint(build_blueprint(self._has_controller), make_active=True, make_default=True)
         self._series = _series() + (_controller_series() if self._has_controller else [])
         self._log_static(mjcf_xml, scenario_json)
-        self._drain()
+        try:
+            self._drain()
+        except RecordingError:  # the run loop does not close a recorder whose open() failed
+            self._disconnect()
+            self._release_file()
+            raise
 
     def write(self, chunk: Mapping[str, np.ndarray]) -> None:
         """Queue the rows of `chunk`; once `batch_rows` are queued, send them with send_columns

@@ -8,6 +8,12 @@ most the `.part` file behind, never a file under its final name.
 
 `RunFolder.create` checks up front that the run folder can be made and written
 to, and leaves nothing behind when it cannot (not even the run folder).
+
+Names of run folders and of the files in them are single, plain path components
+(`check_path_name`: no separators, no '.' or '..', no control or bidi
+characters, no surrounding whitespace, at most 100 characters), and the
+resolved path must lie inside the resolved parent folder (`inside`), checked
+before anything is created.
 """
 
 from __future__ import annotations

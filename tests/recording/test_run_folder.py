@@ -249,8 +249,20 @@ def test_enospc_on_every_write_is_a_recording_error_not_a_hang(tmp_path: Path, c
         for k in range(5):
             rec.write(noise_chunk(50 * k, 50))
     assert "No space left on device" in str(err.value) and path.name + ".part" in str(err.value)
+    assert "/dev/full" not in _open_files()  # released at once: the run loop closes only opened recorders
     rec.close(complete=False, reason="disk full")  # no second error, no hang
     assert not path.exists()
+
+
+def _open_files() -> list[str]:
+    fds = Path("/proc/self/fd")
+    out = []
+    for fd in fds.iterdir():
+        try:
+            out.append(os.readlink(fd))
+        except OSError:
+            pass
+    return out
 
 
 @pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
@@ -303,12 +315,15 @@ _EACCES_SCRIPT = textwrap.dedent(
 _NO_DAC = ["setpriv", "--bounding-set=-dac_override,-dac_read_search", "--inh-caps=-dac_override,-dac_read_search"]
 
 
-@pytest.mark.skipif(shutil.which("setpriv") is None, reason="needs util-linux setpriv to drop CAP_DAC_OVERRIDE")
+_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX permissions")
+@pytest.mark.skipif(_ROOT and shutil.which("setpriv") is None,
+                    reason="as root, needs util-linux setpriv to drop CAP_DAC_OVERRIDE")
 def test_permission_error_while_writing_gives_recording_errors(tmp_path: Path) -> None:
     out = tmp_path / "out"
-    cmd = [sys.executable, "-c", _EACCES_SCRIPT, str(out), repr(GEOMETRY)]
-    if hasattr(os, "geteuid") and os.geteuid() == 0:
-        cmd = _NO_DAC + cmd
+    cmd = (_NO_DAC if _ROOT else []) + [sys.executable, "-c", _EACCES_SCRIPT, str(out), repr(GEOMETRY)]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=Path(__file__).resolve().parents[2])
     assert res.returncode == 0, res.stderr[-3000:]
     errors = res.stdout.strip().splitlines()
