@@ -1,7 +1,7 @@
 """RerunRecorder: written with synthetic closed-form motion, read back with Rerun's own reader.
 
 Reading uses `rerun.chunk.RrdReader` (the chunks as stored, as Arrow record
-batches) and, once, the `rerun rrd verify` CLI. The data is the same
+batches) and, once, the `rerun rrd verify` and `optimize` CLI. The data is the same
 closed-form balanced motion as in test_mcap_recorder.py (copied, as the test
 modules do not import each other): phi = w t, s = l sin phi, |F01| = 197.39 N...
 Also here: the size per simulated second of both files (MCAP + RRD).
@@ -291,3 +291,44 @@ def test_bytes_per_simulated_second(tmp_path: Path, capsys: pytest.CaptureFixtur
             assert mcap + rrd < 5e6, lines[-1]  # "a few MB at most" for a 20 s run
     with capsys.disabled():
         print("\n" + "\n".join(lines))
+
+
+_MEMORY_SCRIPT = """
+import sys
+import numpy as np
+sys.path.insert(0, "tests")
+from support import GEOMETRY, MJCF, SCENARIO, constant_speed_trace
+from scotch_yoke_sim.recording import RerunRecorder
+
+def rss_mb():
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith("VmRSS")) / 1024
+
+tr = constant_speed_trace(10.0, 200.0, controller=True)
+rec = RerunRecorder(sys.argv[1])
+rec.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=True)
+for k in range(400):  # 200 s of simulated time in the run loop's 0.5 s writes of 100 rows
+    chunk = tr.columns((k % 20) * 100, (k % 20) * 100 + 100)
+    chunk["t"] = chunk["t"] + 10.0 * (k // 20)
+    rec.write(chunk)
+    if k == 49:
+        start = rss_mb()
+end = rss_mb()
+rec.close(complete=True)
+print(start, end)
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads VmRSS from /proc")
+def test_memory_stays_bounded_while_the_file_grows(tmp_path: Path) -> None:
+    """350 writes (175 s simulated, about 25 MB on disk) add no more than a few MB of resident
+    memory: the recording is on disk, not in the process."""
+    path = tmp_path / "run.rrd"
+    res = subprocess.run([sys.executable, "-c", _MEMORY_SCRIPT, str(path)], capture_output=True, text=True,
+                         timeout=600, cwd=Path(__file__).resolve().parents[2])
+    assert res.returncode == 0, res.stderr[-3000:]
+    start, end = map(float, res.stdout.split())
+    size_mb = path.stat().st_size / 1e6
+    assert size_mb > 20, size_mb
+    assert end - start < 8.0, f"resident memory grew by {end - start:.1f} MB while the file grew to {size_mb:.1f} MB"
