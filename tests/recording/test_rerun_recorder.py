@@ -1,7 +1,7 @@
 """RerunRecorder: written with synthetic closed-form motion, read back with Rerun's own reader.
 
 Reading uses `rerun.chunk.RrdReader` (the chunks as stored, as Arrow record
-batches) and, once, the `rerun rrd verify` CLI. The data is the same
+batches) and, once, the `rerun rrd verify` and `optimize` CLI. The data is the same
 closed-form balanced motion as in test_mcap_recorder.py (copied, as the test
 modules do not import each other): phi = w t, s = l sin phi, |F01| = 197.39 N...
 Also here: the size per simulated second of both files (MCAP + RRD).
@@ -205,11 +205,51 @@ def test_two_recorders_in_one_process_keep_their_own_data(tmp_path: Path) -> Non
     np.testing.assert_array_equal(b.scalars("/plots/torque/tau"), fast["tau"])
 
 
-def test_rerun_cli_verifies_the_file(controlled) -> None:
-    _, _, path = controlled
-    res = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(path)],
-                         capture_output=True, text=True, timeout=120)
-    assert res.returncode == 0, res.stderr[-2000:]
+def _rerun_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "rerun_cli", *args], capture_output=True, text=True, timeout=120)
+
+
+def test_rerun_cli_reads_the_whole_file(controlled, tmp_path: Path) -> None:
+    """The file is a footerless RRD stream (as FileSink(write_footer=False) writes it):
+    `rerun rrd verify` refuses it for that reason alone, `rerun rrd optimize` decodes every
+    chunk of it and writes a file with a footer, which `verify` then passes. (`python -m
+    rerun_cli` exits 0 even when verification fails, so stderr is checked too.)"""
+    tr, _, path = controlled
+    raw = _rerun_cli("rrd", "verify", str(path))
+    assert "Missing RRD footer" in raw.stderr and raw.stderr.count("\n") <= 3, raw.stderr[-2000:]
+    optimized = tmp_path / "optimized.rrd"
+    res = _rerun_cli("rrd", "optimize", str(path), "-o", str(optimized))
+    assert res.returncode == 0 and optimized.exists(), res.stderr[-2000:]
+    res = _rerun_cli("rrd", "verify", str(optimized))
+    assert res.returncode == 0 and "Verification failed" not in res.stderr, res.stderr[-2000:]
+    rrd = Rrd(optimized)
+    np.testing.assert_array_equal(rrd.scalars("/plots/reactions/F01"), in_plane(tr["F01"]))
+    assert "Reactions, in-plane |F| (Fig. 6)" in rrd.view_names
+
+
+def test_the_file_streams_to_disk_as_the_run_goes(tmp_path: Path) -> None:
+    """After every batch the .part holds every row sent so far, readable by Rerun's reader
+    without close(): nothing of the recording is held back in memory beyond one batch."""
+    tr = constant_speed_trace(2.0, 200.0, controller=True)
+    path = tmp_path / "run.rrd"
+    rec = RerunRecorder(path, batch_rows=100)
+    rec.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=True)
+    part = tmp_path / "run.rrd.part"
+    sizes = [part.stat().st_size]
+    assert Rrd(part).static["/mechanism/frame/rails"]  # the static scene is there at once
+    for k, start in enumerate(range(0, 400, 50)):
+        rec.write(tr.columns(start, start + 50))
+        sizes.append(part.stat().st_size)
+        rows = start + 50
+        if k % 2 == 1:  # a batch of 100 rows was sent
+            assert sizes[-1] > sizes[-2]
+            rrd = Rrd(part)
+            np.testing.assert_array_equal(rrd.scalars("/plots/torque/tau"), tr["tau"][:rows])
+            np.testing.assert_array_equal(rrd.times("/plots/speed/dphi"), np.rint(tr["t"][:rows] * 1e9))
+        else:  # 50 rows queued, not yet sent
+            assert sizes[-1] == sizes[-2]
+    rec.close(complete=True)
+    assert not part.exists() and len(Rrd(path).scalars("/plots/torque/tau")) == 400
 
 
 def test_close_is_idempotent(tmp_path: Path) -> None:
@@ -251,3 +291,44 @@ def test_bytes_per_simulated_second(tmp_path: Path, capsys: pytest.CaptureFixtur
             assert mcap + rrd < 5e6, lines[-1]  # "a few MB at most" for a 20 s run
     with capsys.disabled():
         print("\n" + "\n".join(lines))
+
+
+_MEMORY_SCRIPT = """
+import sys
+import numpy as np
+sys.path.insert(0, "tests")
+from support import GEOMETRY, MJCF, SCENARIO, constant_speed_trace
+from scotch_yoke_sim.recording import RerunRecorder
+
+def rss_mb():
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith("VmRSS")) / 1024
+
+tr = constant_speed_trace(10.0, 200.0, controller=True)
+rec = RerunRecorder(sys.argv[1])
+rec.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=True)
+for k in range(400):  # 200 s of simulated time in the run loop's 0.5 s writes of 100 rows
+    chunk = tr.columns((k % 20) * 100, (k % 20) * 100 + 100)
+    chunk["t"] = chunk["t"] + 10.0 * (k // 20)
+    rec.write(chunk)
+    if k == 49:
+        start = rss_mb()
+end = rss_mb()
+rec.close(complete=True)
+print(start, end)
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads VmRSS from /proc")
+def test_memory_stays_bounded_while_the_file_grows(tmp_path: Path) -> None:
+    """350 writes (175 s simulated, about 25 MB on disk) add no more than a few MB of resident
+    memory: the recording is on disk, not in the process."""
+    path = tmp_path / "run.rrd"
+    res = subprocess.run([sys.executable, "-c", _MEMORY_SCRIPT, str(path)], capture_output=True, text=True,
+                         timeout=600, cwd=Path(__file__).resolve().parents[2])
+    assert res.returncode == 0, res.stderr[-3000:]
+    start, end = map(float, res.stdout.split())
+    size_mb = path.stat().st_size / 1e6
+    assert size_mb > 20, size_mb
+    assert end - start < 8.0, f"resident memory grew by {end - start:.1f} MB while the file grew to {size_mb:.1f} MB"
