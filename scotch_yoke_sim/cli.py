@@ -64,11 +64,12 @@ def _err(msg: str) -> None:
 
 
 def _study(file: Path, out: Path | None, no_record: bool) -> int:
-    from .scenario import ScenarioError
+    from .scenario import ScenarioError, check_command
     from .study import default_out, load_study
 
     try:
         name, scenarios = load_study(file)
+        check_command(scenarios, record=not no_record)  # folders, run count, disk: before anything runs
     except ScenarioError as exc:
         _err(str(exc))
         return 2
@@ -76,11 +77,12 @@ def _study(file: Path, out: Path | None, no_record: bool) -> int:
 
 
 def _run(files: list[Path], out: Path | None, no_record: bool) -> int:
-    from .scenario import ScenarioError, load
+    from .scenario import ScenarioError, check_command, load
     from .study import default_out
 
     try:
         scenarios = [load(f) for f in files]  # every file is checked before anything runs
+        check_command(scenarios, record=not no_record)  # folders, run count, disk: before anything runs
     except ScenarioError as exc:
         _err(str(exc))
         return 2

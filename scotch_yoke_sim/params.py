@@ -4,7 +4,9 @@
 sizes and friction coefficients, and the balancing springs. Derived values (eq. 14's spring
 stiffness, the crank's centre of mass and inertia when not given) are properties, computed,
 never stored twice. Every field is checked before anything is simulated: a bad value raises
-`ParameterError`, whose message names the field, the value and what is allowed.
+`ParameterError`, whose message names the field, the value and what is allowed. Besides their
+sign, values have physical bounds (the *_RANGE constants below, SI units) so that an absurd
+value (a mass of 1e-30 kg, a crank of 1 nm) is refused with a clear message before MuJoCo.
 """
 
 from __future__ import annotations
@@ -127,22 +129,49 @@ def _check(name: str, value: Any, allowed: str, ok: bool) -> None:
         raise ParameterError(f"{name} = {value!r} is not allowed: must be {allowed}")
 
 
+def finite(value: Any) -> bool:
+    """True for an int or float (not bool) that is a finite number, also as a float."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:  # an int beyond float's range
+        return False
+
+
 def _number(name: str, value: Any) -> float:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    _check(name, value, "a finite number", ok)
+    _check(name, value, "a finite number", finite(value))
     return float(value)
 
 
+LENGTH_RANGE_M = (1e-6, 1e6)
+"""Lengths: crank_length, rail_guide_spacing, and the upper end of the bearing radii [m]."""
+MASS_RANGE_KG = (1e-6, 1e6)
+"""Masses of crank, block and yoke [kg]."""
+INERTIA_RANGE_KG_M2 = (1e-12, 1e12)
+"""crank_inertia [kg m^2] when given."""
+DESIGN_SPEED_RANGE_RAD_S = (1e-3, 500.0)
+"""design_speed [rad/s]: up to half the run loop's divergence threshold (1000 rad/s)."""
+STIFFNESS_MAX_N_M = 1e9
+"""spring_stiffness [N/m] when given."""
+
+
+def _in(name: str, value: Any, bounds: tuple[float, float], unit: str) -> None:
+    lo, hi = bounds
+    v = _number(name, value)
+    _check(name, value, f"a finite number > 0 within [{lo:g}, {hi:g}] {unit}", lo <= v <= hi)
+
+
 def _validate(p: Params) -> None:
-    positive = ("crank_length", "crank_mass", "block_mass", "yoke_mass", "design_speed",
-                "rail_guide_spacing")
-    non_negative = ("bearing_radius_O", "bearing_radius_A")
+    for name in ("crank_length", "rail_guide_spacing"):
+        _in(name, getattr(p, name), LENGTH_RANGE_M, "m")
+    for name in ("crank_mass", "block_mass", "yoke_mass"):
+        _in(name, getattr(p, name), MASS_RANGE_KG, "kg")
+    _in("design_speed", p.design_speed, DESIGN_SPEED_RANGE_RAD_S, "rad/s")
     coefficients = ("friction_O", "friction_A", "friction_slot", "friction_rail")
-    for name in positive:
-        _check(name, getattr(p, name), "a finite number > 0", _number(name, getattr(p, name)) > 0)
-    for name in non_negative:
+    for name in ("bearing_radius_O", "bearing_radius_A"):
         v = _number(name, getattr(p, name))
-        _check(name, v, "a finite number >= 0", v >= 0)
+        _check(name, v, f"a finite number >= 0, at most {LENGTH_RANGE_M[1]:g} m", 0 <= v <= LENGTH_RANGE_M[1])
     for name in coefficients:
         v = _number(name, getattr(p, name))
         _check(name, v, "a friction coefficient in [0, 1)", 0 <= v < 1)
@@ -151,9 +180,11 @@ def _validate(p: Params) -> None:
         _check("crank_com", v, f"in [0, crank_length = {p.crank_length}] or omitted",
                0 <= v <= p.crank_length)
     if p.crank_inertia is not None:
+        lo, hi = INERTIA_RANGE_KG_M2
         v = _number("crank_inertia", p.crank_inertia)
-        _check("crank_inertia", v, "a finite number > 0 or omitted", v > 0)
+        _check("crank_inertia", v, f"a finite number > 0 within [{lo:g}, {hi:g}] kg m^2, or omitted", lo <= v <= hi)
     if p.spring_stiffness is not None:
         v = _number("spring_stiffness", p.spring_stiffness)
-        _check("spring_stiffness", v, "a finite number >= 0 or omitted (eq. 14)", v >= 0)
+        _check("spring_stiffness", v, f"a finite number >= 0, at most {STIFFNESS_MAX_N_M:g} N/m, or omitted (eq. 14)",
+               0 <= v <= STIFFNESS_MAX_N_M)
     _check("springs", p.springs, "true or false", isinstance(p.springs, bool))

@@ -13,23 +13,30 @@ A scenario names its kind and overrides what differs from the paper:
                 encoder_counts, noise_std, torque_limit, seed
     [sweep]     field = "table.key", values = [...]: one variant per value
 
-Every error names the file, the table and field, the value and what is allowed.
+Every error names the file, the table and field, the value and what is allowed. Everything
+knowable before running is checked here, for every sweep variant: names are safe folder names,
+durations, timesteps and rates are within the bounds of `limits`, the MuJoCo model compiles with
+the parameters, and a run's memory fits (`limits.estimate_run_memory_bytes`). `check_command`
+then checks what one command runs as a whole: distinct folders, the number of runs, the disk.
 """
 
 from __future__ import annotations
 
-import math
+import functools
 import tomllib
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 from .controllers import ControllerConfigError, VelocityController, check_rate, make_design
+from .controllers.design import check_positive
 from .controllers.reference import ConstantSpeed
 
 from .closed_loop import PLANTS, REFERENCES, ControllerSettings, LoopSettings
 from .constant_speed import CASES
-from .params import ParameterError, Params, from_mapping
+from . import limits
+from .limits import NAME_RULE, safe_name
+from .params import ParameterError, Params, finite, from_mapping
 from .plant import Numerics, NumericsError
 from .run import DEFAULT_RECORD_RATE_HZ, RunConfigError, record_every
 
@@ -65,6 +72,8 @@ class Scenario:
     sweep_values: tuple[Any, ...] = ()
     source: str = "<scenario>"
     expected: str = "completes"
+    # the variants built while validating; a copy made with dataclasses.replace builds them again
+    _variants: tuple[tuple[str, "Scenario"], ...] | None = field(default=None, init=False, repr=False, compare=False)
 
     def resolved(self) -> dict[str, Any]:
         """Every setting, derived values included, as plain data (for scenario.json)."""
@@ -85,12 +94,12 @@ class Scenario:
         """(variant name, scenario) per sweep value; the scenario itself when there is no sweep."""
         if not self.sweep_field:
             return [(self.name, self)]
+        if self._variants is not None:
+            return list(self._variants)
         table, key = self.sweep_field.split(".", 1)
-        out = []
-        for value in self.sweep_values:
-            raw = _raw_with(self, table, key, value)
-            out.append((f"{key}={value}", _build(raw, self.source, allow_sweep=False)))
-        return out
+        base = _to_raw(self)  # once, not per value
+        return [(f"{key}={value}", _build(_raw_with(base, table, key, value), self.source, allow_sweep=False))
+                for value in self.sweep_values]
 
 
 def load(path: Path | str) -> Scenario:
@@ -104,7 +113,51 @@ def load(path: Path | str) -> Scenario:
         raise ScenarioError(f"{path}: cannot be read: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{path}: not valid TOML here: arrays or tables nested too deeply") from None
     return from_dict(raw, source=str(path))
+
+
+def check_command(scenarios: Sequence[Scenario], record: bool = True) -> None:
+    """What the scenarios of one command must satisfy together, checked before anything runs:
+    distinct names (their folders would collide; also a file given twice), at most
+    `limits.MAX_RUNS_PER_COMMAND` runs, and recordings (when `record`) within
+    `limits.DISK_LIMIT_BYTES`."""
+    seen: dict[str, Scenario] = {}
+    for s in scenarios:
+        other = seen.get(s.name.casefold())  # casefold: "A" and "a" collide on macOS and Windows
+        if other is not None:
+            what = "is given twice" if other.source == s.source else f"has the name of {other.source} ({other.name!r})"
+            raise _fail(s.source, "scenario", f"name = {s.name!r}: the file {what}; its run folder would collide: "
+                                              "give each scenario its own name, and each file once")
+        seen[s.name.casefold()] = s
+    runs = [len(s.sweep_values or (None,)) * (len(s.cases) if s.kind == "constant-speed" else 1) for s in scenarios]
+    if sum(runs) > limits.MAX_RUNS_PER_COMMAND:
+        n, s = max(zip(runs, scenarios), key=lambda x: x[0])
+        raise _fail(s.source, "sweep" if s.sweep_field else "scenario",
+                    f"this command would run {sum(runs)} runs one by one ({n} from this file), more than "
+                    f"{limits.MAX_RUNS_PER_COMMAND} (limits.MAX_RUNS_PER_COMMAND): sweeps larger than that need "
+                    f"the batched sweep path, or split the sweep into files of at most {limits.MAX_RUNS_PER_COMMAND} runs")
+    if record:
+        _check_disk(scenarios)
+
+
+def _check_disk(scenarios: Sequence[Scenario]) -> None:
+    sizes = []
+    for s in scenarios:
+        cases = len(s.cases) if s.kind == "constant-speed" else 1
+        sizes.append((sum(limits.estimate_recording_bytes(v) for _, v in s.variants()) * cases, s))
+    total = sum(n for n, _ in sizes)
+    if total > limits.DISK_LIMIT_BYTES:
+        n, s = max(sizes, key=lambda x: x[0])
+        rate = s.loop.record_rate_hz
+        rate_text = f"record_rate_hz = {rate:g} Hz" if rate is not None else "record_rate_hz = false (every step)"
+        length = (f"duration = {s.loop.duration:g} s" if s.kind == "closed-loop" else f"cycles = {s.cycles}")
+        raise _fail(s.source, "run", f"{length} at {rate_text} records about {limits.gb(n)} "
+                                     f"({limits.RECORDING_BYTES_PER_SAMPLE} bytes a sample in run.mcap + run.rrd); "
+                                     f"this command would record {limits.gb(total)}, more than "
+                                     f"{limits.gb(limits.DISK_LIMIT_BYTES)} (limits.DISK_LIMIT_BYTES): lower "
+                                     "record_rate_hz, shorten the run, or run with --no-record")
 
 
 def from_dict(raw: dict[str, Any], source: str = "<scenario>") -> Scenario:
@@ -139,23 +192,17 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool) -> Scenario:
     expected = head.get("expected", "completes")
     if expected not in EXPECTED:
         raise _fail(source, "scenario", f"expected = {expected!r} is not allowed: must be one of {', '.join(EXPECTED)}")
-    if not isinstance(name, str) or not name or "/" in name:
-        raise _fail(source, "scenario", f"name = {name!r} is not allowed: must be a non-empty string without '/'")
+    problem = safe_name(name)
+    if problem:
+        raise _fail(source, "scenario", f"name = {name!r} is not allowed: it {problem}; {NAME_RULE}")
     if kind not in KINDS:
         raise _fail(source, "scenario", f"kind = {kind!r} is not allowed: must be one of {', '.join(KINDS)}")
     description = head.get("description", "")
+    if not isinstance(description, str):
+        raise _fail(source, "scenario", f"description = {description!r} is not allowed: must be a string")
 
-    try:
-        params = from_mapping(_table(raw, "params", source), source=f"{source}: [params]")
-    except ParameterError as exc:
-        raise ScenarioError(str(exc)) from None
-    numerics_raw = _table(raw, "numerics", source)
-    _keys(numerics_raw, tuple(f.name for f in fields(Numerics)), source, "numerics")
-    try:
-        numerics = Numerics(**numerics_raw)
-    except (NumericsError, TypeError) as exc:
-        raise _fail(source, "numerics", str(exc)) from None
-
+    params = _params(_table(raw, "params", source), source)
+    numerics = _numerics(_table(raw, "numerics", source), source)
     run_raw = _table(raw, "run", source)
     _keys(run_raw, _RUN_KEYS[kind], source, "run")
     rate = _rate(run_raw, source)
@@ -164,52 +211,150 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool) -> Scenario:
             record_every(run_raw.get("record_rate_hz", rate), numerics.timestep)  # the value as written
         except RunConfigError as exc:
             raise _fail(source, "run", str(exc)) from None
-    scenario = Scenario(name=name, kind=kind, description=str(description), params=params,
-                        numerics=numerics, source=source, loop=LoopSettings(record_rate_hz=rate),
-                        expected=expected)
+    more: dict[str, Any] = {}
     if kind == "constant-speed":
         if "controller" in raw:
             raise _fail(source, "controller", "is not allowed in a constant-speed scenario (the crank motion is prescribed)")
         cases = run_raw.get("cases", list(CASE_NAMES))
-        if not (isinstance(cases, list) and cases and all(c in CASE_NAMES for c in cases)):
-            raise _fail(source, "run", f"cases = {cases!r} is not allowed: must be a non-empty list of {', '.join(CASE_NAMES)}")
+        if not (isinstance(cases, list) and cases and all(c in CASE_NAMES for c in cases)
+                and len(set(cases)) == len(cases)):
+            raise _fail(source, "run", f"cases = {cases!r} is not allowed: must be a non-empty list of "
+                                       f"{', '.join(CASE_NAMES)}, each once")
         cycles = run_raw.get("cycles", 2)
-        if isinstance(cycles, bool) or not isinstance(cycles, int) or not 2 <= cycles <= 1000:
-            raise _fail(source, "run", f"cycles = {cycles!r} is not allowed: must be an integer in [2, 1000]")
-        scenario = replace(scenario, cases=tuple(cases), cycles=cycles)
+        lo, hi = limits.CYCLES_RANGE
+        if not _is_int(cycles) or not lo <= cycles <= hi:
+            raise _fail(source, "run", f"cycles = {cycles!r} is not allowed: must be an integer in [{lo}, {hi}] "
+                                       "(limits.CYCLES_RANGE)")
+        more = {"cases": tuple(cases), "cycles": cycles, "loop": LoopSettings(record_rate_hz=rate)}
     else:
-        scenario = replace(scenario, loop=_loop(run_raw, rate, source),
-                           controller=_controller(_table(raw, "controller", source), params, numerics, source))
+        loop = _loop(run_raw, rate, numerics.timestep, source)
+        controller = _controller(_table(raw, "controller", source), numerics, source)
+        if loop.duration < 1.0 / controller.rate_hz:
+            raise _fail(source, "run", f"duration = {loop.duration!r} is not allowed: must last at least one controller "
+                                       f"period 1 / rate_hz = {1.0 / controller.rate_hz:g} s")
+        more = {"loop": loop, "controller": controller}
 
     sweep = _table(raw, "sweep", source)
-    if sweep:
-        if not allow_sweep:
-            raise _fail(source, "sweep", "a sweep cannot sweep itself")
-        _keys(sweep, ("field", "values"), source, "sweep")
-        target, values = sweep.get("field"), sweep.get("values")
-        parts = target.split(".", 1) if isinstance(target, str) else []
-        if len(parts) != 2 or parts[0] not in ("params", "numerics", "run", "controller"):
-            raise _fail(source, "sweep", f"field = {target!r} is not allowed: must be 'table.key' with table params, numerics, run or controller")
-        if not isinstance(values, list) or not values:
-            raise _fail(source, "sweep", f"values = {values!r} is not allowed: must be a non-empty list")
-        names = [f"{parts[1]}={v}" for v in values]
-        if len(set(names)) != len(names):
-            raise _fail(source, "sweep", f"values = {values!r} is not allowed: each value must appear once")
-        bad = [v for v in values if "/" in str(v) or str(v).startswith(".")]
-        if bad:
-            raise _fail(source, "sweep", f"values {bad!r} are not allowed: they name run folders, so no '/' or leading '.'")
-        scenario = replace(scenario, sweep_field=target, sweep_values=tuple(values))
-        for value in values:  # every variant must be valid before anything runs
-            _build(_raw_with(scenario, parts[0], parts[1], value, raw), source, allow_sweep=False)
+    if sweep and not allow_sweep:
+        raise _fail(source, "sweep", "a sweep cannot sweep itself")
+    target, values = _sweep(sweep, source) if sweep else (None, [])
+    scenario = Scenario(name=name, kind=kind, description=str(description), params=params, numerics=numerics,
+                        source=source, expected=expected, sweep_field=target, sweep_values=tuple(values), **more)
+    if target is None:
+        _check_runnable(scenario, raw, source)
+    else:  # every variant must be valid before anything runs; keep them for variants()
+        table, key = target.split(".", 1)
+        built = tuple((f"{key}={value}", _build(_raw_with(raw, table, key, value), source, allow_sweep=False))
+                      for value in values)
+        object.__setattr__(scenario, "_variants", built)
     return scenario
 
 
-def _raw_with(s: Scenario, table: str, key: str, value: Any, raw: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The scenario's tables with one field replaced (for sweep variants)."""
-    base = raw if raw is not None else _to_raw(s)
+def _params(table: dict[str, Any], source: str) -> Params:
+    key = tuple((k, type(v), v) for k, v in table.items())  # with the type: True == 1, but springs = 1 is refused
+    try:
+        hash(key)
+    except TypeError:  # a list or table as a value: not cached, refused below
+        key = None
+    try:
+        return _cached_params(key, source) if key is not None else from_mapping(table, source=f"{source}: [params]")
+    except ParameterError as exc:
+        raise ScenarioError(str(exc)) from None
+
+
+@functools.lru_cache(maxsize=1024)
+def _cached_params(items: tuple[tuple[str, type, Any], ...], source: str) -> Params:
+    """Params of a [params] table, once per distinct table (a sweep over another table repeats it)."""
+    return from_mapping({k: v for k, _, v in items}, source=f"{source}: [params]")
+
+
+def _sweep(sweep: dict[str, Any], source: str) -> tuple[str, list[Any]]:
+    """The [sweep] table's field and values, with the variant names key=value checked."""
+    _keys(sweep, ("field", "values"), source, "sweep")
+    target, values = sweep.get("field"), sweep.get("values")
+    parts = target.split(".", 1) if isinstance(target, str) else []
+    if len(parts) != 2 or parts[0] not in ("params", "numerics", "run", "controller"):
+        raise _fail(source, "sweep", f"field = {target!r} is not allowed: must be 'table.key' with table params, numerics, run or controller")
+    if not isinstance(values, list) or not values:
+        raise _fail(source, "sweep", f"values = {values!r} is not allowed: must be a non-empty list")
+    if len(values) > limits.SWEEP_VALUES_MAX:
+        raise _fail(source, "sweep", f"values: {len(values)} values are not allowed: at most "
+                                     f"{limits.SWEEP_VALUES_MAX} (limits.SWEEP_VALUES_MAX); split the sweep")
+    names = [f"{parts[1]}={v}" for v in values]
+    if len({n.casefold() for n in names}) != len(names):
+        raise _fail(source, "sweep", f"values = {_short(values)} is not allowed: each value must appear once "
+                                     "(the variant folders key=value must differ, also in upper/lower case)")
+    bad = [(v, n, problem) for v, n in zip(values, names) if (problem := safe_name(n))]
+    if bad:
+        raise _fail(source, "sweep", f"values {_short([v for v, _, _ in bad])} are not allowed: they name run folders "
+                                     f"key=value, and {bad[0][1]!r} {bad[0][2]}; {NAME_RULE}")
+    return target, values
+
+
+def _short(values: list[Any], n: int = 10) -> str:
+    """A list for a message: its first n values and how many more."""
+    return repr(values) if len(values) <= n else f"{values[:n]!r}[:{n}] (and {len(values) - n} more)"
+
+
+def _raw_with(base: dict[str, Any], table: str, key: str, value: Any) -> dict[str, Any]:
+    """The tables `base` with one field replaced and no sweep (a sweep variant)."""
     out = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items() if k != "sweep"}
     out.setdefault(table, {})[key] = value
     return out
+
+
+def _check_runnable(s: Scenario, raw: dict[str, Any], source: str) -> None:
+    """The checks that need a whole run's settings: the model compiles, the memory fits."""
+    # every kind compiles the model (the ideal plant too, for the recorders' geometry); the
+    # constant-speed cases switch the springs on and off
+    springs = {c.springs for c in CASES if c.name in s.cases} if s.kind == "constant-speed" else {s.params.springs}
+    for on in sorted(springs):
+        problem = limits.compile_problem(s.params if s.params.springs == on else s.params.replace(springs=on), s.numerics)
+        if problem:
+            given = [f"{k} = {v!r}" for k, v in raw.get("params", {}).items()]
+            given += [f"[numerics] {k} = {v!r}" for k, v in raw.get("numerics", {}).items()]
+            raise _fail(source, "params", f"the MuJoCo model does not compile with {', '.join(given) or 'the paper values'}: "
+                                          f"{problem}; allowed: values for which MuJoCo compiles the model")
+    duration = limits.run_duration_s(s)
+    if s.kind == "constant-speed" and duration > limits.DURATION_MAX_S:
+        raise _fail(source, "run", f"cycles = {s.cycles} at design_speed = {s.params.design_speed:g} rad/s last "
+                                   f"{duration:.4g} s, more than {limits.DURATION_MAX_S:g} s (limits.DURATION_MAX_S): "
+                                   "use fewer cycles or a higher [params] design_speed")
+    need = limits.estimate_run_memory_bytes(s)
+    if need > limits.MEMORY_LIMIT_BYTES:
+        raise _fail(source, "run", _memory_message(s, need, duration))
+
+
+def _memory_message(s: Scenario, need: int, duration: float) -> str:
+    dt, rate = s.numerics.timestep, s.loop.record_rate_hz
+    rate_text = f"record_rate_hz = {rate:g} Hz" if rate is not None else "record_rate_hz = false (every step)"
+    head = f"a run needs about {limits.gib(need)} of memory, more than {limits.gib(limits.MEMORY_LIMIT_BYTES)} " \
+           "(limits.MEMORY_LIMIT_BYTES): "
+    if s.kind == "closed-loop" and s.loop.plant == "ideal":
+        return head + (f"the ideal plant keeps every controller sample of duration = {duration:g} s at [controller] "
+                       f"rate_hz = {s.controller.rate_hz:g} Hz; shorten the run or lower rate_hz")
+    window = max(limits.WINDOW_MIN_S, 2 * 3.141592653589793 / s.params.design_speed)
+    return head + (f"the run loop keeps max({limits.WINDOW_MIN_S:g} s, one revolution 2 pi / [params] design_speed = "
+                   f"{s.params.design_speed:g} rad/s) = {window:.4g} s of full-rate rows at [numerics] timestep = {dt:g} s, "
+                   f"and {limits.CHUNK_S:g} s of samples at {rate_text} per recorder chunk, "
+                   f"{limits.ROW_FLOATS} float64 a row; raise timestep or design_speed, lower record_rate_hz, "
+                   "or shorten the run")
+
+
+def _numerics(table: dict[str, Any], source: str) -> Numerics:
+    _keys(table, tuple(f.name for f in fields(Numerics)), source, "numerics")
+    for key, value in table.items():
+        if not finite(value):
+            raise _fail(source, "numerics", f"{key} = {value!r} is not allowed: must be a finite number")
+    lo, hi = limits.TIMESTEP_RANGE_S
+    dt = table.get("timestep", Numerics.timestep)
+    if not lo <= dt <= hi:
+        raise _fail(source, "numerics", f"timestep = {dt!r} is not allowed: must be in [{lo:g}, {hi:g}] s "
+                                        "(limits.TIMESTEP_RANGE_S)")
+    try:
+        return Numerics(**table)
+    except (NumericsError, TypeError) as exc:
+        raise _fail(source, "numerics", str(exc)) from None
 
 
 def _to_raw(s: Scenario) -> dict[str, Any]:
@@ -235,19 +380,25 @@ def _rate(run_raw: dict[str, Any], source: str) -> float | None:
     rate = run_raw.get("record_rate_hz", DEFAULT_RECORD_RATE_HZ)
     if rate is False:
         return None
-    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not math.isfinite(rate) or rate <= 0:
-        raise _fail(source, "run", f"record_rate_hz = {rate!r} is not allowed: must be a number > 0 [Hz], or false for every physics step")
+    if not finite(rate) or rate < limits.RATE_MIN_HZ:
+        raise _fail(source, "run", f"record_rate_hz = {rate!r} is not allowed: must be a number > 0 [Hz], at least "
+                                   f"{limits.RATE_MIN_HZ:g} Hz and dividing the physics rate 1 / timestep, "
+                                   "or false for every physics step")
     return float(rate)
 
 
-def _loop(run_raw: dict[str, Any], rate: float | None, source: str) -> LoopSettings:
+def _loop(run_raw: dict[str, Any], rate: float | None, timestep: float, source: str) -> LoopSettings:
     def number(key: str, default: float, low: float, allowed: str) -> float:
         v = run_raw.get(key, default)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < low or (low == 0 and key != "friction_start" and v == 0):
-            raise _fail(source, "run", f"{key} = {v!r} is not allowed: must be {allowed}")
+        if not finite(v) or v < low or v > limits.DURATION_MAX_S or (low == 0 and key != "friction_start" and v == 0):
+            raise _fail(source, "run", f"{key} = {v!r} is not allowed: must be {allowed}, at most "
+                                       f"{limits.DURATION_MAX_S:g} s (limits.DURATION_MAX_S)")
         return float(v)
 
     duration = number("duration", 20.0, 0.0, "a number > 0 [s]")
+    if duration <= timestep:
+        raise _fail(source, "run", f"duration = {duration!r} is not allowed: must be longer than one [numerics] "
+                                   f"timestep = {timestep:g} s, at most {limits.DURATION_MAX_S:g} s")
     fs = run_raw.get("friction_start", 4.0)
     friction_start = None if fs is False else number("friction_start", 4.0, 0.0, "a number >= 0 [s], or false for no friction")
     reference = run_raw.get("reference", "constant")
@@ -273,18 +424,23 @@ _CONTROLLER_TYPES: dict[str, tuple[str, Any]] = {
     "T_R": ("a number [s]", lambda v: _is_number(v)),
     "rate_hz": ("a number [Hz]", lambda v: _is_number(v)),
     "compensate_residual": ("true or false", lambda v: isinstance(v, bool)),
-    "encoder_counts": ("a whole number of counts per revolution", lambda v: isinstance(v, int) and not isinstance(v, bool)),
-    "noise_std": ("a number [rad]", lambda v: _is_number(v)),
-    "torque_limit": ("a number [N m]", lambda v: _is_number(v)),
-    "seed": ("a whole number", lambda v: isinstance(v, int) and not isinstance(v, bool)),
+    "encoder_counts": ("a whole number of counts per revolution, >= 1", lambda v: _is_int(v) and v >= 1),
+    "noise_std": ("a finite number >= 0 [rad]", lambda v: finite(v) and v >= 0),
+    "torque_limit": ("a finite number > 0 [N m]", lambda v: finite(v) and v > 0),
+    "seed": ("a whole number >= 0", lambda v: _is_int(v) and v >= 0),
 }
+"""Each field's type and range; T_P, T_R, mode and rate_hz are checked by the controllers package."""
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
 
 
 def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
+    return isinstance(v, float) or finite(v)  # inf and nan pass here, for the controllers' own message
 
 
-def _controller(table: dict[str, Any], params: Params, numerics: Numerics, source: str) -> ControllerSettings:
+def _controller(table: dict[str, Any], numerics: Numerics, source: str) -> ControllerSettings:
     allowed = tuple(f.name for f in fields(ControllerSettings))
     _keys(table, allowed, source, "controller")
     for key, value in table.items():
@@ -292,13 +448,43 @@ def _controller(table: dict[str, Any], params: Params, numerics: Numerics, sourc
         if not ok(value):
             raise _fail(source, "controller", f"{key} = {value!r} is not allowed: must be {what}")
     settings = ControllerSettings(**table)
-    try:  # the controllers package checks its own settings; build one to let it
-        check_rate(settings.rate_hz, numerics.timestep)
-        VelocityController(make_design(settings.T_P, settings.T_R), ConstantSpeed(params.design_speed),
-                           mode=settings.mode, rate_hz=settings.rate_hz,
-                           residual=lambda phi, dphi: 0.0, compensate_residual=settings.compensate_residual,
-                           encoder_counts=settings.encoder_counts, noise_std=settings.noise_std,
-                           torque_limit=settings.torque_limit, seed=settings.seed)
-    except (ControllerConfigError, TypeError, ValueError) as exc:
-        raise _fail(source, "controller", str(exc)) from None
+    if not settings.rate_hz >= limits.RATE_MIN_HZ:  # also NaN; the upper end is check_rate's
+        raise _fail(source, "controller", f"rate_hz = {settings.rate_hz!r} is not allowed: must be a number of at least "
+                                          f"{limits.RATE_MIN_HZ:g} Hz dividing the physics rate 1 / timestep "
+                                          f"= {1 / numerics.timestep:g} Hz")
+    lo, hi = limits.HORIZON_RANGE_S
+    for name in ("T_P", "T_R"):
+        value = getattr(settings, name)
+        try:
+            check_positive(name, value)
+        except ControllerConfigError as exc:
+            raise _fail(source, "controller", str(exc)) from None
+        if not lo <= value <= hi:
+            raise _fail(source, "controller", f"{name} = {value!r} is not allowed: must be in [{lo:g}, {hi:g}] s "
+                                              "(limits.HORIZON_RANGE_S, where the design is verified)")
+    problem = _controller_problem(settings.mode, settings.rate_hz, settings.compensate_residual, numerics.timestep)
+    if problem:
+        raise _fail(source, "controller", problem)
     return settings
+
+
+@functools.lru_cache(maxsize=1)
+def _design_1s():
+    return make_design(1.0, 1.0)
+
+
+@functools.lru_cache(maxsize=1024)
+def _controller_problem(mode: str, rate_hz: float, compensate_residual: bool, timestep: float) -> str | None:
+    """What the controllers package says of a controller with these settings, or None.
+
+    Built once per distinct (mode, rate, timestep), with the design for T_P = T_R = 1 s (the
+    design scales with the horizons, see controllers.design) and the other fields, already
+    checked by _CONTROLLER_TYPES, at their defaults: a sweep over T_P, noise_std or seed does
+    not solve Riccati equations or take a matrix exponential per value."""
+    try:
+        check_rate(rate_hz, timestep)
+        VelocityController(_design_1s(), ConstantSpeed(1.0), mode=mode, rate_hz=rate_hz,
+                           residual=lambda phi, dphi: 0.0, compensate_residual=compensate_residual)
+    except (ControllerConfigError, TypeError, ValueError, ArithmeticError) as exc:
+        return str(exc)
+    return None

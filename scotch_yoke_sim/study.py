@@ -188,20 +188,32 @@ def _write(path: Path, text: str) -> None:
 
 
 def load_study(path: Path) -> tuple[str, list[Scenario]]:
-    """A study file's name and its scenarios, all validated before anything runs."""
+    """A study file's name and its scenarios, all validated before anything runs.
+
+    The name (default: the file's stem) names the output folder, so it must be a safe folder name."""
+    from .limits import NAME_RULE, safe_name
+
     try:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ScenarioError(f"{path}: no such study file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot be read: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
     study = raw.get("study")
     if not isinstance(study, dict) or set(study) - {"name", "scenarios"}:
         raise ScenarioError(f"{path}: [study] must hold name and scenarios, got {study!r}")
+    if set(raw) - {"study"}:
+        raise ScenarioError(f"{path}: unknown table(s) {', '.join(sorted(set(raw) - {'study'}))}; allowed: study")
     files = study.get("scenarios")
-    if not isinstance(files, list) or not files or not all(isinstance(f, str) for f in files):
+    if not isinstance(files, list) or not files or not all(isinstance(f, str) and f for f in files):
         raise ScenarioError(f"{path}: [study] scenarios = {files!r} is not allowed: must be a non-empty list of file names")
-    return str(study.get("name", path.stem)), [load(path.parent / f) for f in files]
+    name = study.get("name", path.stem)
+    problem = safe_name(name)
+    if problem:
+        raise ScenarioError(f"{path}: [study] name = {name!r} is not allowed: it {problem}; {NAME_RULE}")
+    return name, [load(path.parent / f) for f in files]
 
 
 def print_table(outcome: ScenarioOutcome, log=print) -> None:
