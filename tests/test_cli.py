@@ -128,3 +128,59 @@ def test_ctrl_c_stops_the_command_with_130_and_keeps_readable_recordings(tmp_pat
     assert 0 < len(mcap["messages"]["/joint_states"]) < 60 * 200
     assert (run_dir / "run.rrd").is_file() and not list(run_dir.glob("*.part"))
     assert not (out / "second").exists()  # the command stopped: nothing after the interrupted run
+
+
+def test_the_same_file_twice_is_refused_before_anything_is_written_or_printed(tmp_path, capsys):
+    s = scenario(tmp_path, SHORT)
+    out = tmp_path / "out"
+    assert main(["run", str(s), str(s), "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert f"{s}: [scenario] name = 'short': the file is given twice" in captured.err
+    assert "writing to" not in captured.out and not out.exists()
+
+
+def test_two_files_with_the_same_scenario_name_are_refused(tmp_path, capsys):
+    a, b = scenario(tmp_path, SHORT, "a.toml"), scenario(tmp_path, SHORT, "b.toml")
+    out = tmp_path / "out"
+    assert main(["run", str(a), str(b), "--out", str(out)]) == 2
+    assert f"{b}: [scenario] name = 'short': the file has the name of {a}" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_sweep_beyond_the_command_limit_points_to_the_batched_path(tmp_path, capsys):
+    values = ", ".join(str(0.1 + i * 1e-4) for i in range(1001))
+    big = scenario(tmp_path, '[scenario]\nname = "big"\nkind = "closed-loop"\n'
+                             f'[sweep]\nfield = "controller.T_P"\nvalues = [{values}]\n', "big.toml")
+    out = tmp_path / "out"
+    assert main(["run", str(big), "--out", str(out), "--no-record"]) == 2
+    captured = capsys.readouterr()
+    assert "1001 runs one by one" in captured.err and "batched sweep path" in captured.err
+    assert "writing to" not in captured.out and not out.exists()
+
+
+def test_a_study_is_checked_as_a_whole_before_anything_runs(tmp_path, capsys):
+    (tmp_path / "short.toml").write_text(SHORT)
+    study = tmp_path / "study.toml"
+    study.write_text('[study]\nname = "twice"\nscenarios = ["short.toml", "short.toml"]\n')
+    out = tmp_path / "o"
+    assert main(["study", str(study), "--out", str(out)]) == 2
+    assert "given twice" in capsys.readouterr().err and not out.exists()
+
+
+@pytest.mark.parametrize("body, message", [
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\n[run]\nduration = 1e9\n', "[run] duration = 1000000000.0 is not allowed"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\n[numerics]\ntimestep = 1e-9\n', "[numerics] timestep = 1e-09 is not allowed"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\n[params]\ncrank_mass = 1e-30\n', "crank_mass = 1e-30 is not allowed"),
+    ('[scenario]\nname = "x"\nkind = "constant-speed"\n[params]\ncrank_length = 1e-6\n', "the MuJoCo model does not compile with crank_length = 1e-06"),
+    ('[scenario]\nname = "\\u200f"\nkind = "closed-loop"\n', "[scenario] name = '\\u200f' is not allowed"),
+    ('[scenario]\nname = "x"\nkind = "closed-loop"\n[run]\nduration = 1e5\n', "records about 22 GB"),
+])
+def test_the_process_exits_2_with_the_message_and_no_traceback_and_creates_nothing(tmp_path, body, message):
+    bad = scenario(tmp_path, body, "BAD.toml")
+    out = tmp_path / "DIR"
+    proc = subprocess.run([sys.executable, "-m", "scotch_yoke_sim", "run", str(bad), "--out", str(out)],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr and str(bad) in proc.stderr
+    assert "Traceback" not in proc.stderr and "writing to" not in proc.stdout
+    assert not out.exists() and not (tmp_path / "MUJOCO_LOG.TXT").exists()

@@ -58,3 +58,26 @@ def test_replace_validates_again():
     with pytest.raises(ParameterError):
         Params().replace(crank_mass=-3.0)
     assert Params().replace(springs=False).springs is False
+
+
+@pytest.mark.parametrize("field, value, allowed", [
+    ("crank_mass", 1e-30, "within [1e-06, 1e+06] kg"),
+    ("yoke_mass", 1e7, "within [1e-06, 1e+06] kg"),
+    ("crank_length", 1e-9, "within [1e-06, 1e+06] m"),
+    ("rail_guide_spacing", 2e6, "within [1e-06, 1e+06] m"),
+    ("design_speed", 600.0, "within [0.001, 500] rad/s"),
+    ("design_speed", 1e-4, "within [0.001, 500] rad/s"),
+    ("crank_inertia", 1e-13, "within [1e-12, 1e+12] kg m^2"),
+    ("spring_stiffness", 1e10, "at most 1e+09 N/m"),
+    ("bearing_radius_A", 1e7, "at most 1e+06 m"),
+    ("yoke_mass", 10**400, "a finite number"),  # an int beyond float: refused, not OverflowError
+])
+def test_absurd_values_are_refused_by_their_physical_bounds(field, value, allowed):
+    with pytest.raises(ParameterError) as err:
+        Params(**{field: value})
+    assert str(err.value).startswith(f"{field} = ") and allowed in str(err.value)
+
+
+def test_the_bounds_themselves_are_allowed():
+    Params(crank_mass=1e-6, yoke_mass=1e6, crank_length=1e6, design_speed=500.0, crank_inertia=1e-12,
+           spring_stiffness=1e9, bearing_radius_O=0.0)
