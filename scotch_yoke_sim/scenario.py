@@ -23,6 +23,7 @@ then checks what one command runs as a whole: distinct folders, the number of ru
 from __future__ import annotations
 
 import functools
+import math
 import tomllib
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
@@ -333,7 +334,7 @@ def _memory_message(s: Scenario, need: int, duration: float) -> str:
     if s.kind == "closed-loop" and s.loop.plant == "ideal":
         return head + (f"the ideal plant keeps every controller sample of duration = {duration:g} s at [controller] "
                        f"rate_hz = {s.controller.rate_hz:g} Hz; shorten the run or lower rate_hz")
-    window = max(limits.WINDOW_MIN_S, 2 * 3.141592653589793 / s.params.design_speed)
+    window = max(limits.WINDOW_MIN_S, 2 * math.pi / s.params.design_speed)
     return head + (f"the run loop keeps max({limits.WINDOW_MIN_S:g} s, one revolution 2 pi / [params] design_speed = "
                    f"{s.params.design_speed:g} rad/s) = {window:.4g} s of full-rate rows at [numerics] timestep = {dt:g} s, "
                    f"and {limits.CHUNK_S:g} s of samples at {rate_text} per recorder chunk, "
