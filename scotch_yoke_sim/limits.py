@@ -21,7 +21,6 @@ RECORDING_BYTES_PER_SAMPLE (run.mcap and run.rrd together, measured; see the con
 
 from __future__ import annotations
 
-import functools
 import math
 import unicodedata
 from typing import TYPE_CHECKING, Any
@@ -133,11 +132,32 @@ def estimate_recording_bytes(scenario: "Scenario") -> int:
     return int(run_duration_s(scenario) * _sample_rate_hz(scenario) * RECORDING_BYTES_PER_SAMPLE)
 
 
-@functools.lru_cache(maxsize=1 << 16)
+def model_key(params: "Params") -> tuple[float, ...]:
+    """The values of `params` that plant.build_spec writes into the MuJoCo model: two Params with
+    the same key compile alike (friction coefficients, bearing radii and the rail guide spacing
+    act in the run loop, not in the model; tests/test_scenario.py checks the model XML)."""
+    return (params.crank_length, params.crank_mass, params.r_S1, params.I_S1, params.block_mass,
+            params.yoke_mass, params.k_active)
+
+
+_COMPILED: dict[tuple, str | None] = {}
+_COMPILED_MAX = 1 << 16
+
+
 def compile_problem(params: "Params", numerics: "Numerics") -> str | None:
     """MuJoCo's error compiling the model with these parameters, or None when it compiles.
 
-    Cached by (params, numerics): a sweep over a non-[params] field compiles once."""
+    Cached by (model_key(params), numerics): a sweep over a field the model does not hold (a
+    friction coefficient, the controller, the run) compiles once."""
+    key = (model_key(params), numerics)
+    if key not in _COMPILED:
+        if len(_COMPILED) >= _COMPILED_MAX:
+            _COMPILED.clear()
+        _COMPILED[key] = _compile(params, numerics)
+    return _COMPILED[key]
+
+
+def _compile(params: "Params", numerics: "Numerics") -> str | None:
     from .plant import build_spec
 
     try:

@@ -178,13 +178,34 @@ def test_every_sweep_variant_is_compile_checked(tmp_path):
         load(path)
 
 
-def test_compile_checks_are_cached_so_a_sweep_over_another_table_compiles_once():
-    limits.compile_problem.cache_clear()
+@pytest.mark.parametrize("field, values", [
+    ("controller.T_P", [0.1 + i * 1e-3 for i in range(50)]),
+    ("params.friction_O", [i * 1e-2 for i in range(50)]),  # acts in the run loop, not in the model
+    ("params.rail_guide_spacing", [0.1 + i * 1e-2 for i in range(50)]),
+])
+def test_compile_checks_are_cached_so_a_sweep_over_what_the_model_does_not_hold_compiles_once(monkeypatch, field, values):
+    compiled = []
+    monkeypatch.setattr(limits, "_COMPILED", {})
+    monkeypatch.setattr(limits, "_compile", lambda p, n: compiled.append(p) or None)
     raw = {"scenario": {"name": "x", "kind": "closed-loop"}, "params": {"yoke_mass": 4.321},
-           "sweep": {"field": "controller.T_P", "values": [0.1 + i * 1e-3 for i in range(50)]}}
-    s = from_dict(raw)
-    assert len(s.variants()) == 50
-    assert limits.compile_problem.cache_info().misses == 1
+           "sweep": {"field": field, "values": values}}
+    assert len(from_dict(raw).variants()) == 50
+    assert len(compiled) == 1
+
+
+def test_the_compile_cache_key_holds_everything_the_model_is_built_from():
+    from scotch_yoke_sim.params import Params
+    from scotch_yoke_sim.plant import Numerics, build_spec
+
+    base = build_spec(Params(), Numerics()).to_xml()
+    same_key = Params(friction_O=0.5, friction_A=0.1, friction_slot=0.3, friction_rail=0.2, bearing_radius_O=0.02,
+                      bearing_radius_A=0.03, rail_guide_spacing=0.5)
+    assert limits.model_key(same_key) == limits.model_key(Params())
+    assert build_spec(same_key, Numerics()).to_xml() == base
+    for changed in (Params(crank_length=0.2), Params(crank_mass=2.0), Params(crank_com=0.02), Params(crank_inertia=1e-3),
+                    Params(block_mass=1.0), Params(yoke_mass=6.0), Params(design_speed=20.0), Params(springs=False)):
+        assert limits.model_key(changed) != limits.model_key(Params())
+        assert build_spec(changed, Numerics()).to_xml() != base
 
 
 def test_variants_built_at_validation_equal_a_fresh_expansion():
