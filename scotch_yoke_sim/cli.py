@@ -58,7 +58,10 @@ def main(argv: list[str] | None = None) -> int:
     it installs are removed again when it returns."""
     try:
         with signals.handle_signals():
-            return _main(argv)
+            from . import mujoco_log
+
+            with mujoco_log.nowhere_but_console():  # no MUJOCO_LOG.TXT in the user's folder; runs log to theirs
+                return _main(argv)
     except KeyboardInterrupt as exc:  # outside a run: while importing, loading, or between runs
         print(f"scotch-yoke: {signals.describe(exc)}", file=sys.stderr)
         return signals.exit_code(exc)
@@ -148,8 +151,15 @@ def _recover(run_dir: Path) -> int:
     if not run_dir.is_dir():
         _err(f"{run_dir} is not a run folder (no such directory)")
         return 2
+    def figures(columns):  # the figures of what was recorded, from the run's own scenario.json
+        import json
+
+        from .figures.recorded import figures_from_recording
+
+        return figures_from_recording(columns, json.loads((run_dir / "scenario.json").read_text(encoding="utf-8")))
+
     try:
-        recover(run_dir)
+        recover(run_dir, figures_from_columns=figures)
     except NothingToRecover as exc:
         _err(str(exc))
         return 1

@@ -2,7 +2,8 @@
 
 Layout of one invocation (`out` defaults to logs/<date-time>-<study or scenario name>/):
 
-    out/<scenario>/<run>/    scenario.json, model.xml, summary.json, run.mcap, run.rrd, figures
+    out/<scenario>/<run>/    scenario.json, model.xml, summary.json, run.mcap, run.rrd, figures,
+                             mujoco.log (MuJoCo's warnings, if it gave any)
     out/<scenario>/          report.md, summary.json, figures across its runs
     out/report.md            every scenario's table (a study)
 
@@ -17,13 +18,17 @@ import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from . import report, signals
+from . import mujoco_log, report, signals
 from .closed_loop import run_closed_loop
 from .constant_speed import CASES, reductions, run_case
 from .params import Params
 from .recording import McapRecorder, RecordingError, RerunRecorder, RunFolder
 from .recording.run_folder import to_json
 from .scenario import Scenario, ScenarioError, load
+
+
+MUJOCO_LOG = "mujoco.log"
+"""MuJoCo's own warnings during a run, in the run's folder (only when it has any)."""
 
 
 @dataclass
@@ -137,9 +142,10 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
             folder = RunFolder.create(base, name)
             run_json = variant.resolved()
             folder.write_json("scenario.json", run_json)
-            result, figures = run_closed_loop(variant.params, variant.controller, variant.loop, variant.numerics,
-                                              _recorders(folder, record), scenario=run_json, on_step=on_step,
-                                              verdict=variant.verdict)
+            with mujoco_log.log_to(folder.path(MUJOCO_LOG)):
+                result, figures = run_closed_loop(variant.params, variant.controller, variant.loop, variant.numerics,
+                                                  _recorders(folder, record), scenario=run_json, on_step=on_step,
+                                                  verdict=variant.verdict)
             if result.history.n > 1:
                 report.closed_loop_figures(folder.dir, result.history, scenario.name if name == scenario.name else f"{scenario.name} {name}")
             _finish_run(folder, variant, name, name, result, figures, outcome, log)
@@ -177,9 +183,10 @@ def _constant_speed_variant(scenario: Scenario, vdir: Path, prefix: str, outcome
         folder = RunFolder.create(vdir, case.name)
         run_json = resolved | {"case": {"name": case.name, "springs": case.springs, "friction": case.friction}}
         folder.write_json("scenario.json", run_json)
-        _, result, figures = run_case(case, scenario.params, scenario.numerics, scenario.cycles,
-                                      _recorders(folder, record), scenario.loop.record_rate_hz,
-                                      scenario=run_json, on_step=on_step, verdict=scenario.verdict)
+        with mujoco_log.log_to(folder.path(MUJOCO_LOG)):
+            _, result, figures = run_case(case, scenario.params, scenario.numerics, scenario.cycles,
+                                          _recorders(folder, record), scenario.loop.record_rate_hz,
+                                          scenario=run_json, on_step=on_step, verdict=scenario.verdict)
         label = f"{vdir.name}/{case.name}" if prefix else case.name
         _finish_run(folder, scenario, case.name, label, result, figures, outcome, log)
         if result.complete:

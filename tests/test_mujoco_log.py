@@ -58,3 +58,16 @@ def test_a_path_mujoco_would_truncate_is_refused(tmp_path):
     with pytest.raises(ValueError, match="longer than it keeps"):
         with log_to(tmp_path / ("x" * 1100)):
             pass
+
+
+def test_outside_runs_the_command_writes_no_log_file_at_all(tmp_path, monkeypatch, capfd):
+    from scotch_yoke_sim.mujoco_log import nowhere_but_console
+
+    monkeypatch.chdir(tmp_path)
+    with nowhere_but_console():
+        unstable_step()
+        inner = tmp_path / "run.log"
+        with log_to(inner):  # a run inside the command still gets its own file
+            unstable_step()
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert "QVEL" in capfd.readouterr().out and "QVEL" in inner.read_text()

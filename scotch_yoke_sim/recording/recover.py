@@ -319,7 +319,8 @@ def recover(run_dir: Path | str, figures_from_columns: FiguresFromColumns | None
     t = columns["t"]
     summary = {
         "scenario": scenario.get("name"), "run": run_dir.name, "complete": False, "reason": stats["reason"],
-        "expected": scenario.get("expected"), "as_expected": False,  # a killed run is never what was expected
+        "verdict": "incomplete", "expected": scenario.get("expected"),
+        "as_expected": False,  # a killed run is never what was expected
         "recovered": True,
         "recorded": {
             "t_start_s": float(t[0]) if len(t) else None, "t_end_s": float(t[-1]) if len(t) else None,

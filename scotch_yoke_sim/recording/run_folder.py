@@ -22,19 +22,18 @@ import errno
 import json
 import os
 import tempfile
-import unicodedata
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any, Mapping
 
 import numpy as np
 
+from ..limits import NAME_RULE, safe_name
 from ..trace import COLUMNS
 
 MCAP_NAME = "run.mcap"
 RRD_NAME = "run.rrd"
 PART_SUFFIX = ".part"
-MAX_NAME_LENGTH = 100
 
 
 class RecordingError(RuntimeError):
@@ -278,31 +277,11 @@ class RunFolder:
 
 
 def check_path_name(name: str, what: str) -> None:
-    """Refuse a `name` that is not a safe single path component (ValueError naming `what`).
-
-    Refused: a non-string; empty, '.', '..'; '/' or '\\' in it; control or format characters
-    (Unicode categories Cc and Cf: NUL, newlines, escapes, bidirectional marks such as U+200F
-    and U+202E); whitespace only, or leading or trailing whitespace; more than
-    MAX_NAME_LENGTH (100) characters.
-    """
-    def refuse(why: str) -> None:
-        raise ValueError(f"{what} {name!r} is not allowed: {why}; use a plain name such as 'run-001'")
-
-    if not isinstance(name, str):
-        raise ValueError(f"{what} must be a string, got {type(name).__name__}")
-    if not name.strip():
-        refuse("it is empty or whitespace only")
-    if name in (".", ".."):
-        refuse("'.' and '..' are not names of their own")
-    if "/" in name or "\\" in name:
-        refuse("it contains a path separator ('/' or '\\'): it must be one name, not a path")
-    bad = sorted({f"U+{ord(c):04X}" for c in name if unicodedata.category(c) in ("Cc", "Cf")})
-    if bad:
-        refuse(f"it contains control or invisible formatting characters ({', '.join(bad)})")
-    if name != name.strip():
-        refuse("it starts or ends with whitespace")
-    if len(name) > MAX_NAME_LENGTH:
-        refuse(f"it has {len(name)} characters, more than {MAX_NAME_LENGTH}")
+    """Refuse a `name` that is not a safe single path component (ValueError naming `what`):
+    the rule of scotch_yoke_sim.limits.safe_name, which scenario validation applies too."""
+    problem = safe_name(name)
+    if problem:
+        raise ValueError(f"{what} {name!r} is not allowed: it {problem}; {NAME_RULE}")
 
 
 def inside(folder: Path | str, name: str, what: str) -> Path:

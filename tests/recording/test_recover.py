@@ -136,8 +136,10 @@ def test_a_sigkilled_run_is_recovered(tmp_path: Path) -> None:
     assert summary["complete"] is False and summary["reason"].startswith("recovered: the run was killed at about t = ")
     assert summary["recorded"]["t_end_s"] == pytest.approx(t_js[-1], abs=1e-9)
     assert summary["recorded"]["rows"] == len(t_js) == summary["recorded"]["messages"]["/joint_states"]
-    assert summary["figures"] == {} and summary["scenario"] == "killed" and summary["run"] == "killed"
-    assert summary["expected"] == "completes" and summary["as_expected"] is False
+    assert summary["scenario"] == "killed" and summary["run"] == "killed"
+    assert summary["verdict"] == "incomplete" and summary["expected"] == "settled" and summary["as_expected"] is False
+    # the figures of what was recorded: the speed held near 10 pi over the recording's last second
+    assert abs(summary["figures"]["speed_mean_last_s"] - 10 * np.pi) < 0.05 * 10 * np.pi
 
     cols = read_columns(run_dir / "run.mcap")
     np.testing.assert_allclose(cols["t"], t_js)

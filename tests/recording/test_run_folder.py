@@ -116,7 +116,7 @@ def test_name_check_says_what_and_why() -> None:
         check_path_name("..", "scenario name")
     with pytest.raises(ValueError, match="U\\+202E"):
         check_path_name("a\u202eb", "scenario name")
-    with pytest.raises(ValueError, match="101 characters, more than 100"):
+    with pytest.raises(ValueError, match="101 characters long, more than 100"):
         check_path_name("y" * 101, "scenario name")
     with pytest.raises(ValueError, match="must be a string"):
         check_path_name(None, "scenario name")  # type: ignore[arg-type]
