@@ -50,7 +50,7 @@ def log_to(path: Path | str, console: bool = False) -> Iterator[Path]:
 
 @contextlib.contextmanager
 def nowhere_but_console() -> Iterator[None]:
-    """No MuJoCo log file at all while inside (messages go to stdout): for the work of a command
+    """No MuJoCo log file at all while inside (messages go to the console): for the work of a command
     outside its runs, which has no run folder to log into. `log_to` inside it still works."""
     previous = mujoco.MjLogConfig.get()
     config = mujoco.MjLogConfig.get()

@@ -70,4 +70,5 @@ def test_outside_runs_the_command_writes_no_log_file_at_all(tmp_path, monkeypatc
         with log_to(inner):  # a run inside the command still gets its own file
             unstable_step()
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
-    assert "QVEL" in capfd.readouterr().out and "QVEL" in inner.read_text()
+    printed = capfd.readouterr()
+    assert "QVEL" in printed.out + printed.err and "QVEL" in inner.read_text()
