@@ -25,6 +25,7 @@ import mujoco
 import numpy as np
 
 from . import signals
+from .errors import RecordingError
 from .friction import Friction, signed
 from .plant import Plant
 from .trace import History, Trace, Window
@@ -262,6 +263,8 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         reason, interrupted = f"{signals.describe(exc)} at t = {(base + rows) * dt:.4f} s", exc
     except Diverged as exc:
         reason = f"diverged: {exc}"
+    except RecordingError as exc:  # a full disk, a folder made read-only: its message says it all
+        reason = f"recording failed at t = {(base + rows) * dt:.4f} s: {exc}"
     except Exception as exc:  # a controller or recorder fault ends the run, recorded as such
         reason = f"{type(exc).__name__} at t = {(base + rows) * dt:.4f} s: {exc}\n{traceback.format_exc()}"
     flush(final=True)  # the last rows reach the window, the figures and every recorder that still works

@@ -28,24 +28,13 @@ from typing import IO, Any, Mapping
 
 import numpy as np
 
+from ..errors import RecordingError
 from ..limits import NAME_RULE, safe_name
 from ..trace import COLUMNS
 
 MCAP_NAME = "run.mcap"
 RRD_NAME = "run.rrd"
 PART_SUFFIX = ".part"
-
-
-class RecordingError(RuntimeError):
-    """A run folder or a recording file could not be created or written.
-
-    `path` is the file or folder concerned; the message names it and says why.
-    The OSError behind it, if any, is the exception's `__cause__`.
-    """
-
-    def __init__(self, message: str, path: Path | str | None = None) -> None:
-        super().__init__(message)
-        self.path = None if path is None else Path(path)
 
 
 def os_error_reason(exc: OSError) -> str:
