@@ -138,6 +138,12 @@ def check_command(scenarios: Sequence[Scenario], record: bool = True) -> None:
             raise _fail(s.source, "scenario", f"name = {s.name!r}: the file {what}; its run folder would collide: "
                                               "give each scenario its own name, and each file once")
         seen[s.name.casefold()] = s
+    _check_run_count(scenarios)
+    if record:
+        _check_disk(scenarios)
+
+
+def _check_run_count(scenarios: Sequence[Scenario]) -> None:
     runs = [len(s.sweep_values or (None,)) * (len(s.cases) if s.kind == "constant-speed" else 1) for s in scenarios]
     if sum(runs) > limits.MAX_RUNS_PER_COMMAND:
         n, s = max(zip(runs, scenarios), key=lambda x: x[0])
@@ -145,8 +151,6 @@ def check_command(scenarios: Sequence[Scenario], record: bool = True) -> None:
                     f"this command would run {sum(runs)} runs one by one ({n} from this file), more than "
                     f"{limits.MAX_RUNS_PER_COMMAND} (limits.MAX_RUNS_PER_COMMAND): sweeps larger than that need "
                     f"the batched sweep path, or split the sweep into files of at most {limits.MAX_RUNS_PER_COMMAND} runs")
-    if record:
-        _check_disk(scenarios)
 
 
 def _check_disk(scenarios: Sequence[Scenario]) -> None:
@@ -257,6 +261,7 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool) -> Scenario:
     if target is None:
         _check_runnable(scenario, raw, source)
     else:  # every variant must be valid before anything runs; keep them for variants()
+        _check_run_count([scenario])  # a sweep too large to run is refused before its variants are built
         table, key = target.split(".", 1)
         built = tuple((f"{key}={value}", _build(_raw_with(raw, table, key, value), source, allow_sweep=False))
                       for value in values)

@@ -272,13 +272,17 @@ def test_a_command_refuses_colliding_folders_and_too_many_runs(tmp_path):
     with pytest.raises(ScenarioError, match=r"other.toml: \[scenario\] name = 'X': the file has the name of .*bad.toml"):
         check_command([a, load(other)])
     values = ", ".join(str(0.1 + i * 1e-4) for i in range(limits.MAX_RUNS_PER_COMMAND + 1))
-    big = load(write(tmp_path, CL + f'[sweep]\nfield = "controller.T_P"\nvalues = [{values}]\n'))
+    big = write(tmp_path, CL + f'[sweep]\nfield = "controller.T_P"\nvalues = [{values}]\n')
     with pytest.raises(ScenarioError) as err:
-        check_command([big], record=False)
+        load(big)  # refused while loading, before its variants are built
     msg = str(err.value)
-    assert msg.startswith(f"{big.source}: [sweep] this command would run 1001 runs one by one")
+    assert msg.startswith(f"{big}: [sweep] this command would run 1001 runs one by one")
     assert "more than 1000" in msg and "batched sweep path" in msg and "split the sweep" in msg
-    cases = load(write(tmp_path, CS + '[sweep]\nfield = "params.yoke_mass"\nvalues = [' +
-                       ", ".join(str(4.0 + i * 0.01) for i in range(251)) + "]\n"))  # 251 x 4 cases
+    cases = write(tmp_path, CS + '[sweep]\nfield = "params.yoke_mass"\nvalues = [' +
+                  ", ".join(str(4.0 + i * 0.01) for i in range(251)) + "]\n")  # 251 x 4 cases
     with pytest.raises(ScenarioError, match="would run 1004 runs"):
-        check_command([cases], record=False)
+        load(cases)
+    half = [load(write(tmp_path, CL.replace('"x"', f'"x{k}"') + '[sweep]\nfield = "controller.T_P"\nvalues = [' +
+                       ", ".join(str(0.1 + i * 1e-4) for i in range(600)) + "]\n")) for k in range(2)]
+    with pytest.raises(ScenarioError, match="would run 1200 runs"):
+        check_command(half, record=False)  # each file fits, the command does not
