@@ -150,3 +150,22 @@ class Rrd:
 
     def scalars(self, entity: str) -> np.ndarray:
         return np.array([v[0] for v in self.component(entity, "Scalars:scalars")])
+
+
+def closed_loop_toml(name: str, description: str) -> str:
+    """A closed-loop scenario file of 8 s (friction from 4 s, T_P = T_R = 0.1 s) for tests that
+    stop, kill or starve a real run of the command."""
+    return f"""
+[scenario]
+name = "{name}"
+kind = "closed-loop"
+description = "{description}"
+[run]
+duration = 8.0
+friction_start = 4.0
+[controller]
+mode = "torque-observer"
+T_P = 0.1
+T_R = 0.1
+rate_hz = 1000
+"""

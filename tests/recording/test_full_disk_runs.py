@@ -25,26 +25,13 @@ from mcap.reader import make_reader
 from scotch_yoke_sim import report
 from scotch_yoke_sim.recording import RecordingError
 from scotch_yoke_sim.trace import Trace
-from support import constant_speed_trace
+from support import closed_loop_toml, constant_speed_trace
 
 ROOT = Path(__file__).resolve().parents[2]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 PNG_END = b"IEND\xaeB`\x82"
 
-SCENARIO_TOML = """
-[scenario]
-name = "fills_the_disk"
-kind = "closed-loop"
-description = "closed loop, 8 s: about 1.6 MB of recordings and figures"
-[run]
-duration = 8.0
-friction_start = 4.0
-[controller]
-mode = "torque-observer"
-T_P = 0.1
-T_R = 0.1
-rate_hz = 1000
-"""
+SCENARIO_TOML = closed_loop_toml("fills_the_disk", "closed loop, 8 s: about 1.6 MB of recordings and figures")
 
 
 def check_final_files(top: Path) -> list[str]:

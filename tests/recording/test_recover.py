@@ -25,25 +25,12 @@ from scotch_yoke_sim import cli
 from scotch_yoke_sim.recording import McapRecorder, RunFolder
 from scotch_yoke_sim.recording.recover import NothingToRecover, read_columns, recover
 from scotch_yoke_sim.trace import COLUMNS
-from support import GEOMETRY, MJCF, SCENARIO, Rrd, constant_speed_trace, read_mcap
+from support import GEOMETRY, MJCF, SCENARIO, Rrd, closed_loop_toml, constant_speed_trace, read_mcap
 
 ROOT = Path(__file__).resolve().parents[2]
 RATE = 200.0  # recording rate of the synthetic runs [Hz]
 
-SCENARIO_TOML = """
-[scenario]
-name = "killed"
-kind = "closed-loop"
-description = "closed loop, 8 s, killed midway by the test"
-[run]
-duration = 8.0
-friction_start = 4.0
-[controller]
-mode = "torque-observer"
-T_P = 0.1
-T_R = 0.1
-rate_hz = 1000
-"""
+SCENARIO_TOML = closed_loop_toml("killed", "closed loop, 8 s, killed midway by the test")
 
 CHILD = textwrap.dedent(
     """
