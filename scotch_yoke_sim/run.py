@@ -225,6 +225,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         dof_O, dof_slot, dof_rail = plant.dof_O, plant.dof_slot, plant.dof_rail
         fric_O, fric_A, fric_slot, fric_rail = buf["fric_O"], buf["fric_A"], buf["fric_slot"], buf["fric_rail"]
         friction_on = False
+        bad_qacc = d.warning[_BADQACC]  # a live view, taken once: indexing d.warning costs ~6 us a call
         for i in range(n_steps):
             t = d.time
             j = rows + 1
@@ -249,7 +250,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
                 estimates[(i // steps_per_control) % n_est] = [est[name] for name in ESTIMATES]
             plant.finish()  # mj_step2
             plant.log_after(raw, j)
-            _check_divergence(plant, config, t)  # a diverged step is not kept
+            _check_divergence(plant, config, t, bad_qacc)  # a diverged step is not kept
             rows += 1
             if on_step is not None:
                 on_step(i)
@@ -293,9 +294,9 @@ def record_every(rate_hz: float, dt: float) -> int:
     return int(n)
 
 
-def _check_divergence(plant: Plant, config: RunConfig, t: float) -> None:
+def _check_divergence(plant: Plant, config: RunConfig, t: float, warning) -> None:
     d = plant.data
-    bad_qacc = d.warning[_BADQACC].number > 0
+    bad_qacc = warning.number > 0
     speed = float(d.qvel[plant.dof_O])
     if bad_qacc or not abs(speed) <= config.max_speed:  # also catches NaN
         raise Diverged(f"at t = {t:.4f} s the crank speed is {speed:.4g} rad/s"
