@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -25,34 +26,43 @@ from .params import Params
 
 @dataclass(frozen=True)
 class FrictionLevels:
-    """Friction magnitudes for one step: bearing torques [N m], prismatic forces [N]."""
+    """Friction magnitudes for one step: bearing torques [N m], prismatic forces [N]; floats for
+    one mechanism, (N,) arrays for N variants."""
 
-    O: float
-    A: float
-    slot: float
-    rail: float
+    O: np.ndarray | float
+    A: np.ndarray | float
+    slot: np.ndarray | float
+    rail: np.ndarray | float
 
 
 class Friction:
-    """Turns measured reactions into friction levels for one mechanism's parameters."""
+    """Turns measured loads into friction levels for one mechanism's parameters, or for N
+    variants' (a sequence of Params: the coefficients become (N,) arrays)."""
 
-    def __init__(self, params: Params) -> None:
-        self.params = params
-        self._c_O = params.bearing_radius_O * friction_torque_factor(params.friction_O)
-        self._c_A = params.bearing_radius_A * friction_torque_factor(params.friction_A)
+    def __init__(self, params: Params | Sequence[Params]) -> None:
+        single = isinstance(params, Params)
+        ps = [params] if single else list(params)
+        coef = lambda f: float(f(ps[0])) if single else np.array([f(q) for q in ps])  # noqa: E731
+        self._c_O = coef(lambda q: q.bearing_radius_O * friction_torque_factor(q.friction_O))
+        self._c_A = coef(lambda q: q.bearing_radius_A * friction_torque_factor(q.friction_A))
+        self._mu_slot = coef(lambda q: q.friction_slot)
+        self._mu_rail = coef(lambda q: q.friction_rail)
+        self._rail_b = coef(lambda q: q.rail_guide_spacing)
 
-    def levels(self, F01: float, F21: float, N_slot: float, N_rail: float, M03: float) -> FrictionLevels:
-        """Friction levels from one sample of the loads (Plant.reaction_magnitudes): in-plane
-        |F01|, |F21| [N], the slot's normal force [N], the rail's load [N] and |M03| [N m]."""
-        p = self.params
+    def levels(self, F01, F21, N_slot, N_rail, M03) -> FrictionLevels:
+        """Friction levels from one step's loads (Plant.loads): in-plane |F01|, |F21| [N], the
+        slot's normal force [N], the rail's load [N] and |M03| [N m] (floats or (N,) arrays)."""
         return FrictionLevels(
             O=self._c_O * F01,
             A=self._c_A * F21,
-            slot=p.friction_slot * N_slot,
-            rail=p.friction_rail * (N_rail + 2 * M03 / p.rail_guide_spacing),
+            slot=self._mu_slot * N_slot,
+            rail=self._mu_rail * (N_rail + 2 * M03 / self._rail_b),
         )
 
 
-def signed(level: float, relative_speed: float) -> float:
-    """Friction torque or force opposing a relative speed: -level sgn(speed) (eq. 20)."""
-    return -math.copysign(level, relative_speed) if relative_speed != 0 else 0.0
+def signed(level, relative_speed):
+    """Friction torque or force opposing a relative speed: -level sgn(speed) (eq. 20); 0 at
+    rest. Floats (math, for the per-step loop) or arrays (broadcast)."""
+    if isinstance(relative_speed, float):
+        return -math.copysign(level, relative_speed) if relative_speed != 0 else 0.0
+    return -level * np.sign(relative_speed)

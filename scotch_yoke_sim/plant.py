@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 
 from . import resources
+from .friction import signed
 from .params import Params
 from .trace import SPRING_NAMES
 
@@ -196,7 +197,7 @@ class Plant:
         solver's rows. Slot and rail use MuJoCo's frictionloss (dry friction opposing their
         motion with at most the level).
         """
-        applied = -math.copysign(crank, self.data.qvel[self.dof_O]) if self.data.qvel[self.dof_O] != 0 else 0.0
+        applied = signed(crank, float(self.data.qvel[self.dof_O]))
         self.data.qfrc_applied[self.dof_O] = applied
         fl = self.model.dof_frictionloss
         fl[self.dof_slot], fl[self.dof_rail] = slot, rail
@@ -217,9 +218,10 @@ class Plant:
         mujoco.mj_step2(self.model, self.data)
 
     # Measurements -----------------------------------------------------------------------
-    def raw_log(self, n: int) -> "RawLog":
-        """Preallocated raw per-step buffers for n steps (see `log_before`, `log_after`)."""
-        return RawLog(n, self.model)
+    def raw_log(self, n: int, nsim: int | None = None) -> "RawLog":
+        """Preallocated raw per-step buffers for n steps (see `log_before`, `log_after`), of one
+        simulation or, with `nsim`, of a batch of this model's layout."""
+        return RawLog(n, self.model, nsim)
 
     def log_before(self, raw: "RawLog", i: int) -> None:
         """Log the start-of-step kinematics of step i (call before `finish()`)."""
@@ -235,15 +237,32 @@ class Plant:
         raw.ten_length[i] = d.ten_length
         raw.applied[i] = d.qfrc_applied[self.dof_O]
 
-    def reaction_magnitudes(self, raw: "RawLog", i: int) -> tuple[float, float, float, float]:
-        """Step i's |F01|, |F21| in-plane [N], the slot's normal force |(F23_y, F23_z)| [N] and
-        the rail's load |(F03_x, F03_z)| [N] with its moment |M03| [N m]: what friction needs."""
+    def reaction_magnitudes(self, raw: "RawLog", i: int) -> tuple[float, float, float, float, float]:
+        """`loads` of raw row i of one simulation, in plain floats (math.hypot): the scalar run
+        loop's fast path, the same formulas as `loads` (tested equal) until the run loop steps
+        through the kernel (scotch_yoke_sim.kernel) at the same speed."""
         sd, acc = raw.sensordata[i], raw.qacc[i]
         fo, fs, fr = sd[self._s_force_O], sd[self._s_force_slot], sd[self._s_force_rail]
         m2 = self.params.block_mass
         F21_x, F21_y = fs[0] - m2 * acc[self.dof_slot], fs[1] - m2 * acc[self.dof_rail]
         return (math.hypot(fo[0], fo[1]), math.hypot(F21_x, F21_y), math.hypot(fs[1], fs[2]),
                 math.hypot(fr[0], fr[2]), abs(sd[self._s_torque_rail][2]))
+
+    def loads(self, sensordata: np.ndarray, qacc: np.ndarray, block_mass: float | np.ndarray | None = None,
+              prismatic: bool = True) -> tuple:
+        """What the friction needs from one step's outputs (arrays (..., nsensordata), (..., nv)):
+        in-plane |F01| and |F21| [N] (Newton for the block, of mass `block_mass` [kg], default
+        this plant's), and with `prismatic` the slot's normal force |(F23_y, F23_z)| [N], the
+        rail's load |(F03_x, F03_z)| [N] and |M03| [N m] (else zeros), each shaped (...)."""
+        fo, fs = sensordata[..., self._s_force_O], sensordata[..., self._s_force_slot]
+        m2 = self.params.block_mass if block_mass is None else block_mass
+        F01 = np.hypot(fo[..., 0], fo[..., 1])
+        F21 = np.hypot(fs[..., 0] - m2 * qacc[..., self.dof_slot], fs[..., 1] - m2 * qacc[..., self.dof_rail])
+        if not prismatic:
+            return F01, F21, 0.0, 0.0, 0.0
+        fr = sensordata[..., self._s_force_rail]
+        return (F01, F21, np.hypot(fs[..., 1], fs[..., 2]), np.hypot(fr[..., 0], fr[..., 2]),
+                np.abs(sensordata[..., self._s_torque_rail][..., 2]))
 
     def decode(self, raw: "RawLog", buffers: dict[str, np.ndarray], start: int, stop: int) -> None:
         """Turn raw rows start:stop into trace columns (world axes, the paper's signs)."""
@@ -296,18 +315,35 @@ class Plant:
 
 class RawLog:
     """MuJoCo's raw per-step outputs (and the friction torque applied), copied once per step;
-    `Plant.decode` makes them columns."""
+    `Plant.decode` makes them columns. Rows of one simulation, or with `nsim` (nsim, n, ...)
+    arrays for a batch, whose `variant(k)` is simulation k's RawLog (views)."""
 
-    def __init__(self, n: int, model: mujoco.MjModel) -> None:
-        self.time = np.zeros(n)
-        self.qpos = np.zeros((n, model.nq))
-        self.qvel = np.zeros((n, model.nv))
-        self.qacc = np.zeros((n, model.nv))
-        self.sensordata = np.zeros((n, model.nsensordata))
-        self.ten_length = np.zeros((n, model.ntendon))
-        self.applied = np.zeros(n)  # bearing friction torque applied at O [N m]
+    FIELDS = ("time", "qpos", "qvel", "qacc", "sensordata", "ten_length", "applied")
+
+    def __init__(self, n: int, model: mujoco.MjModel | None, nsim: int | None = None) -> None:
+        if model is None:  # filled by variant()
+            return
+        lead = (n,) if nsim is None else (nsim, n)
+        self.time = np.zeros(lead)
+        self.qpos = np.zeros((*lead, model.nq))
+        self.qvel = np.zeros((*lead, model.nv))
+        self.qacc = np.zeros((*lead, model.nv))
+        self.sensordata = np.zeros((*lead, model.nsensordata))
+        self.ten_length = np.zeros((*lead, model.ntendon))
+        self.applied = np.zeros(lead)  # bearing friction torque applied at O [N m]
+
+    def variant(self, k: int) -> "RawLog":
+        """Simulation k's rows of a batch's log (views)."""
+        out = RawLog(0, None)
+        for name in self.FIELDS:
+            setattr(out, name, getattr(self, name)[k])
+        return out
 
     def copy_row(self, src: int, dst: int) -> None:
         """Copy row src to row dst (the last step of a chunk becomes the next chunk's row 0)."""
-        for arr in (self.time, self.qpos, self.qvel, self.qacc, self.sensordata, self.ten_length, self.applied):
-            arr[dst] = arr[src]
+        for name in self.FIELDS:
+            arr = getattr(self, name)
+            if name in ("time", "applied"):  # (..., n)
+                arr[..., dst] = arr[..., src]
+            else:  # (..., n, width)
+                arr[..., dst, :] = arr[..., src, :]

@@ -1,0 +1,110 @@
+"""Two ways to step N simulations of the Scotch yoke, behind one small interface.
+
+The step kernel (scotch_yoke_sim.kernel) reads and writes (N, ...) arrays and calls `step()`:
+- `SingleSim`: one plant's MjData and MjModel (N = 1); the arrays are views of theirs;
+- `BatchSim`: N plants stepped by mujoco.batch.Batch on a thread pool. The plants must share
+  the model's layout (compiled from the one MJCF, with their own parameters); every model field
+  in which they differ becomes a per-simulation field (`Batch.expand`), copied from each plant's
+  compiled model, so simulation k runs exactly plant k's model (bit-identical to stepping it
+  alone). The per-step inputs (drive target in eq_data, the slot's and rail's dry-friction
+  levels) are per-simulation fields too; the crank's bearing friction and the motor are state.
+
+Arrays: inputs `eq_data` (N, neq, mjNEQDATA), `frictionloss` (N, nv), `qfrc_applied` (N, nv),
+`ctrl` (N, nu); state `qpos` (N, nq), `qvel` (N, nv), `time` (N,); outputs after a step, for
+the state at its start (as mj_step), `sensordata`, `qacc`, `ten_length`.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from .plant import Plant
+
+_BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
+_INPUT_FIELDS = ("eq_data", "dof_frictionloss")  # written every step, so always per simulation
+
+
+class SingleSim:
+    """One plant (N = 1): (1, ...) views of its MjData and MjModel arrays."""
+
+    def __init__(self, plant: Plant) -> None:
+        m, d = plant.model, plant.data
+        self._m, self._d = m, d
+        self.n = 1
+        self.qpos, self.qvel, self.ctrl, self.qfrc_applied = d.qpos[None], d.qvel[None], d.ctrl[None], d.qfrc_applied[None]
+        self.sensordata, self.qacc, self.ten_length = d.sensordata[None], d.qacc[None], d.ten_length[None]
+        self.eq_data, self.frictionloss = m.eq_data[None], m.dof_frictionloss[None]
+        self._time = np.zeros(1)
+        self._bad_qacc = d.warning[_BADQACC]  # a live view: indexing d.warning costs 6 us a call
+
+    @property
+    def time(self) -> np.ndarray:
+        """Simulation time [s], (1,)."""
+        self._time[0] = self._d.time
+        return self._time
+
+    def step(self) -> None:
+        mujoco.mj_step(self._m, self._d)
+
+    def bad_acceleration(self) -> np.ndarray:
+        """(1,) bool: MuJoCo reported a bad acceleration (and reset the state)."""
+        return np.array([self.any_bad_acceleration()])
+
+    def any_bad_acceleration(self) -> bool:
+        return self._bad_qacc.number > 0
+
+
+class BatchSim:
+    """N plants on a mujoco.batch.Batch with `nthread` threads (0: all CPUs)."""
+
+    def __init__(self, plants: Sequence[Plant], nthread: int = 0) -> None:
+        base = plants[0].model
+        self.n = len(plants)
+        self.batch = b = mujoco.batch.Batch(base, nsim=self.n, nthread=nthread)
+        for name in _varying_fields(plants):
+            per_sim = b.expand(name)
+            for k, p in enumerate(plants):
+                per_sim[k] = getattr(p.model, name)
+        self.eq_data, self.frictionloss = b.expand("eq_data"), b.expand("dof_frictionloss")
+        self.qpos, self.qvel, self.time = b.bind("qpos"), b.bind("qvel"), b.bind("time")
+        self.ctrl, self.qfrc_applied, eq_active = b.bind("ctrl"), b.bind("qfrc_applied"), b.bind("eq_active")
+        for k, p in enumerate(plants):  # each plant's own initial state (Plant.set_state)
+            self.qpos[k], self.qvel[k], self.time[k] = p.data.qpos, p.data.qvel, p.data.time
+            self.ctrl[k], self.qfrc_applied[k], eq_active[k] = p.data.ctrl, p.data.qfrc_applied, p.data.eq_active
+            self.eq_data[k], self.frictionloss[k] = p.model.eq_data, p.model.dof_frictionloss
+        b.forward()
+        self.sensordata, self.qacc, self.ten_length = b.bind("sensordata"), b.bind("qacc"), b.bind("ten_length")
+        self._warnings = b.warning
+
+    def step(self) -> None:
+        self.batch.step()
+
+    def any_bad_acceleration(self) -> bool:
+        return bool(self.bad_acceleration().any())
+
+    def bad_acceleration(self) -> np.ndarray:
+        """(N,) bool: MuJoCo reported a bad acceleration in that simulation."""
+        w = np.asarray(self._warnings)
+        return w[:, _BADQACC, 1] > 0 if w.ndim == 3 else w[:, _BADQACC] > 0
+
+
+def _varying_fields(plants: Sequence[Plant]) -> list[str]:
+    """Model fields in which the plants differ (and the per-step inputs), to expand."""
+    base = plants[0].model
+    out = list(_INPUT_FIELDS)
+    for name in mujoco.batch.MODEL_FIELDS:
+        if name in out or name.startswith("opt."):
+            continue
+        ref = getattr(base, name, None)
+        if not isinstance(ref, np.ndarray):
+            continue
+        if any(not np.array_equal(getattr(p.model, name), ref) for p in plants[1:]):
+            out.append(name)
+    for name in ("timestep", "gravity"):
+        if any(not np.array_equal(getattr(p.model.opt, name), getattr(base.opt, name)) for p in plants[1:]):
+            raise ValueError(f"the plants of one batch must share opt.{name}")
+    return out

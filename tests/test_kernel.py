@@ -1,0 +1,84 @@
+"""The step kernel on both back ends: a batch of N variants steps exactly as N single runs."""
+
+import math
+
+import numpy as np
+import pytest
+
+from scotch_yoke_sim.backends import BatchSim, SingleSim
+from scotch_yoke_sim.kernel import Drive, StepKernel
+from scotch_yoke_sim.params import Params
+from scotch_yoke_sim.plant import Plant
+from scotch_yoke_sim.trace import Trace
+
+ROWS = 500
+
+
+def constant_speed_plants(variants):
+    plants = []
+    for p in variants:
+        plant = Plant(p)
+        plant.set_state(0.0, p.design_speed)
+        plant.prescribe(0.0, p.design_speed)
+        plant.set_friction(0.0)
+        plants.append(plant)
+    return plants
+
+
+def drive(variants, friction_start):
+    a = lambda f: np.array([f(p) for p in variants], dtype=float)  # noqa: E731
+    return Drive(speed=a(lambda p: p.design_speed), phi0=a(lambda p: 0.0),
+                 friction_start=a(lambda p: friction_start), max_speed=a(lambda p: 1e3))
+
+
+def stepped(sims, plants, variants, steps=ROWS):
+    k = StepKernel(sims, plants, drive(variants, 0.01), ROWS)
+    for i in range(steps):
+        k.step(i, i + 1)
+    k.scan(0, 1, steps)
+    out = []
+    for v in range(len(plants)):
+        tr = Trace(ROWS + 1)
+        k.decode(v, tr.buffers, steps, 0)
+        tr.n = steps + 1
+        out.append({name: arr[1:] for name, arr in tr.columns().items()})
+    return out, k
+
+
+@pytest.mark.parametrize("nthread", [1, 2])
+def test_a_batch_of_variants_steps_bit_for_bit_as_single_runs(nthread):
+    variants = [Params(), Params(yoke_mass=6.0, springs=False), Params(crank_length=0.12, friction_slot=0.1),
+                Params(design_speed=25.0, block_mass=0.8)]
+    single = [stepped(SingleSim(p), [p], [v])[0][0] for p, v in zip(constant_speed_plants(variants), variants)]
+    batch, k = stepped(BatchSim(constant_speed_plants(variants), nthread=nthread), constant_speed_plants(variants), variants)
+    assert not k.diverged.any()
+    for s, b in zip(single, batch):
+        for name in s:
+            np.testing.assert_array_equal(s[name], b[name], err_msg=name)
+    assert batch[0]["fric_O"][-1] < 0 and batch[2]["fric_slot"].any()  # friction acted, prismatic too
+
+
+def test_a_diverging_variant_stops_and_the_others_go_on():
+    variants = [Params(), Params()]
+    plants = constant_speed_plants(variants)
+    sims = BatchSim(plants, nthread=1)
+    d = drive(variants, math.inf)
+    d = Drive(d.speed, d.phi0, d.friction_start, np.array([1e3, 10.0]))  # variant 1: a limit it exceeds
+    k = StepKernel(sims, plants, d, ROWS)
+    for i in range(50):
+        k.step(i, i + 1)
+    k.scan(0, 1, 50)
+    assert list(k.diverged) == [False, True] and "crank speed" in k.why[1]
+    assert list(k.kept_steps(50)) == [50, 0]
+
+
+def test_the_scalar_loops_loads_equal_the_kernels():
+    """The scalar run loop's fast path (Plant.reaction_magnitudes) and the kernel's vectorised
+    Plant.loads are the same formulas (until the run loop steps through the kernel)."""
+    p = Params(friction_slot=0.1, friction_rail=0.2)
+    plant = constant_speed_plants([p])[0]
+    _, k = stepped(SingleSim(plant), [plant], [p], steps=50)
+    raw = k.raw.variant(0)
+    for j in (1, 25, 50):
+        np.testing.assert_allclose(plant.reaction_magnitudes(raw, j), plant.loads(raw.sensordata[j], raw.qacc[j]),
+                                   rtol=1e-15, atol=1e-12)
