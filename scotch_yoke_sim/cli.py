@@ -1,14 +1,19 @@
-"""The `scotch-yoke` command: the paper's study, single scenarios, viewing runs, controller gains.
+"""The `scotch-yoke` command: the paper's study, scenarios, reports, checks, controller gains.
 
     scotch-yoke                      the paper's whole study (scenarios/paper_study.toml)
-    scotch-yoke study [FILE]         a study file: a list of scenario files
-    scotch-yoke run SCENARIO...      one or more scenario files
+    scotch-yoke study [FILE|NAME]    a study file: a list of scenario files
+    scotch-yoke run SCENARIO...      scenario files, or shipped scenarios by name
+    scotch-yoke list                 the shipped scenarios and studies
+    scotch-yoke show SCENARIO        a scenario resolved: every parameter, derived ones too
+    scotch-yoke check                the paper's numbers and the closed forms, pass or fail
+    scotch-yoke report RUN_DIR       re-render a finished folder's figures and report
     scotch-yoke view RUN_DIR         open a run's recording in the Rerun viewer
     scotch-yoke gains [--tp T --tr T]  the controller design for horizons T_P, T_R [s]
 
 Exit codes: 0 every run got the verdict its scenario expects (settled or held, or e.g. diverged
-where a scenario demonstrates an instability); 1 a run did not (its summary.json says why); 2 bad input
-(nothing simulated) or an output folder that cannot be written; 130 interrupted (Ctrl-C).
+where a scenario demonstrates an instability), or every check holds; 1 a run did not (its
+summary.json says why), or a check failed; 2 bad input (nothing simulated) or an output folder
+that cannot be written; 130 interrupted (Ctrl-C); 141 the output pipe was closed.
 """
 
 from __future__ import annotations
@@ -22,19 +27,50 @@ from . import resources
 DEFAULT_STUDY = resources.shipped_scenarios()["paper_study"]
 
 
+EXIT_CODES = """exit codes:
+  0    every run got the verdict its scenario expects, or every check holds
+  1    a run did not (its summary.json says why), or a check failed
+  2    bad input (nothing simulated), or an output folder that cannot be written
+  130  interrupted (Ctrl-C)
+  141  the output pipe was closed (e.g. | head)"""
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
+    """Defaults shown, the exit-code list kept as written."""
+
+
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="scotch-yoke", description=__doc__.split("\n\n")[0])
+    from . import __version__
+
+    fmt = _Formatter
+    ap = argparse.ArgumentParser(prog="scotch-yoke", description=__doc__.split("\n\n")[0] + "\n\nWithout a command: "
+                                 "run the paper's study (like `scotch-yoke study`).", epilog=EXIT_CODES,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     _output_options(ap)  # for the bare command, which runs the paper's study
-    sub = ap.add_subparsers(dest="command")
-    st = sub.add_parser("study", help="run a study file (default: the paper's study)")
-    st.add_argument("file", nargs="?", type=Path, default=DEFAULT_STUDY)
-    rn = sub.add_parser("run", help="run scenario files")
-    rn.add_argument("files", nargs="+", type=Path)
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+    st = sub.add_parser("study", help="run a study file (default: the paper's study)", formatter_class=fmt, epilog=EXIT_CODES)
+    st.add_argument("file", nargs="?", default="paper_study",
+                    help="study file (a [study] table listing scenario files), or a shipped study's name")
+    rn = sub.add_parser("run", help="run scenario files or shipped scenarios by name", formatter_class=fmt, epilog=EXIT_CODES)
+    rn.add_argument("files", nargs="+", metavar="SCENARIO",
+                    help="scenario file (TOML), or the name of a shipped scenario (see `scotch-yoke list`)")
     for p in (st, rn):
         _output_options(p)
+    ls = sub.add_parser("list", help="list the shipped scenarios and studies with their descriptions")
+    ls.add_argument("--json", action="store_true", help="as JSON")
+    sh = sub.add_parser("show", help="print a scenario resolved: every parameter, derived ones, the controller design")
+    sh.add_argument("scenario", metavar="SCENARIO", help="scenario file, or the name of a shipped scenario")
+    sh.add_argument("--json", action="store_true", help="as JSON (scenario.json's content and the design) instead of TOML")
+    ck = sub.add_parser("check", help="check the paper's numbers and the closed forms against the simulation",
+                        epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ck.add_argument("--json", action="store_true", help="the checks as JSON")
+    rp = sub.add_parser("report", help="re-render a finished folder's figures and report.md/html, without simulating")
+    rp.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a study, scenario or run folder of a finished run")
+    rp.add_argument("--no-figures", action="store_true", help="rewrite the reports only, keep the figures")
     vw = sub.add_parser("view", help="open a run folder's run.rrd in the Rerun viewer")
-    vw.add_argument("run_dir", type=Path)
-    gn = sub.add_parser("gains", help="print the controller design for T_P and T_R")
+    vw.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a run folder (holding run.rrd)")
+    gn = sub.add_parser("gains", help="print the controller design for T_P and T_R", formatter_class=fmt)
     gn.add_argument("--tp", type=float, default=1.0, help="regulator horizon T_P [s]")
     gn.add_argument("--tr", type=float, default=1.0, help="observer horizon T_R [s]")
     return ap
@@ -42,16 +78,43 @@ def _parser() -> argparse.ArgumentParser:
 
 def _output_options(p: argparse.ArgumentParser) -> None:
     # SUPPRESS: an option given before the subcommand is not reset by the subcommand's default
-    p.add_argument("--out", type=Path, default=argparse.SUPPRESS, help="output folder (default logs/<date-time>-<name>)")
+    p.add_argument("--out", type=Path, default=argparse.SUPPRESS,
+                   help="output folder, which must not hold these scenarios yet (default: logs/<date-time>-<name>)")
     p.add_argument("--no-record", action="store_true", default=argparse.SUPPRESS, help="skip the MCAP and Rerun recordings")
+    level = p.add_mutually_exclusive_group()
+    level.add_argument("-q", "--quiet", dest="level", action="store_const", const="quiet", default=argparse.SUPPRESS,
+                       help="print errors only")
+    level.add_argument("-v", "--verbose", dest="level", action="store_const", const="verbose", default=argparse.SUPPRESS,
+                       help="print every table in full")
+    level.add_argument("--json", dest="level", action="store_const", const="json", default=argparse.SUPPRESS,
+                       help="print the runs' summaries as one JSON document on stdout (status lines on stderr)")
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    from .commands.console import Console
+    from .commands.execute import guard
+
+    console = Console(getattr(args, "level", "normal"))
     if args.command in (None, "study"):
-        return _study(getattr(args, "file", DEFAULT_STUDY), getattr(args, "out", None), getattr(args, "no_record", False))
+        return guard(_study, getattr(args, "file", "paper_study"), getattr(args, "out", None),
+                     getattr(args, "no_record", False), console)
     if args.command == "run":
-        return _run(args.files, getattr(args, "out", None), getattr(args, "no_record", False))
+        return guard(_run, args.files, getattr(args, "out", None), getattr(args, "no_record", False), console)
+    if args.command == "list":
+        from .commands import listing
+
+        return guard(listing.command, console, args.json)
+    if args.command == "show":
+        return guard(_show, args.scenario, args.json, console)
+    if args.command == "check":
+        from .commands import check
+
+        return guard(check.command, console, args.json)
+    if args.command == "report":
+        from .commands import report
+
+        return guard(report.command, args.run_dir, console, not args.no_figures)
     if args.command == "view":
         from .recording import view
 
@@ -63,59 +126,45 @@ def _err(msg: str) -> None:
     print(f"scotch-yoke: error: {msg}", file=sys.stderr)
 
 
-def _study(file: Path, out: Path | None, no_record: bool) -> int:
+def _study(file: str, out: Path | None, no_record: bool, console) -> int:
+    from .commands.execute import execute
+    from .commands.files import resolve
     from .scenario import ScenarioError
-    from .study import default_out, load_study
+    from .study import load_study
 
     try:
-        name, scenarios = load_study(file)
+        name, scenarios = load_study(resolve(file, "study"))
     except ScenarioError as exc:
-        _err(str(exc))
+        console.error(str(exc))
         return 2
-    return _execute(name, scenarios, out or default_out(name), no_record)
+    return execute(name, scenarios, out, not no_record, console, study=True)
 
 
-def _run(files: list[Path], out: Path | None, no_record: bool) -> int:
+def _run(files: list[str], out: Path | None, no_record: bool, console) -> int:
+    from .commands.execute import execute
+    from .commands.files import resolve
     from .scenario import ScenarioError, load
-    from .study import default_out
 
     try:
-        scenarios = [load(f) for f in files]  # every file is checked before anything runs
+        scenarios = [load(resolve(f, "scenario")) for f in files]  # every file is checked before anything runs
     except ScenarioError as exc:
-        _err(str(exc))
+        console.error(str(exc))
         return 2
     name = scenarios[0].name if len(scenarios) == 1 else "scenarios"
-    return _execute(name, scenarios, out or default_out(name), no_record)
+    return execute(name, scenarios, out, not no_record, console)
 
 
-def _execute(name: str, scenarios, out: Path, no_record: bool) -> int:
-    from .recording import RecordingError
-    from .study import print_table, run_scenario, scenario_report
+def _show(file: str, as_json: bool, console) -> int:
+    from .commands import show
+    from .commands.files import resolve
+    from .scenario import ScenarioError, load
 
-    print(f"{name}: writing to {out}")
-    outcomes = []
     try:
-        for sc in scenarios:
-            outcomes.append(run_scenario(sc, out, record=not no_record))
-    except RecordingError as exc:
-        _err(str(exc))
+        scenario = load(resolve(file, "scenario"))
+    except ScenarioError as exc:
+        console.error(str(exc))
         return 2
-    except KeyboardInterrupt:
-        _err("interrupted; the runs so far are in " + str(out))
-        return 130
-    for o in outcomes:
-        print_table(o)
-    if len(outcomes) > 1:
-        from .recording.run_folder import atomic_write_bytes
-
-        parts = [f"# {name}\n"] + [f"## {o.scenario.name}\n\n{scenario_report(o)}" for o in outcomes if o.runs]
-        atomic_write_bytes(out / "report.md", "\n".join(parts).encode())
-    failed = [(o.scenario.name, r) for o in outcomes for r in o.runs if not r.as_expected]
-    for sc_name, r in failed:
-        ended = "" if r.complete else f", ended early: {str(r.reason).splitlines()[0]}"
-        _err(f"{sc_name}/{r.name}: verdict {r.verdict}{ended} (see {r.dir / 'summary.json'})")
-    print(f"\nresults in {out}")
-    return 1 if failed else 0
+    return show.command(scenario, console, as_json)
 
 
 def _gains(tp: float, tr: float) -> int:

@@ -6,6 +6,7 @@ simulation reads these: they appear only next to simulated and analytic values.
 
 CONSTANT_SPEED: dict[str, float] = {
     "torque_amplitude_unbalanced": 24.7,  # N m, "from 24.7 Nm ..."
+    "spring_stiffness": 4934.8,  # N/m, "The stiffness coefficient k of each pair of springs is 4934.8N/m"
     "torque_balanced_friction": 0.48,  # N m, "... to 0.48 Nm"
     "F01_balanced": 197.39,  # N, joint O after balancing
     "F21_balanced": 49.35,  # N, joint A after balancing

@@ -36,6 +36,7 @@ from .constant_speed import CASES
 from .params import ParameterError, Params, from_mapping
 from .plant import Numerics, NumericsError
 from .run import DEFAULT_RECORD_RATE_HZ, RunConfigError, record_every
+from .suggest import did_you_mean
 
 KINDS = ("constant-speed", "closed-loop")
 EXPECTED = CLOSED_LOOP_VERDICTS + CONSTANT_SPEED_VERDICTS[:2] + tuple(LEGACY_EXPECTED)
@@ -132,13 +133,15 @@ def _table(raw: dict[str, Any], name: str, source: str) -> dict[str, Any]:
 def _keys(table: dict[str, Any], allowed: tuple[str, ...], source: str, name: str) -> None:
     unknown = sorted(set(table) - set(allowed))
     if unknown:
-        raise _fail(source, name, f"unknown field(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}")
+        hint = "".join(did_you_mean(u, allowed) for u in unknown[:1])
+        raise _fail(source, name, f"unknown field(s) {', '.join(unknown)}{hint}; allowed: {', '.join(allowed)}")
 
 
 def _build(raw: dict[str, Any], source: str, allow_sweep: bool) -> Scenario:
     unknown = sorted(set(raw) - set(_TABLES))
     if unknown:
-        raise ScenarioError(f"{source}: unknown table(s) {', '.join(unknown)}; allowed: {', '.join(_TABLES)}")
+        hint = "".join(did_you_mean(u, _TABLES) for u in unknown[:1])
+        raise ScenarioError(f"{source}: unknown table(s) {', '.join(unknown)}{hint}; allowed: {', '.join(_TABLES)}")
     head = _table(raw, "scenario", source)
     _keys(head, ("name", "kind", "description", "expected"), source, "scenario")
     name, kind = head.get("name"), head.get("kind")

@@ -3,10 +3,13 @@
 Layout of one invocation (`out` defaults to logs/<date-time>-<study or scenario name>/):
 
     out/<scenario>/<run>/    scenario.json, model.xml, summary.json, run.mcap, run.rrd, figures
-    out/<scenario>/          report.md, summary.json, figures across its runs
-    out/report.md            every scenario's table (a study)
+    out/<scenario>/          scenario.json (resolved), summary.json (its runs in order, their
+                             verdicts and figures), report.md and report.html, figures across
+                             its runs (constant speed; a swept one has them per variant folder)
+    out/study.json, out/report.md, out/report.html   a study: its scenarios in order, every report
 
 A constant-speed scenario has one run per case, a closed-loop scenario one per sweep value.
+Reports are written from these files only (`folder_report`), as `scotch-yoke report` redoes them.
 """
 
 from __future__ import annotations
@@ -19,8 +22,7 @@ from pathlib import Path
 
 from . import report
 from .closed_loop import run_closed_loop
-from .constant_speed import CASES, reductions, run_case
-from .params import Params
+from .constant_speed import CASES, run_case
 from .recording import McapRecorder, RecordingError, RerunRecorder, RunFolder
 from .recording.run_folder import to_json
 from .scenario import Scenario, ScenarioError, load
@@ -39,6 +41,8 @@ class RunOutcome:
     wall_seconds: float
     as_expected: bool = True
     verdict: str | None = None
+    variant: str | None = None  # the sweep variant (constant speed: its folder), if any
+    case: str | None = None  # the constant-speed case
 
 
 @dataclass
@@ -98,15 +102,16 @@ def _summary(folder: RunFolder, scenario: Scenario, run_name: str, result, figur
 
 
 def _finish_run(folder: RunFolder, scenario: Scenario, run_name: str, label: str, result, figures: dict,
-                outcome: ScenarioOutcome, log) -> None:
-    """Everything after a run: its model.xml, summary.json, outcome entry and log line; a run
-    ended by Ctrl-C then stops the scenario (KeyboardInterrupt)."""
+                outcome: ScenarioOutcome, log, variant: str | None = None, case: str | None = None) -> None:
+    """Everything after a run: its model.xml, summary.json, outcome entry, the scenario's index
+    and log line; a run ended by Ctrl-C then stops the scenario (KeyboardInterrupt)."""
     if result.mjcf_xml:  # the ideal plant has no MuJoCo model
         folder.write_text("model.xml", result.mjcf_xml)
     ok = result.verdict == scenario.expected
     _summary(folder, scenario, run_name, result, figures, ok)
     outcome.runs.append(RunOutcome(label, folder.dir, result.complete, result.reason, figures,
-                                   result.wall_seconds, ok, result.verdict))
+                                   result.wall_seconds, ok, result.verdict, variant, case))
+    _write_index(outcome)
     status = _status(result.complete, result.reason, result.verdict, scenario.expected)
     log(f"  {outcome.scenario.name}/{label}: {status} ({result.wall_seconds:.1f} s wall)")
     if not ok:
@@ -116,76 +121,124 @@ def _finish_run(folder: RunFolder, scenario: Scenario, run_name: str, label: str
         raise KeyboardInterrupt
 
 
-def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, on_step=None) -> ScenarioOutcome:
-    """Run every case or variant of a scenario under out/<scenario name>/.
+def planned_seconds(scenario: Scenario) -> float:
+    """Simulated seconds the scenario's runs will take (for a study's progress bar)."""
+    total = 0.0
+    for _, v in scenario.variants():
+        if scenario.kind == "constant-speed":
+            total += len(v.cases) * v.cycles * 2 * math.pi / abs(v.params.design_speed)
+        else:
+            total += v.loop.duration
+    return total
 
-    `on_step(i)` is passed to every run loop (tests interrupt runs with it)."""
+
+def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, on_step=None,
+                 progress=None) -> ScenarioOutcome:
+    """Run every case or variant of a scenario under out/<scenario name>/; write its index,
+    figures and report (report.md, report.html, through `folder_report`, from the files only).
+
+    `on_step(i)` is passed to every run loop (tests interrupt runs with it). `progress`, if
+    given, has `start(label, seconds)`, `update(t, duration)` (the run loop's callback) and
+    `end()`, called around each run."""
+    from .recording.run_folder import atomic_write_bytes
+
     base = out / scenario.name
     outcome = ScenarioOutcome(scenario, base)
-    if scenario.kind == "constant-speed":
-        variants = scenario.variants()
-        for name, variant in variants:
-            swept = len(variants) > 1 or scenario.sweep_field is not None
-            _constant_speed_variant(variant, base / name if swept else base, f"{name}: " if swept else "",
-                                    outcome, record, log, on_step)
-    else:
-        for name, variant in scenario.variants():
-            folder = RunFolder.create(base, name)
-            run_json = variant.resolved()
-            folder.write_json("scenario.json", run_json)
-            result, figures = run_closed_loop(variant.params, variant.controller, variant.loop, variant.numerics,
-                                              _recorders(folder, record), scenario=run_json, on_step=on_step,
-                                              verdict=variant.verdict)
-            if result.history.n > 1:
-                report.closed_loop_figures(folder.dir, result.history, scenario.name if name == scenario.name else f"{scenario.name} {name}")
-            _finish_run(folder, variant, name, name, result, figures, outcome, log)
-            if result.complete:
-                outcome.table += report.closed_loop_rows(name, figures, variant.params, ideal=variant.loop.plant == "ideal")
-            else:
-                outcome.table.append((f"{name}: ended early ({str(result.reason).splitlines()[0][:60]}) at t", "s",
-                                      result.t_end, None, None))
-        designs = sorted({(v.controller.T_P, v.controller.T_R) for _, v in scenario.variants()})
-        outcome.table += [row for T_P, T_R in designs for row in report.design_rows(T_P, T_R)]
-        _write(base / "summary.json", to_json({"scenario": scenario.name,
-                                               "runs": {r.name: {"complete": r.complete, "reason": r.reason,
-                                                                 "verdict": r.verdict, "as_expected": r.as_expected,
-                                                               "figures": finite_or_none(r.figures)} for r in outcome.runs}}))
-    if outcome.runs:
-        _write(base / "report.md", f"# {scenario.name}\n\n{scenario_report(outcome)}")
+    try:
+        if scenario.kind == "constant-speed":
+            variants = scenario.variants()
+            for name, variant in variants:
+                swept = len(variants) > 1 or scenario.sweep_field is not None
+                _constant_speed_variant(variant, base / name if swept else base, f"{name}: " if swept else "",
+                                        outcome, record, log, on_step, progress, name if swept else None)
+        else:
+            for name, variant in scenario.variants():
+                folder = RunFolder.create(base, name)
+                if not outcome.runs:
+                    atomic_write_bytes(base / "scenario.json", (to_json(scenario.resolved()) + "\n").encode())
+                run_json = variant.resolved()
+                folder.write_json("scenario.json", run_json)
+                _start(progress, f"{scenario.name}/{name}", variant.loop.duration)
+                try:
+                    result, figures = run_closed_loop(variant.params, variant.controller, variant.loop,
+                                                      variant.numerics, _recorders(folder, record), scenario=run_json,
+                                                      on_step=on_step, verdict=variant.verdict,
+                                                      progress=_update(progress))
+                finally:
+                    _end(progress)
+                if result.history.n > 1:
+                    report.closed_loop_figures(folder.dir, result.history, scenario.name if name == scenario.name else f"{scenario.name} {name}")
+                _finish_run(folder, variant, name, name, result, figures, outcome, log, name)
+    finally:
+        if outcome.runs:
+            from .folder_report import write_scenario_report
+
+            view = write_scenario_report(base)
+            outcome.table = view.rows()
     return outcome
 
 
+def _start(progress, label: str, seconds: float) -> None:
+    if progress is not None:
+        progress.start(label, seconds)
+
+
+def _update(progress):
+    return None if progress is None else progress.update
+
+
+def _end(progress) -> None:
+    if progress is not None:
+        progress.end()
+
+
+def _write_index(outcome: ScenarioOutcome) -> None:
+    """<scenario>/summary.json: the runs so far, in order, with their folders and figures."""
+    runs = {r.name: {"order": i, "dir": r.dir.relative_to(outcome.dir).as_posix(), "variant": r.variant,
+                     "case": r.case, "complete": r.complete, "reason": r.reason, "verdict": r.verdict,
+                     "as_expected": r.as_expected, "figures": finite_or_none(r.figures)}
+            for i, r in enumerate(outcome.runs)}
+    _write(outcome.dir / "summary.json", to_json({"scenario": outcome.scenario.name,
+                                                  "kind": outcome.scenario.kind, "runs": runs}) + "\n")
+
+
 def scenario_report(outcome: ScenarioOutcome) -> str:
-    """A scenario's report body (markdown): its description, each run's verdict, its table."""
-    verdicts = report.verdict_table([(r.name, r.verdict, outcome.scenario.expected, r.complete, r.reason)
-                                     for r in outcome.runs])
-    table = f"\n{report.markdown_table(outcome.table)}\n" if outcome.table else ""
-    return f"{outcome.scenario.description}\n\n{verdicts}\n{table}"
+    """A scenario's report.md as written in its folder (see folder_report)."""
+    return (outcome.dir / "report.md").read_text(encoding="utf-8")
 
 
 def _constant_speed_variant(scenario: Scenario, vdir: Path, prefix: str, outcome: ScenarioOutcome, record: bool,
-                            log, on_step) -> None:
-    """The cases of one constant-speed variant under vdir; its table rows and figures there."""
+                            log, on_step, progress=None, variant: str | None = None) -> None:
+    """The cases of one constant-speed variant under vdir; its figures there, for whichever
+    cases completed."""
+    from .recording.run_folder import atomic_write_bytes
+
     resolved = scenario.resolved()
-    traces, figs = {}, {}
-    for case in (c for c in CASES if c.name in scenario.cases):
-        folder = RunFolder.create(vdir, case.name)
-        run_json = resolved | {"case": {"name": case.name, "springs": case.springs, "friction": case.friction}}
-        folder.write_json("scenario.json", run_json)
-        _, result, figures = run_case(case, scenario.params, scenario.numerics, scenario.cycles,
-                                      _recorders(folder, record), scenario.loop.record_rate_hz,
-                                      scenario=run_json, on_step=on_step, verdict=scenario.verdict)
-        label = f"{vdir.name}/{case.name}" if prefix else case.name
-        _finish_run(folder, scenario, case.name, label, result, figures, outcome, log)
-        if result.complete:
-            traces[case.name], figs[case.name] = result.trace, figures
-    if len(traces) == len(CASES):
-        red = reductions(figs)
-        rows = report.constant_speed_rows(figs, red, with_paper=scenario.params == Params())
-        outcome.table += [(prefix + r[0], *r[1:]) for r in rows]
-        report.constant_speed_figures(vdir, scenario.params, traces)
-        _write(vdir / "summary.json", to_json({"scenario": scenario.name, "reductions": red,
-                                               "cases": {k: finite_or_none(v) for k, v in figs.items()}}))
+    traces = {}
+    period = 2 * math.pi / abs(scenario.params.design_speed)
+    try:
+        for case in (c for c in CASES if c.name in scenario.cases):
+            folder = RunFolder.create(vdir, case.name)
+            if not outcome.runs:
+                atomic_write_bytes(outcome.dir / "scenario.json", (to_json(outcome.scenario.resolved()) + "\n").encode())
+            run_json = resolved | {"case": {"name": case.name, "springs": case.springs, "friction": case.friction}}
+            folder.write_json("scenario.json", run_json)
+            label = f"{vdir.name}/{case.name}" if prefix else case.name
+            _start(progress, f"{outcome.scenario.name}/{label}", scenario.cycles * period)
+            try:
+                _, result, figures = run_case(case, scenario.params, scenario.numerics, scenario.cycles,
+                                              _recorders(folder, record), scenario.loop.record_rate_hz,
+                                              scenario=run_json, on_step=on_step, verdict=scenario.verdict,
+                                              progress=_update(progress))
+            finally:
+                _end(progress)
+            if result.complete:
+                traces[case.name] = result.trace
+            _finish_run(folder, scenario, case.name, label, result, figures, outcome, log, variant, case.name)
+    finally:
+        if traces:  # the figures of whichever cases completed, also when a later one was interrupted
+            title = outcome.scenario.name + (f" {variant}" if variant else "")
+            report.constant_speed_figures(vdir, scenario.params, traces, title)
 
 
 def _write(path: Path, text: str) -> None:

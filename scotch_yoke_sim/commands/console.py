@@ -1,0 +1,192 @@
+"""What the command prints, and how: levels, progress bars, a closed pipe.
+
+- Levels: `quiet` prints errors only; `normal` a line per run and short tables; `verbose` every
+  table in full; `json` prints one JSON document on stdout at the end and sends the lines of
+  `normal` to stderr.
+- Progress: on a terminal (stderr), tqdm bars for a study (all of its simulated seconds) and for
+  each run that takes longer than a second, with simulated seconds per wall second and the time
+  left. Without a terminal no bar and no control character: a plain progress line at most every
+  `PLAIN_EVERY` wall seconds of a long run.
+- A closed pipe (`scotch-yoke ... | head -1`): the first failed write points stdout at
+  /dev/null and raises `PipeClosed`; inside a run the run loop ends that run as a fault (its
+  files closed, its summary saying why), the next write raises again, and the command exits
+  with 141 (128 + SIGPIPE) without a traceback.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from typing import IO
+
+PLAIN_EVERY = 10.0
+"""Wall seconds between plain progress lines of one run (no terminal)."""
+LEVELS = ("quiet", "normal", "verbose", "json")
+EXIT_PIPE = 141
+
+
+class PipeClosed(Exception):
+    """The reader of our standard output went away (EPIPE)."""
+
+
+def silence_stdout() -> None:
+    """Point file descriptor 1 at /dev/null, so that the interpreter's final flush cannot fail."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
+
+
+class Console:
+    """The command's output at one level (see the module docstring)."""
+
+    def __init__(self, level: str = "normal", out: IO[str] | None = None, err: IO[str] | None = None) -> None:
+        if level not in LEVELS:
+            raise ValueError(f"level {level!r} is not one of {', '.join(LEVELS)}")
+        self.level = level
+        self.out = out if out is not None else sys.stdout
+        self.err = err if err is not None else sys.stderr
+        self.closed = False
+        self.bars_active = 0  # tqdm bars on screen: lines go through tqdm.write
+
+    # --- writing ---------------------------------------------------------------------
+    def _write(self, stream: IO[str], text: str) -> None:
+        if self.closed and stream is self.out:
+            raise PipeClosed("standard output was closed")
+        try:
+            if self.bars_active:
+                from tqdm import tqdm
+
+                tqdm.write(text, file=stream)
+            else:
+                stream.write(text + "\n")
+            stream.flush()
+        except BrokenPipeError:
+            if stream is self.out:
+                self.closed = True
+                silence_stdout()
+                raise PipeClosed("standard output was closed") from None
+
+    @property
+    def lines(self) -> IO[str]:
+        """Where the progress and status lines go: stdout, or stderr under --json."""
+        return self.err if self.level == "json" else self.out
+
+    def info(self, text: str) -> None:
+        """A status line (normal, verbose; on stderr under --json)."""
+        if self.level != "quiet":
+            self._write(self.lines, text)
+
+    def result(self, text: str) -> None:
+        """A table or result (normal, verbose; not under --json, whose result is the document)."""
+        if self.level in ("normal", "verbose"):
+            self._write(self.out, text)
+
+    def detail(self, text: str) -> None:
+        """Only with --verbose."""
+        if self.level == "verbose":
+            self._write(self.out, text)
+
+    def document(self, text: str) -> None:
+        """The --json document on stdout."""
+        self._write(self.out, text)
+
+    def error(self, text: str) -> None:
+        self._write(self.err, f"scotch-yoke: error: {text}")
+
+    def warning(self, text: str) -> None:
+        self._write(self.err, f"scotch-yoke: warning: {text}")
+
+    def log(self, text: str) -> None:
+        """study.run_scenario's log: WARNING lines to stderr, the rest as status lines."""
+        if text.startswith("WARNING: "):
+            return  # the command lists runs against their expectation once, at the end
+        self.info(text)
+
+    # --- progress --------------------------------------------------------------------
+    def progress(self, title: str | None = None, total_seconds: float | None = None) -> "Progress":
+        return Progress(self, title, total_seconds)
+
+
+def _is_tty(stream: IO[str]) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+class Progress:
+    """Progress of runs: `start(label, seconds)`, `update(t, duration)`, `end()` per run, `close()`.
+
+    With `total_seconds` (a study) an overall bar counts the simulated seconds of every run."""
+
+    def __init__(self, console: Console, title: str | None, total_seconds: float | None) -> None:
+        self.console = console
+        self.bars = console.level != "quiet" and _is_tty(console.err)
+        self.plain = console.level != "quiet" and not self.bars
+        self.total = total_seconds
+        self.done = 0.0  # simulated seconds of finished runs
+        self.run_bar = None
+        self.study_bar = None
+        self.label = ""
+        self.t = self.seconds = 0.0
+        if self.bars:
+            console.bars_active += 1
+        if self.bars and total_seconds:
+            from tqdm import tqdm
+
+            self.study_bar = tqdm(total=total_seconds, desc=title or "study", unit="s", position=0, leave=False,
+                                  file=console.err, dynamic_ncols=True,
+                                  bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} s simulated "
+                                             "[{elapsed}<{remaining}, {rate_fmt}]")
+
+    def start(self, label: str, seconds: float) -> None:
+        self.label, self.seconds, self.t = label, seconds, 0.0
+        self.t_wall = self.last_plain = time.perf_counter()
+        if self.bars:
+            from tqdm import tqdm
+
+            self.run_bar = tqdm(total=seconds, desc=label, unit="s", position=1 if self.study_bar else 0,
+                                leave=False, delay=1.0, file=self.console.err, dynamic_ncols=True,
+                                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s "
+                                           "[{elapsed}<{remaining}, {rate_fmt}]")
+
+    def update(self, t: float, duration: float) -> None:
+        """The run loop's progress callback: simulated time t of duration [s]."""
+        step, self.t = t - self.t, t
+        if self.run_bar is not None:
+            self.run_bar.update(step)
+        if self.study_bar is not None:
+            self.study_bar.update(step)
+        if self.plain:
+            now = time.perf_counter()
+            if now - self.last_plain >= PLAIN_EVERY:
+                self.last_plain = now
+                rate = t / max(now - self.t_wall, 1e-9)
+                left = (duration - t) / rate if rate > 0 else float("inf")
+                self.console.info(f"  {self.label}: {t:.1f} of {duration:.1f} s simulated, "
+                                  f"{rate:.2f} s/s, about {left:.0f} s left")
+
+    def end(self) -> None:
+        if self.study_bar is not None and self.seconds > self.t:
+            self.study_bar.update(self.seconds - self.t)  # a run that ended early counts as done
+        if self.run_bar is not None:
+            self.run_bar.close()
+            self.run_bar = None
+
+    def close(self) -> None:
+        self.end_quietly()
+        if self.study_bar is not None:
+            self.study_bar.close()
+            self.study_bar = None
+        if self.bars:
+            self.bars = False
+            self.console.bars_active -= 1
+
+    def end_quietly(self) -> None:
+        if self.run_bar is not None:
+            self.run_bar.close()
+            self.run_bar = None
