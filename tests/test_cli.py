@@ -85,7 +85,8 @@ def test_the_installed_command_runs_as_a_process(tmp_path):
                            "--out", str(tmp_path / "o"), "--no-record"], capture_output=True, text=True, env=env,
                           cwd=ROOT, timeout=300)
     assert proc.returncode == 0, proc.stderr
-    assert "balanced: |F21| joint A, min" not in proc.stdout  # one case: no four-case table
+    assert "balanced: |F21| joint A, min" in proc.stdout  # one case: its own rows of the table
+    assert "unbalanced:" not in proc.stdout and "reduction" not in proc.stdout
     assert not list((tmp_path / "o" / "short" / "balanced").glob("run.*"))
 
 

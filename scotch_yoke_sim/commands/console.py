@@ -67,7 +67,8 @@ class Console:
         except BrokenPipeError:
             if stream is self.out:
                 self.closed = True
-                silence_stdout()
+                if stream is sys.stdout or stream is sys.__stdout__:
+                    silence_stdout()
                 raise PipeClosed("standard output was closed") from None
 
     @property
@@ -101,14 +102,22 @@ class Console:
         self._write(self.err, f"scotch-yoke: warning: {text}")
 
     def log(self, text: str) -> None:
-        """study.run_scenario's log: WARNING lines to stderr, the rest as status lines."""
-        if text.startswith("WARNING: "):
-            return  # the command lists runs against their expectation once, at the end
+        """study.run_scenario's log lines, as status lines."""
         self.info(text)
 
     # --- progress --------------------------------------------------------------------
     def progress(self, title: str | None = None, total_seconds: float | None = None) -> "Progress":
         return Progress(self, title, total_seconds)
+
+
+def _size(stream: IO[str]) -> dict[str, int]:
+    """tqdm's ncols and nrows for the terminal; 100 x 24 where it reports none (a bare
+    pseudo-terminal says 0 x 0, and tqdm then hides every bar)."""
+    try:
+        size = os.get_terminal_size(stream.fileno())
+        return {"ncols": size.columns or 100, "nrows": size.lines or 24}
+    except (AttributeError, OSError, ValueError):
+        return {"ncols": 100, "nrows": 24}
 
 
 def _is_tty(stream: IO[str]) -> bool:
@@ -139,7 +148,7 @@ class Progress:
             from tqdm import tqdm
 
             self.study_bar = tqdm(total=total_seconds, desc=title or "study", unit="s", position=0, leave=False,
-                                  file=console.err, dynamic_ncols=True,
+                                  file=console.err, **_size(console.err),
                                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} s simulated "
                                              "[{elapsed}<{remaining}, {rate_fmt}]")
 
@@ -150,7 +159,7 @@ class Progress:
             from tqdm import tqdm
 
             self.run_bar = tqdm(total=seconds, desc=label, unit="s", position=1 if self.study_bar else 0,
-                                leave=False, delay=1.0, file=self.console.err, dynamic_ncols=True,
+                                leave=False, delay=1.0, file=self.console.err, **_size(self.console.err),
                                 bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s "
                                            "[{elapsed}<{remaining}, {rate_fmt}]")
 

@@ -119,7 +119,7 @@ def _print_results(name: str, outcomes, out: Path, console: Console, several: bo
         return
     if console.level == "verbose":
         for v in views:
-            console.detail(f"\n{v.name}: {v.resolved.get('description', '')}")
+            console.detail("\n" + _title(v))
             console.detail(report.text_table(v.rows()))
     elif several:
         rows = [r for v in views for r in headline_rows(v)]
@@ -127,13 +127,18 @@ def _print_results(name: str, outcomes, out: Path, console: Console, several: bo
             console.result("\n" + headline_table(rows))
     else:
         for v in views:
-            console.result(f"\n{v.name}: {v.resolved.get('description', '')}")
+            console.result("\n" + _title(v))
             console.result(scenario_table(v))
     designs = sorted({d for v in views for d in v.designs})
     if designs and console.level != "verbose":
         console.result("\n" + "\n".join(design_line(*d) for d in designs))
     target = out / "report.md" if several else (views[0].dir / "report.md" if views else out)
     console.info(f"\nfull report: {target} (and report.html beside it); results in {out}")
+
+
+def _title(view) -> str:
+    desc = view.resolved.get("description")
+    return f"{view.name}: {desc}" if desc else view.name
 
 
 def json_document(name: str, out: Path, views) -> dict:
@@ -194,7 +199,7 @@ def scenario_table(view) -> str:
 
 
 def design_line(T_P: float, T_R: float) -> str:
-    """A controller design on two lines: gains, observer coefficients, poles."""
+    """A controller design on three lines: gains and observer coefficients, then the poles."""
     from ..controllers import make_design, natural_frequencies, observer_poles, regulator_poles
 
     d = make_design(T_P, T_R)
@@ -202,7 +207,7 @@ def design_line(T_P: float, T_R: float) -> str:
     obs = "; ".join(f"w_n {w:.4g} rad/s, zeta {z:.3f}" for w, z in natural_frequencies(observer_poles(d)))
     return (f"design T_P = {T_P:g} s, T_R = {T_R:g} s: g1 = {d.g1:.5g}, g2 = {d.g2:.5g}; "
             f"k1..k3 = {d.K[0]:.5g}, {d.K[1]:.5g}, {d.K[2]:.5g}\n"
-            f"  regulator {reg}; observer {obs}")
+            f"  regulator poles: {reg}\n  observer poles: {obs}")
 
 
 def guard(fn, *args, **kwargs) -> int:
