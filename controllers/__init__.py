@@ -1,5 +1,6 @@
 """MuJoCo-free speed control of the crank (paper eq. 27-35): design, reference, controller,
-ideal closed loop and metrics.  Depends on numpy, scipy and python-control only."""
+ideal closed loop and metrics.  Imports numpy and scipy only (python-control checks the design
+in the tests)."""
 
 from .design import (A, A_E, B, B_E, C, C_E, ControllerConfigError, Design,
                      controllability_gramian, finite_horizon_gramian, make_design,
