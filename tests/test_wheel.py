@@ -4,10 +4,13 @@ outside it, run from an empty folder.
 Honest isolation: the virtualenv is new (no --system-site-packages) and pip installs the wheel
 with its declared dependencies as it normally does, from the package index or pip's own cache
 (so a missing dependency in pyproject.toml fails here). Only the test dependencies are absent.
-Nothing of the checkout is importable from the empty folder: PYTHONPATH is cleared.
+Nothing of the checkout is importable from the empty folder: PYTHONPATH is cleared. The wheel is
+built from a copy of the checkout's files (setuptools builds in the source tree, and a stale
+build/ folder there could slip deleted modules into the wheel).
 """
 
 import os
+import shutil
 import subprocess
 import sys
 import venv
@@ -20,8 +23,11 @@ ROOT = Path(__file__).resolve().parent.parent
 
 @pytest.mark.slow
 def test_a_wheel_installed_elsewhere_runs_list_and_check(tmp_path):
+    src = tmp_path / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".git", ".venv", "build", "dist", "logs", "*.egg-info",
+                                                              "__pycache__", ".hypothesis", "tests", "benchmarks"))
     dist = tmp_path / "dist"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(ROOT)],
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(src)],
                    check=True, cwd=tmp_path, timeout=600)
     (wheel,) = dist.glob("scotch_yoke_sim-*.whl")
     env_dir = tmp_path / "venv"

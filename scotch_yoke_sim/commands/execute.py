@@ -162,13 +162,13 @@ def headline_rows(view) -> list[report.Row]:
         return out
     out = []
     for sec, run in zip(view.sections, view.runs):
-        label = view.name if not view.swept else f"{view.name} {sec.title}"
+        label = view.name if not view.swept else f"{view.name}/{sec.title.split('=', 1)[-1]}"
         rows = {r[0]: r for r in sec.rows}
         if not run.summary.get("complete"):
             out.append((f"{label}: {run.summary.get('verdict')} at t", "s", run.summary.get("t_end"), None, None))
             continue
-        for key, short in (("back within 0.1 % at t", "within 0.1 % from t"),
-                           ("mean control torque, last second", "mean torque, last s")):
+        for key, short in (("back within 0.1 % at t", "0.1 % band from t"),
+                           ("mean control torque, last second", "torque, last s")):
             if key in rows:
                 out.append((f"{label}: {short}", *rows[key][1:]))
     return out
@@ -176,7 +176,7 @@ def headline_rows(view) -> list[report.Row]:
 
 def headline_table(rows: list[report.Row]) -> str:
     """quantity, unit, paper, closed form, simulated: under 100 columns (long labels cut)."""
-    cut = lambda s: s if len(s) <= 56 else s[:53] + "..."  # noqa: E731
+    cut = lambda s: s if len(s) <= 58 else s[:55] + "..."  # noqa: E731
     body = [[cut(c[0]), *c[1:]] for c in map(_row_cells, rows)]
     return report.grid_table(["quantity", "unit", "paper", "closed form", "simulated"], body)
 
