@@ -113,12 +113,17 @@ def _finish_run(folder: RunFolder, scenario: Scenario, run_name: str, label: str
                                    result.wall_seconds, ok, result.verdict, variant, case))
     _write_index(outcome)
     status = _status(result.complete, result.reason, result.verdict, scenario.expected)
-    log(f"  {outcome.scenario.name}/{label}: {status} ({result.wall_seconds:.1f} s wall)")
+    log(f"  {_run_label(outcome.scenario.name, label)}: {status} ({result.wall_seconds:.1f} s wall)")
     if not ok:
         log(f"WARNING: {outcome.scenario.name}/{label}: verdict {result.verdict}, expected {scenario.expected} "
             f"(see {folder.dir / 'summary.json'})")
     if result.interrupted:
         raise KeyboardInterrupt
+
+
+def _run_label(scenario: str, run: str) -> str:
+    """scenario/run, or the scenario's name alone for its only run of the same name."""
+    return scenario if run == scenario else f"{scenario}/{run}"
 
 
 def planned_seconds(scenario: Scenario) -> float:
@@ -158,7 +163,7 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
                     atomic_write_bytes(base / "scenario.json", (to_json(scenario.resolved()) + "\n").encode())
                 run_json = variant.resolved()
                 folder.write_json("scenario.json", run_json)
-                _start(progress, f"{scenario.name}/{name}", variant.loop.duration)
+                _start(progress, _run_label(scenario.name, name), variant.loop.duration)
                 try:
                     result, figures = run_closed_loop(variant.params, variant.controller, variant.loop,
                                                       variant.numerics, _recorders(folder, record), scenario=run_json,
