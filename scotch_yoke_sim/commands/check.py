@@ -137,9 +137,9 @@ def _num(v: float) -> str:
 def table(rows: list[Check]) -> str:
     from ..report import grid_table
 
-    body = [[r.label, r.unit, _num(r.measured), _num(r.reference), ("+-" + f"{r.tolerance:g}") + (" rel" if r.relative else ""),
+    body = [[r.label, r.unit, _num(r.measured), _num(r.reference), f"{r.tolerance:g}" + (" rel" if r.relative else ""),
              r.against, "ok" if r.passed else "FAIL"] for r in rows]
-    return grid_table(["check", "unit", "measured", "reference", "tolerance", "against", "result"], body)
+    return grid_table(["check", "unit", "measured", "reference", "+-", "against", "result"], body)
 
 
 def command(console: Console, as_json: bool = False, paper_values: Mapping[str, float] | None = None) -> int:
@@ -152,8 +152,8 @@ def command(console: Console, as_json: bool = False, paper_values: Mapping[str, 
                                      "checks": [asdict(r) | {"passed": r.passed} for r in rows],
                                      "passed": not failed and not bad_verdicts}, indent=2))
     else:
-        console.document(f"checking the paper's numbers and the closed forms (scenarios {', '.join(SCENARIOS)}, "
-                         f"controller design T_P = T_R = 1 s):\n")
+        console.document(f"the paper's numbers and the closed forms against scenarios {', '.join(SCENARIOS)}\n"
+                         f"(no recordings) and the controller design for T_P = T_R = 1 s:\n")
         console.document(table(rows))
         verdicts = ", ".join(f"{k} {v}" for k, v in m["verdicts"].items())
         console.document(f"\nruns: {verdicts}")
