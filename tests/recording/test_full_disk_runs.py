@@ -60,6 +60,8 @@ def check_final_files(top: Path) -> list[str]:
             ET.fromstring(data)
         elif p.suffix == ".md":
             assert data.decode("utf-8").endswith("\n"), p
+        elif p.suffix == ".html":
+            assert data.decode("utf-8").rstrip().endswith("</html>"), p
         else:
             pytest.fail(f"unexpected file {p}")
     return names
