@@ -9,7 +9,8 @@ from .ideal_plant import IdealRun, simulate_paper
 from .metrics import (SpeedLoopMetrics, rms_ripple, settling_time, speed_dip,
                       speed_loop_metrics, steady_state_error)
 from .reference import ConstantSpeed, Reference, SmoothStart
-from .velocity import HOLDS, MODES, VelocityController, check_rate, discretise_observer
+from .velocity import (ESTIMATES, HOLDS, MODES, VelocityController, VelocityControllerBank,
+                       check_rate, discretise_observer, discretise_observers)
 
 __all__ = [
     "A", "A_E", "B", "B_E", "C", "C_E", "ControllerConfigError", "Design",
@@ -17,6 +18,6 @@ __all__ = [
     "observability_gramian", "observer_poles", "observer_polynomial", "regulator_poles",
     "regulator_polynomial", "IdealRun", "simulate_paper", "SpeedLoopMetrics", "rms_ripple",
     "settling_time", "speed_dip", "speed_loop_metrics", "steady_state_error", "ConstantSpeed",
-    "Reference", "SmoothStart", "HOLDS", "MODES", "VelocityController", "check_rate",
-    "discretise_observer",
+    "Reference", "SmoothStart", "ESTIMATES", "HOLDS", "MODES", "VelocityController",
+    "VelocityControllerBank", "check_rate", "discretise_observer", "discretise_observers",
 ]

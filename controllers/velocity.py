@@ -39,24 +39,37 @@ Control law (eq. 29, written after eq. 35):  u_fb = phi_R'' - g1 (phi_hat - phi_
 
 r_hat = residual(phi_hat, phi_hat') [N m] is added to tau (and removed from a) only when
 ``compensate_residual`` is set.  In every mode D_hat = Delta(phi_hat) d_hat is reported.
+
+Variants (issue 9).  ``VelocityControllerBank`` runs N controllers at once, every quantity an
+(N,) array with the variant first: per-variant designs (Phi, Gamma_* stacked (N, 3, 3) / (N, 3),
+computed once per distinct design), modes, holds (ZOH is FOH with Gamma_dy = 0), inertia and
+residual functions, encoders, noise streams, torque limits.  ``VelocityController`` is its
+N = 1 case with floats in and out: one implementation of eq. 29/34, and a bank row equals
+the single run bit for bit (the observer step is one 3x3 matrix-vector product per variant
+either way; see tests/controllers/test_bank.py).
 """
 
 from __future__ import annotations
 
 import math
 import numbers
-from typing import Callable, Optional
+from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 import scipy.linalg as sla
 
 from .design import B_E, ControllerConfigError, Design, check_positive
 from .reference import Reference
+from .variants import ARRAYS, FLOATS, Choice, NoiseStreams, count_variants, per_variant
 
-__all__ = ["MODES", "HOLDS", "VelocityController", "discretise_observer", "check_rate"]
+__all__ = ["MODES", "HOLDS", "ESTIMATES", "VelocityController", "VelocityControllerBank",
+           "discretise_observer", "discretise_observers", "check_rate"]
 
 MODES = ("paper", "torque-observer", "acceleration-observer")
 HOLDS = ("zoh", "foh")
+ESTIMATES = ("t", "y", "phi_ref", "dphi_ref", "ddphi_ref", "phi_hat", "dphi_hat", "d_hat",
+             "D_hat", "inertia_hat", "r_hat", "u_fb", "u", "tau", "a")
+"""Names of ``estimates``, in order (units in VelocityControllerBank.estimates)."""
 
 
 def discretise_observer(design: Design, period: float
@@ -73,6 +86,22 @@ def discretise_observer(design: Design, period: float
     return e[:3, :3].copy(), e[:3, 3].copy(), e[:3, 4].copy(), e[:3, 5].copy()
 
 
+def discretise_observers(designs: Sequence[Design], period: float
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """discretise_observer for N designs, stacked: Phi (N, 3, 3), Gamma_a, Gamma_y, Gamma_dy
+    (N, 3) each; computed once per distinct gain K (i.e. per distinct (T_P, T_R)) and gathered."""
+    index: dict[bytes, int] = {}
+    mats, rows = [], []
+    for d in designs:
+        key = d.K.tobytes()
+        if key not in index:
+            index[key] = len(mats)
+            mats.append(discretise_observer(d, period))
+        rows.append(index[key])
+    Phi, Ga, Gy, Gdy = (np.stack([m[j] for m in mats])[rows] for j in range(4))
+    return Phi, Ga, Gy, Gdy
+
+
 def check_rate(rate_hz: float, physics_dt: float) -> int:
     """Physics steps per controller period; 1/(rate_hz physics_dt) must be an integer >= 1."""
     rate = check_positive("rate_hz", rate_hz)
@@ -86,11 +115,244 @@ def check_rate(rate_hz: float, physics_dt: float) -> int:
     return int(n)
 
 
+# -- checks of one setting (label: "name" or "name[k]") -------------------------------------
+def _design(label: str, design: Any) -> Design:
+    if not isinstance(design, Design):
+        raise ControllerConfigError(f"{label}={design!r}: must be a controllers.Design")
+    prefix = "" if label == "design" else f"{label}."
+    check_positive(prefix + "T_P", design.T_P)
+    check_positive(prefix + "T_R", design.T_R)
+    return design
+
+
+def _one_of(allowed: tuple[str, ...]) -> Callable[[str, Any], str]:
+    def check(label: str, value: Any) -> str:
+        if value not in allowed:
+            raise ControllerConfigError(f"{label}={value!r}: must be one of {', '.join(allowed)}")
+        return value
+    return check
+
+
+def _encoder(label: str, counts: Any) -> Optional[int]:
+    if counts is None:
+        return None
+    ok = isinstance(counts, numbers.Integral) or (isinstance(counts, float) and counts.is_integer())
+    if isinstance(counts, bool) or not ok or counts < 1:
+        raise ControllerConfigError(f"{label}={counts!r}: must be an integer >= 1 or None")
+    return int(counts)
+
+
+def _noise(label: str, std: Any) -> float:
+    if not (isinstance(std, numbers.Real) and math.isfinite(std) and std >= 0):
+        raise ControllerConfigError(f"{label}={std!r}: must be a finite number >= 0 [rad]")
+    return float(std)
+
+
+def _limit(label: str, limit: Any) -> float:
+    if limit is None:
+        return math.inf
+    try:
+        return check_positive(label, limit)
+    except ControllerConfigError:
+        raise ControllerConfigError(
+            f"{label}={limit!r}: must be a finite number > 0 [N m] or None") from None
+
+
+def _real(label: str, value: Any) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ControllerConfigError(f"{label}={value!r}: must be a number") from None
+
+
+def _optional_real(label: str, value: Any) -> float:
+    return math.nan if value is None else _real(label, value)  # NaN: not given
+
+
+def _as_is(label: str, value: Any) -> Any:
+    return value
+
+
+class VelocityControllerBank:
+    """N sampled speed controllers run together; ``update(t, phi)`` takes the N measured angles
+    phi (N,) [rad] at time t [s] and returns the N torques tau (N,) [N m] to hold.
+
+    Every setting is one value for all variants or a sequence of N values (one per variant):
+    design: Design(s) (T_P, T_R may differ); reference: ref(t) -> (phi_R [rad], phi_R' [rad/s],
+    phi_R'' [rad/s^2]), each a float (all variants) or an (N,) array (e.g. SpeedReferences);
+    mode: MODES; rate_hz [Hz]: one sampling rate for all (the batch ticks together);
+    inertia: Delta(phi (N,)) -> (N,) [kg m^2], a numpy function over the N variants (e.g.
+    YokeModel.inertia), or a constant inertia [kg m^2]; residual: r(phi (N,), phi' (N,)) -> (N,)
+    [N m] (e.g. YokeModel.residual) or None; compensate_residual: bool(s); encoder_counts:
+    counts per revolution or None; noise_std [rad]; torque_limit [N m] or None; seed: variant
+    k's noise is numpy.random.default_rng(seed[k]), drawn as a single controller draws it;
+    phi0 [rad], dphi0 [rad/s] (None: phi_R' at the first update): initial estimate, bias 0;
+    measurement_hold: HOLDS (see the module docstring); n: N (None: from the sequences, 1 if
+    there are none).  floats=True (n = 1 only): Python floats in and out instead of (1,)
+    arrays, the functions called with floats (VelocityController).
+    """
+
+    def __init__(self, design: Design | Sequence[Design], reference: Callable,
+                 mode: str | Sequence[str] = "torque-observer", rate_hz: float = 1000.0,
+                 inertia: Callable[[Any], Any] | float | Sequence[float] = 1.0,
+                 residual: Optional[Callable[[Any, Any], Any]] = None,
+                 compensate_residual: bool | Sequence[bool] = False,
+                 encoder_counts: Optional[int] | Sequence[Optional[int]] = None,
+                 noise_std: float | Sequence[float] = 0.0,
+                 torque_limit: Optional[float] | Sequence[Optional[float]] = None,
+                 seed: Any = 0, phi0: float | Sequence[float] = 0.0,
+                 dphi0: Optional[float] | Sequence[Optional[float]] = None,
+                 measurement_hold: str | Sequence[str] = "foh", n: Optional[int] = None,
+                 floats: bool = False) -> None:
+        settings = dict(design=design, mode=mode, compensate_residual=compensate_residual,
+                        encoder_counts=encoder_counts, noise_std=noise_std,
+                        torque_limit=torque_limit, seed=seed, phi0=phi0, dphi0=dphi0,
+                        measurement_hold=measurement_hold)
+        if not callable(inertia):
+            settings["inertia"] = inertia
+        self.n = n = count_variants(n, settings)
+        if floats and n != 1:
+            raise ControllerConfigError(f"floats=True: for one variant only (n = {n})")
+        self._rep = rep = FLOATS if floats else ARRAYS
+        self.designs = per_variant("design", design, n, _design)
+        self.modes = per_variant("mode", mode, n, _one_of(MODES))
+        self.holds = per_variant("measurement_hold", measurement_hold, n, _one_of(HOLDS))
+        if not callable(reference):
+            raise ControllerConfigError(f"reference={reference!r}: must be callable ref(t)")
+        if callable(inertia):
+            self.inertia = inertia
+        else:
+            J = rep.take(np.array(per_variant("inertia", inertia, n, check_positive)))
+            self.inertia = lambda phi: J  # noqa: E731  (constant inertia [kg m^2])
+        if residual is not None and not callable(residual):
+            raise ControllerConfigError(
+                f"residual={residual!r}: must be callable r(phi, dphi) [N m] or None")
+        comp = np.array(per_variant("compensate_residual", compensate_residual, n,
+                                    lambda label, v: bool(v)))
+        if comp.any() and residual is None:
+            raise ControllerConfigError(f"compensate_residual={compensate_residual!r}: residual "
+                                        "must be given (r(phi, dphi) [N m]), got None")
+        self.encoder_counts = per_variant("encoder_counts", encoder_counts, n, _encoder)
+        self.noise_std = np.array(per_variant("noise_std", noise_std, n, _noise))
+        self.torque_limit = np.array(per_variant("torque_limit", torque_limit, n, _limit))
+        seeds = per_variant("seed", seed, n, _as_is)
+        self.rate_hz = check_positive("rate_hz", rate_hz)
+        self.period = 1.0 / self.rate_hz
+        self.reference = reference
+        self.residual = residual
+        self.compensate_residual = comp
+        # constants: observer matrices (eq. 34), gains (eq. 31), per-variant choices
+        Phi, Ga, Gy, Gdy = discretise_observers(self.designs, self.period)
+        foh = np.array([h == "foh" for h in self.holds])
+        Gdy[~foh] = 0.0  # ZOH: y held, no ramp term
+        self._Phi, self._Ga, self._Gy, self._Gdy = map(rep.take, (Phi, Ga, Gy, Gdy))
+        self._foh = Choice(foh)
+        self._g1 = rep.take(np.array([d.g1 for d in self.designs]))
+        self._g2 = rep.take(np.array([d.g2 for d in self.designs]))
+        self._torque = Choice([m == "torque-observer" for m in self.modes])
+        self._paper = Choice([m == "paper" for m in self.modes])
+        self._comp = Choice(comp)
+        self._one, self._zero = rep.take(np.ones(n)), rep.take(np.zeros(n))
+        self._enc = Choice([c is not None for c in self.encoder_counts])
+        self._q = rep.take(np.array([1.0 if c is None else 2.0 * math.pi / c
+                                     for c in self.encoder_counts]))  # grid [rad]
+        self._noisy = Choice(self.noise_std > 0.0)
+        self._noise = NoiseStreams(seeds, self._noisy.mask)
+        self._std = rep.take(self.noise_std)
+        self._limited = bool(np.isfinite(self.torque_limit).any())
+        self._lo, self._hi = rep.take(-self.torque_limit), rep.take(self.torque_limit)
+        self._phi0 = rep.take(np.array(per_variant("phi0", phi0, n, _real)))
+        dphi0_ = np.array(per_variant("dphi0", dphi0, n, _optional_real))
+        self._dphi0, self._dphi0_from_ref = rep.take(dphi0_), Choice(np.isnan(dphi0_))
+        # state: x = [phi_hat, phi_hat', bias], bias d_hat [rad/s^2] or D_hat [N m]
+        # (torque-observer); s = [1, 1, scale] with w3 = bias / scale; last t, y, a
+        self._x = rep.take(np.zeros((n, 3)))
+        self._s = rep.take(np.ones((n, 3)))
+        self._t: Optional[float] = None
+        self._y = self._a = self._zero
+        self._raw: Optional[tuple] = None
+
+    def measure(self, phi: Any) -> Any:
+        """Measured angles (N,) [rad]: phi + noise, floored to the encoder grid if configured."""
+        rep = self._rep
+        y = rep.angles(phi, self.n)
+        if self._noisy.any:
+            y = y + self._std * rep.take(self._noise.next())
+        if self._enc.any:
+            y = self._enc(rep.floor(y / self._q) * self._q, y)
+        return y
+
+    def _propagate(self, t: float, y: Any) -> None:
+        """One exact observer step (eq. 34) over the period ending at t: a and y[k] held,
+        plus the ramp to y[k+1] (FOH)."""
+        t_prev, rep = self._t, self._rep
+        if not abs(t - t_prev - self.period) <= 1e-6 * self.period:
+            raise ValueError(f"update(t={t!r}): expected t = {t_prev + self.period!r} "
+                             f"(one period {self.period!r} s after the last update)")
+        w = self._x / self._s  # D_hat -> w3 = D_hat / Delta in torque-observer mode
+        w = rep.matvec(self._Phi, w) + self._Ga * rep.col(self._a) + self._Gy * rep.col(self._y)
+        if self._foh.any:
+            w += self._Gdy * rep.col(y - self._y)
+        self._x = w * self._s
+
+    def update(self, t: float, phi_measured: Any) -> Any:
+        """Sample at t [s] with the angles phi_measured (N,) [rad]; return the torques (N,)
+        [N m] to hold until the next update (one period later)."""
+        t = float(t)
+        y = self.measure(phi_measured)
+        phi_r, dphi_r, ddphi_r = self.reference(t)
+        if self._t is None:
+            self._x[..., 0] = self._phi0
+            self._x[..., 1] = self._dphi0_from_ref(dphi_r, self._dphi0)
+        else:
+            self._propagate(t, y)
+        phi_h, dphi_h, bias = self._rep.columns(self._x)
+        delta = self.inertia(phi_h)  # Delta(phi_hat) [kg m^2]
+        if not self._rep.positive_finite(delta):
+            self._bad_inertia(phi_h, delta)
+        s = self._torque(delta, self._one)  # bias = s d_hat
+        d_hat = bias / s  # rad/s^2
+        D_hat = bias * (delta / s)  # N m (= bias in torque-observer mode: delta / delta = 1)
+        u_fb = ddphi_r - self._g1 * (phi_h - phi_r) - self._g2 * (dphi_h - dphi_r)  # eq. 29
+        u = u_fb - d_hat
+        j_cmd = self._paper(self._one, delta)  # inertia used for the computed torque
+        r_hat = (self._comp(self.residual(phi_h, dphi_h), self._zero) if self._comp.any
+                 else self._zero)
+        tau = j_cmd * u + r_hat  # torque-observer: = Delta u_fb - D_hat + r_hat
+        if self._limited:
+            tau = self._rep.clip(tau, self._lo, self._hi)
+        a = (tau - r_hat) / j_cmd  # acceleration the observer's model expects (= u unsaturated)
+        self._s[..., 2] = s
+        self._t, self._y, self._a = t, y, a
+        self._raw = (t, y, phi_r, dphi_r, ddphi_r, phi_h, dphi_h, d_hat, D_hat, delta, r_hat,
+                     u_fb, u, tau, a)
+        return tau
+
+    def _bad_inertia(self, phi_h: Any, delta: Any) -> None:
+        phi_k, delta_k = np.broadcast_arrays(phi_h, delta)
+        ok = (delta_k > 0.0) & (delta_k < math.inf)
+        k = int(np.argmin(ok.ravel()))
+        at = f"{phi_k.ravel()[k].item()!r}" + ("" if self._rep.scalar else f", variant {k}")
+        raise ValueError(f"inertia({at}) = {delta_k.ravel()[k].item()!r}: must be finite and "
+                         "> 0 [kg m^2]")
+
+    @property
+    def estimates(self) -> dict[str, Any]:
+        """The last update's signals: "t" [s] and (N,) arrays (floats with floats=True; not to
+        be modified): y, phi_ref, phi_hat [rad]; dphi_ref, dphi_hat [rad/s]; ddphi_ref, d_hat,
+        u_fb, u, a [rad/s^2]; D_hat, r_hat, tau [N m]; inertia_hat [kg m^2].  {} before."""
+        if self._raw is None:
+            return {}
+        out, n = self._rep.out, self.n
+        return {"t": self._raw[0], **{k: out(v, n) for k, v in zip(ESTIMATES[1:], self._raw[1:])}}
+
+
 class VelocityController:
     """Sampled speed controller; ``update(t, phi_measured)`` returns the torque [N m] to hold.
 
-    design: gains; reference: ref(t) -> (phi_R, phi_R', phi_R''); mode: one of MODES;
-    rate_hz: sampling rate [Hz]; inertia: Delta(phi) [kg m^2]; residual: r(phi, phi') [N m];
+    The N = 1 case of VelocityControllerBank, with floats: design: gains; reference: ref(t) ->
+    (phi_R, phi_R', phi_R''); mode: one of MODES; rate_hz: sampling rate [Hz]; inertia:
+    Delta(phi) [kg m^2]; residual: r(phi, phi') [N m] (both called with floats);
     encoder_counts: counts per revolution (measurement floored to the grid) or None;
     noise_std: Gaussian measurement noise [rad] (added before quantisation); torque_limit:
     saturation [N m] or None; seed: noise RNG seed; phi0 [rad], dphi0 [rad/s]: initial
@@ -106,117 +368,38 @@ class VelocityController:
                  noise_std: float = 0.0, torque_limit: Optional[float] = None, seed: int = 0,
                  phi0: float = 0.0, dphi0: Optional[float] = None,
                  measurement_hold: str = "foh") -> None:
-        if not isinstance(design, Design):
-            raise ControllerConfigError(f"design={design!r}: must be a controllers.Design")
-        check_positive("T_P", design.T_P)
-        check_positive("T_R", design.T_R)
-        if mode not in MODES:
-            raise ControllerConfigError(f"mode={mode!r}: must be one of {', '.join(MODES)}")
-        if measurement_hold not in HOLDS:
-            raise ControllerConfigError(
-                f"measurement_hold={measurement_hold!r}: must be one of {', '.join(HOLDS)}")
-        if not callable(reference):
-            raise ControllerConfigError(f"reference={reference!r}: must be callable ref(t)")
         if not callable(inertia):
             raise ControllerConfigError(f"inertia={inertia!r}: must be callable Delta(phi)")
         if residual is not None and not callable(residual):
             raise ControllerConfigError(
                 f"residual={residual!r}: must be callable r(phi, dphi) [N m] or None")
-        if compensate_residual and residual is None:
-            raise ControllerConfigError(
-                "compensate_residual=True: residual must be given (r(phi, dphi) [N m]), got None")
-        if encoder_counts is not None:
-            ok = isinstance(encoder_counts, numbers.Integral) or (
-                isinstance(encoder_counts, float) and encoder_counts.is_integer())
-            if isinstance(encoder_counts, bool) or not ok or encoder_counts < 1:
-                raise ControllerConfigError(
-                    f"encoder_counts={encoder_counts!r}: must be an integer >= 1 or None")
-        if not (isinstance(noise_std, numbers.Real) and math.isfinite(noise_std)
-                and noise_std >= 0):
-            raise ControllerConfigError(
-                f"noise_std={noise_std!r}: must be a finite number >= 0 [rad]")
-        if torque_limit is not None:
-            try:
-                check_positive("torque_limit", torque_limit)
-            except ControllerConfigError:
-                raise ControllerConfigError(f"torque_limit={torque_limit!r}: must be a finite "
-                                            "number > 0 [N m] or None") from None
-        self.design = design
-        self.reference = reference
-        self.mode = mode
-        self.rate_hz = check_positive("rate_hz", rate_hz)
-        self.period = 1.0 / self.rate_hz
-        self.inertia = inertia
-        self.residual = residual
+        self._bank = VelocityControllerBank(
+            design, reference, mode=mode, rate_hz=rate_hz,
+            inertia=lambda phi: float(inertia(phi)),
+            residual=None if residual is None else (
+                lambda phi, dphi: float(residual(phi, dphi))),
+            compensate_residual=compensate_residual, encoder_counts=encoder_counts,
+            noise_std=noise_std, torque_limit=torque_limit, seed=[seed], phi0=phi0,
+            dphi0=dphi0, measurement_hold=measurement_hold, n=1, floats=True)
+        self.design, self.reference, self.mode = design, reference, mode
+        self.rate_hz, self.period = self._bank.rate_hz, self._bank.period
+        self.inertia, self.residual = inertia, residual
         self.compensate_residual = bool(compensate_residual)
-        self.encoder_counts = None if encoder_counts is None else int(encoder_counts)
+        self.encoder_counts = self._bank.encoder_counts[0]
         self.noise_std = float(noise_std)
         self.torque_limit = None if torque_limit is None else float(torque_limit)
-        self._rng = np.random.default_rng(seed)
         self.measurement_hold = measurement_hold
-        self._Phi, self._Ga, self._Gy, self._Gdy = discretise_observer(design, self.period)
-        self._g1, self._g2 = design.g1, design.g2
-        # state: phi_hat, phi_hat', bias (d_hat [rad/s^2], or D_hat [N m] in torque-observer)
-        self._phi0 = float(phi0)
-        self._dphi0 = None if dphi0 is None else float(dphi0)
-        self._x = np.array([self._phi0, 0.0, 0.0])
-        self._last: Optional[tuple[float, float, float, float]] = None  # t, y, a, scale
-        self.estimates: dict[str, float] = {}
 
     def measure(self, phi: float) -> float:
         """Measured angle [rad]: phi + noise, floored to the encoder grid if configured."""
-        y = float(phi)
-        if self.noise_std > 0.0:
-            y += self.noise_std * float(self._rng.standard_normal())
-        if self.encoder_counts is not None:
-            q = 2.0 * math.pi / self.encoder_counts
-            y = math.floor(y / q) * q
-        return y
-
-    def _propagate(self, t: float, y: float) -> None:
-        t_prev, y_prev, a_prev, s_prev = self._last
-        if not abs(t - t_prev - self.period) <= 1e-6 * self.period:
-            raise ValueError(f"update(t={t!r}): expected t = {t_prev + self.period!r} "
-                             f"(one period {self.period!r} s after the last update)")
-        w = self._x.copy()
-        w[2] /= s_prev  # D_hat -> D_hat / Delta in torque-observer mode
-        w = self._Phi @ w + self._Ga * a_prev + self._Gy * y_prev  # exact step, a held
-        if self.measurement_hold == "foh":
-            w += self._Gdy * (y - y_prev)
-        w[2] *= s_prev
-        self._x = w
+        return self._bank.measure(phi)
 
     def update(self, t: float, phi_measured: float) -> float:
         """Sample at t [s] with the angle phi_measured [rad]; return the torque [N m] to hold."""
-        t = float(t)
-        y = self.measure(phi_measured)
-        if self._last is None:
-            if self._dphi0 is None:
-                self._x[1] = float(self.reference(t)[1])
-            else:
-                self._x[1] = self._dphi0
-        else:
-            self._propagate(t, y)
-        phi_h, dphi_h, bias = (float(v) for v in self._x)
-        delta = float(self.inertia(phi_h))
-        if not (math.isfinite(delta) and delta > 0.0):
-            raise ValueError(f"inertia({phi_h!r}) = {delta!r}: must be finite and > 0 [kg m^2]")
-        torque_mode = self.mode == "torque-observer"
-        d_hat = bias / delta if torque_mode else bias  # rad/s^2
-        D_hat = bias if torque_mode else delta * bias  # N m
-        phi_r, dphi_r, ddphi_r = (float(v) for v in self.reference(t))
-        u_fb = ddphi_r - self._g1 * (phi_h - phi_r) - self._g2 * (dphi_h - dphi_r)  # eq. 29
-        u = u_fb - d_hat
-        j_cmd = 1.0 if self.mode == "paper" else delta  # inertia used for the computed torque
-        r_hat = float(self.residual(phi_h, dphi_h)) if self.compensate_residual else 0.0
-        tau = j_cmd * u + r_hat  # torque-observer: = Delta u_fb - D_hat + r_hat
-        if self.torque_limit is not None:
-            tau = min(max(tau, -self.torque_limit), self.torque_limit)
-        a = (tau - r_hat) / j_cmd  # acceleration the observer's model expects (= u unsaturated)
-        self._last = (t, y, a, delta if torque_mode else 1.0)
-        self.estimates = {
-            "t": t, "y": y, "phi_ref": phi_r, "dphi_ref": dphi_r, "ddphi_ref": ddphi_r,
-            "phi_hat": phi_h, "dphi_hat": dphi_h, "d_hat": d_hat, "D_hat": D_hat,
-            "inertia_hat": delta, "r_hat": r_hat, "u_fb": u_fb, "u": u, "tau": tau, "a": a,
-        }
-        return tau
+        return self._bank.update(t, phi_measured)
+
+    @property
+    def estimates(self) -> dict[str, float]:
+        """The last update's signals as floats (names and units: ESTIMATES and
+        VelocityControllerBank.estimates); {} before the first update."""
+        return self._bank.estimates
