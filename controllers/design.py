@@ -30,13 +30,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
 
 __all__ = [
     "A", "B", "C", "A_E", "B_E", "C_E",
-    "ControllerConfigError", "Design", "make_design",
+    "ControllerConfigError", "Design", "make_design", "make_designs",
     "finite_horizon_gramian", "controllability_gramian", "observability_gramian",
     "regulator_poles", "observer_poles", "observer_polynomial", "regulator_polynomial",
     "natural_frequencies",
@@ -137,6 +138,17 @@ def make_design(T_P: float, T_R: float) -> Design:
     for arr in (G, K, Q_O, S_C, S_O):
         arr.setflags(write=False)  # the design is immutable
     return Design(T_P=T_P, T_R=T_R, G=G, K=K, L=L, Q_O=Q_O, Sigma_C=S_C, Sigma_O=S_O)
+
+
+def make_designs(T_P: Any, T_R: Any) -> list[Design]:
+    """Designs for N variants: T_P, T_R [s] each a float (all variants) or a sequence of N;
+    one make_design per distinct (T_P, T_R), shared by the variants that have it."""
+    from .variants import count_variants, per_variant
+
+    n = count_variants(None, dict(T_P=T_P, T_R=T_R))
+    pairs = zip(per_variant("T_P", T_P, n, check_positive), per_variant("T_R", T_R, n, check_positive))
+    cache: dict[tuple[float, float], Design] = {}
+    return [cache[p] if p in cache else cache.setdefault(p, make_design(*p)) for p in pairs]
 
 
 def regulator_poles(design: Design) -> np.ndarray:

@@ -4,20 +4,22 @@ Plant: inertia phi'' = tau + d(t) with a constant inertia [kg m^2] (1 in the pap
 phi'' = u + d) and the disturbance step d(t) = d for t >= t_disturbance (0 before) [N m, equal to
 rad/s^2 for unit inertia].  tau is held (ZOH) over each controller period and the double
 integrator is advanced in closed form, split at t_disturbance, so the plant is exact.
-The controller is controllers.velocity.VelocityController (mode "paper" by default).
+The controller is controllers.velocity.VelocityControllerBank (mode "paper" by default):
+with per-variant settings N closed loops run at once, each row equal to its single run.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, Sequence
 
 import numpy as np
 
 from .design import Design, check_positive
-from .reference import ConstantSpeed
-from .velocity import VelocityController
+from .reference import ConstantSpeed, SpeedReferences
+from .variants import count_variants, is_sequence, per_variant
+from .velocity import VelocityControllerBank
 
 __all__ = ["IdealRun", "simulate_paper", "report"]
 
@@ -26,7 +28,8 @@ __all__ = ["IdealRun", "simulate_paper", "report"]
 class IdealRun:
     """Samples at the controller instants t [s]: plant phi [rad], dphi [rad/s]; command u
     [rad/s^2] and tau [N m]; disturbance d [N m]; estimates phi_hat, dphi_hat, d_hat [rad/s^2],
-    D_hat [N m]; reference phi_ref, dphi_ref."""
+    D_hat [N m]; reference phi_ref, dphi_ref.  Shapes: t (n_t,); the others (n_t,) for one
+    run, (N, n_t) (variant first) when simulate_paper was given per-variant settings."""
 
     t: np.ndarray
     phi: np.ndarray
@@ -42,48 +45,63 @@ class IdealRun:
     dphi_ref: np.ndarray
 
 
-def _advance(phi: float, dphi: float, acc: float, dt: float) -> tuple[float, float]:
+def _advance(phi: Any, dphi: Any, acc: Any, dt: float) -> tuple[Any, Any]:
     """Exact double-integrator step under constant acceleration acc [rad/s^2] for dt [s]."""
     return phi + dphi * dt + 0.5 * acc * dt * dt, dphi + acc * dt
 
 
-def simulate_paper(design: Design, t_end: float = 20.0, d: float = -0.48,
-                   t_disturbance: float = 4.0, omega: float = 10 * math.pi,
-                   rate_hz: float = 1000.0, *, mode: str = "paper", inertia: float = 1.0,
-                   encoder_counts: Optional[int] = None, noise_std: float = 0.0,
-                   torque_limit: Optional[float] = None, seed: int = 0,
-                   measurement_hold: str = "foh") -> IdealRun:
+def simulate_paper(design: Design | Sequence[Design], t_end: float = 20.0, d: Any = -0.48,
+                   t_disturbance: float = 4.0, omega: Any = 10 * math.pi,
+                   rate_hz: float = 1000.0, *, mode: Any = "paper", inertia: Any = 1.0,
+                   encoder_counts: Any = None, noise_std: Any = 0.0, torque_limit: Any = None,
+                   seed: Any = 0, measurement_hold: Any = "foh") -> IdealRun:
     """Run the closed loop from phi = 0, phi' = omega [rad/s] (observer at the true state)
-    to t_end [s] with reference phi_R = omega t; returns an IdealRun."""
+    to t_end [s] with reference phi_R = omega t; returns an IdealRun.
+
+    design, d [N m], omega [rad/s], inertia [kg m^2] and the controller settings may be one
+    value or N (one per variant): then N loops run at once (rows of the IdealRun);
+    t_end, t_disturbance [s] and rate_hz [Hz] are shared."""
     t_end = check_positive("t_end", t_end)
-    J = check_positive("inertia", inertia)
-    ctrl = VelocityController(design, ConstantSpeed(omega), mode=mode, rate_hz=rate_hz,
-                              inertia=lambda phi: J, encoder_counts=encoder_counts,
-                              noise_std=noise_std, torque_limit=torque_limit, seed=seed,
-                              phi0=0.0, dphi0=omega, measurement_hold=measurement_hold)
+    settings = dict(design=design, d=d, omega=omega, inertia=inertia, mode=mode,
+                    encoder_counts=encoder_counts, noise_std=noise_std,
+                    torque_limit=torque_limit, seed=seed, measurement_hold=measurement_hold)
+    one = not any(is_sequence(v) for v in settings.values())
+    N = count_variants(None, settings)
+    J = np.array(per_variant("inertia", inertia, N, check_positive))
+    dist_on = np.array(per_variant("d", d, N, lambda label, v: float(v)))
+    w = np.array(per_variant("omega", omega, N, lambda label, v: float(v)))
+    if one:  # a single run: floats throughout (the N = 1 case of the same loop)
+        J, dist_on, w = J.item(), dist_on.item(), w.item()
+    ref = ConstantSpeed(w) if one else SpeedReferences(w)
+    ctrl = VelocityControllerBank(design, ref, mode=mode, rate_hz=rate_hz, inertia=J,
+                                  encoder_counts=encoder_counts, noise_std=noise_std,
+                                  torque_limit=torque_limit, seed=[seed] if one else seed,
+                                  phi0=0.0, dphi0=w, measurement_hold=measurement_hold, n=N,
+                                  floats=one)
     h = ctrl.period
     n = int(round(t_end / h)) + 1
     keys = ("phi", "dphi", "u", "tau", "d", "phi_hat", "dphi_hat", "d_hat", "D_hat",
             "phi_ref", "dphi_ref")
-    out = {k: np.empty(n) for k in keys}
+    out = {k: np.empty((n,) if one else (n, N)) for k in keys}
     t = np.arange(n) * h
-    phi, dphi = 0.0, float(omega)
+    phi, dphi = (0.0, w) if one else (np.zeros(N), w.copy())  # plant state, floats or (N,)
+    zero = 0.0 if one else np.zeros(N)
     for i in range(n):
         tau = ctrl.update(t[i], phi)
         est = ctrl.estimates
         out["phi"][i], out["dphi"][i] = phi, dphi
-        out["d"][i] = d if t[i] >= t_disturbance else 0.0
+        out["d"][i] = dist_on if t[i] >= t_disturbance else zero
         for k in ("u", "tau", "phi_hat", "dphi_hat", "d_hat", "D_hat", "phi_ref", "dphi_ref"):
             out[k][i] = est[k]
         # plant over [t_i, t_i + h], split where the disturbance starts
         t0, t1 = t[i], t[i] + h
         if t0 < t_disturbance < t1:
             phi, dphi = _advance(phi, dphi, tau / J, t_disturbance - t0)
-            phi, dphi = _advance(phi, dphi, (tau + d) / J, t1 - t_disturbance)
+            phi, dphi = _advance(phi, dphi, (tau + dist_on) / J, t1 - t_disturbance)
         else:
-            dist = d if t0 >= t_disturbance else 0.0
+            dist = dist_on if t0 >= t_disturbance else zero
             phi, dphi = _advance(phi, dphi, (tau + dist) / J, h)
-    return IdealRun(t=t, **out)
+    return IdealRun(t=t, **{k: v if one else v.T.copy() for k, v in out.items()})
 
 
 def report() -> None:

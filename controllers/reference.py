@@ -1,17 +1,22 @@
 """Crank reference trajectories: (phi_R [rad], phi_R' [rad/s], phi_R'' [rad/s^2]) at t [s].
 
 The paper's reference (after eq. 35) is phi_R = 10 pi t, phi_R' = 10 pi, phi_R'' = 0.
+SpeedReferences gives N of them at once as (N,) arrays (for VelocityControllerBank), each
+row equal bit for bit to the ConstantSpeed or SmoothStart it stands for (same formulas).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Optional, Protocol, Sequence
+
+import numpy as np
 
 from .design import ControllerConfigError, check_positive
+from .variants import Choice, count_variants, per_variant
 
-__all__ = ["Reference", "ConstantSpeed", "SmoothStart"]
+__all__ = ["Reference", "ConstantSpeed", "SmoothStart", "SpeedReferences"]
 
 
 class Reference(Protocol):
@@ -68,10 +73,88 @@ class SmoothStart:
         if t <= 0.0:
             return self.phi0, 0.0, 0.0
         if t >= T:
-            return self.phi0 + w * (0.5 * T + (t - T)), w, 0.0
-        s = t / T
-        s2 = s * s
-        phi = self.phi0 + w * T * s2 * s2 * (2.5 - 3.0 * s + s2)
-        dphi = w * s2 * s * (10.0 - 15.0 * s + 6.0 * s2)
-        ddphi = w / T * 30.0 * s2 * (1.0 - s) ** 2
-        return phi, dphi, ddphi
+            return _cruise(w, T, self.phi0, t), w, 0.0
+        return _ramp(w, T, self.phi0, t / T, _square)
+
+
+def _cruise(w: Any, T: Any, phi0: Any, t: float) -> Any:
+    """phi_R after the ramp (t >= T) [rad]: half the ramp at speed w, then speed w."""
+    return phi0 + w * (0.5 * T + (t - T))
+
+
+def _ramp(w: Any, T: Any, phi0: Any, s: Any, square: Any) -> tuple[Any, Any, Any]:
+    """(phi_R, phi_R', phi_R'') during the ramp, s = t / T in (0, 1); floats or arrays.
+    square(x) = x ** 2 as C pow() computes it (for arrays: np.power with an array exponent)."""
+    s2 = s * s
+    phi = phi0 + w * T * s2 * s2 * (2.5 - 3.0 * s + s2)
+    dphi = w * s2 * s * (10.0 - 15.0 * s + 6.0 * s2)
+    ddphi = w / T * 30.0 * s2 * square(1.0 - s)
+    return phi, dphi, ddphi
+
+
+def _square(x: float) -> float:
+    return x ** 2
+
+
+def _square_array(x: np.ndarray) -> np.ndarray:
+    return np.power(x, np.full_like(x, 2.0))  # pow(x, 2) as for a float; x * x may differ
+
+
+def _check_ramp(label: str, value: Any) -> float:
+    v = _finite(label, value)
+    if v < 0.0:
+        raise ControllerConfigError(f"{label}={value!r}: must be a finite number >= 0 "
+                                    "(0: constant speed)")
+    return v
+
+
+class SpeedReferences:
+    """N crank references at once; ``ref(t)`` returns (phi_R, phi_R', phi_R'') as (N,) arrays.
+
+    omega [rad/s], ramp_time [s] and phi0 [rad]: one value for all or one per variant.  A row
+    with ramp_time = 0 is ConstantSpeed(omega, phi0); with ramp_time > 0 it is
+    SmoothStart(omega, ramp_time, phi0), bit for bit.  n: number of variants (None: from the
+    sequences).  The returned arrays are read-only.
+    """
+
+    def __init__(self, omega: Any, ramp_time: Any = 0.0, phi0: Any = 0.0,
+                 n: Optional[int] = None) -> None:
+        n = count_variants(n, dict(omega=omega, ramp_time=ramp_time, phi0=phi0))
+        self.n = n
+        self.omega = _frozen(per_variant("omega", omega, n, _finite))
+        self.ramp_time = _frozen(per_variant("ramp_time", ramp_time, n, _check_ramp))
+        self.phi0 = _frozen(per_variant("phi0", phi0, n, _finite))
+        self._constant = Choice(self.ramp_time == 0.0)
+        self._T = _frozen(np.where(self.ramp_time > 0.0, self.ramp_time, 1.0))  # no 0 / 0
+        self._zeros = _frozen(np.zeros(n))
+
+    @classmethod
+    def of(cls, refs: Sequence[Any]) -> "SpeedReferences":
+        """The N references of a list of ConstantSpeed and SmoothStart."""
+        for k, r in enumerate(refs):
+            if not isinstance(r, (ConstantSpeed, SmoothStart)):
+                raise ControllerConfigError(
+                    f"refs[{k}]={r!r}: must be a ConstantSpeed or a SmoothStart")
+        return cls([r.omega for r in refs], [getattr(r, "ramp_time", 0.0) for r in refs],
+                   [r.phi0 for r in refs], n=len(refs))
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        w, p0, zero = self.omega, self.phi0, self._zeros
+        constant = (w * t + p0, w, zero)  # ConstantSpeed
+        if self._constant.all:
+            return constant
+        if t <= 0.0:
+            smooth = (p0, zero, zero)
+        else:
+            T = self._T
+            after = t >= T
+            ramp = _ramp(w, T, p0, t / T, _square_array)
+            smooth = (np.where(after, _cruise(w, T, p0, t), ramp[0]),
+                      np.where(after, w, ramp[1]), np.where(after, zero, ramp[2]))
+        return tuple(self._constant(c, s) for c, s in zip(constant, smooth))  # type: ignore
+
+
+def _frozen(values: Any) -> np.ndarray:
+    a = np.array(values, dtype=float)
+    a.setflags(write=False)
+    return a
