@@ -213,6 +213,7 @@ class VelocityControllerBank:
         self.n = n = count_variants(n, settings)
         if floats and n != 1:
             raise ControllerConfigError(f"floats=True: for one variant only (n = {n})")
+        self.floats = bool(floats)
         self._rep = rep = FLOATS if floats else ARRAYS
         self.designs = per_variant("design", design, n, _design)
         self.modes = per_variant("mode", mode, n, _one_of(MODES))
