@@ -143,9 +143,10 @@ class Arrays:
         return bool(np.all((np.asarray(x) > 0.0) & (np.asarray(x) < math.inf)))
 
     @staticmethod
-    def out(v: Any, n: int) -> np.ndarray:
-        """An estimate as an (N,) array (read-only view for values shared by all variants)."""
-        return np.broadcast_to(v, (n,))
+    def estimates(names: tuple[str, ...], values: tuple, n: int) -> dict[str, Any]:
+        """names[0] ("t") as it is, the others as (N,) arrays (read-only views of shared values)."""
+        return {names[0]: values[0],
+                **{k: np.broadcast_to(v, (n,)) for k, v in zip(names[1:], values[1:])}}
 
 
 class Floats:
@@ -185,8 +186,8 @@ class Floats:
         return math.isfinite(x) and x > 0.0
 
     @staticmethod
-    def out(v: Any, n: int) -> float:
-        return float(v)
+    def estimates(names: tuple[str, ...], values: tuple, n: int) -> dict[str, float]:
+        return dict(zip(names, map(float, values)))
 
 
 ARRAYS, FLOATS = Arrays(), Floats()

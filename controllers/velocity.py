@@ -41,12 +41,16 @@ r_hat = residual(phi_hat, phi_hat') [N m] is added to tau (and removed from a) o
 ``compensate_residual`` is set.  In every mode D_hat = Delta(phi_hat) d_hat is reported.
 
 Variants (issue 9).  ``VelocityControllerBank`` runs N controllers at once, every quantity an
-(N,) array with the variant first: per-variant designs (Phi, Gamma_* stacked (N, 3, 3) / (N, 3),
-computed once per distinct design), modes, holds (ZOH is FOH with Gamma_dy = 0), inertia and
-residual functions, encoders, noise streams, torque limits.  ``VelocityController`` is its
-N = 1 case with floats in and out: one implementation of eq. 29/34, and a bank row equals
-the single run bit for bit (the observer step is one 3x3 matrix-vector product per variant
-either way; see tests/controllers/test_bank.py).
+(N,) array with the variant first: per-variant designs (Phi, Gamma_* stacked (N, 3, 3) and
+(N, 3), computed once per distinct gain K, i.e. per distinct T_R at the shared rate, and
+gathered), modes, holds (ZOH is FOH with Gamma_dy = 0), inertia and residual functions,
+encoders, noise streams, torque limits, initial estimates.  ``VelocityController`` is its
+N = 1 case with floats in and out: the same code (one implementation of eq. 29/34) runs on
+Python floats there (controllers.variants.FLOATS), because numpy on (1,) arrays would double
+the cost of a single run.  Every operation is the same IEEE double operation either way and
+the observer step is one 3x3 matrix-vector product (BLAS gemv) per variant in both, so a bank
+row equals the single run bit for bit, given inertia/residual functions that agree row by row
+(YokeModel does with analytic's closed forms); see tests/controllers/test_bank.py.
 """
 
 from __future__ import annotations
@@ -342,10 +346,7 @@ class VelocityControllerBank:
         """The last update's signals: "t" [s] and (N,) arrays (floats with floats=True; not to
         be modified): y, phi_ref, phi_hat [rad]; dphi_ref, dphi_hat [rad/s]; ddphi_ref, d_hat,
         u_fb, u, a [rad/s^2]; D_hat, r_hat, tau [N m]; inertia_hat [kg m^2].  {} before."""
-        if self._raw is None:
-            return {}
-        out, n = self._rep.out, self.n
-        return {"t": self._raw[0], **{k: out(v, n) for k, v in zip(ESTIMATES[1:], self._raw[1:])}}
+        return {} if self._raw is None else self._rep.estimates(ESTIMATES, self._raw, self.n)
 
 
 class VelocityController:
