@@ -78,12 +78,13 @@ class NoiseStreams:
     would (one draw per measurement), so a bank row reproduces the single run.
 
     Drawn in blocks of ``block`` per variant (the same numbers as one at a time); variants
-    whose mask is False get no generator and read 0.
+    whose mask is False draw nothing and read 0 (their seeds are still checked by numpy).
     """
 
     def __init__(self, seeds: list, mask: np.ndarray, block: int = 256) -> None:
+        gens = [np.random.default_rng(s) for s in seeds]
         self._rows = np.flatnonzero(mask)
-        self._gens = [np.random.default_rng(seeds[k]) for k in self._rows]
+        self._gens = [gens[k] for k in self._rows]
         self._buf = np.zeros((len(mask), block))  # row k: the next draws of variant k
         self._j = block
 
