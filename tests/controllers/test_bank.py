@@ -218,3 +218,18 @@ def test_per_variant_settings_are_checked():
     with pytest.raises(ValueError, match="variant 1"):
         bad.update(0.0, np.zeros(3))
     assert c.VelocityControllerBank(d, ref, n=4).update(0.0, np.zeros(4)).shape == (4,)
+
+
+def test_shared_reference_constant_inertia_and_scalar_messages():
+    """A float reference and a constant inertia serve every variant; the scalar controller's
+    inertia error reads as before."""
+    d = c.make_design(0.5, 0.5)
+    ctrl = c.VelocityControllerBank(d, c.ConstantSpeed(2.0), inertia=[0.1, 0.2], dphi0=2.0,
+                                    mode="acceleration-observer", phi0=0.1)
+    tau = ctrl.update(0.0, np.zeros(2))
+    u = -d.g1 * 0.1  # eq. 29 at the start: phi_hat - phi_R = 0.1, speeds equal, d_hat = 0
+    np.testing.assert_allclose(tau, [0.1 * u, 0.2 * u], rtol=1e-14)
+    assert ctrl.estimates["dphi_ref"].shape == (2,)
+    one = c.VelocityController(d, c.ConstantSpeed(2.0), inertia=lambda phi: -1.0)
+    with pytest.raises(ValueError, match=r"^inertia\(0\.0\) = -1\.0: must be finite and > 0"):
+        one.update(0.0, 0.0)
