@@ -107,7 +107,7 @@ def test_bank_rows_equal_independent_scalar_controllers():
     for k in range(N):
         single = run_bank(scalar_controller(k), [k], N_UPDATES)
         assert np.array_equal(got[:, :, k], single[:, :, 0], equal_nan=True), VARIANTS[k]
-    assert np.isfinite(got[:, :, [0, 1, 2, 4, 5, 7]]).all()
+    assert np.isfinite(got).all()  # no row trivially equal by NaN
     assert abs(got[-1, c.ESTIMATES.index("D_hat"), 0] - D) < 0.2 * abs(D)  # the loop works
     # the noisy variants saw noise, the quantised ones a grid
     y = got[:, c.ESTIMATES.index("y")]
