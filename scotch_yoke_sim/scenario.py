@@ -13,8 +13,36 @@ A scenario names its kind and overrides what differs from the paper:
                 encoder_counts, noise_std, torque_limit, seed
     [verdict]   thresholds of the run's verdict: band, hold [s], oscillation, speed_tolerance
                 (see figures.verdict); [scenario] expected = the verdict the runs should get
-    [sweep]     field = "table.key", values = [...]: one variant per value
+    [sweep]     the variants: one field, a grid or a Monte Carlo sample (below)
 
+A sweep takes one of three forms (scotch_yoke_sim.sweep_spec; fields are "table.key"):
+
+    [sweep]                                   # one field: variants key=value, as written
+    field = "controller.mode"
+    values = ["torque-observer", "acceleration-observer"]
+
+    [sweep.product]                           # a grid: every combination, variants grid-0000, ...
+    "params.yoke_mass" = [4.0, 5.0, 6.0]
+    "controller.T_P" = [0.1, 0.2]
+    [sweep.zip]                               # optional: fields that move together (equal lengths),
+    "params.design_speed" = [20.0, 31.4]      # one more axis of the product (or alone)
+    "params.spring_stiffness" = [2000.0, 4934.8]
+
+    [sweep]                                   # Monte Carlo: variants mc-0000, ...
+    samples = 1000                            # 1 to limits.SWEEP_VALUES_MAX
+    seed = 7                                  # numpy default_rng(seed); default 0
+    [sweep.random]
+    "params.yoke_mass" = { distribution = "normal", mean = 5.0, std = 0.1 }   # std [field's unit]
+    "params.spring_stiffness" = { distribution = "normal", rel_std = 0.03 }   # std = 0.03 |mean|;
+                                              # mean omitted: the scenario's own value (here eq. 14)
+    "controller.T_P" = { distribution = "uniform", low = 0.05, high = 0.2 }
+
+Grid order: the product's fields alphabetically, then the zip group, the last varying fastest.
+Monte Carlo: the fields alphabetically, each drawing its N samples in one call. Varied: every
+[params], [numerics], [controller] and [run] field except run.cases and run.plant; only plain
+numbers can be drawn (not rates, whole numbers, flags or names): `sweep_spec.FIELDS` lists them.
+Keys may be quoted ("params.yoke_mass") or dotted (params.yoke_mass). Every variant is validated
+as a scenario of its own; `Scenario.sweep_table()` gives each variant's varied values.
 Every error names the file, the table and field, the value and what is allowed. Everything
 knowable before running is checked here, for every sweep variant: names are safe folder names,
 durations, timesteps and rates are within the bounds of `limits`, the MuJoCo model compiles with
@@ -39,11 +67,12 @@ from .figures.verdict import (CLOSED_LOOP_VERDICTS, CONSTANT_SPEED_VERDICTS, LEG
                               VerdictSettingsError, expected_verdict, settings_from_table)
 from .closed_loop import PLANTS, REFERENCES, ControllerSettings, LoopSettings
 from .constant_speed import CASES
-from . import limits
+from . import limits, sweep_spec
 from .limits import NAME_RULE, safe_name
 from .params import ParameterError, Params, finite, from_mapping
 from .plant import Numerics, NumericsError
 from .run import DEFAULT_RECORD_RATE_HZ, RunConfigError, record_every
+from .sweep_spec import Sweep
 
 KINDS = ("constant-speed", "closed-loop")
 EXPECTED = CLOSED_LOOP_VERDICTS + CONSTANT_SPEED_VERDICTS[:2] + tuple(LEGACY_EXPECTED)
@@ -63,7 +92,8 @@ class ScenarioError(ValueError):
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated scenario. `variants()` expands its sweep, if any."""
+    """A validated scenario. `variants()` expands its sweep, if any; a variant's `varied` holds
+    the values its sweep gave it ({"params.yoke_mass": 5.0, ...}; empty when not a variant)."""
 
     name: str
     kind: str
@@ -74,8 +104,10 @@ class Scenario:
     cycles: int = 2
     controller: ControllerSettings = field(default_factory=ControllerSettings)
     loop: LoopSettings = field(default_factory=LoopSettings)
-    sweep_field: str | None = None
+    sweep_field: str | None = None  # the one-field form's field and values (None and () otherwise)
     sweep_values: tuple[Any, ...] = ()
+    sweep: Sweep | None = None  # any form: names and values of the variants
+    varied: dict[str, Any] = field(default_factory=dict, compare=False)
     source: str = "<scenario>"
     expected: str = "settled"
     verdict: VerdictSettings = field(default_factory=VerdictSettings)
@@ -93,24 +125,30 @@ class Scenario:
         else:
             out["run"] = asdict(self.loop)
             out["controller"] = asdict(self.controller)
-        if self.sweep_field:
-            out["sweep"] = {"field": self.sweep_field, "values": list(self.sweep_values)}
+        if self.sweep:
+            out["sweep"] = self.sweep.spec
+        if self.varied:
+            out["varied"] = dict(self.varied)
         return out
 
     def variants(self) -> list[tuple[str, "Scenario"]]:
-        """(variant name, scenario) per sweep value; the scenario itself when there is no sweep."""
-        if not self.sweep_field:
+        """(variant name, scenario) per sweep variant; the scenario itself when there is no sweep."""
+        if not self.sweep:
             return [(self.name, self)]
-        if self._variants is not None:
-            return list(self._variants)
-        table, key = self.sweep_field.split(".", 1)
-        base = _to_raw(self)  # once, not per value
-        return [(f"{key}={value}", _build(_raw_with(base, table, key, value), self.source, allow_sweep=False))
-                for value in self.sweep_values]
+        if self._variants is None:  # a copy (dataclasses.replace): build them again, as validation did
+            object.__setattr__(self, "_variants", _build_variants(_to_raw(self), self.source, self.sweep))
+        return list(self._variants)
+
+    def sweep_table(self) -> list[dict[str, Any]]:
+        """Each variant's varied values {"table.key": value}, in the order of `variants()`."""
+        return [varied for _, varied in self.sweep.points()] if self.sweep else [{}]
 
 
-def load(path: Path | str) -> Scenario:
-    """Read and validate a scenario file; raise ScenarioError naming the file and field."""
+def load(path: Path | str, batched: bool = False) -> Scenario:
+    """Read and validate a scenario file; raise ScenarioError naming the file and field.
+
+    `batched`: its sweep runs on the batched path, so the one-by-one limit of
+    limits.MAX_RUNS_PER_COMMAND runs does not apply (limits.SWEEP_VALUES_MAX variants does)."""
     path = Path(path)
     try:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -122,13 +160,13 @@ def load(path: Path | str) -> Scenario:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
     except RecursionError:
         raise ScenarioError(f"{path}: not valid TOML here: arrays or tables nested too deeply") from None
-    return from_dict(raw, source=str(path))
+    return from_dict(raw, source=str(path), batched=batched)
 
 
-def check_command(scenarios: Sequence[Scenario], record: bool = True) -> None:
+def check_command(scenarios: Sequence[Scenario], record: bool = True, batched: bool = False) -> None:
     """What the scenarios of one command must satisfy together, checked before anything runs:
     distinct names (their folders would collide; also a file given twice), at most
-    `limits.MAX_RUNS_PER_COMMAND` runs, and recordings (when `record`) within
+    `limits.MAX_RUNS_PER_COMMAND` runs (unless `batched`), and recordings (when `record`) within
     `limits.DISK_LIMIT_BYTES`."""
     seen: dict[str, Scenario] = {}
     for s in scenarios:
@@ -138,16 +176,17 @@ def check_command(scenarios: Sequence[Scenario], record: bool = True) -> None:
             raise _fail(s.source, "scenario", f"name = {s.name!r}: the file {what}; its run folder would collide: "
                                               "give each scenario its own name, and each file once")
         seen[s.name.casefold()] = s
-    _check_run_count(scenarios)
+    if not batched:
+        _check_run_count(scenarios)
     if record:
         _check_disk(scenarios)
 
 
 def _check_run_count(scenarios: Sequence[Scenario]) -> None:
-    runs = [len(s.sweep_values or (None,)) * (len(s.cases) if s.kind == "constant-speed" else 1) for s in scenarios]
+    runs = [len(s.sweep or (None,)) * (len(s.cases) if s.kind == "constant-speed" else 1) for s in scenarios]
     if sum(runs) > limits.MAX_RUNS_PER_COMMAND:
         n, s = max(zip(runs, scenarios), key=lambda x: x[0])
-        raise _fail(s.source, "sweep" if s.sweep_field else "scenario",
+        raise _fail(s.source, "sweep" if s.sweep else "scenario",
                     f"this command would run {sum(runs)} runs one by one ({n} from this file), more than "
                     f"{limits.MAX_RUNS_PER_COMMAND} (limits.MAX_RUNS_PER_COMMAND): sweeps larger than that need "
                     f"the batched sweep path, or split the sweep into files of at most {limits.MAX_RUNS_PER_COMMAND} runs")
@@ -171,9 +210,9 @@ def _check_disk(scenarios: Sequence[Scenario]) -> None:
                                      "record_rate_hz, shorten the run, or run with --no-record")
 
 
-def from_dict(raw: dict[str, Any], source: str = "<scenario>") -> Scenario:
-    """Validate a scenario given as nested tables (what a TOML file parses to)."""
-    return _build(raw, source, allow_sweep=True)
+def from_dict(raw: dict[str, Any], source: str = "<scenario>", batched: bool = False) -> Scenario:
+    """Validate a scenario given as nested tables (what a TOML file parses to); `batched` as in `load`."""
+    return _build(raw, source, allow_sweep=True, batched=batched)
 
 
 def _fail(source: str, table: str, message: str) -> ScenarioError:
@@ -193,7 +232,7 @@ def _keys(table: dict[str, Any], allowed: tuple[str, ...], source: str, name: st
         raise _fail(source, name, f"unknown field(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}")
 
 
-def _build(raw: dict[str, Any], source: str, allow_sweep: bool) -> Scenario:
+def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = False) -> Scenario:
     unknown = sorted(set(raw) - set(_TABLES))
     if unknown:
         raise ScenarioError(f"{source}: unknown table(s) {', '.join(unknown)}; allowed: {', '.join(_TABLES)}")
@@ -251,22 +290,45 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool) -> Scenario:
                                        f"period 1 / rate_hz = {1.0 / controller.rate_hz:g} s")
         more = {"loop": loop, "controller": controller}
 
-    sweep = _table(raw, "sweep", source)
-    if sweep and not allow_sweep:
+    sweep_table = _table(raw, "sweep", source)
+    if sweep_table and not allow_sweep:
         raise _fail(source, "sweep", "a sweep cannot sweep itself")
-    target, values = _sweep(sweep, source) if sweep else (None, [])
     scenario = Scenario(name=name, kind=kind, description=str(description), params=params, numerics=numerics,
-                        source=source, expected=expected, verdict=verdict, sweep_field=target,
-                        sweep_values=tuple(values), **more)
-    if target is None:
+                        source=source, expected=expected, verdict=verdict, **more)
+    if not sweep_table:
         _check_runnable(scenario, raw, source)
-    else:  # every variant must be valid before anything runs; keep them for variants()
-        _check_run_count([scenario])  # a sweep too large to run is refused before its variants are built
-        table, key = target.split(".", 1)
-        built = tuple((f"{key}={value}", _build(_raw_with(raw, table, key, value), source, allow_sweep=False))
-                      for value in values)
-        object.__setattr__(scenario, "_variants", built)
+        return scenario
+    sweep = _sweep(sweep_table, scenario, source)
+    one = sweep.form == "values"
+    object.__setattr__(scenario, "sweep", sweep)
+    object.__setattr__(scenario, "sweep_field", sweep.fields[0] if one else None)
+    object.__setattr__(scenario, "sweep_values", tuple(r[0] for r in sweep.rows) if one else ())
+    if not batched:  # a sweep too large to run one by one is refused before its variants are built
+        _check_run_count([scenario])
+    # every variant must be valid before anything runs; keep them for variants()
+    object.__setattr__(scenario, "_variants", _build_variants(raw, source, sweep))
     return scenario
+
+
+def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep) -> tuple[tuple[str, Scenario], ...]:
+    """Each variant of `sweep` validated as a scenario of its own (tables `raw` with its values)."""
+    base = {k: v for k, v in raw.items() if k != "sweep"}
+    out = []
+    for name, varied in sweep.points():
+        variant = dict(base)  # only the tables a variant changes are copied
+        for target, value in varied.items():
+            table, key = target.split(".", 1)
+            variant[table] = {**variant.get(table, {}), key: value}
+        try:
+            scenario = _build(variant, source, allow_sweep=False)
+        except ScenarioError as exc:
+            given = ", ".join(f"{k} = {v!r}" for k, v in varied.items())
+            hint = (" (a distribution's tail can leave a field's allowed range: narrow it, or draw from a "
+                    "uniform within the range)" if sweep.form == "monte-carlo" else "")
+            raise ScenarioError(f"{exc}; in sweep variant {name}: {given}{hint}") from None
+        object.__setattr__(scenario, "varied", varied)
+        out.append((name, scenario))
+    return tuple(out)
 
 
 def _params(table: dict[str, Any], source: str) -> Params:
@@ -287,39 +349,25 @@ def _cached_params(items: tuple[tuple[str, type, Any], ...], source: str) -> Par
     return from_mapping({k: v for k, _, v in items}, source=f"{source}: [params]")
 
 
-def _sweep(sweep: dict[str, Any], source: str) -> tuple[str, list[Any]]:
-    """The [sweep] table's field and values, with the variant names key=value checked."""
-    _keys(sweep, ("field", "values"), source, "sweep")
-    target, values = sweep.get("field"), sweep.get("values")
-    parts = target.split(".", 1) if isinstance(target, str) else []
-    if len(parts) != 2 or parts[0] not in ("params", "numerics", "run", "controller"):
-        raise _fail(source, "sweep", f"field = {target!r} is not allowed: must be 'table.key' with table params, numerics, run or controller")
-    if not isinstance(values, list) or not values:
-        raise _fail(source, "sweep", f"values = {values!r} is not allowed: must be a non-empty list")
-    if len(values) > limits.SWEEP_VALUES_MAX:
-        raise _fail(source, "sweep", f"values: {len(values)} values are not allowed: at most "
-                                     f"{limits.SWEEP_VALUES_MAX} (limits.SWEEP_VALUES_MAX); split the sweep")
-    names = [f"{parts[1]}={v}" for v in values]
-    if len({n.casefold() for n in names}) != len(names):
-        raise _fail(source, "sweep", f"values = {_short(values)} is not allowed: each value must appear once "
-                                     "(the variant folders key=value must differ, also in upper/lower case)")
-    bad = [(v, n, problem) for v, n in zip(values, names) if (problem := safe_name(n))]
-    if bad:
-        raise _fail(source, "sweep", f"values {_short([v for v, _, _ in bad])} are not allowed: they name run folders "
-                                     f"key=value, and {bad[0][1]!r} {bad[0][2]}; {NAME_RULE}")
-    return target, values
+def _sweep(table: dict[str, Any], scenario: Scenario, source: str) -> Sweep:
+    """The [sweep] table's variants (sweep_spec), the form checked, the variants not yet built."""
+    _keys(table, sweep_spec.KEYS, source, "sweep")
+    try:
+        return sweep_spec.parse(table, scenario.kind, lambda target: _own_value(scenario, target))
+    except sweep_spec.SweepError as exc:
+        raise _fail(source, "sweep", str(exc)) from None
 
 
-def _short(values: list[Any], n: int = 10) -> str:
-    """A list for a message: its first n values and how many more."""
-    return repr(values) if len(values) <= n else f"{values[:n]!r}[:{n}] (and {len(values) - n} more)"
-
-
-def _raw_with(base: dict[str, Any], table: str, key: str, value: Any) -> dict[str, Any]:
-    """The tables `base` with one field replaced and no sweep (a sweep variant)."""
-    out = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items() if k != "sweep"}
-    out.setdefault(table, {})[key] = value
-    return out
+def _own_value(s: Scenario, target: str) -> Any:
+    """The scenario's value of a sweep field "table.key": derived where the file leaves it out
+    (crank_com r_S1, crank_inertia I_S1, spring_stiffness k by eq. 14); None when it has none."""
+    table, key = target.split(".", 1)
+    derived = {"crank_com": "r_S1", "crank_inertia": "I_S1", "spring_stiffness": "k"}
+    if table == "params":
+        return getattr(s.params, derived.get(key, key))
+    if table == "run" and key == "cycles":
+        return s.cycles
+    return getattr({"numerics": s.numerics, "run": s.loop, "controller": s.controller}[table], key, None)
 
 
 def _check_runnable(s: Scenario, raw: dict[str, Any], source: str) -> None:
