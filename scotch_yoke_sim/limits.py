@@ -88,7 +88,8 @@ DISK_LIMIT_BYTES = 20 * 10**9
 MAX_RUNS_PER_COMMAND = 1000
 """Runs (sweep variants x constant-speed cases) one command runs one by one."""
 SWEEP_VALUES_MAX = 100_000
-"""Values of one sweep (a file); more than MAX_RUNS_PER_COMMAND need the batched sweep path."""
+"""Variants of one sweep (a file): values of one field, grid points or Monte Carlo samples; more
+than MAX_RUNS_PER_COMMAND need the batched sweep path (scenario.load(batched=True))."""
 
 
 def gib(n: float) -> str:
