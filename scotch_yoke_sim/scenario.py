@@ -323,8 +323,8 @@ def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep) -> tuple[tup
             scenario = _build(variant, source, allow_sweep=False)
         except ScenarioError as exc:
             given = ", ".join(f"{k} = {v!r}" for k, v in varied.items())
-            hint = (" (a distribution's tail can leave a field's allowed range: narrow it, or draw from a "
-                    "uniform within the range)" if sweep.form == "monte-carlo" else "")
+            hint = (" (a drawn value can leave the field's allowed range: narrow the normal's std, or keep a "
+                    "uniform's low and high within the range)" if sweep.form == "monte-carlo" else "")
             raise ScenarioError(f"{exc}; in sweep variant {name}: {given}{hint}") from None
         object.__setattr__(scenario, "varied", varied)
         out.append((name, scenario))
