@@ -220,8 +220,8 @@ def _against(plt, rows: list[Row], x: str, fields: list[str], figures: list[str]
     """One varied field x on the horizontal axis, one panel per figure."""
     values = [r.varied.get(x) for r in rows]
     numeric = all(_finite(v) for v in values)
-    ticks = list(dict.fromkeys(repr(v) for v in values))
-    xs = [v if numeric else ticks.index(repr(v)) for v in values]
+    ticks = {repr(v): str(v) for v in values}  # names and flags: one position each, in order of appearance
+    xs = [v if numeric else list(ticks).index(repr(v)) for v in values]
     others = [f for f in fields if f != x]
     groups: dict[tuple, list[int]] = {}
     for i, r in enumerate(rows):
@@ -243,7 +243,7 @@ def _against(plt, rows: list[Row], x: str, fields: list[str], figures: list[str]
         ax.set(xlabel=_label(x, FIELDS.get(x, ("", "", ()))[1]), ylabel=_label(f, figure_unit(f)),
                title=f"{f}" + (f" ({lost} not finite)" if lost else ""))
         if not numeric:
-            ax.set_xticks(range(len(ticks)), ticks, rotation=20, fontsize=7)
+            ax.set_xticks(range(len(ticks)), list(ticks.values()), rotation=20, fontsize=7)
         ax.grid(alpha=0.3)
     if lines and others and len(groups) > 1:
         axes[0].legend(fontsize=6)
