@@ -286,3 +286,30 @@ def test_a_command_refuses_colliding_folders_and_too_many_runs(tmp_path):
                        ", ".join(str(0.1 + i * 1e-4) for i in range(600)) + "]\n")) for k in range(2)]
     with pytest.raises(ScenarioError, match="would run 1200 runs"):
         check_command(half, record=False)  # each file fits, the command does not
+
+
+# --- the one-field [sweep] beside grids and Monte Carlo (issue 9) ---------------------------------
+
+def test_the_one_field_sweep_keeps_its_names_values_and_resolved_form():
+    s = from_dict({"scenario": {"name": "x", "kind": "closed-loop"},
+                   "sweep": {"field": "controller.T_P", "values": [0.1, 0.2]}})
+    assert [n for n, _ in s.variants()] == ["T_P=0.1", "T_P=0.2"]
+    assert (s.sweep_field, s.sweep_values) == ("controller.T_P", (0.1, 0.2))
+    assert s.sweep_table() == [{"controller.T_P": 0.1}, {"controller.T_P": 0.2}]
+    assert s.resolved()["sweep"] == {"field": "controller.T_P", "values": [0.1, 0.2]}
+    assert s.variants()[1][1].varied == {"controller.T_P": 0.2}
+    plain = from_dict({"scenario": {"name": "x", "kind": "closed-loop"}})
+    assert plain.sweep is None and plain.sweep_table() == [{}] and plain.variants() == [("x", plain)]
+
+
+def test_a_large_one_field_sweep_validates_in_linear_time_on_the_batched_path():
+    import time
+
+    raw = {"scenario": {"name": "x", "kind": "closed-loop"},
+           "sweep": {"field": "controller.T_P", "values": [0.1 + i * 1e-5 for i in range(10_000)]}}
+    start = time.perf_counter()
+    s = from_dict(raw, batched=True)
+    assert len(s.variants()) == 10_000
+    assert time.perf_counter() - start < 15  # about 1.4 s here; bound loose for slow CI machines
+    with pytest.raises(ScenarioError, match="would run 10000 runs one by one"):
+        from_dict(raw)
