@@ -43,6 +43,9 @@ Monte Carlo: the fields alphabetically, each drawing its N samples in one call. 
 numbers can be drawn (not rates, whole numbers, flags or names): `sweep_spec.FIELDS` lists them.
 Keys may be quoted ("params.yoke_mass") or dotted (params.yoke_mass). Every variant is validated
 as a scenario of its own; `Scenario.sweep_table()` gives each variant's varied values.
+`load(path, batched=True)` is for the batched sweep path: without it, a sweep of more than
+limits.MAX_RUNS_PER_COMMAND runs is refused before its variants are built.
+
 Every error names the file, the table and field, the value and what is allowed. Everything
 knowable before running is checked here, for every sweep variant: names are safe folder names,
 durations, timesteps and rates are within the bounds of `limits`, the MuJoCo model compiles with

@@ -40,7 +40,7 @@ import pyarrow.parquet as pq
 
 from .limits import NAME_RULE, safe_name
 from .recording.run_folder import atomic_write_bytes
-from .sweep_spec import FIELDS
+from .sweep_spec import unit as field_unit
 
 
 @dataclass(frozen=True)
@@ -93,7 +93,7 @@ def to_arrow(rows: Iterable[Row | Mapping[str, Any]]) -> pa.Table:
         raise ValueError(f"columns {sorted({n for n in names if names.count(n) > 1})} appear twice: "
                          "varied fields, extra columns and figures must have distinct names")
     columns: list[tuple[str, pa.Array, str]] = [("variant", pa.array([r.name for r in rows], pa.string()), "")]
-    columns += [(k, _plain([r.varied.get(k) for r in rows]), FIELDS.get(k, ("", "", ()))[1]) for k in varied]
+    columns += [(k, _plain([r.varied.get(k) for r in rows]), field_unit(k)) for k in varied]
     columns += [("verdict", pa.array([r.verdict for r in rows], pa.string()), ""),
                 ("complete", pa.array([bool(r.complete) for r in rows], pa.bool_()), ""),
                 ("reason", pa.array([None if r.reason is None else str(r.reason) for r in rows], pa.string()), "")]
@@ -240,7 +240,7 @@ def _against(plt, rows: list[Row], x: str, fields: list[str], figures: list[str]
         if bad:
             ax.plot(*zip(*bad), "x", color="C3", label="incomplete")
         lost = sum(not _finite(y) for y in ys)
-        ax.set(xlabel=_label(x, FIELDS.get(x, ("", "", ()))[1]), ylabel=_label(f, figure_unit(f)),
+        ax.set(xlabel=_label(x, field_unit(x)), ylabel=_label(f, figure_unit(f)),
                title=f"{f}" + (f" ({lost} not finite)" if lost else ""))
         if not numeric:
             ax.set_xticks(range(len(ticks)), list(ticks.values()), rotation=20, fontsize=7)
