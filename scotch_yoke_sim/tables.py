@@ -217,7 +217,8 @@ def _finite(v: Any) -> bool:
 
 
 def _against(plt, rows: list[Row], x: str, fields: list[str], figures: list[str], monte_carlo: bool, name: str):
-    """One varied field x on the horizontal axis, one panel per figure."""
+    """One varied field x on the horizontal axis, one panel per figure: a grid draws a line per
+    combination of the other fields (up to MAX_LINES), otherwise all variants are points."""
     values = [r.varied.get(x) for r in rows]
     numeric = all(_finite(v) for v in values)
     ticks = {repr(v): str(v) for v in values}  # names and flags: one position each, in order of appearance
@@ -226,16 +227,18 @@ def _against(plt, rows: list[Row], x: str, fields: list[str], figures: list[str]
     groups: dict[tuple, list[int]] = {}
     for i, r in enumerate(rows):
         groups.setdefault(tuple(repr(r.varied.get(f)) for f in others), []).append(i)
-    lines = not monte_carlo and others and len(groups) <= MAX_LINES or not others and not monte_carlo
+    lines = not monte_carlo and len(groups) <= MAX_LINES
     fig, axes = _panels(plt, len(figures))
     for ax, f in zip(axes, figures):
         ys = [r.figures.get(f, math.nan) for r in rows]
-        for key, idx in groups.items():
-            pts = sorted((xs[i], ys[i]) for i in idx if _finite(ys[i]))
-            label = ", ".join(f"{o.split('.', 1)[1]}={k}" for o, k in zip(others, key)) if lines and others else None
-            style = "o-" if lines else "o"
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], style, ms=3 if lines else 2, lw=1,
-                    alpha=1.0 if lines else 0.5, label=label, color=None if lines else "C0")
+        if lines:
+            for key, idx in groups.items():
+                pts = sorted((xs[i], ys[i]) for i in idx if _finite(ys[i]))
+                label = ", ".join(f"{o.split('.', 1)[1]}={k}" for o, k in zip(others, key)) or None
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, lw=1, label=label)
+        else:  # one call for all points: thousands of variants draw in a moment
+            pts = [(a, b) for a, b in zip(xs, ys) if _finite(b)]
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o", ms=2, alpha=0.5, color="C0")
         bad = [(xs[i], ys[i]) for i, r in enumerate(rows) if not r.complete and _finite(ys[i])]
         if bad:
             ax.plot(*zip(*bad), "x", color="C3", label="incomplete")
@@ -245,7 +248,7 @@ def _against(plt, rows: list[Row], x: str, fields: list[str], figures: list[str]
         if not numeric:
             ax.set_xticks(range(len(ticks)), list(ticks.values()), rotation=20, fontsize=7)
         ax.grid(alpha=0.3)
-    if lines and others and len(groups) > 1:
+    if lines and others and len(groups) > 1 or any(not r.complete for r in rows):
         axes[0].legend(fontsize=6)
     fig.suptitle(f"{name}: figures against {x}")
     return fig
