@@ -241,3 +241,33 @@ def test_identical_models_are_compiled_once(monkeypatch):
                                                "controller.T_R": {"distribution": "normal", "rel_std": 0.1}}}}
     assert len(scenario.from_dict(mc).variants()) == 500
     assert len(compiled) == 1
+
+
+from hypothesis import HealthCheck, given, seed, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+FIELD_NAMES = st.sampled_from(sorted(sweep_spec.FIELDS) + ["params.mass", "x", "run.cases", "run.plant", "params"])
+SCALARS = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-5, 10**6), st.booleans(),
+                    st.sampled_from(["normal", "uniform", "torque-observer", "", "a/b"]), st.none())
+DISTRIBUTIONS = st.dictionaries(st.sampled_from(["distribution", "mean", "std", "rel_std", "low", "high", "sigma"]),
+                                SCALARS, max_size=4)
+TABLES = st.fixed_dictionaries({}, optional={
+    "product": st.one_of(SCALARS, st.dictionaries(FIELD_NAMES, st.one_of(SCALARS, st.lists(SCALARS, max_size=3)), max_size=3)),
+    "zip": st.one_of(SCALARS, st.dictionaries(FIELD_NAMES, st.lists(SCALARS, max_size=3), max_size=2)),
+    "samples": st.one_of(SCALARS, st.integers(-2, 5)), "seed": SCALARS,
+    "random": st.one_of(SCALARS, st.dictionaries(FIELD_NAMES, st.one_of(SCALARS, DISTRIBUTIONS), max_size=3)),
+    "field": st.one_of(FIELD_NAMES, SCALARS), "values": st.one_of(SCALARS, st.lists(SCALARS, max_size=3)),
+})
+
+
+@seed(20261214)
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(kind=st.sampled_from(["closed-loop", "constant-speed"]), sweep=TABLES)
+def test_any_sweep_table_gives_variants_or_a_scenario_error(kind, sweep):
+    raw = {"scenario": {"name": "x", "kind": kind}, "run": {"duration": 1.0, "friction_start": 0.5} if kind == "closed-loop" else {}}
+    try:
+        s = scenario.from_dict(raw | {"sweep": sweep}, source="f.toml", batched=True)
+    except ScenarioError as exc:
+        assert str(exc).startswith("f.toml: ")
+    else:
+        assert len(s.variants()) == len(s.sweep_table()) >= 1
