@@ -15,6 +15,8 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any, Mapping
 
+from .suggest import did_you_mean
+
 
 class ParameterError(ValueError):
     """A parameter is missing, unknown or out of its allowed range."""
@@ -116,7 +118,8 @@ def from_mapping(values: Mapping[str, Any], source: str = "parameters") -> Param
     unknown = sorted(set(values) - set(_FIELD_NAMES))
     if unknown:
         raise ParameterError(
-            f"{source}: unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(_FIELD_NAMES)}"
+            f"{source}: unknown parameter(s) {', '.join(unknown)}"
+            f"{''.join(did_you_mean(u, _FIELD_NAMES) for u in unknown)}; allowed: {', '.join(_FIELD_NAMES)}"
         )
     try:
         return Params(**dict(values))

@@ -81,3 +81,10 @@ def test_absurd_values_are_refused_by_their_physical_bounds(field, value, allowe
 def test_the_bounds_themselves_are_allowed():
     Params(crank_mass=1e-6, yoke_mass=1e6, crank_length=1e6, design_speed=500.0, crank_inertia=1e-12,
            spring_stiffness=1e9, bearing_radius_O=0.0)
+
+
+def test_a_mistyped_parameter_gets_a_suggestion():
+    from scotch_yoke_sim.params import ParameterError, from_mapping
+
+    with pytest.raises(ParameterError, match='unknown parameter\\(s\\) yoke_mas \\(did you mean "yoke_mass"'):
+        from_mapping({"yoke_mas": 3.0})
