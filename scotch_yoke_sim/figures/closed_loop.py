@@ -52,6 +52,7 @@ class ClosedLoopFigures:
         self.F01_last, self.F21_last = Extrema(), Extrema()
         self.error_before = Moments()
         self.t_last = math.nan
+        self.t_window = math.nan  # time of the last window's first sample
 
     def update(self, c: Mapping[str, np.ndarray], start: int) -> None:
         """Add a chunk of trace columns whose first row is row `start` of the run."""
@@ -67,6 +68,8 @@ class ClosedLoopFigures:
         self.tau_abs.add(t, np.abs(tau))
         last = slice(max(0, self.first_last - start), len(t))
         tl = t[last]
+        if len(tl) and math.isnan(self.t_window):
+            self.t_window = float(tl[0])
         if len(tl):
             el = e[last]
             self.error_last.add(el)
@@ -120,6 +123,7 @@ class ClosedLoopFigures:
             "F21_max_last_s": f(self.F21_last.value("max")),
             "t_event": float(self.t_event),
             "t_end": self.t_last,
+            "t_last_window": self.t_window,
         }
         if friction_on and out["friction_mean_last_s"] != 0:
             # the observer's disturbance is the friction torque itself; the drive cancels it

@@ -3,8 +3,9 @@
 Closed loop (speed error e = phi' - phi_R', band relative to |phi_R'|):
 - "settled": from some time after the disturbance on, |e| <= band |phi_R'| at every sample to
   the end, and for at least `hold` seconds before the end;
-- "oscillating": not settled, and over the last window e swings by more than `oscillation`
-  |phi_R'| (half its peak-to-peak) while changing sign at least twice;
+- "oscillating": not settled, and over the last window (the last second, which must start at
+  or after the disturbance: a decaying response to it is not an oscillation) e swings by more
+  than `oscillation` |phi_R'| (half its peak-to-peak) while changing sign at least twice;
 - "not settled": neither;
 - "diverged": the run stopped because the state ran away (non-finite, |phi'| above the limit, or
   MuJoCo's bad-acceleration warning).
@@ -97,7 +98,8 @@ def closed_loop_verdict(figures: dict[str, float], s: VerdictSettings, complete:
     if math.isfinite(settle) and figures["t_end"] - t_back >= s.hold - 1e-9:
         return "settled"
     swing = (figures["speed_error_max_last_s"] - figures["speed_error_min_last_s"]) / 2
-    if swing > s.oscillation * abs(speed_ref) and figures["speed_error_crossings_last_s"] >= 2:
+    after_event = figures.get("t_last_window", math.inf) >= figures["t_event"]
+    if after_event and swing > s.oscillation * abs(speed_ref) and figures["speed_error_crossings_last_s"] >= 2:
         return "oscillating"
     return "not settled"
 

@@ -16,7 +16,7 @@ W = 10 * math.pi
 
 
 def figures(settle=0.5, t_event=4.0, t_end=20.0, e_min=-0.01, e_max=0.01, crossings=10.0):
-    return {"speed_settle_verdict_band": settle, "t_event": t_event, "t_end": t_end,
+    return {"speed_settle_verdict_band": settle, "t_event": t_event, "t_end": t_end, "t_last_window": t_end - 1.0,
             "speed_error_min_last_s": e_min, "speed_error_max_last_s": e_max,
             "speed_error_crossings_last_s": crossings}
 
@@ -29,6 +29,8 @@ def test_closed_loop_verdicts_from_figures():
     assert closed_loop_verdict(figures(settle=math.inf, e_min=-5, e_max=5), s, True, None, W) == "oscillating"
     assert closed_loop_verdict(figures(settle=math.inf, e_min=-5, e_max=5, crossings=1), s, True, None, W) == "not settled"
     assert closed_loop_verdict(figures(settle=math.inf, e_min=-0.1, e_max=0.1), s, True, None, W) == "not settled"
+    # the last second still holds the response to the disturbance: not settled, not oscillating
+    assert closed_loop_verdict(figures(settle=math.inf, e_min=-5, e_max=5, t_event=19.5), s, True, None, W) == "not settled"
     assert closed_loop_verdict({}, s, False, "diverged: at t = 3 s ...", W) == "diverged"
     assert closed_loop_verdict({}, s, False, "interrupted (Ctrl-C) at t = 1 s", W) == "incomplete"
 
