@@ -35,8 +35,10 @@ EXIT_CODES = """exit codes:
   0    every run got the verdict its scenario expects, or every check holds
   1    a run did not (its summary.json says why), or a check failed
   2    bad input (nothing simulated), or an output folder that cannot be written
-  130  interrupted (Ctrl-C)
-  141  the output pipe was closed (e.g. | head)"""
+  129  SIGHUP (the terminal closed), after the run under way is closed and summarised
+  130  interrupted (Ctrl-C), likewise
+  141  the output pipe was closed (e.g. | head)
+  143  terminated (SIGTERM), likewise"""
 
 
 class _Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
