@@ -20,7 +20,7 @@ from typing import Protocol, Sequence
 import numpy as np
 
 from .friction import Friction, signed
-from .plant import Plant, RawLog
+from .plant import Plant
 
 ESTIMATES = ("phi_ref", "dphi_ref", "phi_hat", "dphi_hat", "d_hat", "D_hat", "u")
 """Controller signals recorded at every update and held between updates."""

@@ -5,7 +5,6 @@ index: the last round(window / dt) + 1 samples, the last revolution's samples.""
 from __future__ import annotations
 
 import math
-from dataclasses import asdict
 
 import numpy as np
 

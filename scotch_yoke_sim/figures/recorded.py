@@ -12,7 +12,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..params import Params, from_mapping
+from ..params import from_mapping
 from .closed_loop import ClosedLoopFigures
 from .constant_speed import CycleFigures
 
