@@ -61,6 +61,12 @@ def _parser() -> argparse.ArgumentParser:
     rn = sub.add_parser("run", help="run scenario files or shipped scenarios by name", formatter_class=fmt, epilog=EXIT_CODES)
     rn.add_argument("files", nargs="+", metavar="SCENARIO",
                     help="scenario file (TOML), or the name of a shipped scenario (see `scotch-yoke list`)")
+    dask = rn.add_mutually_exclusive_group()
+    dask.add_argument("--workers", type=int, metavar="N", default=None,
+                      help="run the sweeps on a Dask LocalCluster of N worker processes here, into one table each")
+    dask.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                      help="run the sweeps on the Dask cluster of that scheduler (tcp://host:8786), into one table each")
+    rn.add_argument("--chunk-size", type=int, default=16, metavar="N", help="variants per Dask task")
     for p in (st, rn):
         _output_options(p)
     ls = sub.add_parser("list", help="list the shipped scenarios and studies with their descriptions")
@@ -123,6 +129,8 @@ def _main(argv: list[str] | None) -> int:
         return guard(_study, getattr(args, "file", "paper_study"), getattr(args, "out", None),
                      getattr(args, "no_record", False), console)
     if args.command == "run":
+        if args.workers is not None or args.scheduler is not None:
+            return guard(_sweep, args, console)
         return guard(_run, args.files, getattr(args, "out", None), getattr(args, "no_record", False), console)
     if args.command == "list":
         from .commands import listing
@@ -179,6 +187,31 @@ def _run(files: list[str], out: Path | None, no_record: bool, console) -> int:
         return 2
     name = scenarios[0].name if len(scenarios) == 1 else "scenarios"
     return execute(name, scenarios, out, not no_record, console)
+
+
+def _sweep(args, console) -> int:
+    """`run --workers N | --scheduler ADDRESS`: sweeps on Dask, one table each (commands.sweep)."""
+    from .commands import sweep
+    from .commands.files import resolve
+    from .scenario import ScenarioError, check_command, load
+    from .study import default_out
+
+    if args.workers is not None and args.workers < 1 or args.chunk_size < 1:
+        console.error("--workers and --chunk-size must be at least 1")
+        return 2
+    try:
+        scenarios = [load(resolve(f, "scenario"), batched=True) for f in args.files]
+        check_command(scenarios, record=False, batched=True)
+    except ScenarioError as exc:
+        console.error(str(exc))
+        return 2
+    not_sweeps = [s.source for s in scenarios if s.sweep is None]
+    if not_sweeps:
+        console.error(f"{', '.join(not_sweeps)}: --workers and --scheduler run sweeps; this file has no [sweep]")
+        return 2
+    name = scenarios[0].name if len(scenarios) == 1 else "sweeps"
+    return sweep.command(scenarios, getattr(args, "out", None) or default_out(name), console, workers=args.workers,
+                         scheduler=args.scheduler, chunk_size=args.chunk_size)
 
 
 def _show(file: str, as_json: bool, console) -> int:
