@@ -99,19 +99,21 @@ def test_sigterm_and_sighup_end_the_run_like_ctrl_c(tmp_path, sig, code):
     opened = size(part)
     wait_until(lambda: size(part) > opened, proc, "recorded samples in run.mcap.part")  # the loop is under way
     proc.send_signal(sig)
-    rc, _, err = finish(proc)
+    rc, stdout, err = finish(proc)
     name = signal.Signals(sig).name
-    assert rc == code, err
-    assert "Traceback" not in err and f"terminated ({name})" in err
+    why = f"exit {rc}\nstdout:\n{stdout[-3000:]}\nstderr:\n{err[-3000:]}\nfiles: {sorted(p.name for p in run_dir.iterdir())}"
+    assert rc == code, why
+    assert "Traceback" not in err and f"terminated ({name})" in err, why
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert summary["complete"] is False and summary["reason"].startswith(f"terminated ({name}) at t = ")
-    assert not list(run_dir.glob("*.part"))
+    assert summary["complete"] is False and summary["reason"].startswith(f"terminated ({name}) at t = "), (summary, why)
+    assert not list(run_dir.glob("*.part")), why
     mcap = read_mcap(run_dir / "run.mcap")
-    assert mcap["metadata"]["run_status"]["complete"] == "false" and name in mcap["metadata"]["run_status"]["reason"]
-    assert 0 < len(mcap["messages"]["/joint_states"]) < 60 * 200
-    assert Rrd(run_dir / "run.rrd").recordings
-    assert (run_dir / "model.xml").is_file() and (run_dir / "fig8_speed.png").is_file()
-    assert not (out / "second").exists()  # the command stopped
+    status = mcap["metadata"]["run_status"]
+    assert status["complete"] == "false" and name in status["reason"], (status, why)
+    assert 0 < len(mcap["messages"]["/joint_states"]) < 60 * 200, why
+    assert Rrd(run_dir / "run.rrd").recordings, why
+    assert (run_dir / "model.xml").is_file() and (run_dir / "fig8_speed.png").is_file(), why
+    assert not (out / "second").exists(), why  # the command stopped
 
 
 @pytest.mark.parametrize("target", ["scotch_yoke_sim.cli", "mujoco"],
