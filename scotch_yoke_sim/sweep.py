@@ -1,0 +1,257 @@
+"""The batched sweep runner: many variants of one sweep stepped together on mujoco.batch.Batch.
+
+`run_batch(variants)` turns every variant into simulations (a closed-loop variant is one, a
+constant-speed variant one per case: variant x case), groups the simulations that can step in
+lockstep (same kind, timestep, number of steps, chunk length and controller rate; other groups
+are batches of their own), and runs each group as one BatchSim through the one StepKernel the
+single run defines (with a VelocityControllerBank for closed loop). As run.py does, the raw
+rows are decoded every chunk (`chunk_seconds`, 0.5 s by default, on the single run's grid) and
+streamed to each simulation's own figures (ClosedLoopFigures, CycleFigures): memory does not
+grow with the duration. A diverging simulation is marked diverged with its reason and time, is
+parked (its speed and torque zeroed, its samples no longer used) and the others go on. The
+result is one tables.Row per variant: name, varied values, verdict, complete, reason, figures
+(a constant-speed variant's as "<case>.<figure>", with "reduction.<name>" when all four cases
+completed). Closed-loop variants on the ideal plant (no MuJoCo) run one by one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from .backends import BatchSim
+from .closed_loop import FIGURE_WINDOW, run_ideal, t_event
+from .constant_speed import CASES, Case, reductions
+from .controllers import (ConstantSpeed, SmoothStart, SpeedReferences, VelocityControllerBank, YokeModel,
+                          check_rate, make_designs)
+from .figures.closed_loop import ClosedLoopFigures
+from .figures.constant_speed import CycleFigures
+from .figures.verdict import INCOMPLETE, closed_loop_verdict, constant_speed_verdict
+from .kernel import Drive, StepKernel
+from .plant import Plant
+from .run import record_every
+from .scenario import Scenario
+from .tables import Row
+from .trace import Trace
+
+CHUNK_SECONDS = 0.5
+MAX_SPEED = 1e3
+"""|crank speed| [rad/s] beyond which a simulation has diverged (run.RunConfig.max_speed)."""
+_RANK = {"diverged": 3, INCOMPLETE: 2, "not held": 1, "held": 0}  # a variant's verdict: its worst case's
+
+
+@dataclass
+class Sim:
+    """One simulation of a batch: variant `index`, and for constant speed its case."""
+
+    index: int
+    scenario: Scenario
+    case: Case | None = None
+    figures: Any = None
+    complete: bool = True
+    reason: str | None = None
+    result: dict[str, float] = field(default_factory=dict)
+    verdict: str | None = None
+
+    @property
+    def params(self):
+        s = self.scenario
+        return s.params if self.case is None else s.params.replace(springs=self.case.springs)
+
+    @property
+    def dt(self) -> float:
+        return self.scenario.numerics.timestep
+
+    @property
+    def duration(self) -> float:
+        s = self.scenario
+        return s.loop.duration if self.case is None else s.cycles * 2 * math.pi / abs(s.params.design_speed)
+
+    @property
+    def friction_start(self) -> float:
+        if self.case is not None:
+            return 0.0 if self.case.friction else math.inf
+        fs = self.scenario.loop.friction_start
+        return math.inf if fs is None else fs
+
+    def key(self, chunk_seconds: float) -> tuple:
+        """Simulations with equal keys step in lockstep (one batch)."""
+        dt, s = self.dt, self.scenario
+        n_steps = int(round(self.duration / dt))
+        rate = s.loop.record_rate_hz
+        every = 1 if rate is None else record_every(rate, dt)  # run.py's chunk grid, so the figures match
+        flush = every * max(1, int(round(chunk_seconds / (every * dt))))
+        spc = 1 if self.case is not None else check_rate(s.controller.rate_hz, dt)
+        return (self.case is None, dt, n_steps, flush, spc)
+
+
+def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int = 0,
+              chunk_seconds: float = CHUNK_SECONDS) -> list[Row]:
+    """One Row per variant, in order. `variants`: scenarios (named by their `name`) or (name,
+    scenario) pairs as Scenario.variants() gives them; `nthread`: Batch threads (0: all CPUs)."""
+    named = [v if isinstance(v, tuple) else (v.name, v) for v in variants]
+    sims: list[Sim] = []
+    ideal: dict[int, Sim] = {}
+    for i, (_, s) in enumerate(named):
+        if s.kind == "constant-speed":
+            sims += [Sim(i, s, c) for c in CASES if c.name in s.cases]
+        elif s.loop.plant == "ideal":
+            ideal[i] = _run_ideal(Sim(i, s))
+        else:
+            sims.append(Sim(i, s))
+    groups: dict[tuple, list[Sim]] = {}
+    for sim in sims:
+        groups.setdefault(sim.key(chunk_seconds), []).append(sim)
+    for key, group in groups.items():
+        run_group(group, *key[2:], nthread=nthread)
+    by_variant: dict[int, list[Sim]] = {}
+    for sim in sims:
+        by_variant.setdefault(sim.index, []).append(sim)
+    rows = []
+    for i, (name, s) in enumerate(named):
+        if i in ideal:
+            sim = ideal[i]
+            rows.append(Row(name, dict(s.varied), sim.verdict, sim.complete, sim.reason, sim.result))
+        elif s.kind == "closed-loop":
+            (sim,) = by_variant[i]
+            rows.append(Row(name, dict(s.varied), sim.verdict, sim.complete, sim.reason, sim.result))
+        else:
+            rows.append(_constant_speed_row(name, s, by_variant[i]))
+    return rows
+
+
+def run_sweep(scenario: Scenario, nthread: int = 0) -> list[Row]:
+    """Every variant of a (batched) sweep scenario: run_batch(scenario.variants())."""
+    return run_batch(scenario.variants(), nthread)
+
+
+def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int, nthread: int = 0) -> None:
+    """Step one lockstep group to its end; fills each Sim's complete, reason, result, verdict."""
+    closed = group[0].case is None
+    plants = [_plant(s, closed) for s in group]
+    sims = BatchSim(plants, nthread=nthread)
+    arr = lambda f: np.array([f(s) for s in group], dtype=float)  # noqa: E731
+    drive = Drive(speed=None if closed else arr(lambda s: s.params.design_speed), phi0=np.zeros(len(group)),
+                  friction_start=arr(lambda s: s.friction_start), max_speed=np.full(len(group), MAX_SPEED))
+    bank = _Guarded(_bank(group)) if closed else None
+    kernel = StepKernel(sims, plants, drive, rows, bank, steps_per_control)
+    if bank is not None:
+        bank.diverged = kernel.diverged  # updated in place by kernel.scan
+    dt = group[0].dt
+    for s in group:
+        s.figures = (ClosedLoopFigures(n_steps, dt, t_event(s.scenario.loop), FIGURE_WINDOW, s.scenario.verdict.band)
+                     if closed else CycleFigures(s.params, n_steps, dt, s.case.friction))
+    chunk = Trace(rows + 1)
+    buf = chunk.buffers
+    parked = np.zeros(len(group), dtype=bool)
+    base, j_scan = 0, 1  # run index of the chunk's first step (raw row 1); first row not yet scanned
+    for i in range(n_steps):
+        j = i - base + 1
+        kernel.step(i, j)
+        end = j == rows or i == n_steps - 1
+        if end or (closed and (i + 1) % steps_per_control == 0):  # before every controller tick
+            kernel.scan(base + j_scan - 1, j_scan, j)
+            j_scan = j + 1
+            new = kernel.diverged & ~parked
+            if new.any():
+                _park(sims, new)
+                parked |= new
+        if end:
+            for k in np.flatnonzero(~kernel.diverged):
+                kernel.decode(k, buf, j, base)
+                group[k].figures.update({name: a[1:j + 1] for name, a in buf.items()}, base)
+            kernel.end_chunk(j)
+            base, j_scan = base + j, 1
+    for k, s in enumerate(group):
+        s.complete = not kernel.diverged[k]
+        s.reason = None if s.complete else f"diverged: {kernel.why[k]}"
+        w = s.params.design_speed
+        if closed:
+            s.result = s.figures.result(s.scenario.loop.friction_start is not None) if s.complete else {}
+            s.verdict = closed_loop_verdict(s.result, s.scenario.verdict, s.complete, s.reason, w)
+        else:
+            s.result = s.figures.result() if s.complete else {}
+            s.verdict = constant_speed_verdict(s.result, s.scenario.verdict, s.complete, s.reason, w)
+        s.figures = None  # the accumulators are done with
+
+
+def _plant(sim: Sim, closed: bool) -> Plant:
+    """The simulation's plant in its initial state, as run.run sets it up."""
+    p = sim.params
+    plant = Plant(p, sim.scenario.numerics)
+    w = p.design_speed
+    dphi0 = (w if sim.scenario.loop.reference == "constant" else 0.0) if closed else w
+    plant.set_state(0.0, dphi0)
+    plant.prescribe(None if closed else 0.0, 0.0 if closed else w)
+    plant.set_friction(0.0)
+    return plant
+
+
+def _bank(group: list[Sim]) -> VelocityControllerBank:
+    """The group's controllers as one bank: closed_loop.build_controller over the variants."""
+    c = [s.scenario.controller for s in group]
+    loops = [s.scenario.loop for s in group]
+    params = [s.params for s in group]
+    refs = [ConstantSpeed(p.design_speed) if lp.reference == "constant" else SmoothStart(p.design_speed, lp.ramp_time)
+            for p, lp in zip(params, loops)]
+    model = YokeModel.from_params(params)
+    return VelocityControllerBank(
+        make_designs([x.T_P for x in c], [x.T_R for x in c]), SpeedReferences.of(refs), mode=[x.mode for x in c],
+        rate_hz=c[0].rate_hz, inertia=model.inertia, residual=model.residual,
+        compensate_residual=[x.compensate_residual for x in c], encoder_counts=[x.encoder_counts for x in c],
+        noise_std=[x.noise_std for x in c], torque_limit=[x.torque_limit for x in c], seed=[x.seed for x in c],
+        phi0=0.0, dphi0=[p.design_speed if lp.reference == "constant" else 0.0 for p, lp in zip(params, loops)],
+        n=len(group))
+
+
+class _Guarded:
+    """The bank as the kernel's controller: one time for the batch (the simulations step in
+    lockstep), and diverged variants fed their own estimate and given no torque, so a runaway
+    simulation cannot disturb the others' controllers (or stop the bank)."""
+
+    def __init__(self, bank: VelocityControllerBank) -> None:
+        self.bank, self.period = bank, bank.period
+        self.diverged = np.zeros(bank.n, dtype=bool)
+
+    @property
+    def estimates(self) -> dict[str, np.ndarray]:
+        return self.bank.estimates
+
+    def update(self, t: np.ndarray, phi: np.ndarray) -> np.ndarray:
+        t0 = float(t.max())  # a simulation MuJoCo reset has an earlier time; the others share this one
+        if not self.diverged.any():
+            return self.bank.update(t0, phi)
+        phi = np.where(self.diverged, self.bank.estimates["phi_hat"], phi)
+        return np.where(self.diverged, 0.0, self.bank.update(t0, phi))
+
+
+def _park(sims: BatchSim, which: np.ndarray) -> None:
+    """Diverged simulations come to rest (no speed, no torque): they step on, unused."""
+    sims.qvel[which] = 0.0
+    sims.ctrl[which] = 0.0
+    sims.qfrc_applied[which] = 0.0
+
+
+def _run_ideal(sim: Sim) -> Sim:
+    s = sim.scenario
+    result, sim.result = run_ideal(s.params, s.controller, s.loop, s.numerics, verdict=s.verdict)
+    sim.complete, sim.reason, sim.verdict = result.complete, result.reason, result.verdict
+    return sim
+
+
+def _constant_speed_row(name: str, s: Scenario, cases: list[Sim]) -> Row:
+    """One row for a constant-speed variant's cases: the worst case's verdict, every case's figures."""
+    figures = {f"{c.case.name}.{k}": v for c in cases for k, v in c.result.items()}
+    results = {c.case.name: c.result for c in cases if c.complete}
+    if {"unbalanced", "balanced", "balanced_friction"} <= set(results):
+        figures |= {f"reduction.{k}": v for k, v in reductions(results).items()}
+    verdict = max((c.verdict for c in cases), key=lambda v: _RANK.get(v, 2))
+    bad = [c for c in cases if not c.complete]
+    reason = "; ".join(f"{c.case.name}: {c.reason}" for c in bad) or None
+    return Row(name, dict(s.varied), verdict, not bad, reason, figures)
+
+
+__all__ = ["CHUNK_SECONDS", "MAX_SPEED", "Sim", "run_batch", "run_group", "run_sweep"]
