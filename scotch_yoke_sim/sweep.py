@@ -3,8 +3,9 @@
 `run_batch(variants)` turns every variant into simulations (a closed-loop variant is one, a
 constant-speed variant one per case: variant x case), groups the simulations that can step in
 lockstep (same kind, timestep, number of steps, chunk length and controller rate; other groups
-are batches of their own), and runs each group as one BatchSim through the one StepKernel the
-single run defines (with a VelocityControllerBank for closed loop). As run.py does, the raw
+are batches of their own, a group of more than `max_batch` several), and runs each batch as one
+BatchSim through the one StepKernel the single run defines (with a VelocityControllerBank for
+closed loop). As run.py does, the raw
 rows are decoded every chunk (`chunk_seconds`, 0.5 s by default, on the single run's grid) and
 streamed to each simulation's own figures (ClosedLoopFigures, CycleFigures): memory does not
 grow with the duration. A diverging simulation is marked diverged with its reason and time, is
@@ -38,6 +39,10 @@ from .tables import Row
 from .trace import Trace
 
 CHUNK_SECONDS = 0.5
+MAX_BATCH = 256
+"""Simulations per Batch at most: a group larger than this runs as several batches, one after
+another. The raw chunk log takes about 1.8 MB a simulation (44 float64 a step, 0.5 s at 10 kHz),
+so a batch stays under half a GB whatever the sweep's size; throughput is flat beyond ~256."""
 MAX_SPEED = 1e3
 """|crank speed| [rad/s] beyond which a simulation has diverged (run.RunConfig.max_speed)."""
 _RANK = {"diverged": 3, INCOMPLETE: 2, "not held": 1, "held": 0}  # a variant's verdict: its worst case's
@@ -89,9 +94,12 @@ class Sim:
 
 
 def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int = 0,
-              chunk_seconds: float = CHUNK_SECONDS) -> list[Row]:
+              chunk_seconds: float = CHUNK_SECONDS, max_batch: int = MAX_BATCH) -> list[Row]:
     """One Row per variant, in order. `variants`: scenarios (named by their `name`) or (name,
-    scenario) pairs as Scenario.variants() gives them; `nthread`: Batch threads (0: all CPUs)."""
+    scenario) pairs as Scenario.variants() gives them; `nthread`: Batch threads (0: all CPUs);
+    `max_batch`: simulations per Batch at most (MAX_BATCH)."""
+    if not (isinstance(max_batch, int) and max_batch >= 1):
+        raise ValueError(f"max_batch = {max_batch!r} is not allowed: must be a whole number >= 1")
     named = [v if isinstance(v, tuple) else (v.name, v) for v in variants]
     sims: list[Sim] = []
     ideal: dict[int, Sim] = {}
@@ -106,7 +114,8 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
     for sim in sims:
         groups.setdefault(sim.key(chunk_seconds), []).append(sim)
     for key, group in groups.items():
-        run_group(group, *key[2:], nthread=nthread)
+        for first in range(0, len(group), max_batch):
+            run_group(group[first:first + max_batch], *key[2:], nthread=nthread)
     by_variant: dict[int, list[Sim]] = {}
     for sim in sims:
         by_variant.setdefault(sim.index, []).append(sim)
@@ -254,4 +263,4 @@ def _constant_speed_row(name: str, s: Scenario, cases: list[Sim]) -> Row:
     return Row(name, dict(s.varied), verdict, not bad, reason, figures)
 
 
-__all__ = ["CHUNK_SECONDS", "MAX_SPEED", "Sim", "run_batch", "run_group", "run_sweep"]
+__all__ = ["CHUNK_SECONDS", "MAX_BATCH", "MAX_SPEED", "Sim", "run_batch", "run_group", "run_sweep"]

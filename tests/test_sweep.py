@@ -88,6 +88,19 @@ def test_groups_that_cannot_step_together_run_as_separate_batches():
     assert rows[1].complete and rows[2].verdict == "held"
 
 
+def test_a_group_split_into_batches_gives_the_same_rows():
+    s = sc.from_dict({"scenario": {"name": "split", "kind": "closed-loop"},
+                      "run": {"duration": 0.2, "friction_start": 0.05},
+                      "sweep": {"field": "params.yoke_mass", "values": [4.5, 5.0, 5.5]}}, batched=True)
+    whole, split = run_batch(s.variants(), nthread=2), run_batch(s.variants(), nthread=2, max_batch=2)
+    assert all(r.complete for r in whole) and [r.name for r in whole] == [r.name for r in split]
+    for a, b in zip(whole, split):  # every simulation steps bit for bit, in whichever batch
+        assert (a.varied, a.verdict, a.complete, a.reason) == (b.varied, b.verdict, b.complete, b.reason)
+        assert_figures(dict(a.figures), dict(b.figures), exact=True)
+    with pytest.raises(ValueError, match="max_batch"):
+        run_batch(s.variants(), max_batch=0)
+
+
 def test_the_ideal_plant_runs_one_by_one_as_the_single_run():
     s = sc.from_dict({"scenario": {"name": "ideal", "kind": "closed-loop"},
                       "run": {"duration": 2.0, "friction_start": 0.5, "plant": "ideal"},
