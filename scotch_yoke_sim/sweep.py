@@ -41,8 +41,9 @@ from .trace import Trace
 CHUNK_SECONDS = 0.5
 MAX_BATCH = 256
 """Simulations per Batch at most: a group larger than this runs as several batches, one after
-another. The raw chunk log takes about 1.8 MB a simulation (44 float64 a step, 0.5 s at 10 kHz),
-so a batch stays under half a GB whatever the sweep's size; throughput is flat beyond ~256."""
+another. A simulation takes about 2.5 MB (its raw chunk log, 44 float64 a step for 0.5 s at
+10 kHz, and its compiled Plant), so a batch of 256 needs about 0.65 GB whatever the sweep's size
+(measured: 0.8 GB peak resident for 256 closed-loop variants); throughput gains little beyond."""
 MAX_SPEED = 1e3
 """|crank speed| [rad/s] beyond which a simulation has diverged (run.RunConfig.max_speed)."""
 _RANK = {"diverged": 3, INCOMPLETE: 2, "not held": 1, "held": 0}  # a variant's verdict: its worst case's
@@ -168,6 +169,8 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
             if new.any():
                 _park(sims, new)
                 parked |= new
+                if parked.all():  # nothing left to simulate
+                    break
         if end:
             for k in np.flatnonzero(~kernel.diverged):
                 kernel.decode(k, buf, j, base)

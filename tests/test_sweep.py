@@ -56,6 +56,16 @@ def test_closed_loop_rows_equal_single_runs_and_a_diverging_variant_is_reported(
     assert all(r.complete and r.verdict != "diverged" for r in rows if r not in paper)
 
 
+def test_a_batch_whose_variants_all_diverge_stops_and_reports_each():
+    s = sc.from_dict({"scenario": {"name": "lost", "kind": "closed-loop"}, "run": {"duration": 1.0, "friction_start": 0.3},
+                      "controller": {"mode": "paper", "T_P": 0.1, "T_R": 0.1},
+                      "sweep": {"field": "params.yoke_mass", "values": [5.0, 5.5]}}, batched=True)
+    rows = run_batch(s.variants(), nthread=1)
+    for (_, v), row in zip(s.variants(), rows):
+        result, _ = run_closed_loop(v.params, v.controller, v.loop, v.numerics, verdict=v.verdict)
+        assert row.verdict == result.verdict == "diverged" and row.reason == result.reason and not row.complete
+
+
 def test_constant_speed_rows_equal_single_runs_case_by_case():
     s = sc.from_dict({
         "scenario": {"name": "cs", "kind": "constant-speed"},
