@@ -62,11 +62,14 @@ def _parser() -> argparse.ArgumentParser:
     rn.add_argument("files", nargs="+", metavar="SCENARIO",
                     help="scenario file (TOML), or the name of a shipped scenario (see `scotch-yoke list`)")
     dask = rn.add_mutually_exclusive_group()
+    dask.add_argument("--batched", action="store_true",
+                      help="run the sweeps batched here (mujoco.batch), into one table each, nothing recorded")
     dask.add_argument("--workers", type=int, metavar="N", default=None,
                       help="run the sweeps on a Dask LocalCluster of N worker processes here, into one table each")
     dask.add_argument("--scheduler", metavar="ADDRESS", default=None,
                       help="run the sweeps on the Dask cluster of that scheduler (tcp://host:8786), into one table each")
     rn.add_argument("--chunk-size", type=int, default=16, metavar="N", help="variants per Dask task")
+    rn.add_argument("--threads", type=int, default=0, metavar="N", help="threads of a --batched run (0: all CPUs)")
     for p in (st, rn):
         _output_options(p)
     ls = sub.add_parser("list", help="list the shipped scenarios and studies with their descriptions")
@@ -129,7 +132,7 @@ def _main(argv: list[str] | None) -> int:
         return guard(_study, getattr(args, "file", "paper_study"), getattr(args, "out", None),
                      getattr(args, "no_record", False), console)
     if args.command == "run":
-        if args.workers is not None or args.scheduler is not None:
+        if args.batched or args.workers is not None or args.scheduler is not None:
             return guard(_sweep, args, console)
         return guard(_run, args.files, getattr(args, "out", None), getattr(args, "no_record", False), console)
     if args.command == "list":
@@ -190,14 +193,15 @@ def _run(files: list[str], out: Path | None, no_record: bool, console) -> int:
 
 
 def _sweep(args, console) -> int:
-    """`run --workers N | --scheduler ADDRESS`: sweeps on Dask, one table each (commands.sweep)."""
+    """`run --batched | --workers N | --scheduler ADDRESS`: sweeps batched, here or on Dask, one
+    table each (commands.sweep)."""
     from .commands import sweep
     from .commands.files import resolve
     from .scenario import ScenarioError, check_command, load
     from .study import default_out
 
-    if args.workers is not None and args.workers < 1 or args.chunk_size < 1:
-        console.error("--workers and --chunk-size must be at least 1")
+    if args.workers is not None and args.workers < 1 or args.chunk_size < 1 or args.threads < 0:
+        console.error("--workers and --chunk-size must be at least 1, --threads at least 0")
         return 2
     try:
         scenarios = [load(resolve(f, "scenario"), batched=True) for f in args.files]
@@ -207,11 +211,11 @@ def _sweep(args, console) -> int:
         return 2
     not_sweeps = [s.source for s in scenarios if s.sweep is None]
     if not_sweeps:
-        console.error(f"{', '.join(not_sweeps)}: --workers and --scheduler run sweeps; this file has no [sweep]")
+        console.error(f"{', '.join(not_sweeps)}: --batched, --workers and --scheduler run sweeps; this file has no [sweep]")
         return 2
     name = scenarios[0].name if len(scenarios) == 1 else "sweeps"
     return sweep.command(scenarios, getattr(args, "out", None) or default_out(name), console, workers=args.workers,
-                         scheduler=args.scheduler, chunk_size=args.chunk_size)
+                         scheduler=args.scheduler, chunk_size=args.chunk_size, threads=args.threads)
 
 
 def _show(file: str, as_json: bool, console) -> int:

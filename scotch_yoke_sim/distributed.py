@@ -6,8 +6,8 @@ writes the results. A worker that dies loses only the chunk it was running: Dask
 again on another worker (`retries`), and every row says which chunk it came from and on which
 worker it ran, so the table shows that no variant was lost or counted twice.
 
-    rows = run_distributed(variants, run_chunk, workers=2)              # a LocalCluster here
-    rows = run_distributed(variants, run_chunk, scheduler="tcp://host:8786")  # an existing one
+    rows = run_distributed(variants, workers=2)                      # a LocalCluster here
+    rows = run_distributed(variants, scheduler="tcp://host:8786")     # an existing one
 
 Pointing it at a cluster: start `dask scheduler` on one machine and `dask worker tcp://host:8786`
 on each of the others (the same scotch-yoke-sim installed on all of them), then pass the
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 import socket
+from dataclasses import replace
 from typing import Any, Callable, Sequence
 
 
@@ -28,19 +29,20 @@ def chunks(items: Sequence[Any], size: int) -> list[list[Any]]:
     return [list(items[i:i + size]) for i in range(0, len(items), size)]
 
 
-def _task(run_chunk: Callable[[list], list[dict]], chunk_id: int, chunk: list) -> list[dict]:
-    """One chunk on a worker: its rows, each with where it ran (pure: nothing written)."""
+def _task(run_chunk: Callable[[list], list], chunk_id: int, chunk: list) -> list:
+    """One chunk on a worker: its rows (tables.Row), each told where it ran (pure: nothing written)."""
     rows = run_chunk(chunk)
     if len(rows) != len(chunk):
         raise RuntimeError(f"chunk {chunk_id}: {len(rows)} rows for {len(chunk)} variants")
     where = f"{socket.gethostname()}:{os.getpid()}"
-    return [dict(row, chunk=chunk_id, worker=where) for row in rows]
+    return [replace(row, extra={**row.extra, "chunk": chunk_id, "worker": where}) for row in rows]
 
 
-def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list[dict]], *, chunk_size: int = 64,
+def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list] = None, *, chunk_size: int = 64,
                     workers: int | None = None, scheduler: str | None = None, retries: int = 2,
-                    on_chunk: Callable[[int, int], None] | None = None) -> list[dict]:
-    """Rows of every variant, in order, computed on a Dask cluster.
+                    on_chunk: Callable[[int, int], None] | None = None) -> list:
+    """Rows (tables.Row) of every variant, in order, computed on a Dask cluster; `run_chunk`
+    is the task body (default `batch_task`, the batched runner).
 
     `scheduler`: the address of a running scheduler (tcp://host:8786); `workers`: start a
     LocalCluster of that many worker processes (one thread each) on this machine for the call;
@@ -52,6 +54,7 @@ def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list[di
 
     if (workers is None) == (scheduler is None):
         raise ValueError("give either workers (a LocalCluster on this machine) or scheduler (an address), not both")
+    run_chunk = run_chunk or batch_task
     parts = chunks(variants, chunk_size)
     cluster = None
     if workers is not None:
@@ -62,7 +65,7 @@ def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list[di
         with Client(cluster if cluster is not None else scheduler) as client:
             futures = [client.submit(_task, run_chunk, k, part, retries=retries, pure=False, key=f"chunk-{k}")
                        for k, part in enumerate(parts)]
-            results: dict[int, list[dict]] = {}
+            results: dict[int, list] = {}
             for done, future in enumerate(as_completed(futures), start=1):
                 results[futures.index(future)] = future.result()
                 if on_chunk is not None:
@@ -73,26 +76,9 @@ def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list[di
     return [row for k in range(len(parts)) for row in results[k]]
 
 
-def run_one_by_one(variants: Sequence[tuple[str, Any]]) -> list[dict]:
-    """A chunk's rows from the single-run path, variant after variant, nothing recorded: the
-    task body until the batched runner takes over. A row per (variant name, Scenario): name,
-    verdict, complete, reason and figures (a constant-speed variant: per case, `case.figure`)."""
-    from .closed_loop import run_closed_loop
-    from .constant_speed import CASES, run_case
+def batch_task(variants: Sequence[tuple[str, Any]]) -> list[Any]:
+    """The task body: a chunk of variants through the batched runner (scotch_yoke_sim.sweep),
+    on one thread (a worker process is one thread; the cluster gives the parallelism)."""
+    from .sweep import run_batch
 
-    rows = []
-    for name, s in variants:
-        if s.kind == "closed-loop":
-            result, figures = run_closed_loop(s.params, s.controller, s.loop, s.numerics, verdict=s.verdict)
-            rows.append({"variant": name, "verdict": result.verdict, "complete": result.complete,
-                         "reason": result.reason, "figures": figures})
-            continue
-        verdicts, figures, complete, reason = [], {}, True, None
-        for case in (c for c in CASES if c.name in s.cases):
-            _, result, f = run_case(case, s.params, s.numerics, s.cycles, record_rate_hz=None, verdict=s.verdict)
-            verdicts.append(result.verdict)
-            complete, reason = complete and result.complete, reason or result.reason
-            figures |= {f"{case.name}.{k}": v for k, v in f.items()}
-        worst = next((v for v in verdicts if v != "held"), "held")
-        rows.append({"variant": name, "verdict": worst, "complete": complete, "reason": reason, "figures": figures})
-    return rows
+    return run_batch(variants, nthread=1)

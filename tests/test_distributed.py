@@ -8,7 +8,8 @@ import time
 
 import pytest
 
-from scotch_yoke_sim.distributed import chunks, run_distributed, run_one_by_one
+from scotch_yoke_sim.distributed import chunks, run_distributed
+from scotch_yoke_sim.sweep import run_batch
 from scotch_yoke_sim.scenario import from_dict
 
 pytestmark = pytest.mark.slow
@@ -30,14 +31,14 @@ def test_chunks_cover_every_item_once():
 
 def test_a_local_cluster_gives_the_same_table_as_this_process():
     vs = variants()
-    here = run_one_by_one(vs)
-    rows = run_distributed(vs, run_one_by_one, chunk_size=1, workers=2)
-    assert [r["variant"] for r in rows] == [name for name, _ in vs]  # in order, each once
-    assert [r["figures"] for r in rows] == [r["figures"] for r in here]  # bit for bit
-    assert len({r["worker"] for r in rows}) == 2  # both worker processes took chunks
-    assert sorted(r["chunk"] for r in rows) == list(range(len(vs)))
+    here = run_batch(vs, nthread=1)
+    rows = run_distributed(vs, chunk_size=1, workers=2)  # the batched runner on each worker
+    assert [r.name for r in rows] == [name for name, _ in vs]  # in order, each once
+    assert [r.figures for r in rows] == [r.figures for r in here]  # bit for bit
+    assert len({r.extra["worker"] for r in rows}) == 2  # both worker processes took chunks
+    assert sorted(r.extra["chunk"] for r in rows) == list(range(len(vs)))
     with pytest.raises(ValueError, match="either workers"):
-        run_distributed(vs, run_one_by_one, workers=2, scheduler="tcp://127.0.0.1:1")
+        run_distributed(vs, workers=2, scheduler="tcp://127.0.0.1:1")
 
 
 def test_a_killed_worker_loses_only_its_chunk():
@@ -65,11 +66,11 @@ def test_a_killed_worker_loses_only_its_chunk():
     try:
         t = threading.Thread(target=killer)
         t.start()
-        rows = run_distributed(vs, run_one_by_one, chunk_size=1, scheduler=cluster.scheduler_address, retries=3)
+        rows = run_distributed(vs, chunk_size=1, scheduler=cluster.scheduler_address, retries=3)
         t.join()
     finally:
         cluster.close()
     assert killed, "no worker was seen running a task"
-    assert [r["variant"] for r in rows] == [name for name, _ in vs]
-    assert all(r["complete"] and r["verdict"] != "incomplete" for r in rows)
-    assert all(not r["worker"].endswith(f":{killed[0]}") for r in rows)  # nothing came back from the dead one
+    assert [r.name for r in rows] == [name for name, _ in vs]
+    assert all(r.complete and r.verdict != "incomplete" for r in rows)
+    assert all(not r.extra["worker"].endswith(f":{killed[0]}") for r in rows)  # nothing came back from the dead one

@@ -1,7 +1,8 @@
-"""`run SWEEP.toml --workers N` or `--scheduler ADDRESS`: a sweep on Dask, into one table.
+"""`run SWEEP.toml --batched`, `--workers N` or `--scheduler ADDRESS`: a sweep into one table.
 
-The sweep's variants go to the cluster in chunks (scotch_yoke_sim.distributed); nothing is
-recorded and nothing is written on the workers. The client writes, under out/<scenario>/,
+The sweep's variants run through the batched runner (scotch_yoke_sim.sweep: mujoco.batch, the
+step kernel, the controller over N variants), here or on a Dask cluster in chunks
+(scotch_yoke_sim.distributed); nothing is recorded and nothing is written on the workers. The client writes, under out/<scenario>/,
 `<scenario>.parquet` and `.csv` (one row per variant: its varied values, verdict, how it ended,
 every figure, the chunk and the worker it ran on) and the sweep's plots (PNG). The exit code
 follows the verdicts as for any run: 1 when a variant's verdict is not the expected one.
@@ -15,10 +16,13 @@ from .console import Console
 
 
 def command(scenarios, out: Path, console: Console, *, workers: int | None, scheduler: str | None,
-            chunk_size: int) -> int:
+            chunk_size: int, threads: int = 0) -> int:
+    """Each sweep through the batched runner (scotch_yoke_sim.sweep): on Dask when `workers` or
+    `scheduler` is given, else here on `threads` threads (0: all CPUs)."""
     from .. import tables
-    from ..distributed import run_distributed, run_one_by_one
+    from ..distributed import run_distributed
     from ..recording.run_folder import check_path_name
+    from ..sweep import run_batch
     from .execute import preflight
 
     why = preflight(out, [s.name for s in scenarios])
@@ -29,13 +33,14 @@ def command(scenarios, out: Path, console: Console, *, workers: int | None, sche
     for s in scenarios:
         check_path_name(s.name, "scenario name")
         variants = s.variants()
-        console.info(f"{s.name}: {len(variants)} variants in chunks of {chunk_size} on "
-                     f"{f'{workers} local worker processes' if workers else scheduler}; writing to {out / s.name}")
-        rows = run_distributed(variants, run_one_by_one, chunk_size=chunk_size, workers=workers, scheduler=scheduler,
-                               on_chunk=lambda done, total: console.log(f"  {s.name}: chunk {done} of {total} back"))
-        varied = s.sweep_table()
-        table = [tables.Row(r["variant"], varied[k], r["verdict"], r["complete"], r["reason"], r["figures"],
-                            {"chunk": r["chunk"], "worker": r["worker"]}) for k, r in enumerate(rows)]
+        if workers is None and scheduler is None:
+            console.info(f"{s.name}: {len(variants)} variants, batched here; writing to {out / s.name}")
+            table = run_batch(variants, nthread=threads)
+        else:
+            console.info(f"{s.name}: {len(variants)} variants in chunks of {chunk_size} on "
+                         f"{f'{workers} local worker processes' if workers else scheduler}; writing to {out / s.name}")
+            table = run_distributed(variants, chunk_size=chunk_size, workers=workers, scheduler=scheduler,
+                                    on_chunk=lambda done, total: console.log(f"  {s.name}: chunk {done} of {total} back"))
         folder = out / s.name
         folder.mkdir(parents=True, exist_ok=True)
         parquet, csv = tables.write_table(table, folder, s.name)

@@ -41,3 +41,13 @@ def test_workers_need_a_sweep_and_refuse_before_anything_runs(tmp_path, capsys):
     assert main(["run", str(f), "--workers", "2", "--out", str(out)]) == 2
     assert "has no [sweep]" in capsys.readouterr().err and not out.exists()
     assert main(["run", str(f), "--workers", "0", "--out", str(out)]) == 2 and not out.exists()
+    assert main(["run", str(f), "--batched", "--out", str(out)]) == 2 and not out.exists()
+
+
+def test_a_batched_sweep_here_gives_the_table_of_the_cluster(tmp_path):
+    f = tmp_path / "grid.toml"
+    f.write_text(GRID)
+    code = main(["run", str(f), "--batched", "--threads", "2", "--out", str(tmp_path / "here")])
+    here = tables.read_table(tmp_path / "here" / "grid" / "grid.parquet").to_pylist()
+    assert [r["variant"] for r in here] == ["grid-0000", "grid-0001", "grid-0002", "grid-0003"]
+    assert code in (0, 1) and all(r["complete"] for r in here)
