@@ -69,16 +69,21 @@ class LoopSettings:
     plant: str = "mujoco"
 
 
+def reference(params: Params, loop: LoopSettings) -> tuple[ConstantSpeed | SmoothStart, float]:
+    """The speed reference of a closed-loop run and the crank speed it starts from [rad/s]: the
+    design speed (constant reference) or rest (smooth start)."""
+    w = params.design_speed
+    if loop.reference == "constant":
+        return ConstantSpeed(w), w
+    return SmoothStart(w, loop.ramp_time), 0.0
+
+
 def build_controller(params: Params, physics_dt: float, c: ControllerSettings, loop: LoopSettings) -> VelocityController:
     """The controller for this mechanism, reference and physics timestep (rate checked)."""
     check_rate(c.rate_hz, physics_dt)
-    w = params.design_speed
-    if loop.reference == "constant":
-        reference, dphi0 = ConstantSpeed(w), w
-    else:
-        reference, dphi0 = SmoothStart(w, loop.ramp_time), 0.0
+    ref, dphi0 = reference(params, loop)
     return VelocityController(
-        make_design(c.T_P, c.T_R), reference, mode=c.mode, rate_hz=c.rate_hz,
+        make_design(c.T_P, c.T_R), ref, mode=c.mode, rate_hz=c.rate_hz,
         inertia=lambda phi: float(analytic.inertia(params, phi)),
         residual=lambda phi, dphi: float(analytic.residual_torque(params, phi, dphi)),
         compensate_residual=c.compensate_residual, encoder_counts=c.encoder_counts,
@@ -106,7 +111,7 @@ def run_closed_loop(params: Params, controller: ControllerSettings = ControllerS
         return run_ideal(params, controller, loop, numerics, recorders, scenario, verdict)
     plant = Plant(params, numerics)
     ctrl = build_controller(params, numerics.timestep, controller, loop)
-    dphi0 = params.design_speed if loop.reference == "constant" else 0.0
+    dphi0 = reference(params, loop)[1]
     config = RunConfig(duration=loop.duration, dphi0=dphi0, friction_start=loop.friction_start,
                        record_rate_hz=loop.record_rate_hz, window_seconds=max(window_seconds, FIGURE_WINDOW))
     dt = numerics.timestep

@@ -164,6 +164,14 @@ class Plant:
         self.prescribe(phi)
         mujoco.mj_forward(self.model, d)
 
+    def start(self, phi0: float, dphi0: float, speed: float | None) -> None:
+        """The state a run starts from: crank at phi0 [rad] turning at dphi0 [rad/s], driven at
+        the prescribed `speed` [rad/s] (None: released, for the motor), no friction yet."""
+        self.set_state(phi0, dphi0)
+        self.prescribe(phi0 if speed is not None else None, speed or 0.0)
+        self.set_friction(0.0)
+        mujoco.mj_forward(self.model, self.data)
+
     def prescribe(self, phi: float | None, speed: float = 0.0) -> None:
         """Drive the crank to angle phi [rad], moving at `speed` [rad/s], through the drive
         equality; None releases it.

@@ -27,6 +27,7 @@ import numpy as np
 from . import signals
 from .errors import RecordingError
 from .friction import Friction, signed
+from .kernel import ESTIMATES
 from .plant import Plant
 from .trace import History, Trace, Window
 
@@ -36,8 +37,6 @@ DEFAULT_RECORD_RATE_HZ = 200.0
 20 per period of the sin(2 phi) torque (peaks within 1.2 %). A 20 s closed-loop run takes
 about 4.5 MB (MCAP + RRD); every step (10 kHz) would take about 200 MB."""
 
-ESTIMATES = ("phi_ref", "dphi_ref", "phi_hat", "dphi_hat", "d_hat", "D_hat", "u")
-"""Controller signals recorded at every update and held between updates."""
 _BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
 
 
@@ -128,7 +127,7 @@ class RunResult:
 
 
 class Figures(Protocol):
-    """Figures computed as the run goes (see scotch_yoke_sim.streaming): `update` gets every
+    """Figures computed as the run goes (see scotch_yoke_sim.figures): `update` gets every
     chunk of full-rate samples with the index of its first row in the run."""
 
     def update(self, chunk: Mapping[str, np.ndarray], start: int) -> None: ...
@@ -174,10 +173,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     estimates = np.full((n_est, len(ESTIMATES)), np.nan)
 
     dphi0 = config.dphi0 if config.dphi0 is not None else (config.speed or 0.0)
-    plant.set_state(config.phi0, dphi0)
-    plant.prescribe(config.phi0 if controller is None else None, config.speed or 0.0)
-    plant.set_friction(0.0)
-    mujoco.mj_forward(plant.model, plant.data)
+    plant.start(config.phi0, dphi0, config.speed if controller is None else None)
     friction = Friction(plant.params)
     plant.log_before(raw, 0)  # reactions at t = 0 set the first step's friction levels
     plant.log_after(raw, 0)

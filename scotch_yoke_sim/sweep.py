@@ -24,9 +24,9 @@ from typing import Any, Sequence
 import numpy as np
 
 from .backends import BatchSim
-from .closed_loop import FIGURE_WINDOW, run_ideal, t_event
+from .closed_loop import FIGURE_WINDOW, reference, run_ideal, t_event
 from .constant_speed import CASES, Case, reductions
-from .controllers import (ConstantSpeed, SmoothStart, SpeedReferences, VelocityControllerBank, YokeModel,
+from .controllers import (SpeedReferences, VelocityControllerBank, YokeModel,
                           check_rate, make_designs)
 from .figures.closed_loop import ClosedLoopFigures
 from .figures.constant_speed import CycleFigures
@@ -195,10 +195,8 @@ def _plant(sim: Sim, closed: bool) -> Plant:
     p = sim.params
     plant = Plant(p, sim.scenario.numerics)
     w = p.design_speed
-    dphi0 = (w if sim.scenario.loop.reference == "constant" else 0.0) if closed else w
-    plant.set_state(0.0, dphi0)
-    plant.prescribe(None if closed else 0.0, 0.0 if closed else w)
-    plant.set_friction(0.0)
+    dphi0 = reference(p, sim.scenario.loop)[1] if closed else w
+    plant.start(0.0, dphi0, None if closed else w)
     return plant
 
 
@@ -207,15 +205,14 @@ def _bank(group: list[Sim]) -> VelocityControllerBank:
     c = [s.scenario.controller for s in group]
     loops = [s.scenario.loop for s in group]
     params = [s.params for s in group]
-    refs = [ConstantSpeed(p.design_speed) if lp.reference == "constant" else SmoothStart(p.design_speed, lp.ramp_time)
-            for p, lp in zip(params, loops)]
+    refs, dphi0 = zip(*(reference(p, lp) for p, lp in zip(params, loops)))
     model = YokeModel.from_params(params)
     return VelocityControllerBank(
         make_designs([x.T_P for x in c], [x.T_R for x in c]), SpeedReferences.of(refs), mode=[x.mode for x in c],
         rate_hz=c[0].rate_hz, inertia=model.inertia, residual=model.residual,
         compensate_residual=[x.compensate_residual for x in c], encoder_counts=[x.encoder_counts for x in c],
         noise_std=[x.noise_std for x in c], torque_limit=[x.torque_limit for x in c], seed=[x.seed for x in c],
-        phi0=0.0, dphi0=[p.design_speed if lp.reference == "constant" else 0.0 for p, lp in zip(params, loops)],
+        phi0=0.0, dphi0=list(dphi0),
         n=len(group))
 
 

@@ -18,9 +18,7 @@ def constant_speed_plants(variants):
     plants = []
     for p in variants:
         plant = Plant(p)
-        plant.set_state(0.0, p.design_speed)
-        plant.prescribe(0.0, p.design_speed)
-        plant.set_friction(0.0)
+        plant.start(0.0, p.design_speed, p.design_speed)
         plants.append(plant)
     return plants
 
