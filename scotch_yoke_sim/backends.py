@@ -25,6 +25,7 @@ import numpy as np
 from .plant import Plant
 
 _BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
+_STATE = int(mujoco.mjtState.mjSTATE_TIME | mujoco.mjtState.mjSTATE_QPOS | mujoco.mjtState.mjSTATE_QVEL)
 _INPUT_FIELDS = ("eq_data", "dof_frictionloss")  # written every step, so always per simulation
 
 
@@ -46,6 +47,10 @@ class SingleSim:
         """Simulation time [s], (1,)."""
         self._time[0] = self._d.time
         return self._time
+
+    def read_state(self, out: np.ndarray) -> None:
+        """(time, qpos, qvel) into out (1, 1 + nq + nv), in one call."""
+        mujoco.mj_getState(self._m, self._d, out[0], _STATE)
 
     def step(self) -> None:
         mujoco.mj_step(self._m, self._d)
@@ -76,9 +81,16 @@ class BatchSim:
             self.qpos[k], self.qvel[k], self.time[k] = p.data.qpos, p.data.qvel, p.data.time
             self.ctrl[k], self.qfrc_applied[k], eq_active[k] = p.data.ctrl, p.data.qfrc_applied, p.data.eq_active
             self.eq_data[k], self.frictionloss[k] = p.model.eq_data, p.model.dof_frictionloss
-        b.forward()
+        # outputs are copied out after every call to the batch: bound before the first one, so that
+        # they hold the initial state's reactions (which set the first step's friction)
         self.sensordata, self.qacc, self.ten_length = b.bind("sensordata"), b.bind("qacc"), b.bind("ten_length")
+        b.forward()
         self._warnings = b.warning
+
+    def read_state(self, out: np.ndarray) -> None:
+        """(time, qpos, qvel) of every simulation into out (N, 1 + nq + nv)."""
+        nq = self.qpos.shape[1]
+        out[:, 0], out[:, 1:1 + nq], out[:, 1 + nq:] = self.time, self.qpos, self.qvel
 
     def step(self) -> None:
         self.batch.step()

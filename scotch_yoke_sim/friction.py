@@ -2,7 +2,7 @@
 
 At a revolute joint the friction torque is M = e mu cos(theta) |F| sgn(relative speed),
 theta = atan(mu), with |F| the joint's in-plane reaction. MuJoCo's `frictionloss` is a
-constant dry-friction level, so the run loop sets it every step from the reactions measured
+constant dry-friction level, so the step kernel sets it every step from the reactions measured
 in the step before (`levels`): the torque then follows the load over the cycle, and the
 solver's dry-friction constraint makes it oppose the motion without chattering at speed.
 
@@ -15,8 +15,7 @@ Optional Coulomb friction at the prismatic joints, mu |N| (off in the paper's ca
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
@@ -24,10 +23,9 @@ from .analytic import friction_torque_factor
 from .params import Params
 
 
-@dataclass(frozen=True)
-class FrictionLevels:
+class FrictionLevels(NamedTuple):
     """Friction magnitudes for one step: bearing torques [N m], prismatic forces [N]; floats for
-    one mechanism, (N,) arrays for N variants."""
+    one mechanism, (N,) arrays for N variants. (A named tuple: made every step, it must be cheap.)"""
 
     O: np.ndarray | float
     A: np.ndarray | float
@@ -52,12 +50,8 @@ class Friction:
     def levels(self, F01, F21, N_slot, N_rail, M03) -> FrictionLevels:
         """Friction levels from one step's loads (Plant.loads): in-plane |F01|, |F21| [N], the
         slot's normal force [N], the rail's load [N] and |M03| [N m] (floats or (N,) arrays)."""
-        return FrictionLevels(
-            O=self._c_O * F01,
-            A=self._c_A * F21,
-            slot=self._mu_slot * N_slot,
-            rail=self._mu_rail * (N_rail + 2 * M03 / self._rail_b),
-        )
+        return FrictionLevels(self._c_O * F01, self._c_A * F21, self._mu_slot * N_slot,
+                              self._mu_rail * (N_rail + 2 * M03 / self._rail_b))
 
 
 def signed(level, relative_speed):

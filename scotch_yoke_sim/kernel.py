@@ -8,12 +8,14 @@ BatchSim) both step through `StepKernel.step`, vectorised over the leading varia
   2. the friction levels from each variant's reactions measured in the step before (eq. 20-21):
      the bearing torque -level sgn(phi') applied at O, the slot's and rail's dry-friction levels;
   3. the start-of-step state logged, the step, then the step's outputs logged (MuJoCo reports a
-     step's forces after it, for the state at its start), into a RawLog of (N, rows) rows;
+     step's forces after it, for the state at its start), into a RawLog of (N, rows) rows,
+     with the friction torque applied at O;
   4. divergence per variant (non-finite or runaway crank speed, MuJoCo's bad acceleration).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol, Sequence
 
@@ -42,6 +44,8 @@ class Sims(Protocol):
 
     @property
     def time(self) -> np.ndarray: ...
+    def read_state(self, out: np.ndarray) -> None:
+        """Copy (time, qpos, qvel) of every simulation into out, (N, 1 + nq + nv)."""
     def step(self) -> None: ...
     def bad_acceleration(self) -> np.ndarray: ...
     def any_bad_acceleration(self) -> bool: ...
@@ -71,35 +75,42 @@ class Drive:
 class StepKernel:
     """Steps `sims` (one per plant, in order) and logs into `raw` rows 1..rows (row 0: the step
     before the chunk). `diverged[k]` and `why[k]` say when variant k stopped; `steps[k]` counts
-    its kept steps (a diverged step is not kept)."""
+    its kept steps (a diverged step is not kept).
+
+    One code path for every N: per-step values are read through the index `_K`, 0 for a single
+    simulation (numbers: math on floats, a few hundred ns an operation) and `:` for a batch
+    ((N,) arrays: numpy over the variants), so the same lines give both."""
 
     def __init__(self, sims: Sims, plants: Sequence[Plant], drive: Drive, rows: int,
                  controller: BankController | None = None, steps_per_control: int = 1) -> None:
         p0 = plants[0]
         self.sims, self.plant, self.drive, self.controller = sims, p0, drive, controller
         self.plants = list(plants)  # each variant decodes with its own plant (springs, masses, geometry)
-        self.n = len(plants)
-        self.dt = float(p0.model.opt.timestep)
+        self.n = n = len(plants)
+        self._K = K = 0 if n == 1 else slice(None)
+        self.dt = dt = float(p0.model.opt.timestep)
         self.steps_per_control = steps_per_control
         par = [p.params for p in plants]
-        self._friction = Friction(par)
-        self._block_mass = np.array([q.block_mass for q in par])
+        self._friction = Friction(par[0] if n == 1 else par)
+        self._block_mass = float(par[0].block_mass) if n == 1 else np.array([q.block_mass for q in par])
         self._prismatic = any(q.friction_slot > 0 or q.friction_rail > 0 for q in par)
-        self._speed = drive.speed
         lead = np.array([p._drive_lead for p in plants])
-        self._target0 = None if drive.speed is None else drive.phi0 + lead * drive.speed
-        self._t_on = drive.friction_start - 0.5 * self.dt
+        self._speed = None if drive.speed is None else drive.speed[K]
+        self._target0 = None if drive.speed is None else (drive.phi0 + lead * drive.speed)[K]
+        self._t_on = drive.friction_start - 0.5 * dt
+        first_on = float(np.min(self._t_on))  # no variant's friction acts before this step
+        self._i_first_on = int(first_on / dt) - 2 if math.isfinite(first_on) else None
         self._any_on = self._all_on = False
-        self.raw = p0.raw_log(rows + 1, nsim=self.n)
-        self.levels = np.zeros((self.n, rows + 1, 4))  # friction levels O, A, slot, rail per step
+        self.raw = r = p0.raw_log(rows + 1, nsim=n)
+        self._rows = [(r.state[:, j], (r.sensordata[:, j], r.qacc[:, j], r.ten_length[:, j])) for j in range(rows + 1)]
         self.n_est = rows // steps_per_control + 2  # update rows a chunk can span, as a ring
-        self.estimates = np.full((self.n, self.n_est, len(ESTIMATES)), np.nan)
-        self.friction_on = np.zeros(self.n, dtype=bool)
-        self.diverged = np.zeros(self.n, dtype=bool)
-        self.why: list[str | None] = [None] * self.n
-        self._stopped = np.zeros(self.n, dtype=np.int64)
-        r, sims = self.raw, sims  # row 0: the state at t = 0, whose reactions set the first step's friction
-        r.qpos[:, 0], r.qvel[:, 0], r.time[:, 0] = sims.qpos, sims.qvel, sims.time
+        self.estimates = np.full((n, self.n_est, len(ESTIMATES)), np.nan)
+        self.friction_on = np.zeros(n, dtype=bool)
+        self.diverged = np.zeros(n, dtype=bool)
+        self.why: list[str | None] = [None] * n
+        self._stopped = np.zeros(n, dtype=np.int64)
+        # row 0: the state at t = 0, whose reactions set the first step's friction
+        sims.read_state(r.state[:, 0])
         r.sensordata[:, 0], r.qacc[:, 0], r.ten_length[:, 0] = sims.sensordata, sims.qacc, sims.ten_length
         r.applied[:, 0] = sims.qfrc_applied[:, p0.dof_O]
 
@@ -107,30 +118,42 @@ class StepKernel:
     def step(self, i: int, j: int) -> None:
         """Physics step i of the run, logged in raw row j (j - 1 holds the step before).
 
-        Written for N = 1 as much as for N = 1024: a few fused numpy operations a step, the
-        friction work skipped while no variant's friction acts, the prismatic friction while
-        none has any, the divergence bookkeeping only when a variant diverges."""
-        s, p, raw = self.sims, self.plant, self.raw
-        t = s.time
+        The friction work is skipped while no variant's friction acts, the prismatic friction
+        while none has any, the divergence bookkeeping until a variant diverges (`scan`)."""
+        s, p, K = self.sims, self.plant, self._K
+        state, out = self._rows[j]
+        s.read_state(state)  # the start-of-step state, logged before the inputs (which it does not hold)
         if self._target0 is not None:  # prescribed motion: the drive equality's target, led by its lag
-            s.eq_data[:, p.eq_drive, 0] = self._target0 + self._speed * t
-        if not self._all_on:
-            self.friction_on |= t >= self._t_on
+            s.eq_data[K, p.eq_drive, 0] = self._target0 + self._speed * state[K, 0]
+        if not self._all_on and self._i_first_on is not None and i >= self._i_first_on:
+            self.friction_on |= state[:, 0] >= self._t_on
             self._any_on, self._all_on = bool(self.friction_on.any()), bool(self.friction_on.all())
         if self._any_on:
-            self._friction_step(j, t)
+            self.raw.applied[K, j] = self._apply_friction()
         if self.controller is not None and i % self.steps_per_control == 0:
-            s.ctrl[:, 0] = self.controller.update(t.copy(), s.qpos[:, p.qpos_O].copy())
+            s.ctrl[K, 0] = self.controller.update(state[K, 0], state[K, 1 + p.qpos_O])
             est = self.controller.estimates
-            self.estimates[:, (i // self.steps_per_control) % self.n_est] = np.stack([est[k] for k in ESTIMATES], -1)
-        raw.qpos[:, j] = s.qpos
-        raw.qvel[:, j] = s.qvel
-        raw.time[:, j] = t
+            row = [est[k] for k in ESTIMATES]
+            self.estimates[:, (i // self.steps_per_control) % self.n_est] = row if K == 0 else np.stack(row, -1)
         s.step()
-        raw.sensordata[:, j] = s.sensordata
-        raw.qacc[:, j] = s.qacc
-        raw.ten_length[:, j] = s.ten_length
-        raw.applied[:, j] = s.qfrc_applied[:, p.dof_O]
+        sensordata, qacc, ten_length = out
+        sensordata[...] = s.sensordata
+        qacc[...] = s.qacc
+        ten_length[...] = s.ten_length
+
+    def _apply_friction(self):
+        """Eq. 20-21 from the loads of the step before (still the simulations' outputs, as logged
+        in the row before): the bearing torque at O for the step, returned, and the prismatic
+        joints' dry-friction levels. The levels are not logged: `decode` computes them again from
+        the logged rows with the same functions (Plant.loads, Friction.levels)."""
+        s, p, K = self.sims, self.plant, self._K
+        lv = self._friction.levels(*p.loads(s.sensordata[K], s.qacc[K], self._block_mass, self._prismatic))
+        on = 1.0 if self._all_on else self.friction_on
+        applied = signed((lv.O + lv.A) * on, s.qvel[K, p.dof_O])  # bearings O and A, both at O
+        s.qfrc_applied[K, p.dof_O] = applied
+        if self._prismatic:
+            s.frictionloss[K, p.dof_slot], s.frictionloss[K, p.dof_rail] = lv.slot * on, lv.rail * on
+        return applied
 
     def scan(self, i0: int, j0: int, j1: int) -> None:
         """Divergence in the steps logged in rows j0..j1 (run steps i0 ..), checked after them:
@@ -156,60 +179,34 @@ class StepKernel:
             self._stopped[k] = i0 + r  # steps kept: 0 .. i0 + r - 1
             self.diverged[k] = True
 
-    def _friction_step(self, j: int, t: np.ndarray) -> None:
-        """Eq. 20-21 from the loads of raw row j - 1; the levels are logged in `levels` row j."""
-        s, p, raw = self.sims, self.plant, self.raw
-        sd, acc = raw.sensordata[:, j - 1], raw.qacc[:, j - 1]
-        on = self.friction_on
-        lv = self._friction.levels(*p.loads(sd, acc, self._block_mass, prismatic=self._prismatic))
-        lv_O, lv_A = lv.O * on, lv.A * on
-        s.qfrc_applied[:, p.dof_O] = signed(lv_O + lv_A, s.qvel[:, p.dof_O])  # bearings O and A at O
-        self.levels[:, j, 0], self.levels[:, j, 1] = lv_O, lv_A
-        if self._prismatic:
-            lv_slot, lv_rail = lv.slot * on, lv.rail * on
-            s.frictionloss[:, p.dof_slot], s.frictionloss[:, p.dof_rail] = lv_slot, lv_rail
-            self.levels[:, j, 2], self.levels[:, j, 3] = lv_slot, lv_rail
-
     def kept_steps(self, done: int) -> np.ndarray:
         """Steps each variant kept after `done` steps of the batch (a diverged step is not kept)."""
         return np.where(self.diverged, self._stopped, done)
 
     # -- per chunk --------------------------------------------------------------------------
     def decode(self, k: int, buffers: dict[str, np.ndarray], rows: int, base: int) -> None:
-        """Variant k's raw rows 1..rows (run steps base..base+rows-1) into trace columns."""
+        """Variant k's raw rows 1..rows (run steps base..base+rows-1) into trace columns; the
+        friction levels of each row from the loads of the row before, as the step had them."""
         plant = self.plants[k]
         raw = self.raw.variant(k)
         plant.decode(raw, buffers, 1, rows + 1)
-        sl = slice(1, rows + 1)
-        lv, v = self.levels[k, sl], raw.qvel[sl]
-        buffers["fric_O"][sl] = signed(lv[:, 0], v[:, plant.dof_O])
-        buffers["fric_A"][sl] = signed(lv[:, 1], v[:, plant.dof_O])
-        buffers["fric_slot"][sl] = signed(lv[:, 2], v[:, plant.dof_slot])
-        buffers["fric_rail"][sl] = signed(lv[:, 3], v[:, plant.dof_rail])
+        sl, before = slice(1, rows + 1), slice(0, rows)
+        lv = Friction(plant.params).levels(*plant.loads(raw.sensordata[before], raw.qacc[before]))
+        on = raw.time[sl] >= self._t_on[k]
+        v = raw.qvel[sl]
+        buffers["fric_O"][sl] = signed(lv.O * on, v[:, plant.dof_O])
+        buffers["fric_A"][sl] = signed(lv.A * on, v[:, plant.dof_O])
+        buffers["fric_slot"][sl] = signed(lv.slot * on, v[:, plant.dof_slot])
+        buffers["fric_rail"][sl] = signed(lv.rail * on, v[:, plant.dof_rail])
         if self.controller is not None:
             ring = (np.arange(base, base + rows) // self.steps_per_control) % self.n_est
             for c, name in enumerate(ESTIMATES):
                 buffers[name][1:rows + 1] = self.estimates[k, ring, c]
 
     def end_chunk(self, rows: int) -> None:
-        """The chunk's last step becomes row 0 of the next; the chunk's levels are cleared."""
+        """The chunk's last step becomes row 0 of the next; the chunk's friction is cleared."""
         self.raw.copy_row(rows, 0)
-        self.levels[:, 1:] = 0.0
+        self.raw.applied[:, 1:] = 0.0
 
 
-def scalar_bank(controller) -> BankController:
-    """A one-variant BankController around a scalar controller (controllers.VelocityController)."""
-    return _ScalarBank(controller)
-
-
-class _ScalarBank:
-    def __init__(self, c) -> None:
-        self._c, self.period, self.estimates = c, c.period, {}
-
-    def update(self, t: np.ndarray, phi: np.ndarray) -> np.ndarray:
-        tau = self._c.update(float(t[0]), float(phi[0]))
-        self.estimates = {k: np.array([self._c.estimates[k]]) for k in ESTIMATES}
-        return np.array([tau])
-
-
-__all__ = ["ESTIMATES", "Drive", "StepKernel", "scalar_bank"]
+__all__ = ["ESTIMATES", "Drive", "StepKernel"]

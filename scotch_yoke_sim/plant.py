@@ -2,11 +2,12 @@
 
 `Plant` loads `models/scotch_yoke.xml` into an `MjSpec`, rewrites what the parameters decide
 (geometry scaled to the crank length, masses and inertias, spring stiffness) and the numerical
-settings, compiles, and resolves every name to an index once. Per step it offers three inputs:
-the prescribed crank angle (the `drive` joint equality, for constant-speed runs), the motor
-torque (closed-loop runs) and the dry-friction torques of the joints. Its outputs are logged raw
-per step (`log_before`, `log_after` into a `RawLog`) and decoded into trace columns in chunks
-(`decode`).
+settings, compiles, and resolves every name to an index once. The step kernel
+(scotch_yoke_sim.kernel) drives it through three inputs: the prescribed crank angle (the `drive`
+joint equality, for constant-speed runs), the motor torque (closed-loop runs) and the
+dry-friction torques of the joints; it logs the outputs raw per step into a `RawLog`, which
+`decode` turns into trace columns in chunks, and the friction reads the reactions through
+`loads`.
 
 Where each reaction comes from (signs: F_ji is the force of link j on link i, world axes). A
 force or torque sensor reports the parent body's force on the site's body, in the site's frame
@@ -19,7 +20,7 @@ spring forces as external forces on the bodies, so the sensors report the joint 
 - F03, M03: force and torque sensors at the yoke's rail site (frame on yoke).
 - input torque: the torque sensor at O (about z) carries every joint-space torque on the crank:
   drive equality or motor, plus the bearing friction applied at O; the friction is applied by the
-  run loop itself (`set_friction`), so the input torque is the sensor's minus it.
+  step kernel itself (as `set_friction`), so the input torque is the sensor's minus it.
 Nothing is read from MuJoCo's constraint rows (efc_*), so the same decoding serves a
 mujoco.batch.Batch, which does not expose them.
 """
@@ -140,13 +141,13 @@ class Plant:
         adr = {n: m.sensor(n).adr[0] for n in ("force_O", "torque_O", "force_slot", "force_rail", "torque_rail",
                                                 "motor_torque", "crank_angle")}
         self._gravity = m.opt.gravity.copy()
-        self._s_angle = adr["crank_angle"]
         self._s_force_O = slice(adr["force_O"], adr["force_O"] + 3)
         self._s_torque_O = slice(adr["torque_O"], adr["torque_O"] + 3)
         self._s_force_slot = slice(adr["force_slot"], adr["force_slot"] + 3)
         self._s_force_rail = slice(adr["force_rail"], adr["force_rail"] + 3)
         self._s_torque_rail = slice(adr["torque_rail"], adr["torque_rail"] + 3)
-        self._s_motor = adr["motor_torque"]
+        self._load_index = (int(adr["force_O"]), int(adr["force_slot"]), int(adr["force_rail"]),
+                            int(adr["torque_rail"]), int(self.dof_slot), int(self.dof_rail))
 
     # State and inputs -------------------------------------------------------------------
     def set_state(self, phi: float, dphi: float, t: float = 0.0) -> None:
@@ -189,10 +190,6 @@ class Plant:
             self.data.eq_active[self.eq_drive] = 1
             self.model.eq_data[self.eq_drive, 0] = phi + self._drive_lead * speed
 
-    def set_motor_torque(self, tau: float) -> None:
-        """Motor torque on the crank [N m], held until changed."""
-        self.data.ctrl[0] = tau
-
     def set_friction(self, crank: float, slot: float = 0.0, rail: float = 0.0) -> float:
         """Friction levels for the next step [N m at joint O; N on slot and rail]; returns the
         signed torque applied at O [N m].
@@ -203,7 +200,8 @@ class Plant:
         start. At speed this is what MuJoCo's saturated dry-friction row gives; applying it
         ourselves keeps the input torque measurable (the sensor at O minus this) without the
         solver's rows. Slot and rail use MuJoCo's frictionloss (dry friction opposing their
-        motion with at most the level).
+        motion with at most the level). The step kernel (scotch_yoke_sim.kernel) does the same
+        per step, over arrays of variants.
         """
         applied = signed(crank, float(self.data.qvel[self.dof_O]))
         self.data.qfrc_applied[self.dof_O] = applied
@@ -211,66 +209,38 @@ class Plant:
         fl[self.dof_slot], fl[self.dof_rail] = slot, rail
         return applied
 
-    def sense(self) -> float:
-        """First half of a physics step (mj_step1: positions, velocities, their sensors) at the
-        current state; returns the crank angle [rad] from the `crank_angle` joint sensor.
-
-        Set the drive target and friction levels before, the motor torque after, then `finish()`.
-        """
-        mujoco.mj_step1(self.model, self.data)
-        return float(self.data.sensordata[self._s_angle])
-
-    def finish(self) -> None:
-        """Second half of the step (mj_step2: forces, accelerations, force sensors, integration).
-        Afterwards sensors and constraint forces describe the step's start."""
-        mujoco.mj_step2(self.model, self.data)
-
     # Measurements -----------------------------------------------------------------------
     def raw_log(self, n: int, nsim: int | None = None) -> "RawLog":
-        """Preallocated raw per-step buffers for n steps (see `log_before`, `log_after`), of one
-        simulation or, with `nsim`, of a batch of this model's layout."""
+        """Preallocated raw per-step buffers for n steps, of one simulation or, with `nsim`,
+        of a batch of this model's layout (filled by the step kernel, scotch_yoke_sim.kernel)."""
         return RawLog(n, self.model, nsim)
 
-    def log_before(self, raw: "RawLog", i: int) -> None:
-        """Log the start-of-step kinematics of step i (call before `finish()`)."""
-        raw.qpos[i] = self.data.qpos
-        raw.qvel[i] = self.data.qvel
-        raw.time[i] = self.data.time
+    def loads(self, sensordata, qacc, block_mass: float | np.ndarray | None = None, prismatic: bool = True) -> tuple:
+        """What the friction needs from one step's outputs: in-plane |F01| and |F21| [N] (Newton
+        for the block, of mass `block_mass` [kg], default this plant's), and with `prismatic` the
+        slot's normal force |(F23_y, F23_z)| [N], the rail's load |(F03_x, F03_z)| [N] and |M03|
+        [N m] (else zeros).
 
-    def log_after(self, raw: "RawLog", i: int) -> None:
-        """Log step i's forces (call after `finish()`: MuJoCo reports them for the step's start)."""
-        d = self.data
-        raw.sensordata[i] = d.sensordata
-        raw.qacc[i] = d.qacc
-        raw.ten_length[i] = d.ten_length
-        raw.applied[i] = d.qfrc_applied[self.dof_O]
-
-    def reaction_magnitudes(self, raw: "RawLog", i: int) -> tuple[float, float, float, float, float]:
-        """`loads` of raw row i of one simulation, in plain floats (math.hypot): the scalar run
-        loop's fast path, the same formulas as `loads` (tested equal) until the run loop steps
-        through the kernel (scotch_yoke_sim.kernel) at the same speed."""
-        sd, acc = raw.sensordata[i], raw.qacc[i]
-        fo, fs, fr = sd[self._s_force_O], sd[self._s_force_slot], sd[self._s_force_rail]
-        m2 = self.params.block_mass
-        F21_x, F21_y = fs[0] - m2 * acc[self.dof_slot], fs[1] - m2 * acc[self.dof_rail]
-        return (math.hypot(fo[0], fo[1]), math.hypot(F21_x, F21_y), math.hypot(fs[1], fs[2]),
-                math.hypot(fr[0], fr[2]), abs(sd[self._s_torque_rail][2]))
-
-    def loads(self, sensordata: np.ndarray, qacc: np.ndarray, block_mass: float | np.ndarray | None = None,
-              prismatic: bool = True) -> tuple:
-        """What the friction needs from one step's outputs (arrays (..., nsensordata), (..., nv)):
-        in-plane |F01| and |F21| [N] (Newton for the block, of mass `block_mass` [kg], default
-        this plant's), and with `prismatic` the slot's normal force |(F23_y, F23_z)| [N], the
-        rail's load |(F03_x, F03_z)| [N] and |M03| [N m] (else zeros), each shaped (...)."""
-        fo, fs = sensordata[..., self._s_force_O], sensordata[..., self._s_force_slot]
+        One simulation's step as 1-D arrays (nsensordata,), (nv,): floats out, in plain Python
+        math (the per-step loop of a single run: numpy costs a microsecond an operation on one
+        value), or arrays (..., nsensordata), (..., nv): arrays (...) out (a batch's step, or a
+        chunk's rows). The same lines serve both."""
+        if sensordata.ndim == 1:
+            x, a, sqrt = sensordata, qacc, math.sqrt
+        else:
+            x, a, sqrt = np.moveaxis(sensordata, -1, 0), np.moveaxis(qacc, -1, 0), np.sqrt
+        o, s, r, m, slot, rail = self._load_index
         m2 = self.params.block_mass if block_mass is None else block_mass
-        F01 = np.hypot(fo[..., 0], fo[..., 1])
-        F21 = np.hypot(fs[..., 0] - m2 * qacc[..., self.dof_slot], fs[..., 1] - m2 * qacc[..., self.dof_rail])
+        # |(u, v)| as sqrt(u u + v v): the same IEEE operations on floats and on arrays, so a
+        # single run and a batch give bit-identical friction (hypot differs between them by an ulp)
+        F01 = sqrt(x[o] * x[o] + x[o + 1] * x[o + 1])
+        F21_x, F21_y = x[s] - m2 * a[slot], x[s + 1] - m2 * a[rail]
+        F21 = sqrt(F21_x * F21_x + F21_y * F21_y)
         if not prismatic:
             return F01, F21, 0.0, 0.0, 0.0
-        fr = sensordata[..., self._s_force_rail]
-        return (F01, F21, np.hypot(fs[..., 1], fs[..., 2]), np.hypot(fr[..., 0], fr[..., 2]),
-                np.abs(sensordata[..., self._s_torque_rail][..., 2]))
+        N_slot = sqrt(x[s + 1] * x[s + 1] + x[s + 2] * x[s + 2])
+        N_rail = sqrt(x[r] * x[r] + x[r + 2] * x[r + 2])
+        return F01, F21, N_slot, N_rail, abs(x[m + 2])
 
     def decode(self, raw: "RawLog", buffers: dict[str, np.ndarray], start: int, stop: int) -> None:
         """Turn raw rows start:stop into trace columns (world axes, the paper's signs)."""
@@ -324,34 +294,42 @@ class Plant:
 class RawLog:
     """MuJoCo's raw per-step outputs (and the friction torque applied), copied once per step;
     `Plant.decode` makes them columns. Rows of one simulation, or with `nsim` (nsim, n, ...)
-    arrays for a batch, whose `variant(k)` is simulation k's RawLog (views)."""
+    arrays for a batch, whose `variant(k)` is simulation k's RawLog (views). `state` holds
+    (time, qpos, qvel) side by side, as MuJoCo's mj_getState writes them; `time`, `qpos` and
+    `qvel` are views of it."""
 
-    FIELDS = ("time", "qpos", "qvel", "qacc", "sensordata", "ten_length", "applied")
+    FIELDS = ("state", "qacc", "sensordata", "ten_length", "applied")
 
     def __init__(self, n: int, model: mujoco.MjModel | None, nsim: int | None = None) -> None:
         if model is None:  # filled by variant()
             return
         lead = (n,) if nsim is None else (nsim, n)
-        self.time = np.zeros(lead)
-        self.qpos = np.zeros((*lead, model.nq))
-        self.qvel = np.zeros((*lead, model.nv))
-        self.qacc = np.zeros((*lead, model.nv))
+        nq, nv = model.nq, model.nv
+        self.state = np.zeros((*lead, 1 + nq + nv))
+        self.qacc = np.zeros((*lead, nv))
         self.sensordata = np.zeros((*lead, model.nsensordata))
         self.ten_length = np.zeros((*lead, model.ntendon))
         self.applied = np.zeros(lead)  # bearing friction torque applied at O [N m]
+        self._views(nq)
+
+    def _views(self, nq: int) -> None:
+        self.time = self.state[..., 0]
+        self.qpos = self.state[..., 1:1 + nq]
+        self.qvel = self.state[..., 1 + nq:]
 
     def variant(self, k: int) -> "RawLog":
         """Simulation k's rows of a batch's log (views)."""
         out = RawLog(0, None)
         for name in self.FIELDS:
             setattr(out, name, getattr(self, name)[k])
+        out._views(self.qpos.shape[-1])
         return out
 
     def copy_row(self, src: int, dst: int) -> None:
         """Copy row src to row dst (the last step of a chunk becomes the next chunk's row 0)."""
         for name in self.FIELDS:
             arr = getattr(self, name)
-            if name in ("time", "applied"):  # (..., n)
+            if name == "applied":  # (..., n)
                 arr[..., dst] = arr[..., src]
             else:  # (..., n, width)
                 arr[..., dst, :] = arr[..., src, :]

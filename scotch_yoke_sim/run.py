@@ -1,6 +1,7 @@
 """The run loop: plant, drive or controller, friction and sampling, with no step reaching back.
 
-One physics step per iteration:
+One physics step per iteration, through the step kernel (scotch_yoke_sim.kernel) on one MjData
+(backends.SingleSim: the N = 1 case of a batched sweep, the same lines of physics and control):
   1. the input for this step: the prescribed crank angle phi_R(t) (constant-speed runs), or the
      controller's torque, updated at the controller's own rate and held in between;
   2. the dry-friction levels from the reactions measured in the previous step (eq. 20);
@@ -21,13 +22,12 @@ import traceback
 from dataclasses import dataclass
 from typing import Callable, Mapping, Protocol, Sequence
 
-import mujoco
 import numpy as np
 
 from . import signals
 from .errors import RecordingError
-from .friction import Friction, signed
-from .kernel import ESTIMATES
+from .backends import SingleSim
+from .kernel import Drive, StepKernel
 from .plant import Plant
 from .trace import History, Trace, Window
 
@@ -37,7 +37,9 @@ DEFAULT_RECORD_RATE_HZ = 200.0
 20 per period of the sin(2 phi) torque (peaks within 1.2 %). A 20 s closed-loop run takes
 about 4.5 MB (MCAP + RRD); every step (10 kHz) would take about 200 MB."""
 
-_BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
+SCAN_EVERY = 10
+"""Steps between divergence checks of a constant-speed run (a closed loop checks before every
+controller update, so no update sees a diverged state)."""
 
 
 class Recorder(Protocol):
@@ -165,18 +167,17 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
 
     window = Window(min(n_steps, int(math.ceil(config.window_seconds / dt)) + 1))
     history = History()
-    # raw row 0 holds the step before the chunk (its reactions set the first step's friction)
-    raw = plant.raw_log(flush_every + 1)
-    chunk = Trace(flush_every + 1)
+    chunk = Trace(flush_every + 1)  # row 0 unused: the kernel's raw row 0 is the step before the chunk
     buf = chunk.buffers
-    n_est = flush_every // steps_per_control + 2  # update rows a chunk can span, as a ring
-    estimates = np.full((n_est, len(ESTIMATES)), np.nan)
 
     dphi0 = config.dphi0 if config.dphi0 is not None else (config.speed or 0.0)
     plant.start(config.phi0, dphi0, config.speed if controller is None else None)
-    friction = Friction(plant.params)
-    plant.log_before(raw, 0)  # reactions at t = 0 set the first step's friction levels
-    plant.log_after(raw, 0)
+    one = lambda x: np.array([x], dtype=float)  # noqa: E731  (the kernel's variant axis, N = 1)
+    drive = Drive(speed=one(config.speed) if controller is None else None, phi0=one(config.phi0),
+                  friction_start=one(math.inf if config.friction_start is None else config.friction_start),
+                  max_speed=one(config.max_speed))
+    kernel = StepKernel(SingleSim(plant), [plant], drive, flush_every, controller, steps_per_control)
+    scan_every = steps_per_control if controller is not None else SCAN_EVERY
 
     has_controller = controller is not None
     geometry = plant.geometry()
@@ -184,17 +185,27 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     complete, reason, interrupted = False, None, None
     base = 0  # run index of the chunk's first step (raw row 1)
     rows = 0  # steps logged in the chunk
+    scanned = 0  # of them, checked for divergence
     t_wall = time.perf_counter()
 
+    def scan() -> str | None:
+        """Check the chunk's unchecked rows for divergence; a diverged step and the ones after
+        it are dropped from the chunk. Returns why, or None."""
+        nonlocal rows, scanned
+        if rows > scanned:
+            kernel.scan(base + scanned, scanned + 1, rows)
+            scanned = rows
+        if not kernel.diverged[0]:
+            return None
+        rows = scanned = int(kernel.kept_steps(base + rows)[0]) - base
+        return kernel.why[0]
+
     def flush(final: bool = False) -> None:
-        nonlocal base, rows, complete, reason
+        nonlocal base, rows, scanned, complete, reason
+        scan()
         if rows == 0:
             return
-        plant.decode(raw, buf, 1, rows + 1)
-        if has_controller:
-            ring = (np.arange(base, base + rows) // steps_per_control) % n_est
-            for j, name in enumerate(ESTIMATES):
-                buf[name][1:rows + 1] = estimates[ring, j]
+        kernel.decode(0, buf, rows, base)
         cols = {name: arr[1:rows + 1] for name, arr in buf.items()}
         window.append(cols, rows)
         history.append(cols, rows)
@@ -202,8 +213,8 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
             f.update(cols, base)
         first = (-base) % every  # keep the decimation grid global across chunks
         part = {name: arr[first::every] for name, arr in cols.items()} if first < rows else None
-        raw.copy_row(rows, 0)  # the chunk is accounted for before any recorder can fail
-        base, rows = base + rows, 0
+        kernel.end_chunk(rows)  # the chunk is accounted for before any recorder can fail
+        base, rows, scanned = base + rows, 0, 0
         for rec in opened if part is not None else ():
             if not final:
                 rec.write(part)  # a failure ends the run (caught below)
@@ -217,44 +228,23 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         for rec in recorders:
             rec.open(mjcf_xml=plant.xml, scenario=scenario or {}, geometry=geometry, has_controller=has_controller)
             opened.append(rec)
-        d = plant.data
-        dof_O, dof_slot, dof_rail = plant.dof_O, plant.dof_slot, plant.dof_rail
-        fric_O, fric_A, fric_slot, fric_rail = buf["fric_O"], buf["fric_A"], buf["fric_slot"], buf["fric_rail"]
-        friction_on = False
-        bad_qacc = d.warning[_BADQACC]  # a live view, taken once: indexing d.warning costs ~6 us a call
+        step, check = kernel.step, signals.check
         for i in range(n_steps):
-            t = d.time
-            j = rows + 1
-            if controller is None:
-                plant.prescribe(config.phi0 + config.speed * t, config.speed)
-            friction_on = friction_on or (config.friction_start is not None and t >= config.friction_start - 0.5 * dt)
-            if friction_on:
-                lv = friction.levels(*plant.reaction_magnitudes(raw, j - 1))
-                plant.set_friction(lv.O + lv.A, lv.slot, lv.rail)
-                dphi = float(d.qvel[dof_O])
-                fric_O[j] = signed(lv.O, dphi)
-                fric_A[j] = signed(lv.A, dphi)
-                fric_slot[j] = signed(lv.slot, float(d.qvel[dof_slot]))
-                fric_rail[j] = signed(lv.rail, float(d.qvel[dof_rail]))
-            else:
-                fric_O[j] = fric_A[j] = fric_slot[j] = fric_rail[j] = 0.0
-            plant.log_before(raw, j)
-            phi_measured = plant.sense()  # mj_step1: the crank_angle sensor at time t
-            if controller is not None and i % steps_per_control == 0:
-                plant.set_motor_torque(float(controller.update(t, phi_measured)))
-                est = controller.estimates
-                estimates[(i // steps_per_control) % n_est] = [est[name] for name in ESTIMATES]
-            plant.finish()  # mj_step2
-            plant.log_after(raw, j)
-            _check_divergence(plant, config, t, bad_qacc)  # a diverged step is not kept
+            step(i, rows + 1)
             rows += 1
+            if rows - scanned == scan_every and (why := scan()) is not None:
+                raise Diverged(why)
             if on_step is not None:
                 on_step(i)
-            signals.check()  # a signal held by the caller's signals.deferred_interrupts() ends the run here
+            check()  # a signal held by the caller's signals.deferred_interrupts() ends the run here
             if rows == flush_every:
+                if (why := scan()) is not None:
+                    raise Diverged(why)
                 flush()
                 if progress is not None:
                     progress(base * dt, config.duration)
+        if (why := scan()) is not None:
+            raise Diverged(why)
         complete = True
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM / SIGHUP as signals.Interrupted
         reason, interrupted = f"{signals.describe(exc)} at t = {(base + rows) * dt:.4f} s", exc
@@ -288,12 +278,3 @@ def record_every(rate_hz: float, dt: float) -> int:
         raise RunConfigError(f"record_rate_hz = {rate_hz!r} is not allowed: must divide the physics rate "
                              f"{1 / dt:g} Hz into a whole number of steps (e.g. {1 / (dt * max(1, n)):g} Hz)")
     return int(n)
-
-
-def _check_divergence(plant: Plant, config: RunConfig, t: float, warning) -> None:
-    d = plant.data
-    bad_qacc = warning.number > 0
-    speed = float(d.qvel[plant.dof_O])
-    if bad_qacc or not abs(speed) <= config.max_speed:  # also catches NaN
-        raise Diverged(f"at t = {t:.4f} s the crank speed is {speed:.4g} rad/s"
-                       f"{' (MuJoCo reported a bad acceleration and reset the state)' if bad_qacc else ''}")

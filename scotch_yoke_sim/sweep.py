@@ -31,7 +31,7 @@ from .controllers import (SpeedReferences, VelocityControllerBank, YokeModel,
 from .figures.closed_loop import ClosedLoopFigures
 from .figures.constant_speed import CycleFigures
 from .figures.verdict import INCOMPLETE, closed_loop_verdict, constant_speed_verdict
-from .kernel import Drive, StepKernel
+from .kernel import ESTIMATES, Drive, StepKernel
 from .plant import Plant
 from .run import record_every
 from .scenario import Scenario
@@ -219,22 +219,28 @@ def _bank(group: list[Sim]) -> VelocityControllerBank:
 class _Guarded:
     """The bank as the kernel's controller: one time for the batch (the simulations step in
     lockstep), and diverged variants fed their own estimate and given no torque, so a runaway
-    simulation cannot disturb the others' controllers (or stop the bank)."""
+    simulation cannot disturb the others' controllers (or stop the bank). A batch of one
+    simulation is stepped with numbers (StepKernel), so its inputs and outputs are numbers."""
 
     def __init__(self, bank: VelocityControllerBank) -> None:
         self.bank, self.period = bank, bank.period
         self.diverged = np.zeros(bank.n, dtype=bool)
+        self._one = bank.n == 1
 
     @property
-    def estimates(self) -> dict[str, np.ndarray]:
-        return self.bank.estimates
+    def estimates(self) -> dict[str, np.ndarray | float]:
+        est = self.bank.estimates
+        return {k: float(est[k][0]) for k in ESTIMATES} if self._one else est
 
-    def update(self, t: np.ndarray, phi: np.ndarray) -> np.ndarray:
-        t0 = float(t.max())  # a simulation MuJoCo reset has an earlier time; the others share this one
+    def update(self, t: np.ndarray | float, phi: np.ndarray | float) -> np.ndarray | float:
+        t0 = float(np.max(t))  # a simulation MuJoCo reset has an earlier time; the others share this one
+        phi = np.atleast_1d(phi)
         if not self.diverged.any():
-            return self.bank.update(t0, phi)
-        phi = np.where(self.diverged, self.bank.estimates["phi_hat"], phi)
-        return np.where(self.diverged, 0.0, self.bank.update(t0, phi))
+            tau = self.bank.update(t0, phi)
+        else:
+            phi = np.where(self.diverged, self.bank.estimates["phi_hat"], phi)
+            tau = np.where(self.diverged, 0.0, self.bank.update(t0, phi))
+        return float(tau[0]) if self._one else tau
 
 
 def _park(sims: BatchSim, which: np.ndarray) -> None:

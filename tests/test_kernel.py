@@ -29,8 +29,8 @@ def drive(variants, friction_start):
                  friction_start=a(lambda p: friction_start), max_speed=a(lambda p: 1e3))
 
 
-def stepped(sims, plants, variants, steps=ROWS):
-    k = StepKernel(sims, plants, drive(variants, 0.01), ROWS)
+def stepped(sims, plants, variants, steps=ROWS, friction_start=0.01):
+    k = StepKernel(sims, plants, drive(variants, friction_start), ROWS)
     for i in range(steps):
         k.step(i, i + 1)
     k.scan(0, 1, steps)
@@ -43,12 +43,16 @@ def stepped(sims, plants, variants, steps=ROWS):
     return out, k
 
 
-@pytest.mark.parametrize("nthread", [1, 2])
-def test_a_batch_of_variants_steps_bit_for_bit_as_single_runs(nthread):
+@pytest.mark.parametrize("nthread, friction_start", [(1, 0.01), (2, 0.01), (2, 0.0)])
+def test_a_batch_of_variants_steps_bit_for_bit_as_single_runs(nthread, friction_start):
+    """From t = 0 the first step's friction comes from the initial state's reactions: the
+    batch must hold them before its first step as the single MjData does."""
     variants = [Params(), Params(yoke_mass=6.0, springs=False), Params(crank_length=0.12, friction_slot=0.1),
                 Params(design_speed=25.0, block_mass=0.8)]
-    single = [stepped(SingleSim(p), [p], [v])[0][0] for p, v in zip(constant_speed_plants(variants), variants)]
-    batch, k = stepped(BatchSim(constant_speed_plants(variants), nthread=nthread), constant_speed_plants(variants), variants)
+    single = [stepped(SingleSim(p), [p], [v], friction_start=friction_start)[0][0]
+              for p, v in zip(constant_speed_plants(variants), variants)]
+    batch, k = stepped(BatchSim(constant_speed_plants(variants), nthread=nthread), constant_speed_plants(variants),
+                       variants, friction_start=friction_start)
     assert not k.diverged.any()
     for s, b in zip(single, batch):
         for name in s:
@@ -70,13 +74,16 @@ def test_a_diverging_variant_stops_and_the_others_go_on():
     assert list(k.kept_steps(50)) == [50, 0]
 
 
-def test_the_scalar_loops_loads_equal_the_kernels():
-    """The scalar run loop's fast path (Plant.reaction_magnitudes) and the kernel's vectorised
-    Plant.loads are the same formulas (until the run loop steps through the kernel)."""
+def test_one_steps_loads_in_floats_equal_the_batched_arrays_bit_for_bit():
+    """Plant.loads on one simulation's row (floats, the single run's per-step path) and on a
+    chunk of rows (numpy, a batch's path and decode's) are the same lines and the same IEEE
+    operations: not one ulp apart."""
     p = Params(friction_slot=0.1, friction_rail=0.2)
     plant = constant_speed_plants([p])[0]
     _, k = stepped(SingleSim(plant), [plant], [p], steps=50)
     raw = k.raw.variant(0)
+    rows = plant.loads(raw.sensordata[1:51], raw.qacc[1:51])
     for j in (1, 25, 50):
-        np.testing.assert_allclose(plant.reaction_magnitudes(raw, j), plant.loads(raw.sensordata[j], raw.qacc[j]),
-                                   rtol=1e-15, atol=1e-12)
+        one = plant.loads(raw.sensordata[j], raw.qacc[j])
+        assert all(isinstance(v, float) for v in one)
+        assert list(one) == [float(r[j - 1]) for r in rows]

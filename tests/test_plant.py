@@ -72,21 +72,30 @@ def test_force_sensors_count_tendon_springs_as_external():
     assert np.abs(result.trace["F03"][:, 1]).max() < 1e-6  # ... and none of it goes through the rail
 
 
-def _one_step_at_speed(springs: bool, friction_torque: float = 0.0):
-    """Step the paper's mechanism at constant speed for 0.07 s; return plant and its raw row."""
+def _one_step_at_speed(springs: bool, friction: bool = False):
+    """Step the paper's mechanism at constant speed for 0.07 s through the step kernel (with
+    the bearing friction from t = 0 if `friction`); return its parameters, plant and a Trace
+    whose row 0 is the last step, decoded."""
+    from scotch_yoke_sim.backends import SingleSim
+    from scotch_yoke_sim.kernel import Drive, StepKernel
+    from scotch_yoke_sim.trace import Trace
+
     p = Params(springs=springs)
     plant = Plant(p)
     w = p.design_speed
-    plant.set_state(0.0, w)
-    raw = plant.raw_log(1)
-    for _ in range(700):
-        plant.prescribe(w * plant.data.time, w)
-        plant.set_friction(friction_torque)
-        plant.log_before(raw, 0)
-        plant.sense()
-        plant.finish()
-        plant.log_after(raw, 0)
-    return p, plant, raw
+    plant.start(0.0, w, w)
+    drive = Drive(np.array([w]), np.zeros(1), np.array([0.0 if friction else math.inf]), np.array([1e3]))
+    kernel = StepKernel(SingleSim(plant), [plant], drive, 700)
+    for i in range(700):
+        kernel.step(i, i + 1)
+    tr = Trace(701)
+    kernel.decode(0, tr.buffers, 700, 0)
+    tr.n = 701
+    last = Trace(1)
+    for name, col in tr.buffers.items():
+        last.buffers[name][0] = col[700]
+    last.n = 1
+    return p, plant, last
 
 
 @pytest.mark.parametrize("springs", [False, True])
@@ -94,12 +103,8 @@ def test_reaction_vectors_have_the_papers_signs(springs):
     """F_ji is the force of link j on link i: each decoded vector equals its closed form (eq. 2-4
     and Newton per link), not just its magnitude."""
     from scotch_yoke_sim import analytic
-    from scotch_yoke_sim.trace import Trace
 
-    p, plant, raw = _one_step_at_speed(springs)
-    tr = Trace(1)
-    plant.decode(raw, tr.buffers, 0, 1)
-    tr.n = 1
+    p, plant, tr = _one_step_at_speed(springs)
     ideal = analytic.reactions(p, tr["phi"][0], tr["dphi"][0], tr["ddphi"][0])
     for name in ("F01", "F21", "F23"):
         np.testing.assert_allclose(tr[name][0, :2], ideal[name], rtol=2e-4, atol=1e-3, err_msg=name)
@@ -112,14 +117,11 @@ def test_joint_A_and_the_input_torque_equal_the_constraint_forces(springs):
     """F21 from the block's Newton law equals the connect equality's force, and the input torque
     (the sensor at O minus the applied friction) equals the drive equality's force: the decoding
     needs no constraint rows, which a mujoco.batch.Batch does not expose."""
-    from scotch_yoke_sim.trace import Trace
 
-    _, plant, raw = _one_step_at_speed(springs, friction_torque=0.4839)
-    tr = Trace(1)
-    plant.decode(raw, tr.buffers, 0, 1)
-    tr.n = 1
+    _, plant, tr = _one_step_at_speed(springs, friction=True)
     d = plant.data
     assert d.efc_type[0] == mujoco.mjtConstraint.mjCNSTR_EQUALITY and d.efc_id[3] == plant.eq_drive
     np.testing.assert_allclose(tr["F21"][0, :2], d.efc_force[:2], rtol=1e-9, atol=1e-9)
     assert tr["tau"][0] == pytest.approx(d.efc_force[3], rel=1e-9, abs=1e-10)
-    assert tr["fric_total"][0] == -0.4839  # applied against the rotation
+    assert tr["fric_total"][0] < -0.2  # applied against the rotation
+    assert tr["fric_total"][0] == tr["fric_O"][0] + tr["fric_A"][0]

@@ -1,13 +1,10 @@
 """The batched sweep runner (real MuJoCo): its rows equal the single runs' figures, a diverging
 variant is reported as such and the others complete.
 
-Exactness: a frictionless run steps bit for bit as the single run (same kernel arithmetic, same
-chunks, same streamed figures), so its figures are compared exactly. With friction, the single
-run's loop (run.py) computes the loads with math.hypot (Plant.reaction_magnitudes) and the
-kernel with np.hypot (Plant.loads): they differ by one ulp in about 0.1 % of the steps, which
-moves a friction level by one ulp, and that round-off grows a little over the run; those figures
-are compared to rtol = atol = 1e-9 (the differences seen are below 1e-11 relative, and 1e-13
-absolute in torque amplitudes of 2e-5 N m).
+Exactness: a single run is the step kernel at N = 1 on one MjData (floats), a sweep the same
+kernel on a mujoco.batch.Batch (arrays): the same lines and the same IEEE operations (the loads'
+norms are sqrt(u u + v v) on both), the same chunks and the same streamed figures. So every
+figure is compared exactly, with friction too.
 """
 
 import math
@@ -20,9 +17,6 @@ from scotch_yoke_sim.closed_loop import run_closed_loop
 from scotch_yoke_sim.constant_speed import CASES, run_case
 from scotch_yoke_sim.sweep import run_batch
 
-ROUND_OFF = dict(rtol=1e-9, atol=1e-9)
-
-
 def closed_loop_sweep(modes=("torque-observer",)):
     return sc.from_dict({
         "scenario": {"name": "cl", "kind": "closed-loop"}, "run": {"duration": 1.0, "friction_start": 0.3},
@@ -30,13 +24,10 @@ def closed_loop_sweep(modes=("torque-observer",)):
         "sweep": {"product": {"params.yoke_mass": [5.0, 6.0], "controller.mode": list(modes)}}}, batched=True)
 
 
-def assert_figures(single, batched, exact):
+def assert_figures(single, batched):
     assert set(single) == set(batched)
     for k, v in single.items():
-        if exact:
-            assert v == batched[k] or (math.isnan(v) and math.isnan(batched[k])), k
-        else:
-            np.testing.assert_allclose(batched[k], v, err_msg=k, **ROUND_OFF)
+        assert v == batched[k] or (math.isnan(v) and math.isnan(batched[k])), (k, v, batched[k])
 
 
 def test_closed_loop_rows_equal_single_runs_and_a_diverging_variant_is_reported():
@@ -47,7 +38,7 @@ def test_closed_loop_rows_equal_single_runs_and_a_diverging_variant_is_reported(
         result, figures = run_closed_loop(v.params, v.controller, v.loop, v.numerics, verdict=v.verdict)
         assert row.varied == v.varied and row.verdict == result.verdict and row.complete == result.complete
         assert row.reason == result.reason
-        assert_figures(figures, dict(row.figures), exact=False)
+        assert_figures(figures, dict(row.figures))
     by_mode = {r.varied["controller.mode"]: r for r in rows}
     assert by_mode["torque-observer"].complete and by_mode["torque-observer"].figures["D_hat_mean_last_s"] < 0
     paper = [r for r in rows if r.varied["controller.mode"] == "paper"]
@@ -78,7 +69,7 @@ def test_constant_speed_rows_equal_single_runs_case_by_case():
             _, result, figures = run_case(case, v.params, v.numerics, v.cycles, verdict=v.verdict)
             assert result.verdict == "held"
             got = {k.split(".", 1)[1]: x for k, x in row.figures.items() if k.startswith(case.name + ".")}
-            assert_figures(figures, got, exact=not case.friction)
+            assert_figures(figures, got)
         assert 60 < row.figures["reduction.joint_O_sim"] < 80  # the paper: about 72 % at O
 
 
@@ -92,9 +83,9 @@ def test_groups_that_cannot_step_together_run_as_separate_batches():
     rows = run_batch([short, *cl, cs], nthread=1)
     assert [r.name for r in rows] == ["short", cl[0][0], "cs"]
     result, figures = run_closed_loop(short.params, short.controller, short.loop, short.numerics, verdict=short.verdict)
-    assert_figures(figures, dict(rows[0].figures), exact=True)  # no friction: bit for bit
+    assert_figures(figures, dict(rows[0].figures))
     _, _, figures = run_case(CASES[2], cs.params, cs.numerics, cs.cycles, verdict=cs.verdict)
-    assert_figures(figures, {k.split(".", 1)[1]: x for k, x in rows[2].figures.items()}, exact=True)
+    assert_figures(figures, {k.split(".", 1)[1]: x for k, x in rows[2].figures.items()})
     assert rows[1].complete and rows[2].verdict == "held"
 
 
@@ -106,7 +97,7 @@ def test_a_group_split_into_batches_gives_the_same_rows():
     assert all(r.complete for r in whole) and [r.name for r in whole] == [r.name for r in split]
     for a, b in zip(whole, split):  # every simulation steps bit for bit, in whichever batch
         assert (a.varied, a.verdict, a.complete, a.reason) == (b.varied, b.verdict, b.complete, b.reason)
-        assert_figures(dict(a.figures), dict(b.figures), exact=True)
+        assert_figures(dict(a.figures), dict(b.figures))
     with pytest.raises(ValueError, match="max_batch"):
         run_batch(s.variants(), max_batch=0)
 
