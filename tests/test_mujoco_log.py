@@ -39,9 +39,16 @@ def test_a_real_warning_lands_in_the_file_with_a_timestamp_and_not_in_cwd(tmp_pa
 
 
 def test_without_it_mujoco_writes_its_log_into_the_current_folder(tmp_path, monkeypatch):
-    """The control experiment: this is what log_to prevents (MuJoCo 4's default handler)."""
+    """The control experiment: this is what log_to prevents (MuJoCo 4's default handler, which
+    the test session otherwise turns off: conftest.py)."""
     monkeypatch.chdir(tmp_path)
-    unstable_step()
+    previous, default = mujoco.MjLogConfig.get(), mujoco.MjLogConfig.get()
+    default.logfile, default.logto_file = "MUJOCO_LOG.TXT", True
+    default.set()
+    try:
+        unstable_step()
+    finally:
+        previous.set()
     assert "Nan, Inf or huge value in QVEL" in (tmp_path / "MUJOCO_LOG.TXT").read_text()
 
 
