@@ -63,13 +63,20 @@ def _parser() -> argparse.ArgumentParser:
                     help="scenario file (TOML), or the name of a shipped scenario (see `scotch-yoke list`)")
     dask = rn.add_mutually_exclusive_group()
     dask.add_argument("--batched", action="store_true",
-                      help="run the sweeps batched here (mujoco.batch), into one table each, nothing recorded")
+                      help="the default for a scenario with a [sweep]: its variants batched here (mujoco.batch) into "
+                           "one table (Parquet + CSV) and plots, none recorded but those of --record-variants")
+    dask.add_argument("--one-by-one", action="store_true",
+                      help="run each sweep variant as a run of its own (folder, recordings, report), at most "
+                           "1000 runs a command")
     dask.add_argument("--workers", type=int, metavar="N", default=None,
                       help="run the sweeps on a Dask LocalCluster of N worker processes here, into one table each")
     dask.add_argument("--scheduler", metavar="ADDRESS", default=None,
                       help="run the sweeps on the Dask cluster of that scheduler (tcp://host:8786), into one table each")
+    rn.add_argument("--record-variants", metavar="LIST", default=None,
+                    help="sweep variants to run again as single runs with recordings (MCAP, Rerun) beside the table: "
+                         "comma-separated variant names or 0-based indices, or 'all'")
     rn.add_argument("--chunk-size", type=int, default=16, metavar="N", help="variants per Dask task")
-    rn.add_argument("--threads", type=int, default=0, metavar="N", help="threads of a --batched run (0: all CPUs)")
+    rn.add_argument("--threads", type=int, default=0, metavar="N", help="threads of a batched run (0: all CPUs)")
     for p in (st, rn):
         _output_options(p)
     ls = sub.add_parser("list", help="list the shipped scenarios and studies with their descriptions")
@@ -132,9 +139,13 @@ def _main(argv: list[str] | None) -> int:
         return guard(_study, getattr(args, "file", "paper_study"), getattr(args, "out", None),
                      getattr(args, "no_record", False), console)
     if args.command == "run":
-        if args.batched or args.workers is not None or args.scheduler is not None:
-            return guard(_sweep, args, console)
-        return guard(_run, args.files, getattr(args, "out", None), getattr(args, "no_record", False), console)
+        if args.one_by_one:
+            if args.record_variants is not None:
+                console.error("--record-variants chooses variants of a batched sweep; with --one-by-one every "
+                              "variant is recorded already (or none, with --no-record)")
+                return 2
+            return guard(_run, args.files, getattr(args, "out", None), getattr(args, "no_record", False), console)
+        return guard(_run_batched, args, console)
     if args.command == "list":
         from .commands import listing
 
@@ -192,10 +203,11 @@ def _run(files: list[str], out: Path | None, no_record: bool, console) -> int:
     return execute(name, scenarios, out, not no_record, console)
 
 
-def _sweep(args, console) -> int:
-    """`run --batched | --workers N | --scheduler ADDRESS`: sweeps batched, here or on Dask, one
-    table each (commands.sweep)."""
+def _run_batched(args, console) -> int:
+    """`run FILES`: a scenario with a [sweep] through the batched path (here, or on Dask with
+    --workers / --scheduler) into one table, the others as single runs; all into one folder."""
     from .commands import sweep
+    from .commands.execute import execute
     from .commands.files import resolve
     from .scenario import ScenarioError, check_command, load
     from .study import default_out
@@ -203,19 +215,33 @@ def _sweep(args, console) -> int:
     if args.workers is not None and args.workers < 1 or args.chunk_size < 1 or args.threads < 0:
         console.error("--workers and --chunk-size must be at least 1, --threads at least 0")
         return 2
+    no_record = getattr(args, "no_record", False)
     try:
         scenarios = [load(resolve(f, "scenario"), batched=True) for f in args.files]
-        check_command(scenarios, record=False, batched=True)
+        check_command(scenarios, record=False, batched=True)  # distinct names across all of them
+        singles = [s for s in scenarios if s.sweep is None]
+        sweeps = [s for s in scenarios if s.sweep is not None]
+        if singles and (args.batched or args.workers is not None or args.scheduler is not None):
+            raise ScenarioError(f"{', '.join(s.source for s in singles)}: --batched, --workers and --scheduler run "
+                                "sweeps; this file has no [sweep]")
+        if no_record and args.record_variants is not None:
+            raise ScenarioError("--record-variants with --no-record: the chosen variants would not be recorded")
+        recorded = sweep.chosen_variants(sweeps, args.record_variants)
+        check_command(singles + [s.only(recorded[s.name]) for s in sweeps if recorded.get(s.name)], record=not no_record)
     except ScenarioError as exc:
         console.error(str(exc))
         return 2
-    not_sweeps = [s.source for s in scenarios if s.sweep is None]
-    if not_sweeps:
-        console.error(f"{', '.join(not_sweeps)}: --batched, --workers and --scheduler run sweeps; this file has no [sweep]")
-        return 2
-    name = scenarios[0].name if len(scenarios) == 1 else "sweeps"
-    return sweep.command(scenarios, getattr(args, "out", None) or default_out(name), console, workers=args.workers,
-                         scheduler=args.scheduler, chunk_size=args.chunk_size, threads=args.threads)
+    name = scenarios[0].name if len(scenarios) == 1 else ("sweeps" if not singles else "scenarios")
+    out = getattr(args, "out", None) or default_out(name)
+    code = 0
+    if singles:
+        code = execute(name if not sweeps else "scenarios", singles, out, not no_record, console)
+        if code not in (0, 1):  # refused, interrupted, a full disk: the sweeps do not start
+            return code
+    if sweeps:
+        code = max(code, sweep.command(sweeps, out, console, workers=args.workers, scheduler=args.scheduler,
+                                       chunk_size=args.chunk_size, threads=args.threads, record=recorded))
+    return code
 
 
 def _show(file: str, as_json: bool, console) -> int:

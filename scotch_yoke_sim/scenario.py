@@ -55,6 +55,8 @@ then checks what one command runs as a whole: distinct folders, the number of ru
 
 from __future__ import annotations
 
+import dataclasses
+
 import functools
 import math
 import tomllib
@@ -142,6 +144,13 @@ class Scenario:
         if self._variants is None:  # a copy (dataclasses.replace): build them again, as validation did
             object.__setattr__(self, "_variants", _build_variants(_to_raw(self), self.source, self.sweep))
         return list(self._variants)
+
+    def only(self, names: Sequence[str]) -> "Scenario":
+        """This sweep with only the named variants, in the sweep's order (to record chosen ones)."""
+        keep = set(names)
+        out = dataclasses.replace(self)
+        object.__setattr__(out, "_variants", tuple((n, v) for n, v in self.variants() if n in keep))
+        return out
 
     def sweep_table(self) -> list[dict[str, Any]]:
         """Each variant's varied values {"table.key": value}, in the order of `variants()`."""

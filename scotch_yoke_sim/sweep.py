@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -95,20 +95,30 @@ class Sim:
 
 
 def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int = 0,
-              chunk_seconds: float = CHUNK_SECONDS, max_batch: int = MAX_BATCH) -> list[Row]:
+              chunk_seconds: float = CHUNK_SECONDS, max_batch: int = MAX_BATCH,
+              progress: Callable[[float], None] | None = None) -> list[Row]:
     """One Row per variant, in order. `variants`: scenarios (named by their `name`) or (name,
     scenario) pairs as Scenario.variants() gives them; `nthread`: Batch threads (0: all CPUs);
-    `max_batch`: simulations per Batch at most (MAX_BATCH)."""
+    `max_batch`: simulations per Batch at most (MAX_BATCH); `progress(t)` is called after every
+    chunk with the simulated seconds done so far, summed over the simulations [s]."""
     if not (isinstance(max_batch, int) and max_batch >= 1):
         raise ValueError(f"max_batch = {max_batch!r} is not allowed: must be a whole number >= 1")
     named = [v if isinstance(v, tuple) else (v.name, v) for v in variants]
     sims: list[Sim] = []
     ideal: dict[int, Sim] = {}
+    done = [0.0]  # simulated seconds so far, over every simulation
+
+    def advance(seconds: float) -> None:
+        done[0] += seconds
+        if progress is not None:
+            progress(done[0])
+
     for i, (_, s) in enumerate(named):
         if s.kind == "constant-speed":
             sims += [Sim(i, s, c) for c in CASES if c.name in s.cases]
         elif s.loop.plant == "ideal":
             ideal[i] = _run_ideal(Sim(i, s))
+            advance(s.loop.duration)
         else:
             sims.append(Sim(i, s))
     groups: dict[tuple, list[Sim]] = {}
@@ -116,7 +126,7 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
         groups.setdefault(sim.key(chunk_seconds), []).append(sim)
     for key, group in groups.items():
         for first in range(0, len(group), max_batch):
-            run_group(group[first:first + max_batch], *key[2:], nthread=nthread)
+            run_group(group[first:first + max_batch], *key[2:], nthread=nthread, advance=advance)
     by_variant: dict[int, list[Sim]] = {}
     for sim in sims:
         by_variant.setdefault(sim.index, []).append(sim)
@@ -138,8 +148,10 @@ def run_sweep(scenario: Scenario, nthread: int = 0) -> list[Row]:
     return run_batch(scenario.variants(), nthread)
 
 
-def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int, nthread: int = 0) -> None:
-    """Step one lockstep group to its end; fills each Sim's complete, reason, result, verdict."""
+def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int, nthread: int = 0,
+              advance: Callable[[float], None] | None = None) -> None:
+    """Step one lockstep group to its end; fills each Sim's complete, reason, result, verdict.
+    `advance(seconds)` is told the simulated seconds of every chunk, summed over the group."""
     closed = group[0].case is None
     plants = [_plant(s, closed) for s in group]
     sims = BatchSim(plants, nthread=nthread)
@@ -170,6 +182,8 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
                 _park(sims, new)
                 parked |= new
                 if parked.all():  # nothing left to simulate
+                    if advance is not None:  # what is left counts as done
+                        advance((n_steps - base) * dt * len(group))
                     break
         if end:
             for k in np.flatnonzero(~kernel.diverged):
@@ -177,6 +191,8 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
                 group[k].figures.update({name: a[1:j + 1] for name, a in buf.items()}, base)
             kernel.end_chunk(j)
             base, j_scan = base + j, 1
+            if advance is not None:
+                advance(j * dt * len(group))
     for k, s in enumerate(group):
         s.complete = not kernel.diverged[k]
         s.reason = None if s.complete else f"diverged: {kernel.why[k]}"

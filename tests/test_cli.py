@@ -164,7 +164,7 @@ def test_a_sweep_beyond_the_command_limit_points_to_the_batched_path(tmp_path, c
     big = scenario(tmp_path, '[scenario]\nname = "big"\nkind = "closed-loop"\n'
                              f'[sweep]\nfield = "controller.T_P"\nvalues = [{values}]\n', "big.toml")
     out = tmp_path / "out"
-    assert main(["run", str(big), "--out", str(out), "--no-record"]) == 2
+    assert main(["run", str(big), "--one-by-one", "--out", str(out), "--no-record"]) == 2
     captured = capsys.readouterr()
     assert "1001 runs one by one" in captured.err and "batched sweep path" in captured.err
     assert "writing to" not in captured.out and not out.exists()

@@ -49,11 +49,11 @@ def test_a_study_prints_one_headline_table_under_100_columns(tiny_study):
     assert f"full report: {out / 'report.md'}" in proc.stdout
 
 
-def test_a_sweep_prints_one_table_with_a_column_per_value(tmp_path, capsys):
+def test_a_sweep_one_by_one_prints_one_table_with_a_column_per_value(tmp_path, capsys):
     (tmp_path / "s.toml").write_text('[scenario]\nname = "cl"\nkind = "closed-loop"\n[run]\nduration = 0.6\n'
                                      'friction_start = 0.2\n[verdict]\nhold = 0.1\n'
                                      '[sweep]\nfield = "controller.T_P"\nvalues = [0.1, 0.2]\n')
-    assert main(["run", str(tmp_path / "s.toml"), "--no-record", "--out", str(tmp_path / "o")]) in (0, 1)
+    assert main(["run", str(tmp_path / "s.toml"), "--one-by-one", "--no-record", "--out", str(tmp_path / "o")]) in (0, 1)
     text = capsys.readouterr().out
     header = next(line for line in text.splitlines() if line.startswith("quantity (simulated)"))
     assert header.split()[-2:] == ["T_P=0.1", "T_P=0.2"]

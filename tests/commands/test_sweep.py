@@ -51,3 +51,56 @@ def test_a_batched_sweep_here_gives_the_table_of_the_cluster(tmp_path):
     here = tables.read_table(tmp_path / "here" / "grid" / "grid.parquet").to_pylist()
     assert [r["variant"] for r in here] == ["grid-0000", "grid-0001", "grid-0002", "grid-0003"]
     assert code in (0, 1) and all(r["complete"] for r in here)
+
+
+SMALL = """
+[scenario]
+name = "small"
+kind = "closed-loop"
+[run]
+duration = 0.6
+friction_start = 0.2
+[verdict]
+hold = 0.1
+[sweep]
+field = "params.yoke_mass"
+values = [4.5, 5.0, 5.5]
+"""
+
+
+def test_a_sweep_runs_batched_by_itself_and_records_the_chosen_variants(tmp_path, capsys):
+    """`run SWEEP.toml`, no flag: the batched path (a table); --record-variants runs the chosen
+    ones again as single runs with recordings, whose summaries equal their rows exactly (one
+    step kernel for both)."""
+    import json
+    import math
+
+    f = tmp_path / "small.toml"
+    f.write_text(SMALL)
+    out = tmp_path / "out"
+    code = main(["run", str(f), "--record-variants", "0,yoke_mass=5.5", "--out", str(out)])
+    rows = {r["variant"]: r for r in tables.read_table(out / "small" / "small.parquet").to_pylist()}
+    assert len(rows) == 3 and code == (0 if all(r["verdict"] == "settled" for r in rows.values()) else 1)
+    recorded = sorted(p.name for p in (out / "small").iterdir() if (p / "summary.json").is_file())
+    assert recorded == ["yoke_mass=4.5", "yoke_mass=5.5"]
+    for name in recorded:
+        assert (out / "small" / name / "run.mcap").is_file() and (out / "small" / name / "run.rrd").is_file()
+        summary = json.loads((out / "small" / name / "summary.json").read_text())
+        row = rows[name]
+        assert summary["verdict"] == row["verdict"]
+        for k, v in summary["figures"].items():  # summary.json writes a figure that is not finite as null
+            assert row[k] == v if v is not None else not math.isfinite(row[k]), k
+    assert not (out / "small" / "yoke_mass=5.0").exists()  # not chosen: in the table only
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("7", "index 7 is not a variant"), ("yoke_mass=9", "'yoke_mass=9' is not a variant"), (",", "separated by commas")])
+def test_record_variants_that_are_not_variants_are_refused_before_anything_runs(tmp_path, capsys, spec, message):
+    f = tmp_path / "small.toml"
+    f.write_text(SMALL)
+    out = tmp_path / "out"
+    assert main(["run", str(f), "--record-variants", spec, "--out", str(out)]) == 2
+    assert message in capsys.readouterr().err and not out.exists()
+    assert main(["run", str(f), "--record-variants", "0", "--no-record", "--out", str(out)]) == 2
+    assert main(["run", str(f), "--record-variants", "0", "--one-by-one", "--out", str(out)]) == 2
+    assert not out.exists()
