@@ -1,25 +1,34 @@
-"""Throughput of the batched sweep runner against bare `Batch.step` on the same models.
+"""Throughput of the batched sweep runner against bare `Batch.step` on the same models, and
+against the one-by-one single-run path; the sweep's peak resident memory.
 
 A closed-loop sweep of N variants (yoke mass varied, so the models differ per simulation;
 T_P = T_R = 0.1 s, 1 kHz controller, bearing friction from t = 0.1 s, 0.5 s simulated each) runs
 through scotch_yoke_sim.sweep.run_batch; then a BatchSim over the same plants is stepped the same
-number of steps with nothing in between (bare `Batch.step`). Both in simulated steps per second
-(N x steps / wall second), measured in this one process, with their ratio; the sweep's time
-includes compiling the N models and setting up the Batch (also shown on its own, and the ratio
-without it).
+number of steps with nothing in between (bare `Batch.step`); then `--one-by-one` of the variants
+run through the single-run path (closed_loop.run_closed_loop, no recording: what `run
+--one-by-one --no-record` does per variant). All in simulated steps per second (N x steps / wall
+second), measured in this one process, with their ratios; the sweep's time includes compiling
+the N models and setting up the Batch (also shown on its own, and the ratio without it). With
+`--memory`, each sweep runs once more alone in a fresh process, whose peak resident memory
+(ru_maxrss) is printed.
 
-    .venv/bin/python benchmarks/sweep_throughput.py [--variants 64 256] [--threads 2] [--duration 0.5] [--repeat 3]
+    .venv/bin/python benchmarks/sweep_throughput.py [--variants 64 256 1024] [--threads 1 2] [--duration 0.5]
+        [--repeat 3] [--one-by-one 8] [--memory]
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
+import subprocess
+import sys
 import time
 
 import numpy as np
 
 from scotch_yoke_sim import scenario, sweep
 from scotch_yoke_sim.backends import BatchSim
+from scotch_yoke_sim.closed_loop import run_closed_loop
 
 
 def variants(n: int, duration: float) -> list:
@@ -54,21 +63,50 @@ def measure(n: int, threads: int, duration: float, repeat: int) -> tuple[float, 
     return n * steps / t_sweep, n * steps / t_bare, t_setup, steps
 
 
+def one_by_one(n: int, duration: float, count: int) -> float:
+    """Rate [steps/s] of the single-run path over the first `count` of the n variants."""
+    vs = variants(n, duration)[:count]
+    steps = int(round(duration / vs[0][1].numerics.timestep))
+    t0 = time.perf_counter()
+    for _, v in vs:
+        result, _ = run_closed_loop(v.params, v.controller, v.loop, v.numerics, verdict=v.verdict)
+        assert result.complete, result.reason
+    return len(vs) * steps / (time.perf_counter() - t0)
+
+
+def peak_memory(n: int, threads: int, duration: float) -> float:
+    """Peak resident memory [MiB] of a fresh process that runs the n-variant sweep once."""
+    code = (f"import sys; sys.argv = ['x']; from benchmarks_sweep import variants, sweep; "
+            f"rows = sweep.run_batch(variants({n}, {duration}), nthread={threads}); "
+            f"assert all(r.complete for r in rows)")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    subprocess.run([sys.executable, "-c", code.replace("benchmarks_sweep", "sweep_throughput")], check=True,
+                   cwd=__file__.rsplit("/", 1)[0])
+    after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # the largest child so far [KiB]
+    return max(after, before) / 1024
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--variants", type=int, nargs="+", default=[64, 256])
-    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--threads", type=int, nargs="+", default=[2])
     ap.add_argument("--duration", type=float, default=0.5)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--one-by-one", type=int, default=8, metavar="K", help="variants run through the single-run path")
+    ap.add_argument("--memory", action="store_true", help="also the sweep's peak resident memory, in a fresh process")
     a = ap.parse_args()
-    print("| variants | threads | steps each | sweep [steps/s] | bare Batch.step [steps/s] | ratio "
-          "| set-up [s] | ratio without set-up |")
-    print("|---|---|---|---|---|---|---|---|")
+    one = one_by_one(max(a.variants), a.duration, a.one_by_one)
+    print(f"one-by-one single-run path ({a.one_by_one} variants, no recording): {one:,.0f} steps/s")
+    print("| variants | threads | steps each | sweep [steps/s] | bare Batch.step [steps/s] | sweep / bare "
+          "| set-up [s] | sweep / bare without set-up | sweep / one-by-one |" + (" peak RSS [MiB] |" if a.memory else ""))
+    print("|---|---|---|---|---|---|---|---|---|" + ("---|" if a.memory else ""))
     for n in a.variants:
-        sweep_rate, bare_rate, setup, steps = measure(n, a.threads, a.duration, a.repeat)
-        stepping = n * steps / sweep_rate - setup
-        print(f"| {n} | {a.threads} | {steps} | {sweep_rate:,.0f} | {bare_rate:,.0f} | {sweep_rate / bare_rate:.2f} "
-              f"| {setup:.2f} | {n * steps / stepping / bare_rate:.2f} |", flush=True)
+        for threads in a.threads:
+            sweep_rate, bare_rate, setup, steps = measure(n, threads, a.duration, a.repeat)
+            stepping = n * steps / sweep_rate - setup
+            mem = f" {peak_memory(n, threads, a.duration):.0f} |" if a.memory else ""
+            print(f"| {n} | {threads} | {steps} | {sweep_rate:,.0f} | {bare_rate:,.0f} | {sweep_rate / bare_rate:.2f} "
+                  f"| {setup:.2f} | {n * steps / stepping / bare_rate:.2f} | {sweep_rate / one:.2f} |{mem}", flush=True)
 
 
 if __name__ == "__main__":
