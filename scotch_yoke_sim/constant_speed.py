@@ -57,7 +57,7 @@ def run_case(case: Case, params: Params = Params(), numerics: Numerics = Numeric
                        friction_start=0.0 if case.friction else None, record_rate_hz=record_rate_hz,
                        window_seconds=period)
     dt = numerics.timestep
-    stream = CycleFigures(p, int(round(config.duration / dt)), dt, case.friction)
+    stream = CycleFigures(p, int(round(config.duration / dt)), dt, case.friction, plant.spring_arms)
 
     def judge(complete: bool, reason: str | None) -> str:
         return constant_speed_verdict(stream.result() if complete else {}, verdict, complete, reason, p.design_speed)

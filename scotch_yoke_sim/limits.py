@@ -138,7 +138,7 @@ def model_key(params: "Params") -> tuple[float, ...]:
     the same key compile alike (friction coefficients, bearing radii and the rail guide spacing
     act in the run loop, not in the model; tests/test_scenario.py checks the model XML)."""
     return (params.crank_length, params.crank_mass, params.r_S1, params.I_S1, params.block_mass,
-            params.yoke_mass, params.k_active)
+            params.yoke_mass, params.k_active, *params.spring_stiffnesses, *params.spring_gaps)
 
 
 _COMPILED: dict[tuple, str | None] = {}

@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any, Mapping
 
 from .suggest import did_you_mean
+from .trace import SPRING_NAMES
 
 
 class ParameterError(ValueError):
@@ -42,6 +43,14 @@ class Params:
             moment as a couple of normal forces (for rail friction only) [m].
         springs: True for the balanced mechanism, False for the unbalanced one.
         spring_stiffness: k, total stiffness of each spring pair [N/m]; None: eq. 14.
+        spring_factor_upper_left, spring_factor_upper_right, spring_factor_lower_left,
+            spring_factor_lower_right: each spring's stiffness as a multiple of its nominal k/2
+            [-], in [0, 10]; 1 (the default) is a perfect spring, 0 a missing one. A left/right
+            mismatch gives the yoke a moment that the rail carries (analytic.rail_moment).
+        seat_gap_upper, seat_gap_lower: delta, a pair's seat gap [m], |delta| <= crank_length:
+            the pair engages when the yoke has moved delta past s = 0 towards it (free length =
+            length at s = 0 minus delta). Positive: a dead zone around s = 0 where no spring acts;
+            negative: an overlap, both pairs preloaded near s = 0; 0 (the default): the paper's.
     """
 
     crank_length: float = 0.1
@@ -60,6 +69,12 @@ class Params:
     rail_guide_spacing: float = 0.3
     springs: bool = True
     spring_stiffness: float | None = None
+    spring_factor_upper_left: float = 1.0
+    spring_factor_upper_right: float = 1.0
+    spring_factor_lower_left: float = 1.0
+    spring_factor_lower_right: float = 1.0
+    seat_gap_upper: float = 0.0
+    seat_gap_lower: float = 0.0
 
     def __post_init__(self) -> None:
         _validate(self)
@@ -93,6 +108,28 @@ class Params:
     def k_active(self) -> float:
         """Spring stiffness acting in the model [N/m]: k when balanced, 0 when unbalanced."""
         return self.k if self.springs else 0.0
+
+    @property
+    def spring_factors(self) -> tuple[float, float, float, float]:
+        """Each spring's stiffness factor [-], in SPRING_NAMES order (upper/lower, left/right)."""
+        return tuple(float(getattr(self, f"spring_factor_{n}")) for n in SPRING_NAMES)
+
+    @property
+    def spring_stiffnesses(self) -> tuple[float, float, float, float]:
+        """Each spring's stiffness acting in the model [N/m], SPRING_NAMES order: factor k_active / 2
+        (two springs per pair, eq. 14's k per pair)."""
+        return tuple(f * self.k_active / 2 for f in self.spring_factors)
+
+    @property
+    def spring_gaps(self) -> tuple[float, float, float, float]:
+        """Each spring's seat gap delta [m], SPRING_NAMES order (its pair's)."""
+        return tuple(float(self.seat_gap_upper if n.startswith("upper") else self.seat_gap_lower)
+                     for n in SPRING_NAMES)
+
+    @property
+    def perfect_springs(self) -> bool:
+        """True when every spring has its nominal stiffness and no pair has a seat gap."""
+        return all(f == 1.0 for f in self.spring_factors) and self.seat_gap_upper == self.seat_gap_lower == 0.0
 
     # Construction ---------------------------------------------------------------------
     def replace(self, **changes: Any) -> "Params":
@@ -157,6 +194,8 @@ DESIGN_SPEED_RANGE_RAD_S = (1e-3, 500.0)
 """design_speed [rad/s]: up to half the run loop's divergence threshold (1000 rad/s)."""
 STIFFNESS_MAX_N_M = 1e9
 """spring_stiffness [N/m] when given."""
+SPRING_FACTOR_RANGE = (0.0, 10.0)
+"""spring_factor_* [-]: 0 is a missing spring; 10 times nominal is beyond any tolerance."""
 
 
 def _in(name: str, value: Any, bounds: tuple[float, float], unit: str) -> None:
@@ -191,3 +230,12 @@ def _validate(p: Params) -> None:
         _check("spring_stiffness", v, f"a finite number >= 0, at most {STIFFNESS_MAX_N_M:g} N/m, or omitted (eq. 14)",
                0 <= v <= STIFFNESS_MAX_N_M)
     _check("springs", p.springs, "true or false", isinstance(p.springs, bool))
+    lo, hi = SPRING_FACTOR_RANGE
+    for name in SPRING_NAMES:
+        field = f"spring_factor_{name}"
+        v = _number(field, getattr(p, field))
+        _check(field, v, f"a finite number within [{lo:g}, {hi:g}] (times the nominal k/2; 1: nominal)", lo <= v <= hi)
+    for field in ("seat_gap_upper", "seat_gap_lower"):
+        v = _number(field, getattr(p, field))
+        _check(field, v, f"a finite number within [-crank_length, crank_length] = [{-p.crank_length:g}, "
+                         f"{p.crank_length:g}] m (> 0 a gap, < 0 an overlap)", abs(v) <= p.crank_length)

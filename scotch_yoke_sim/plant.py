@@ -1,7 +1,8 @@
 """The Scotch yoke in MuJoCo: the MJCF model edited from `Params`, compiled, and measured.
 
 `Plant` loads `models/scotch_yoke.xml` into an `MjSpec`, rewrites what the parameters decide
-(geometry scaled to the crank length, masses and inertias, spring stiffness) and the numerical
+(geometry scaled to the crank length, masses and inertias, each spring's stiffness and free length,
+the latter shortened by its pair's seat gap) and the numerical
 settings, compiles, and resolves every name to an index once. Per step it offers three inputs:
 the prescribed crank angle (the `drive` joint equality, for constant-speed runs), the motor
 torque (closed-loop runs) and the dry-friction torques of the joints. Its outputs are logged raw
@@ -98,10 +99,11 @@ def build_spec(params: Params, numerics: Numerics, model_xml: str | None = None)
     crank.inertia = [1e-3 * params.I_S1, params.I_S1, params.I_S1]
     spec.body("block").mass = params.block_mass
     spec.body("yoke").mass = params.yoke_mass
-    for name in SPRING_NAMES:
+    for name, k, gap in zip(SPRING_NAMES, params.spring_stiffnesses, params.spring_gaps):
         tendon = spec.tendon(f"spring_{name}")
-        tendon.stiffness = [params.k_active / 2, 0.0, 0.0]  # two springs per pair (eq. 14: k per pair)
-        tendon.springlength = [tendon.springlength[0] * scale, max(1.0, 10 * l)]
+        tendon.stiffness = [k, 0.0, 0.0]  # factor k/2: two springs per pair (eq. 14: k per pair)
+        # free length: the drawn length at s = 0 (scaled) less the pair's seat gap delta
+        tendon.springlength = [tendon.springlength[0] * scale - gap, max(1.0, 10 * l)]
 
     spec.option.timestep = numerics.timestep
     for eq in spec.equalities:
@@ -147,6 +149,24 @@ class Plant:
         self._s_force_rail = slice(adr["force_rail"], adr["force_rail"] + 3)
         self._s_torque_rail = slice(adr["torque_rail"], adr["torque_rail"] + 3)
         self._s_motor = adr["motor_torque"]
+
+    @property
+    def spring_stiffnesses(self) -> np.ndarray:
+        """Each spring tendon's stiffness in the compiled model [N/m], (4,) in SPRING_NAMES order."""
+        return self._spring_k.copy()
+
+    @property
+    def spring_free_lengths(self) -> np.ndarray:
+        """Each spring's free length in the compiled model [m], (4,) in SPRING_NAMES order: it
+        pushes only when shorter."""
+        return self._spring_free.copy()
+
+    @property
+    def spring_arms(self) -> np.ndarray:
+        """Each spring's line of action on the yoke: its x off the rail axis [m] (left < 0),
+        (4,) in SPRING_NAMES order; the moment arm of a left/right mismatch (analytic.rail_moment)."""
+        m = self.model
+        return np.array([m.site_pos[m.site(f"yoke_{n}").id][0] for n in SPRING_NAMES])
 
     # State and inputs -------------------------------------------------------------------
     def set_state(self, phi: float, dphi: float, t: float = 0.0) -> None:

@@ -151,9 +151,9 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
     if bank is not None:
         bank.diverged = kernel.diverged  # updated in place by kernel.scan
     dt = group[0].dt
-    for s in group:
+    for s, plant in zip(group, plants):
         s.figures = (ClosedLoopFigures(n_steps, dt, t_event(s.scenario.loop), FIGURE_WINDOW, s.scenario.verdict.band)
-                     if closed else CycleFigures(s.params, n_steps, dt, s.case.friction))
+                     if closed else CycleFigures(s.params, n_steps, dt, s.case.friction, plant.spring_arms))
     chunk = Trace(rows + 1)
     buf = chunk.buffers
     parked = np.zeros(len(group), dtype=bool)

@@ -131,3 +131,41 @@ def test_coulomb_friction_in_the_slot_dissipates_mu_N_v():
     expected = mu * N * v_slot
     assert np.allclose(power[moving], expected[moving], rtol=0.03)
     assert expected.max() > 10.0  # a real load: up to 0.1 * 493 N * 3.1 m/s
+
+
+def test_a_5_percent_left_right_mismatch_loads_the_rail_with_its_closed_form():
+    """Left springs 2.5 % stiffer, right 2.5 % softer (a 5 % mismatch; each pair's total is still
+    k): the input torque stays balanced, but the rail carries the couple b (k_right - k_left) s,
+    whose peak is 0.05 (k/2) b l (b: the springs' arm); a perfect set leaves M03 at 2e-5 N m."""
+    from scotch_yoke_sim.plant import Plant
+
+    p = Params(spring_factor_upper_left=1.025, spring_factor_upper_right=0.975,
+               spring_factor_lower_left=1.025, spring_factor_lower_right=0.975)
+    b = Plant(p).spring_arms[1]
+    _, result, f = run_case(Case("balanced", True, False), p, record_rate_hz=None)
+    peak = 0.05 * p.k / 2 * b * p.crank_length
+    assert peak == pytest.approx(1.2337, rel=1e-4)
+    assert f["M03_max_sim"] == pytest.approx(peak, rel=1e-3)
+    assert f["M03_max_analytic"] == pytest.approx(peak, rel=1e-4)  # the closed form at the simulated angles
+    tr = result.trace
+    sl = last_cycle(tr, p.design_speed)
+    closed = analytic.rail_moment(p, tr["phi"][sl], tr["dphi"][sl], tr["ddphi"][sl], arms=Plant(p).spring_arms)
+    assert np.abs(tr["M03"][sl] - closed).max() < 1e-3 * peak  # sample by sample, sign included
+    assert f["torque_amplitude_sim"] < 1e-4  # R(s) = k s still: nothing reaches the input torque
+
+
+@pytest.mark.parametrize("gap", [0.002, -0.002])
+def test_a_seat_gap_leaves_the_residual_input_torque_of_its_closed_form(gap):
+    """Both pairs with a 2 mm gap (a dead zone around s = 0) or a 2 mm overlap (preload), at the
+    tuned speed: residual amplitude k |delta| sqrt(l^2 - delta^2) = 0.987 N m, peaking where the
+    pairs engage; without the gap the amplitude is 2e-5 N m."""
+    p = Params(seat_gap_upper=gap, seat_gap_lower=gap)
+    _, result, f = run_case(Case("balanced", True, False), p, record_rate_hz=None)
+    closed = analytic.seat_gap_residual_amplitude(p)
+    assert closed == pytest.approx(p.k * abs(gap) * math.sqrt(p.crank_length**2 - gap**2))
+    assert f["torque_amplitude_sim"] == pytest.approx(closed, rel=1e-3)
+    tr = result.trace
+    sl = last_cycle(tr, p.design_speed)
+    tau_closed = analytic.residual_torque(p, tr["phi"][sl], tr["dphi"][sl])
+    assert np.abs(tr["tau"][sl] - tau_closed).max() < 1e-3 * closed  # sample by sample, sign included
+    np.testing.assert_allclose(tr["spring_force"][sl], analytic.spring_forces(p, tr["s"][sl]), atol=1e-3 * p.k * 1e-3)

@@ -88,3 +88,28 @@ def test_a_mistyped_parameter_gets_a_suggestion():
 
     with pytest.raises(ParameterError, match='unknown parameter\\(s\\) yoke_mas \\(did you mean "yoke_mass"'):
         from_mapping({"yoke_mas": 3.0})
+
+
+def test_spring_imperfections_default_to_a_perfect_set():
+    p = Params()
+    assert p.perfect_springs and p.spring_factors == (1.0, 1.0, 1.0, 1.0) and p.spring_gaps == (0.0,) * 4
+    assert p.spring_stiffnesses == pytest.approx((p.k / 2,) * 4)
+    q = Params(spring_factor_upper_left=1.05, seat_gap_lower=-0.002)
+    assert not q.perfect_springs
+    assert q.spring_stiffnesses == pytest.approx((1.05 * p.k / 2, p.k / 2, p.k / 2, p.k / 2))
+    assert q.spring_gaps == (0.0, 0.0, -0.002, -0.002)  # SPRING_NAMES order: upper_left, upper_right, lower_...
+    assert Params(springs=False, spring_factor_lower_right=2.0).spring_stiffnesses == (0.0,) * 4  # unbalanced
+
+
+@pytest.mark.parametrize("field, value, allowed", [
+    ("spring_factor_upper_left", -0.1, "within [0, 10]"),
+    ("spring_factor_lower_right", 11.0, "within [0, 10]"),
+    ("spring_factor_upper_right", "1", "a finite number"),
+    ("seat_gap_upper", 0.11, "within [-crank_length, crank_length] = [-0.1, 0.1] m"),
+    ("seat_gap_lower", -0.2, "within [-crank_length, crank_length] = [-0.1, 0.1] m"),
+    ("seat_gap_lower", float("nan"), "a finite number"),
+])
+def test_bad_spring_imperfections_are_refused_with_field_and_range(field, value, allowed):
+    with pytest.raises(ParameterError) as err:
+        Params(**{field: value})
+    assert str(err.value).startswith(f"{field} = ") and allowed in str(err.value)

@@ -34,6 +34,24 @@ def test_parameters_reach_the_compiled_model():
     assert Plant(Params(springs=False)).model.tendon_stiffness.sum() == 0.0
 
 
+def test_each_springs_stiffness_and_seat_gap_reach_the_compiled_model():
+    """Factors scale each tendon's stiffness; a seat gap delta shortens its pair's free length by
+    delta from the length at s = 0 (an overlap lengthens it); the springs stay vertical, so
+    their arms on the yoke are the seats' x."""
+    p = Params(crank_length=0.15, spring_factor_upper_left=1.05, spring_factor_lower_right=0.9,
+               seat_gap_upper=0.004, seat_gap_lower=-0.003)
+    plant, nominal = Plant(p), Plant(Params(crank_length=0.15))
+    np.testing.assert_allclose(plant.spring_stiffnesses, np.array([1.05, 1.0, 1.0, 0.9]) * p.k / 2)
+    np.testing.assert_allclose(plant.spring_free_lengths - nominal.spring_free_lengths, [-0.004, -0.004, 0.003, 0.003],
+                               atol=1e-15)
+    plant.set_state(0.0, 0.0)  # s = 0: each spring at its drawn length
+    np.testing.assert_allclose(nominal.spring_free_lengths, plant.data.ten_length[plant.tendons], atol=1e-15)
+    m = plant.model
+    seats = np.array([m.site_pos[m.site(f"seat_{n}").id][0] for n in ("upper_left", "upper_right", "lower_left", "lower_right")])
+    np.testing.assert_allclose(plant.spring_arms, seats)
+    np.testing.assert_allclose(plant.spring_arms, [-0.15, 0.15, -0.15, 0.15])  # drawn at +-l, scaled with it
+
+
 def test_set_state_closes_the_loop():
     plant = Plant(Params())
     plant.set_state(0.7, 20.0)

@@ -206,7 +206,8 @@ def test_the_compile_cache_key_holds_everything_the_model_is_built_from():
     assert limits.model_key(same_key) == limits.model_key(Params())
     assert build_spec(same_key, Numerics()).to_xml() == base
     for changed in (Params(crank_length=0.2), Params(crank_mass=2.0), Params(crank_com=0.02), Params(crank_inertia=1e-3),
-                    Params(block_mass=1.0), Params(yoke_mass=6.0), Params(design_speed=20.0), Params(springs=False)):
+                    Params(block_mass=1.0), Params(yoke_mass=6.0), Params(design_speed=20.0), Params(springs=False),
+                    Params(spring_factor_lower_right=0.9), Params(seat_gap_upper=0.001), Params(seat_gap_lower=-0.001)):
         assert limits.model_key(changed) != limits.model_key(Params())
         assert build_spec(changed, Numerics()).to_xml() != base
 

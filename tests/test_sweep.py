@@ -118,3 +118,21 @@ def test_the_ideal_plant_runs_one_by_one_as_the_single_run():
     (row,) = run_batch([s])
     _, figures = run_closed_loop(s.params, s.controller, s.loop, s.numerics, verdict=s.verdict)
     assert row.complete and dict(row.figures) == pytest.approx(figures, rel=0, abs=0, nan_ok=True)
+
+
+def test_variants_that_differ_in_spring_imperfections_batch_as_their_single_runs():
+    """Spring factors and seat gaps live in the compiled model (tendon_stiffness,
+    tendon_lengthspring): BatchSim copies them per simulation, so each row equals its single run."""
+    s = sc.from_dict({
+        "scenario": {"name": "imperfect", "kind": "constant-speed"}, "run": {"cycles": 2, "cases": ["balanced"]},
+        "sweep": {"zip": {"params.spring_factor_upper_left": [1.0, 1.05, 1.0],
+                          "params.seat_gap_upper": [0.0, 0.0, 0.003], "params.seat_gap_lower": [0.0, 0.0, 0.003]}}},
+        batched=True)
+    rows = run_batch(s.variants(), nthread=2)
+    amplitudes = []
+    for (_, v), row in zip(s.variants(), rows):
+        _, _, figures = run_case(CASES[2], v.params, v.numerics, v.cycles, verdict=v.verdict)
+        assert_figures(figures, {k.split(".", 1)[1]: x for k, x in row.figures.items()}, exact=True)
+        amplitudes.append(row.figures["balanced.torque_amplitude_sim"])
+    assert rows[1].figures["balanced.M03_max_sim"] > 1e4 * rows[0].figures["balanced.M03_max_sim"]  # mismatch: a couple
+    assert amplitudes[2] > 1e4 * amplitudes[0]  # the seat gap: a residual torque

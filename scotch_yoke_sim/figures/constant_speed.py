@@ -36,11 +36,14 @@ class CycleFigures:
     """Streams a constant-speed run into the figures of its last revolution; `result()`.
 
     params: the mechanism as run (springs on or off); n_steps: planned samples; dt [s];
-    friction: whether bearing friction acts (adds the friction figures).
+    friction: whether bearing friction acts (adds the friction figures); spring_arms: the
+    springs' x off the rail axis [m] (Plant.spring_arms), for the rail moment of left and right
+    springs that differ (analytic.rail_moment).
     """
 
-    def __init__(self, params: Params, n_steps: int, dt: float, friction: bool) -> None:
-        self.p, self.friction = params, friction
+    def __init__(self, params: Params, n_steps: int, dt: float, friction: bool,
+                 spring_arms: np.ndarray | None = None) -> None:
+        self.p, self.friction, self.arms = params, friction, spring_arms
         self.first = n_steps - cycle_rows(n_steps, dt, params.design_speed)
         self.x = {k: Extrema() for k in _EXTREMA}
         self.m = {k: Moments() for k in _MEANS}
@@ -69,7 +72,7 @@ class CycleFigures:
             "F01_ideal": ideal["F01"], "F21_ideal": ideal["F21"],
             "F01_err": np.abs(F01 - ideal["F01"]), "F21_err": np.abs(F21 - ideal["F21"]),
             "F23": in_plane(c["F23"][sl]), "F23_ideal": ideal["F23"], "F03": in_plane(c["F03"][sl]),
-            "M03_abs": np.abs(c["M03"][sl]), "M03_ideal_abs": np.abs(analytic.rail_moment(p, phi, w)),
+            "M03_abs": np.abs(c["M03"][sl]), "M03_ideal_abs": np.abs(analytic.rail_moment(p, phi, w, arms=self.arms)),
             "x_err": np.abs(s - analytic.spring_displacement(p, phi)),
             "upper_when_s_neg": np.where(s < 0, upper, 0.0), "lower_when_s_pos": np.where(s > 0, lower, 0.0),
             "upper": upper, "lower": lower, "speed_dev": np.abs(dphi - w),
@@ -111,7 +114,7 @@ class CycleFigures:
             "spring_upper_force_when_s_negative": mx("upper_when_s_neg"),
             "spring_lower_force_when_s_positive": mx("lower_when_s_pos"),
             "spring_pair_force_max": max(mx("upper"), mx("lower")),
-            "spring_pair_force_max_analytic": float(p.k_active * p.x_max),
+            "spring_pair_force_max_analytic": max(analytic.pair_peak_forces(p)),  # k x_max, perfect set
             "speed_max_deviation": mx("speed_dev"),
         }
         if self.friction:

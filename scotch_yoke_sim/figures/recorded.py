@@ -38,6 +38,8 @@ def figures_from_recording(columns: Mapping[str, np.ndarray], scenario: Mapping[
     raw = {k: v for k, v in scenario.get("params", {}).items() if k != "derived" and v is not None}
     case = scenario.get("case", {})
     params = from_mapping(raw).replace(springs=bool(case.get("springs", raw.get("springs", True))))
-    stream = CycleFigures(params, len(t), dt, bool(case.get("friction", False)))
+    from ..plant import Plant  # the springs' arms, for the rail moment of mismatched springs
+
+    stream = CycleFigures(params, len(t), dt, bool(case.get("friction", False)), Plant(params).spring_arms)
     stream.update(columns, 0)
     return stream.result()
