@@ -11,6 +11,8 @@
     scotch-yoke recover RUN_DIR      repair the folder of a killed run (exit 0 recovered, 1 nothing
                                      to recover or failed, 2 no such folder)
     scotch-yoke gains [--tp T --tr T]  the controller design for horizons T_P, T_R [s]
+    scotch-yoke design [SCENARIO] [--speed W | --range W_MIN W_MAX | --band LOW HIGH]
+                                     springs for a speed range, checked by batched simulation
 
 Exit codes: 0 every run got the verdict its scenario expects (settled or held, or e.g. diverged
 where a scenario demonstrates an instability), or every check holds; 1 a run did not (its
@@ -87,6 +89,23 @@ def _parser() -> argparse.ArgumentParser:
     vw.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a run folder (holding run.rrd)")
     rc = sub.add_parser("recover", help="repair the folder of a killed run (run.mcap.part left, no summary.json)")
     rc.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="the killed run's folder")
+    dg = sub.add_parser("design", help="size the springs for a speed range and check the design by simulation",
+                        formatter_class=fmt, epilog=EXIT_CODES)
+    dg.add_argument("scenario", nargs="?", default=None, metavar="SCENARIO",
+                    help="scenario file or shipped scenario whose [params] is the mechanism (default: the paper's)")
+    dg.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
+                    help="change a [params] field of the mechanism, e.g. --param yoke_mass=6.0 (repeatable)")
+    speeds = dg.add_mutually_exclusive_group()
+    speeds.add_argument("--speed", type=float, metavar="W", help="one crank speed [rad/s] (default: design_speed)")
+    speeds.add_argument("--range", type=float, nargs=2, metavar=("W_MIN", "W_MAX"), dest="w_range",
+                        help="the speed range [rad/s]")
+    speeds.add_argument("--band", type=float, nargs=2, metavar=("LOW", "HIGH"),
+                        help="the speed range as fractions of the mechanism's design_speed, e.g. 0.8 1.2")
+    dg.add_argument("--points", type=int, default=5, help="speeds of the verification across the range, ends included")
+    dg.add_argument("--cycles", type=int, default=2, help="crank revolutions per verification run (the last analysed)")
+    dg.add_argument("--no-verify", action="store_true", help="print the closed-form design only, simulate nothing")
+    dg.add_argument("--threads", type=int, default=0, metavar="N", help="threads of the batched verification (0: all CPUs)")
+    dg.add_argument("--json", action="store_true", help="the design and its verification as one JSON document")
     gn = sub.add_parser("gains", help="print the controller design for T_P and T_R", formatter_class=fmt)
     gn.add_argument("--tp", type=float, default=1.0, help="regulator horizon T_P [s]")
     gn.add_argument("--tr", type=float, default=1.0, help="observer horizon T_R [s]")
@@ -153,6 +172,11 @@ def _main(argv: list[str] | None) -> int:
         from .recording import view
 
         return view(args.run_dir)
+    if args.command == "design":
+        from .commands import design
+
+        return guard(design.command, console, args.scenario, args.param, args.speed, args.w_range, args.band,
+                     args.points, args.cycles, not args.no_verify, args.json, args.threads)
     if args.command == "recover":
         return _recover(args.run_dir)
     return _gains(args.tp, args.tr)
