@@ -170,10 +170,10 @@ friction case)."""
 
 
 def verification_variants(d: Design, speeds: Sequence[float], numerics: Numerics = Numerics(),
-                          cycles: int = 2) -> list[tuple[str, Any]]:
-    """(name, constant-speed Scenario) per mechanism and speed, for sweep.run_batch: the crank
-    driven at w (Params.design_speed = w) with the mechanism's springs. Each is validated as a
-    scenario file's would be (scenario.from_dict)."""
+                          cycles: int = 2) -> list[tuple[str, tuple[str, float], Any]]:
+    """(name, (mechanism, w), constant-speed Scenario) per mechanism and speed, for
+    sweep.run_batch: the crank driven at w (Params.design_speed = w) with the mechanism's
+    springs. Each is validated as a scenario file's would be (scenario.from_dict)."""
     from .scenario import from_dict
 
     out = []

@@ -24,6 +24,8 @@ REL_TOL = 1e-3
 ABS_TOL = 1e-3
 """Absolute floor [N m or N] for figures whose closed form is (near) zero, e.g. the residual at
 the tuned speed."""
+POINTS_MAX = 1000
+"""Speeds of one verification at most (each runs 2 to 3 mechanisms, 2 cases each)."""
 _LABELS = {"torque_amplitude": "residual input torque amplitude", "F01_max": "peak |F01|, joint O",
            "F21_max": "peak |F21|, joint A", "friction_mean": "bearing friction torque O + A (mean)"}
 _MECH = {"unbalanced": "unbalanced", "k*": "k* (range)", "eq14": "eq. 14 k (middle)"}
@@ -151,31 +153,55 @@ def load_params(scenario: str | None, params: Sequence[str]):
     return from_mapping({**values, **changes}, source="--param"), f"{source} with --param {', '.join(params)}"
 
 
+def _at(where: str, work):
+    """work(), a DesignError turned into an InputError naming `where` (a flag or the mechanism)."""
+    from ..design import DesignError
+
+    try:
+        return work()
+    except DesignError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+def prepare(scenario: str | None, params: Sequence[str], speed: float | None, w_range: Sequence[float] | None,
+            band: Sequence[float] | None, points: int, cycles: int, threads: int):
+    """(mechanism source, Design, verification speeds [rad/s]) from the command's input, every
+    value checked; raises ScenarioError, ParameterError or InputError (exit 2)."""
+    from ..design import check_range, design, speed_grid
+    from ..limits import CYCLES_RANGE
+
+    p, source = load_params(scenario, params)
+    w_min, w_max, flag = speed_range(speed, w_range, band, p.design_speed)
+    _at(flag, lambda: check_range(w_min, w_max))
+    d = _at(source, lambda: design(p, w_min, w_max))
+    speeds = _at("--points", lambda: speed_grid(w_min, w_max, points))
+    lo, hi = CYCLES_RANGE
+    if not lo <= cycles <= hi:
+        raise InputError(f"--cycles {cycles!r} is not allowed: must be a whole number in [{lo}, {hi}] "
+                         "(limits.CYCLES_RANGE; the last revolution is analysed)")
+    if len(speeds) > POINTS_MAX:
+        raise InputError(f"--points {points!r} is not allowed: must be at most {POINTS_MAX}")
+    if threads < 0:
+        raise InputError(f"--threads {threads!r} is not allowed: must be >= 0 (0: all CPUs)")
+    return source, d, speeds
+
+
 def command(console: Console, scenario: str | None, params: Sequence[str], speed: float | None,
             w_range: Sequence[float] | None, band: Sequence[float] | None, points: int, cycles: int,
             verify: bool, as_json: bool, threads: int = 0) -> int:
-    from ..design import DesignError, check_range, design, simulate, speed_grid
+    """The command (see the module docstring); returns its exit code."""
+    from ..design import simulate
     from ..params import ParameterError
     from ..scenario import ScenarioError
 
     if as_json and console.level in ("normal", "verbose"):  # status lines to stderr, the document alone on stdout
         console = Console("json", console.out, console.err)
     try:
-        p, source = load_params(scenario, params)
-        w_min, w_max, flag = speed_range(speed, w_range, band, p.design_speed)
-        for where, work in ((flag, lambda: check_range(w_min, w_max)), (source, lambda: design(p, w_min, w_max)),
-                            ("--points", lambda: speed_grid(w_min, w_max, points))):
-            try:
-                work()
-            except DesignError as exc:
-                raise InputError(f"{where}: {exc}") from None
-        d, speeds = design(p, w_min, w_max), speed_grid(w_min, w_max, points)
-        if not (isinstance(cycles, int) and cycles >= 2):
-            raise InputError(f"--cycles {cycles!r} is not allowed: must be a whole number >= 2 (the last revolution "
-                             "is analysed)")
+        source, d, speeds = prepare(scenario, params, speed, w_range, band, points, cycles, threads)
     except (ScenarioError, ParameterError, InputError) as exc:
         console.error(str(exc))
         return 2
+    p = d.params
     doc: dict[str, Any] = {"mechanism": source, "params": p.resolved(), "design": d.as_data()}
     if not as_json:
         console.result(f"spring design for {source}\n")

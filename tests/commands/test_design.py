@@ -59,6 +59,7 @@ def test_param_changes_the_mechanism_of_a_scenario():
     (["--param", "yoke_mass=-1"], "--param: yoke_mass = -1 is not allowed: must be a finite number > 0"),
     (["--param", "seat_gap_upper=0.002"], "seat_gap_upper = 0.002 is not allowed: design sizes a perfect spring set"),
     (["--band", "0.9", "1.1", "--points", "1"], "--points: points = 1 is not allowed"),
+    (["--cycles", "1"], "--cycles 1 is not allowed: must be a whole number in [2, 1000]"),
 ])
 def test_bad_flags_exit_2_naming_the_flag_and_what_is_allowed(args, message, tmp_path):
     proc = design(*args, cwd=tmp_path)
