@@ -102,7 +102,8 @@ def command(scenarios, out: Path, console: Console, *, workers: int | None, sche
                        f"and {csv.name}")
         if record.get(s.name):
             chosen = s.only(record[s.name])
-            console.info(f"{s.name}: recording {len(chosen.variants())} variants as single runs")
+            n = len(chosen.variants())
+            console.info(f"{s.name}: recording {n} variant{'s' * (n != 1)} as single runs")
             progress = console.progress(s.name, None)
             try:
                 outcome = run_scenario(chosen, out, record=True, log=console.log, progress=progress)
