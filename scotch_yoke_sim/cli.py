@@ -98,6 +98,17 @@ def _output_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=argparse.SUPPRESS,
                    help="output folder, which must not hold these scenarios yet (default: logs/<date-time>-<name>)")
     p.add_argument("--no-record", action="store_true", default=argparse.SUPPRESS, help="skip the MCAP and Rerun recordings")
+    live = p.add_mutually_exclusive_group()
+    live.add_argument("--live", action="store_true", default=argparse.SUPPRESS,
+                      help="stream each run to a Rerun viewer while it runs: a viewer spawned here where there is a "
+                           "display, else a gRPC server and the web viewer on 127.0.0.1 (the address is printed)")
+    live.add_argument("--connect", metavar="ADDRESS", default=argparse.SUPPRESS,
+                      help="stream each run, while it runs, to the Rerun viewer or server already running at ADDRESS "
+                           "(rerun+http://HOST:PORT/proxy, HOST:PORT or PORT)")
+    p.add_argument("--live-port", type=int, metavar="PORT", default=argparse.SUPPRESS,
+                   help="gRPC port of the viewer or server --live starts on 127.0.0.1 (default 9876)")
+    p.add_argument("--web-port", type=int, metavar="PORT", default=argparse.SUPPRESS,
+                   help="port of the web viewer --live serves where there is no display (default 9090)")
     level = p.add_mutually_exclusive_group()
     level.add_argument("-q", "--quiet", dest="level", action="store_const", const="quiet", default=argparse.SUPPRESS,
                        help="print errors only")
@@ -128,13 +139,20 @@ def _main(argv: list[str] | None) -> int:
     from .commands.execute import guard
 
     console = Console(getattr(args, "level", "normal"))
+    live, code = _live(args, console)
+    if code:
+        return code
     if args.command in (None, "study"):
         return guard(_study, getattr(args, "file", "paper_study"), getattr(args, "out", None),
-                     getattr(args, "no_record", False), console)
+                     getattr(args, "no_record", False), console, live)
     if args.command == "run":
         if args.batched or args.workers is not None or args.scheduler is not None:
+            if live is not None:
+                console.error("--live and --connect stream recorded runs; --batched, --workers and --scheduler "
+                              "record nothing: drop one of them")
+                return 2
             return guard(_sweep, args, console)
-        return guard(_run, args.files, getattr(args, "out", None), getattr(args, "no_record", False), console)
+        return guard(_run, args.files, getattr(args, "out", None), getattr(args, "no_record", False), console, live)
     if args.command == "list":
         from .commands import listing
 
@@ -158,11 +176,39 @@ def _main(argv: list[str] | None) -> int:
     return _gains(args.tp, args.tr)
 
 
+def _live(args, console):
+    """(the LiveRequest of --live / --connect / --live-port / --web-port or None, exit code 2 if
+    they are not allowed, else 0). Nothing is contacted here (execute starts it)."""
+    wants = getattr(args, "live", False) or getattr(args, "connect", None) is not None
+    ports = {k: getattr(args, k) for k in ("live_port", "web_port") if hasattr(args, k)}
+    if not wants:
+        if ports:
+            console.error("--live-port and --web-port are for --live")
+            return None, 2
+        return None, 0
+    if getattr(args, "no_record", False):
+        console.error("--live streams the run's Rerun recording: it cannot go with --no-record")
+        return None, 2
+    from .recording.live import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, LiveError, LiveRequest
+
+    request = LiveRequest(getattr(args, "connect", None), ports.get("live_port", DEFAULT_GRPC_PORT),
+                          ports.get("web_port", DEFAULT_WEB_PORT))
+    if request.connect is not None and ports:
+        console.error("--live-port and --web-port are for --live; --connect names its own address")
+        return None, 2
+    try:
+        request.check()
+    except LiveError as exc:
+        console.error(str(exc))
+        return None, 2
+    return request, 0
+
+
 def _err(msg: str) -> None:
     print(f"scotch-yoke: error: {msg}", file=sys.stderr)
 
 
-def _study(file: str, out: Path | None, no_record: bool, console) -> int:
+def _study(file: str, out: Path | None, no_record: bool, console, live=None) -> int:
     from .commands.execute import execute
     from .commands.files import resolve
     from .scenario import ScenarioError, check_command
@@ -174,10 +220,10 @@ def _study(file: str, out: Path | None, no_record: bool, console) -> int:
     except ScenarioError as exc:
         console.error(str(exc))
         return 2
-    return execute(name, scenarios, out, not no_record, console, study=True)
+    return execute(name, scenarios, out, not no_record, console, study=True, live=live)
 
 
-def _run(files: list[str], out: Path | None, no_record: bool, console) -> int:
+def _run(files: list[str], out: Path | None, no_record: bool, console, live=None) -> int:
     from .commands.execute import execute
     from .commands.files import resolve
     from .scenario import ScenarioError, check_command, load
@@ -189,7 +235,7 @@ def _run(files: list[str], out: Path | None, no_record: bool, console) -> int:
         console.error(str(exc))
         return 2
     name = scenarios[0].name if len(scenarios) == 1 else "scenarios"
-    return execute(name, scenarios, out, not no_record, console)
+    return execute(name, scenarios, out, not no_record, console, live=live)
 
 
 def _sweep(args, console) -> int:

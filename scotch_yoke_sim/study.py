@@ -20,6 +20,7 @@ import math
 import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 from . import mujoco_log, report, signals
 from .closed_loop import run_closed_loop
@@ -48,6 +49,7 @@ class RunOutcome:
     verdict: str | None = None
     variant: str | None = None  # the sweep variant (constant speed: its folder), if any
     case: str | None = None  # the constant-speed case
+    signals: Any = field(default=None, repr=False, compare=False)  # the full-rate window, if kept
 
 
 @dataclass
@@ -86,8 +88,8 @@ def default_out(name: str, logs: Path = Path("logs")) -> Path:
     return out
 
 
-def _recorders(folder: RunFolder, record: bool):
-    return (McapRecorder(folder.mcap_path), RerunRecorder(folder.rrd_path)) if record else ()
+def _recorders(folder: RunFolder, record: bool, live: str | None = None):
+    return (McapRecorder(folder.mcap_path), RerunRecorder(folder.rrd_path, live_url=live)) if record else ()
 
 
 def finite_or_none(figures: dict[str, float]) -> dict[str, float | None]:
@@ -107,7 +109,8 @@ def _summary(folder: RunFolder, scenario: Scenario, run_name: str, result, figur
 
 
 def _finish_run(folder: RunFolder, scenario: Scenario, run_name: str, label: str, result, figures: dict,
-                outcome: ScenarioOutcome, log, variant: str | None = None, case: str | None = None) -> None:
+                outcome: ScenarioOutcome, log, variant: str | None = None, case: str | None = None,
+                keep_signals: bool = False) -> None:
     """Everything after a run: its model.xml, summary.json, outcome entry, the scenario's index
     and log line; a run ended by Ctrl-C, SIGTERM or SIGHUP then stops the scenario (raises its
     KeyboardInterrupt)."""
@@ -116,7 +119,8 @@ def _finish_run(folder: RunFolder, scenario: Scenario, run_name: str, label: str
     ok = result.verdict == scenario.expected
     _summary(folder, scenario, run_name, result, figures, ok)
     outcome.runs.append(RunOutcome(label, folder.dir, result.complete, result.reason, figures,
-                                   result.wall_seconds, ok, result.verdict, variant, case))
+                                   result.wall_seconds, ok, result.verdict, variant, case,
+                                   result.trace if keep_signals else None))
     _write_index(outcome)
     status = _status(result.complete, result.reason, result.verdict, scenario.expected)
     log(f"  {_run_label(outcome.scenario.name, label)}: {status} ({result.wall_seconds:.1f} s wall)")
@@ -145,7 +149,7 @@ def planned_seconds(scenario: Scenario) -> float:
 
 @signals.deferred_interrupts()  # see the docstring: files under way are finished first
 def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, on_step=None,
-                 progress=None) -> ScenarioOutcome:
+                 progress=None, live: str | None = None, keep_signals: bool = False) -> ScenarioOutcome:
     """Run every case or variant of a scenario under out/<scenario name>/; write its index,
     figures and report (report.md, report.html, through `folder_report`, from the files only).
 
@@ -154,7 +158,9 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
     end.
     `on_step(i)` is passed to every run loop (tests interrupt runs with it). `progress`, if
     given, has `start(label, seconds)`, `update(t, duration)` (the run loop's callback) and
-    `end()`, called around each run."""
+    `end()`, called around each run. `live`: a Rerun gRPC proxy URL (recording.live) every run's
+    Rerun recording also streams to while it runs. `keep_signals`: each RunOutcome keeps its
+    run's full-rate window (`signals`, bounded: the last second or revolution)."""
     from .recording.run_folder import atomic_write_bytes
 
     base = out / scenario.name
@@ -165,7 +171,8 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
             for name, variant in variants:
                 swept = len(variants) > 1 or scenario.sweep_field is not None
                 _constant_speed_variant(variant, base / name if swept else base, f"{name}: " if swept else "",
-                                        outcome, record, log, on_step, progress, name if swept else None)
+                                        outcome, record, log, on_step, progress, name if swept else None, live,
+                                        keep_signals)
         else:
             for name, variant in scenario.variants():
                 signals.check()  # a signal held while the last run's files were written stops here
@@ -178,14 +185,15 @@ def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, 
                 try:
                     with mujoco_log.log_to(folder.path(MUJOCO_LOG)):
                         result, figures = run_closed_loop(variant.params, variant.controller, variant.loop,
-                                                          variant.numerics, _recorders(folder, record),
+                                                          variant.numerics, _recorders(folder, record, live),
                                                           scenario=run_json, on_step=on_step, verdict=variant.verdict,
                                                           progress=_update(progress))
                 finally:
                     _end(progress)
                 if result.history.n > 1:
                     report.closed_loop_figures(folder.dir, result.history, scenario.name if name == scenario.name else f"{scenario.name} {name}")
-                _finish_run(folder, variant, name, name, result, figures, outcome, log, name)
+                _finish_run(folder, variant, name, name, result, figures, outcome, log, name,
+                            keep_signals=keep_signals)
     finally:
         if outcome.runs:
             from .folder_report import write_scenario_report
@@ -225,7 +233,8 @@ def scenario_report(outcome: ScenarioOutcome) -> str:
 
 
 def _constant_speed_variant(scenario: Scenario, vdir: Path, prefix: str, outcome: ScenarioOutcome, record: bool,
-                            log, on_step, progress=None, variant: str | None = None) -> None:
+                            log, on_step, progress=None, variant: str | None = None, live: str | None = None,
+                            keep_signals: bool = False) -> None:
     """The cases of one constant-speed variant under vdir; its figures there, for whichever
     cases completed."""
     from .recording.run_folder import atomic_write_bytes
@@ -246,14 +255,15 @@ def _constant_speed_variant(scenario: Scenario, vdir: Path, prefix: str, outcome
             try:
                 with mujoco_log.log_to(folder.path(MUJOCO_LOG)):
                     _, result, figures = run_case(case, scenario.params, scenario.numerics, scenario.cycles,
-                                                  _recorders(folder, record), scenario.loop.record_rate_hz,
+                                                  _recorders(folder, record, live), scenario.loop.record_rate_hz,
                                                   scenario=run_json, on_step=on_step, verdict=scenario.verdict,
                                                   progress=_update(progress))
             finally:
                 _end(progress)
             if result.complete:
                 traces[case.name] = result.trace
-            _finish_run(folder, scenario, case.name, label, result, figures, outcome, log, variant, case.name)
+            _finish_run(folder, scenario, case.name, label, result, figures, outcome, log, variant, case.name,
+                        keep_signals)
     finally:
         if traces:  # the figures of whichever cases completed, also when a later one was interrupted
             title = outcome.scenario.name + (f" {variant}" if variant else "")

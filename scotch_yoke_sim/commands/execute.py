@@ -50,8 +50,11 @@ def preflight(out: Path, names: list[str]) -> str | None:
     return None
 
 
-def execute(name: str, scenarios, out: Path | None, record: bool, console: Console, study: bool = False) -> int:
-    """Run the scenarios into `out` (default logs/<date-time>-<name>); return the exit code."""
+def execute(name: str, scenarios, out: Path | None, record: bool, console: Console, study: bool = False,
+            live=None) -> int:
+    """Run the scenarios into `out` (default logs/<date-time>-<name>); return the exit code.
+    `live`: a recording.live.LiveRequest, started after the folder is checked and before
+    anything runs (exit 2 if it cannot be used); every run's Rerun recording streams to it."""
     from ..recording import RecordingError
     from ..study import default_out, planned_seconds, run_scenario
 
@@ -60,6 +63,17 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
     if why:
         console.error(why)
         return 2
+    live_url = None
+    if live is not None:
+        from ..recording.live import LiveError
+
+        try:
+            target = live.start()
+        except LiveError as exc:
+            console.error(str(exc))
+            return 2
+        live_url = target.url
+        console.info(target.describe())
     total = sum(planned_seconds(sc) for sc in scenarios)
     n_runs = sum(len(sc.variants()) * (len(sc.cases) if sc.kind == "constant-speed" else 1) for sc in scenarios)
     console.info(f"{name}: {len(scenarios)} scenario{'s' * (len(scenarios) != 1)}, {n_runs} run{'s' * (n_runs != 1)}, "
@@ -70,7 +84,7 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
     code = None
     try:
         for sc in scenarios:
-            outcomes.append(run_scenario(sc, out, record=record, log=console.log, progress=progress))
+            outcomes.append(run_scenario(sc, out, record=record, log=console.log, progress=progress, live=live_url))
     except RecordingError as exc:
         code = 2
         progress.close()

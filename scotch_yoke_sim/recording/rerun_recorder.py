@@ -51,6 +51,11 @@ log says so). Not Rerun's own file sink: in rerun-sdk 0.41 a write error there
 is only printed by its writer thread, after which `flush()` and `disconnect()`
 block forever (seen with a 64 kB tmpfs). The file has no RRD footer (see
 `rrd_stream`); `rerun.chunk.RrdReader` and the viewer read it by scanning.
+
+Live viewing (`live_url`): the stream gets a second sink, a `rerun.GrpcSink` to a viewer or
+server (`recording.live`), beside the binary stream that feeds the file; both get every message
+(recording name, blueprint, static entities, each batch, the status). The viewer therefore sees
+a batch as it is drained, every `batch_rows` rows (2 s of simulated time by default).
 """
 
 from __future__ import annotations
@@ -201,6 +206,9 @@ class RerunRecorder(PartFileRecorder):
     """Records a run to a Rerun `.rrd` at `path` (own RecordingStream, not the global one).
 
     Implements the Recorder protocol: open(...), write(chunk) many times, close(...).
+    `live_url`: a Rerun gRPC proxy URL (recording.live) that gets the same stream as the file,
+    as it is written (every batch), for watching the run while it goes; the file is unchanged.
+    A live viewer that goes away does not stop or slow the run.
     `spring_force_scale` [N]: the force drawn fully red; by default the springs'
     force at full stroke, estimated from the data (force / compression times
     the crank length), or the largest force seen so far when that fails.
@@ -217,6 +225,7 @@ class RerunRecorder(PartFileRecorder):
         force_arrow_scale: float | None = None,
         recording_id: str | None = None,
         flush_timeout_s: float = 120.0,
+        live_url: str | None = None,
     ) -> None:
         super().__init__(path)
         self.application_id = application_id
@@ -226,6 +235,7 @@ class RerunRecorder(PartFileRecorder):
         self._spring_scale_fixed = spring_force_scale
         self._force_arrow_scale = force_arrow_scale
         self._flush_timeout_s = flush_timeout_s
+        self.live_url = live_url
         self._rec: rr.RecordingStream | None = None
         self._stream: rr.BinaryStream | None = None
         self._appender: RrdAppender | None = None
@@ -253,6 +263,8 @@ class RerunRecorder(PartFileRecorder):
         rec = rr.RecordingStream(self.application_id, recording_id=self.recording_id)
         self._rec = rec
         self._stream = rec.binary_stream()
+        if self.live_url:  # the live sink beside the file's: everything below goes to both
+            rec.set_sinks(self._stream, rr.GrpcSink(self.live_url))
         rec.send_recording_name(self.path.parent.name or self.path.stem)
         rec.send_blueprint(build_blueprint(self._has_controller), make_active=True, make_default=True)
         self._series = _series() + (_controller_series() if self._has_controller else [])
