@@ -2,6 +2,58 @@
 
 Reproduces Arakelian, Le Baron, Mkrtchyan (2016), "Design of Scotch yoke
 mechanisms with improved driving dynamics". SI units throughout.
+
+The public Python API (README, "Python"), importable from here:
+
+    load_scenario, with_values          a scenario by name, path or dict; fields changed
+    run_scenario, run_sweep             a scenario's runs, a sweep's table (as the command)
+    Result, RunResult, SweepResult      verdicts, figures, signals, paths written
+    Scenario, Params                    a validated scenario; the paper's parameter set (eq. 23)
+    analytic                            the closed forms (eq. 2-21)
+    design_controller, ControllerDesign the controller design for T_P, T_R (eq. 27-35)
+    ScenarioError, OutputError, LiveError   bad input; nothing run or written
+
+Names load on first use, so `import scotch_yoke_sim` (and the command's start) stays light.
+(`run_scenario`, not `run`: `scotch_yoke_sim.run` is the run loop's module.)
 """
 
+import importlib as _importlib
+import typing as _typing
+
 __version__ = "0.1.0"
+
+_EXPORTS = {
+    "load_scenario": "api", "with_values": "api", "run_scenario": "api", "run_sweep": "api", "OutputError": "api",
+    "Result": "results", "RunResult": "results", "SweepResult": "results",
+    "Scenario": "scenario", "ScenarioError": "scenario", "Params": "params",
+    "LiveError": "recording.live",
+    "design_controller": ("controllers", "make_design"), "ControllerDesign": ("controllers", "Design"),
+}
+
+__all__ = sorted([*_EXPORTS, "analytic", "__version__"])
+
+if _typing.TYPE_CHECKING:  # for type checkers and editors; at run time __getattr__ below imports on use
+    from . import analytic
+    from .api import OutputError, load_scenario, run_scenario, run_sweep, with_values
+    from .controllers import Design as ControllerDesign
+    from .controllers import make_design as design_controller
+    from .params import Params
+    from .recording.live import LiveError
+    from .results import Result, RunResult, SweepResult
+    from .scenario import Scenario, ScenarioError
+
+
+def __getattr__(name: str) -> _typing.Any:
+    if name == "analytic":
+        return _importlib.import_module(".analytic", __name__)
+    where = _EXPORTS.get(name)
+    if where is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    module, attr = where if isinstance(where, tuple) else (where, name)
+    value = getattr(_importlib.import_module(f".{module}", __name__), attr)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -117,6 +117,8 @@ class Scenario:
     verdict: VerdictSettings = field(default_factory=VerdictSettings)
     # the variants built while validating; a copy made with dataclasses.replace builds them again
     _variants: tuple[tuple[str, "Scenario"], ...] | None = field(default=None, init=False, repr=False, compare=False)
+    # the tables it was validated from (from_dict), for a copy with some fields changed (api.with_values)
+    _raw: dict[str, Any] | None = field(default=None, init=False, repr=False, compare=False)
 
     def resolved(self) -> dict[str, Any]:
         """Every setting, derived values included, as plain data (for scenario.json)."""
@@ -216,7 +218,11 @@ def _check_disk(scenarios: Sequence[Scenario]) -> None:
 
 def from_dict(raw: dict[str, Any], source: str = "<scenario>", batched: bool = False) -> Scenario:
     """Validate a scenario given as nested tables (what a TOML file parses to); `batched` as in `load`."""
-    return _build(raw, source, allow_sweep=True, batched=batched)
+    import copy
+
+    scenario = _build(raw, source, allow_sweep=True, batched=batched)
+    object.__setattr__(scenario, "_raw", copy.deepcopy(raw))
+    return scenario
 
 
 def _fail(source: str, table: str, message: str) -> ScenarioError:

@@ -1,0 +1,211 @@
+"""The Python API: load a scenario, change fields, run it or its sweep, read the results.
+
+    import scotch_yoke_sim as sy
+    sc = sy.load_scenario("paper_closed_loop")            # a shipped name, a TOML path, or a dict
+    sc = sy.with_values(sc, {"run.duration": 5.0})         # validated again, like a file
+    result = sy.run_scenario(sc, out="logs/try")           # -> Result (verdict, figures, signals, paths)
+    sweep = sy.run_sweep(sy.load_scenario("my_sweep.toml"))   # -> SweepResult (a table)
+
+Runs go through the same functions as `scotch-yoke run` (scenario validation and
+`check_command`, the output folder's preflight, `study.run_scenario`, the batched runner and
+Dask), so a run from Python writes the same folder as the command. Errors are raised, never
+printed: ScenarioError (a field that is not allowed, naming it and what is allowed),
+OutputError (an output folder that cannot take the scenario), LiveError (a live target that
+cannot be used); in each case nothing has run or been written.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+from . import mujoco_log
+from .results import Result, RunResult, SweepResult
+from .scenario import Scenario, ScenarioError, check_command, from_dict, load
+
+LiveOption = bool | str | None
+"""`live=`: False/None off; True: a viewer spawned here (a display) or a server with the web
+viewer on 127.0.0.1:9876/9090 (none); a string: the address of a running viewer
+(rerun+http://HOST:PORT/proxy, HOST:PORT or PORT), like `--connect`."""
+
+
+class OutputError(ValueError):
+    """An output folder that cannot take the scenario (it holds it already, or cannot be made)."""
+
+
+def load_scenario(source: str | Path | Mapping[str, Any] | Scenario) -> Scenario:
+    """A validated scenario from a shipped scenario's name ("paper_closed_loop"; `scotch-yoke
+    list`), a TOML file's path, or its tables as a dict ({"scenario": {"name": ..., "kind":
+    ...}, "run": {...}, ...}, see README, Scenarios). ScenarioError naming the field otherwise."""
+    if isinstance(source, Scenario):
+        return source
+    if isinstance(source, Mapping):
+        return from_dict(copy.deepcopy(dict(source)), source="<dict>", batched=True)
+    from .commands.files import resolve
+
+    return load(resolve(source, "scenario"), batched=True)
+
+
+def with_values(scenario: Scenario | str | Path | Mapping[str, Any], changes: Mapping[str, Any]) -> Scenario:
+    """A copy of `scenario` with fields changed, validated again as a whole.
+
+    `changes`: {"table.key": value}, e.g. {"params.yoke_mass": 7.0, "run.duration": 0.5,
+    "controller.T_P": 0.2} (SI units, as in a scenario file); a value None removes the field
+    (back to its default, e.g. spring_stiffness to eq. 14's k). A key without a dot replaces or,
+    with None, removes a whole table ({"sweep": None}: no sweep)."""
+    from .scenario import _to_raw
+
+    scenario = load_scenario(scenario)
+    raw = copy.deepcopy(scenario._raw) if scenario._raw is not None else _to_raw(scenario)
+    for target, value in changes.items():
+        if not isinstance(target, str) or not target or target.startswith(".") or target.endswith("."):
+            raise ScenarioError(f"{scenario.source}: change {target!r} is not allowed: must be 'table.key' or 'table'")
+        table, _, key = target.partition(".")
+        if not key:
+            if value is None:
+                raw.pop(table, None)
+            else:
+                raw[table] = copy.deepcopy(value)
+            continue
+        entries = raw.setdefault(table, {})
+        if not isinstance(entries, dict):
+            raise ScenarioError(f"{scenario.source}: [{table}] must be a table, got {entries!r}")
+        if value is None:
+            entries.pop(key, None)
+        else:
+            entries[key] = copy.deepcopy(value)
+    return from_dict(raw, source=scenario.source, batched=True)
+
+
+def run_scenario(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str | Path | None = None, record: bool = True,
+        live: LiveOption = False, log: Callable[[str], None] | None = None) -> Result:
+    """Run a scenario (no sweep: see run_sweep) into `out`/<scenario>/, as `scotch-yoke run` does.
+
+    out: the output folder (default logs/<date-time>-<name>); it must not hold the scenario yet.
+    record: write run.mcap and run.rrd (the command's --no-record is record=False).
+    live: stream every run to a Rerun viewer while it runs (LiveOption; needs record=True).
+    log: called with each status line (default: silent).
+    Returns a Result; its runs keep their full-rate windows (signals("window"))."""
+    from .study import run_scenario as _run_folders
+
+    sc = load_scenario(scenario)
+    if sc.sweep is not None:
+        raise ScenarioError(f"{sc.source}: [sweep] {sc.name} is a sweep of {len(sc.sweep)} variants: run it with "
+                            "run_sweep(), or drop the sweep with with_values(scenario, {'sweep': None})")
+    check_command([sc], record=record)
+    folder = _out(out, sc.name)
+    live_url = _live_url(live, record, log)
+    with mujoco_log.nowhere_but_console():
+        outcome = _run_folders(sc, folder, record=record, log=log or _silent, live=live_url, keep_signals=True)
+    return Result(sc.name, sc.kind, outcome.dir, tuple(_run_result(r, sc.expected) for r in outcome.runs))
+
+
+def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str | Path | None = None,
+              record_variants: bool = False, threads: int = 0, workers: int | None = None,
+              scheduler: str | None = None, chunk_size: int = 16, live: LiveOption = False,
+              log: Callable[[str], None] | None = None) -> SweepResult:
+    """Run a sweep's variants into one table, written to `out`/<scenario>/<scenario>.parquet
+    and .csv with its plots, as `scotch-yoke run SWEEP.toml --batched` (or --workers,
+    --scheduler) does.
+
+    record_variants: run the variants one by one, each into its own recorded run folder (at
+        most 1000), instead of batched with nothing recorded; `live` needs it.
+    threads: threads of the batched runner here (0: every CPU).
+    workers / scheduler: run on Dask instead, a LocalCluster of `workers` processes here or the
+        cluster of the scheduler at that address (tcp://host:8786), in chunks of `chunk_size`.
+    """
+    from . import tables
+    from .study import run_scenario as _run_folders
+
+    sc = load_scenario(scenario)
+    if sc.sweep is None:
+        raise ScenarioError(f"{sc.source}: [sweep] {sc.name} has no sweep: run it with run_scenario()")
+    if workers is not None and (not isinstance(workers, int) or workers < 1) or chunk_size < 1 or threads < 0:
+        raise ValueError(f"workers = {workers!r}, chunk_size = {chunk_size!r}, threads = {threads!r}: workers and "
+                         "chunk_size must be at least 1, threads at least 0")
+    if (workers is not None or scheduler is not None) and (record_variants or threads):
+        raise ValueError("workers or scheduler run on Dask, batched: record_variants and threads are for a run here")
+    if live and not record_variants:
+        raise ValueError("live streams recorded runs: give record_variants=True with it")
+    check_command([sc], record=record_variants, batched=not record_variants)
+    folder = _out(out, sc.name)
+    if record_variants:
+        live_url = _live_url(live, True, log)
+        with mujoco_log.nowhere_but_console():
+            outcome = _run_folders(sc, folder, record=True, log=log or _silent, live=live_url)
+        rows = _rows(sc, outcome.runs)
+    else:
+        rows = _sweep_rows(sc, threads, workers, scheduler, chunk_size, log or _silent)
+    base = folder / sc.name
+    base.mkdir(parents=True, exist_ok=True)
+    tables.write_table(rows, base, sc.name)
+    tables.write_plots(rows, base, sc.name, monte_carlo=sc.sweep.form == "monte-carlo")
+    return SweepResult(sc.name, sc.expected, base, tables.to_arrow(rows))
+
+
+def _sweep_rows(sc: Scenario, threads: int, workers: int | None, scheduler: str | None, chunk_size: int, log):
+    """The one place the API enters the batched sweep (scotch_yoke_sim.sweep, distributed), as
+    commands.sweep does: one tables.Row per variant, in order."""
+    variants = sc.variants()
+    if workers is None and scheduler is None:
+        from .sweep import run_batch
+
+        return run_batch(variants, nthread=threads)
+    from .distributed import run_distributed
+
+    return run_distributed(variants, chunk_size=chunk_size, workers=workers, scheduler=scheduler,
+                           on_chunk=lambda done, total: log(f"{sc.name}: chunk {done} of {total} back"))
+
+
+def _rows(sc: Scenario, runs) -> list:
+    """Table rows of a sweep run one by one: a variant's runs (constant speed: its cases, their
+    figures as "<case>.<figure>"), its folder, the first unexpected verdict (else the expected)."""
+    from .tables import Row
+
+    varied = dict(zip([n for n, _ in sc.variants()], sc.sweep_table()))
+    by_variant: dict[str, list] = {}
+    for r in runs:
+        by_variant.setdefault(r.variant, []).append(r)
+    rows = []
+    for name, rs in by_variant.items():
+        figures = {(f"{r.case}.{k}" if r.case else k): v for r in rs for k, v in r.figures.items()}
+        bad = [r for r in rs if r.verdict != sc.expected]
+        reason = "; ".join(f"{r.name}: {r.reason}" for r in rs if not r.complete) or None
+        folder = rs[0].dir if not rs[0].case else rs[0].dir.parent
+        rows.append(Row(name, varied.get(name, {}), bad[0].verdict if bad else sc.expected,
+                        all(r.complete for r in rs), reason, figures, {"folder": str(folder)}))
+    return rows
+
+
+def _run_result(r, expected: str) -> RunResult:
+    return RunResult(r.name, r.dir, r.verdict, expected, r.complete, r.reason, dict(r.figures), r.wall_seconds,
+                     r.variant, r.case, r.signals)
+
+
+def _out(out: str | Path | None, name: str) -> Path:
+    from .commands.execute import preflight
+    from .study import default_out
+
+    folder = Path(out) if out is not None else default_out(name)
+    why = preflight(folder, [name])
+    if why:
+        raise OutputError(why)
+    return folder
+
+
+def _live_url(live: LiveOption, record: bool, log) -> str | None:
+    """The gRPC URL runs stream to, started or checked now (LiveError), or None."""
+    if live is None or live is False:
+        return None
+    if not record:
+        raise ValueError("live streams the run's Rerun recording: it needs record=True")
+    from .recording.live import LiveRequest
+
+    target = LiveRequest(connect=None if live is True else str(live)).start()
+    (log or print)(target.describe())
+    return target.url
+
+
+def _silent(_: str) -> None:
+    pass

@@ -1,0 +1,146 @@
+"""The public Python API (scotch_yoke_sim's top level): its names, loading and changing
+scenarios, runs and sweeps against the files they write, and notebook-style use."""
+
+from __future__ import annotations
+
+import gc
+import json
+import math
+import os
+import threading
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import scotch_yoke_sim as sy
+
+PUBLIC = {"ControllerDesign", "LiveError", "OutputError", "Params", "Result", "RunResult", "Scenario",
+          "ScenarioError", "SweepResult", "__version__", "analytic", "design_controller", "load_scenario",
+          "run_scenario", "run_sweep", "with_values"}
+
+SHORT = {"run.duration": 0.5, "run.friction_start": 0.2}
+
+
+def test_public_names_are_pinned() -> None:
+    assert set(sy.__all__) == PUBLIC
+    for name in PUBLIC:  # each resolves (fails when one disappears)
+        assert getattr(sy, name) is not None, name
+    sy.load_scenario("paper_closed_loop")  # imports the internals, which become attributes as modules
+    leaked = {n for n in dir(sy) if not n.startswith("_") and n not in PUBLIC
+              and not isinstance(getattr(sy, n), types.ModuleType)}
+    assert not leaked, f"names at scotch_yoke_sim's top level that are not public API: {leaked}"
+    with pytest.raises(AttributeError):
+        sy.run_closed_loop  # an internal, not re-exported
+
+
+def test_public_callables_have_docstrings_and_types() -> None:
+    for name in ("load_scenario", "with_values", "run_scenario", "run_sweep"):
+        fn = getattr(sy, name)
+        assert fn.__doc__ and fn.__annotations__.get("return"), name
+    for cls in (sy.Result, sy.RunResult, sy.SweepResult):
+        assert cls.__doc__ and "Attributes" in cls.__doc__
+
+
+def test_load_by_name_path_and_dict_are_the_same_scenario(tmp_path: Path) -> None:
+    by_name = sy.load_scenario("paper_closed_loop")
+    by_path = sy.load_scenario(Path(by_name.source))
+    raw = {"scenario": {"name": "paper_closed_loop", "kind": "closed-loop",
+                        "description": by_name.description},
+           "run": {"duration": 20.0, "friction_start": 4.0},
+           "controller": {"mode": "torque-observer", "T_P": 0.1, "T_R": 0.1, "rate_hz": 1000}}
+    by_dict = sy.load_scenario(raw)
+    assert by_name == by_path
+    assert by_dict.resolved() | {"source": ""} == by_name.resolved() | {"source": ""}
+    assert raw["run"] == {"duration": 20.0, "friction_start": 4.0}  # the caller's dict is not changed
+
+
+def test_with_values_validates_and_derives_again() -> None:
+    base = sy.load_scenario("paper_closed_loop")
+    heavier = sy.with_values(base, {"params.yoke_mass": 7.0})
+    assert heavier.params.yoke_mass == 7.0 and base.params.yoke_mass == 5.0
+    assert math.isclose(heavier.params.k, 7.0 * (10 * math.pi) ** 2)  # eq. 14 follows the new mass
+    with pytest.raises(sy.ScenarioError, match=r"\[run\] duration = -1 is not allowed"):
+        sy.with_values(base, {"run.duration": -1})
+    with pytest.raises(sy.ScenarioError, match=r"\[params\]: unknown parameter\(s\) yoke_mas \(did you mean \"yoke_mass\""):
+        sy.with_values(base, {"params.yoke_mas": 7.0})
+    with pytest.raises(sy.ScenarioError, match="no such scenario file"):
+        sy.load_scenario("no_such_scenario")
+
+
+def test_run_result_equals_the_files_it_wrote(tmp_path: Path) -> None:
+    result = sy.run_scenario(sy.with_values("paper_closed_loop", SHORT), out=tmp_path / "out")
+    run = result.run
+    summary = json.loads((run.folder / "summary.json").read_text(encoding="utf-8"))
+    assert result.verdict == run.verdict == summary["verdict"]
+    assert run.complete and run.expected == summary["expected"] == "settled"
+    assert summary["figures"] == {k: (v if math.isfinite(v) else None) for k, v in result.figures.items()}
+    assert {"summary.json", "scenario.json", "model.xml", "run.mcap", "run.rrd"} <= set(run.paths)
+    assert result.paths["paper_closed_loop/summary.json"] == run.folder / "summary.json"
+    window = result.signals()
+    dt = 1e-4
+    assert len(window["t"]) == 5000 and np.allclose(np.diff(window["t"]), dt)  # the whole 0.5 s at full rate
+    assert window["F01"].shape == (5000, 3)
+    recorded = result.signals("recording")
+    assert np.allclose(np.diff(recorded["t"]), 1 / 200)  # the recording rate
+    # the recording's samples are the full-rate samples at its times
+    idx = np.rint(recorded["t"] / dt).astype(int)
+    np.testing.assert_allclose(recorded["dphi"], window["dphi"][idx], rtol=0, atol=1e-12)
+    with pytest.raises(sy.OutputError, match="already holds paper_closed_loop"):
+        sy.run_scenario(sy.with_values("paper_closed_loop", SHORT), out=tmp_path / "out")
+
+
+def test_constant_speed_without_recording(tmp_path: Path) -> None:
+    result = sy.run_scenario(sy.with_values("paper_constant_speed", {"run.cases": ["balanced", "unbalanced"]}),
+                             out=tmp_path, record=False)
+    assert [r.name for r in result.runs] == ["unbalanced", "balanced"]
+    assert result.verdicts == {"unbalanced": "held", "balanced": "held"} and result.verdict == "held"
+    assert math.isclose(result.figures["balanced.F01_max_sim"], 197.392, rel_tol=1e-4)
+    assert not any(name.endswith((".mcap", ".rrd")) for name in result.paths)
+    with pytest.raises(FileNotFoundError, match="no recording"):
+        result.runs[0].signals("recording")
+    with pytest.raises(ValueError, match="2 runs"):
+        result.signals()
+
+
+def test_sweep_batched_and_recorded_give_the_same_table(tmp_path: Path) -> None:
+    sweep = sy.with_values("paper_closed_loop", {"run.duration": 0.3, "run.friction_start": 0.1,
+                                                 "sweep": {"field": "controller.T_P", "values": [0.1, 0.2]}})
+    with pytest.raises(sy.ScenarioError, match="run_sweep"):
+        sy.run_scenario(sweep, out=tmp_path / "x")
+    batched = sy.run_sweep(sweep, out=tmp_path / "b", threads=1)
+    recorded = sy.run_sweep(sweep, out=tmp_path / "r", record_variants=True)
+    assert batched.table.num_rows == recorded.table.num_rows == 2
+    assert list(batched.verdicts) == list(recorded.verdicts) == ["T_P=0.1", "T_P=0.2"]
+    assert batched.verdicts == recorded.verdicts
+    for name, figures in batched.figures.items():
+        for k, v in figures.items():
+            w = recorded.figures[name][k]
+            assert (math.isnan(v) and math.isnan(w)) or math.isclose(v, w, rel_tol=1e-9, abs_tol=1e-12), (name, k)
+    assert {"paper_closed_loop.parquet", "paper_closed_loop.csv"} <= set(batched.paths)
+    assert "T_P=0.1/run.rrd" in recorded.paths and not any(p.endswith(".rrd") for p in batched.paths)
+    with pytest.raises(ValueError, match="record_variants"):
+        sy.run_sweep(sweep, out=tmp_path / "l", live="127.0.0.1:9")
+
+
+def _open_fds() -> set[str]:
+    return {os.readlink(f"/proc/self/fd/{fd}") for fd in os.listdir("/proc/self/fd")
+            if os.path.exists(f"/proc/self/fd/{fd}")}
+
+
+def test_notebook_use_leaves_no_global_state(tmp_path: Path) -> None:
+    import rerun as rr
+
+    threads = set(threading.enumerate())
+    first = sy.run_scenario(sy.with_values("paper_closed_loop", SHORT), out=tmp_path / "a")
+    gc.collect()
+    fds = _open_fds()
+    second = sy.run_scenario(sy.with_values("paper_closed_loop", SHORT | {"controller.T_P": 0.2}), out=tmp_path / "b")
+    gc.collect()
+    assert set(threading.enumerate()) == threads, "threads left behind"
+    assert rr.get_global_data_recording() is None and rr.get_thread_local_data_recording() is None
+    assert not {f for f in _open_fds() - fds if str(tmp_path) in f}, "files of the runs left open"
+    assert _open_fds() - fds == set(), "descriptors left open"
+    assert first.figures != second.figures  # the second run's parameters, not the first's
+    assert not list(tmp_path.rglob("*.part")), "unfinished files"

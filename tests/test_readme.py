@@ -1,0 +1,62 @@
+"""README's Python examples, extracted and executed as a new user would run them (a fresh
+folder as the working directory), so the documentation cannot drift from the code; the first
+one's printed figures must equal its run's summary.json."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import os
+import re
+from pathlib import Path
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def python_blocks() -> list[str]:
+    return re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), flags=re.S)
+
+
+def _execute(code: str, cwd: Path) -> str:
+    out = io.StringIO()
+    here = os.getcwd()
+    os.chdir(cwd)
+    try:
+        with contextlib.redirect_stdout(out):
+            exec(compile(code, "README.md", "exec"), {"__name__": "__readme__"})
+    finally:
+        os.chdir(here)
+    return out.getvalue()
+
+
+def test_readme_has_the_python_examples() -> None:
+    blocks = python_blocks()
+    assert len(blocks) >= 3, blocks
+    assert "sy.run_scenario(" in blocks[0] and "sy.run_sweep(" in blocks[1] and "sy.analytic" in blocks[2]
+
+
+def test_first_example_prints_the_figures_of_its_summary_json(tmp_path: Path) -> None:
+    printed = _execute(python_blocks()[0], tmp_path)
+    [summary_path] = (tmp_path / "logs" / "api-example").glob("*/*/summary.json")
+    summary = json.loads(summary_path.read_text(encoding="utf-8"))
+    lines = printed.splitlines()
+    assert lines[0] == summary["verdict"], printed
+    figures = dict(re.findall(r"^(\w+(?:\.\w+)?) = (.+)$", printed, flags=re.M))
+    assert len(figures) == 4, printed
+    for name, text in figures.items():
+        want = summary["figures"][name]
+        got = float(text)
+        assert (want is None and not math.isfinite(got)) or got == want, (name, got, want, printed)
+    assert "10000 samples at full rate" in printed
+    assert "run.mcap" in printed and "run.rrd" in printed and "summary.json" in printed
+
+
+def test_other_examples_run(tmp_path: Path) -> None:
+    sweep, closed_forms = python_blocks()[1:3]
+    printed = _execute(sweep, tmp_path)
+    assert "'variant': 'T_P=0.1'" in printed and "'variant': 'T_P=0.2'" in printed, printed
+    assert "paper_closed_loop.parquet" in printed, printed
+    printed = _execute(closed_forms, tmp_path)
+    assert "k = 4934.8 N/m" in printed and "g1 = 1.7321, g2 = 1.8612" in printed, printed
