@@ -9,7 +9,7 @@ blueprint). `start_live` finds or starts that server, before anything runs:
   Rerun proxy URL (`rerun+http://HOST:PORT/proxy`, also `rerun://` and `rerun+https://`), or
   `HOST:PORT`, or a port (loopback). Something must listen there, else LiveError.
 - a display (DISPLAY or WAYLAND_DISPLAY on Linux) and the Rerun viewer of this environment
-  (`python -m rerun_cli`): the native viewer is spawned, listening on 127.0.0.1:`grpc_port`.
+  (rerun-sdk's `rerun` binary): the native viewer is spawned, listening on 127.0.0.1:`grpc_port`.
 - otherwise: a Rerun gRPC server with the web viewer is started on loopback (`rerun --serve-web
   --bind 127.0.0.1`), gRPC on `grpc_port`, the web viewer on `web_port`; open the printed
   address in a browser (through an SSH tunnel from another machine).
@@ -149,9 +149,23 @@ def listening(host: str, port: int, timeout_s: float = 1.0) -> bool:
         return False
 
 
+def rerun_binary() -> str | None:
+    """The Rerun viewer binary of this environment (rerun-sdk's rerun_cli package holds it), or
+    None. Started directly, not through `python -m rerun_cli`, whose Python process would stand
+    between the pid and the server (a signal to it leaves the server running)."""
+    spec = importlib.util.find_spec("rerun_cli")
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    folder = list(spec.submodule_search_locations)[0]
+    exe = os.path.join(folder, "rerun" + (".exe" if sys.platform.startswith("win") else ""))
+    bundled = os.path.join(folder, "Rerun.app", "Contents", "MacOS", "Rerun")
+    exe = bundled if sys.platform == "darwin" and os.path.exists(bundled) else exe
+    return exe if os.path.isfile(exe) and os.access(exe, os.X_OK) else None
+
+
 def viewer_available() -> bool:
-    """Whether this environment has the Rerun viewer (the rerun_cli of rerun-sdk)."""
-    return importlib.util.find_spec("rerun_cli") is not None
+    """Whether this environment has the Rerun viewer binary (rerun_binary)."""
+    return rerun_binary() is not None
 
 
 def choose(env: Mapping[str, str] | None = None, platform: str | None = None,
@@ -180,10 +194,11 @@ def start_live(connect: str | None = None, *, grpc_port: int = DEFAULT_GRPC_PORT
     web_url = f"http://127.0.0.1:{web_port}/?url={quote(url, safe='')}" if how == "served" else None
     if listening("127.0.0.1", grpc_port):
         return LiveTarget(url, how, web_url)
-    if not viewer_available():
+    exe = rerun_binary()
+    if exe is None:
         raise LiveError("the Rerun viewer (rerun_cli, part of rerun-sdk) is not installed here: "
                         "reinstall rerun-sdk, or give --connect ADDRESS of a running viewer")
-    command = [sys.executable, "-m", "rerun_cli", "--bind", "127.0.0.1", "--port", str(grpc_port)]
+    command = [exe, "--bind", "127.0.0.1", "--port", str(grpc_port)]
     if how == "served":
         if listening("127.0.0.1", web_port):
             raise LiveError(f"web_port {web_port} on 127.0.0.1 is taken by another program: choose another "
@@ -226,4 +241,4 @@ def _spawn(command: list[str], env: dict[str, str], ports: list[int], timeout_s:
 
 
 __all__ = ["DEFAULT_GRPC_PORT", "DEFAULT_WEB_PORT", "LiveError", "LiveRequest", "LiveTarget", "choose", "listening",
-           "parse_address", "proxy_url", "start_live", "viewer_available"]
+           "parse_address", "proxy_url", "rerun_binary", "start_live", "viewer_available"]

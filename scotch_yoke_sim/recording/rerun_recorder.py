@@ -60,6 +60,7 @@ a batch as it is drained, every `batch_rows` rows (2 s of simulated time by defa
 
 from __future__ import annotations
 
+import time
 import uuid
 from pathlib import Path
 from typing import Any, Mapping
@@ -260,11 +261,13 @@ class RerunRecorder(PartFileRecorder):
         self._create_part()
         assert self._file is not None
         self._appender = RrdAppender(self._file)
-        rec = rr.RecordingStream(self.application_id, recording_id=self.recording_id)
+        # the properties (start time, name) are sent once the sinks are set, so a live sink gets them too
+        rec = rr.RecordingStream(self.application_id, recording_id=self.recording_id, send_properties=False)
         self._rec = rec
         self._stream = rec.binary_stream()
         if self.live_url:  # the live sink beside the file's: everything below goes to both
             rec.set_sinks(self._stream, rr.GrpcSink(self.live_url))
+        rec.send_recording_start_time_nanos(time.time_ns())
         rec.send_recording_name(self.path.parent.name or self.path.stem)
         rec.send_blueprint(build_blueprint(self._has_controller), make_active=True, make_default=True)
         self._series = _series() + (_controller_series() if self._has_controller else [])
