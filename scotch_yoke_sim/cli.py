@@ -124,6 +124,17 @@ def _output_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=argparse.SUPPRESS,
                    help="output folder, which must not hold these scenarios yet (default: logs/<date-time>-<name>)")
     p.add_argument("--no-record", action="store_true", default=argparse.SUPPRESS, help="skip the MCAP and Rerun recordings")
+    live = p.add_mutually_exclusive_group()
+    live.add_argument("--live", action="store_true", default=argparse.SUPPRESS,
+                      help="stream each run to a Rerun viewer while it runs: a viewer spawned here where there is a "
+                           "display, else a gRPC server and the web viewer on 127.0.0.1 (the address is printed)")
+    live.add_argument("--connect", metavar="ADDRESS", default=argparse.SUPPRESS,
+                      help="stream each run, while it runs, to the Rerun viewer or server already running at ADDRESS "
+                           "(rerun+http://HOST:PORT/proxy, HOST:PORT or PORT)")
+    p.add_argument("--live-port", type=int, metavar="PORT", default=argparse.SUPPRESS,
+                   help="gRPC port of the viewer or server --live starts on 127.0.0.1 (default 9876)")
+    p.add_argument("--web-port", type=int, metavar="PORT", default=argparse.SUPPRESS,
+                   help="port of the web viewer --live serves where there is no display (default 9090)")
     level = p.add_mutually_exclusive_group()
     level.add_argument("-q", "--quiet", dest="level", action="store_const", const="quiet", default=argparse.SUPPRESS,
                        help="print errors only")
@@ -154,17 +165,20 @@ def _main(argv: list[str] | None) -> int:
     from .commands.execute import guard
 
     console = Console(getattr(args, "level", "normal"))
+    live, code = _live(args, console)
+    if code:
+        return code
     if args.command in (None, "study"):
         return guard(_study, getattr(args, "file", "paper_study"), getattr(args, "out", None),
-                     getattr(args, "no_record", False), console)
+                     getattr(args, "no_record", False), console, live)
     if args.command == "run":
         if args.one_by_one:
             if args.record_variants is not None:
                 console.error("--record-variants chooses variants of a batched sweep; with --one-by-one every "
                               "variant is recorded already (or none, with --no-record)")
                 return 2
-            return guard(_run, args.files, getattr(args, "out", None), getattr(args, "no_record", False), console)
-        return guard(_run_batched, args, console)
+            return guard(_run, args.files, getattr(args, "out", None), getattr(args, "no_record", False), console, live)
+        return guard(_run_batched, args, console, live)
     if args.command == "list":
         from .commands import listing
 
@@ -193,11 +207,39 @@ def _main(argv: list[str] | None) -> int:
     return _gains(args.tp, args.tr)
 
 
+def _live(args, console):
+    """(the LiveRequest of --live / --connect / --live-port / --web-port or None, exit code 2 if
+    they are not allowed, else 0). Nothing is contacted here (execute starts it)."""
+    wants = getattr(args, "live", False) or getattr(args, "connect", None) is not None
+    ports = {k: getattr(args, k) for k in ("live_port", "web_port") if hasattr(args, k)}
+    if not wants:
+        if ports:
+            console.error("--live-port and --web-port are for --live")
+            return None, 2
+        return None, 0
+    if getattr(args, "no_record", False):
+        console.error("--live streams the run's Rerun recording: it cannot go with --no-record")
+        return None, 2
+    from .recording.live import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, LiveError, LiveRequest
+
+    request = LiveRequest(getattr(args, "connect", None), ports.get("live_port", DEFAULT_GRPC_PORT),
+                          ports.get("web_port", DEFAULT_WEB_PORT))
+    if request.connect is not None and ports:
+        console.error("--live-port and --web-port are for --live; --connect names its own address")
+        return None, 2
+    try:
+        request.check()
+    except LiveError as exc:
+        console.error(str(exc))
+        return None, 2
+    return request, 0
+
+
 def _err(msg: str) -> None:
     print(f"scotch-yoke: error: {msg}", file=sys.stderr)
 
 
-def _study(file: str, out: Path | None, no_record: bool, console) -> int:
+def _study(file: str, out: Path | None, no_record: bool, console, live=None) -> int:
     from .commands.execute import execute
     from .commands.files import resolve
     from .scenario import ScenarioError, check_command
@@ -209,10 +251,10 @@ def _study(file: str, out: Path | None, no_record: bool, console) -> int:
     except ScenarioError as exc:
         console.error(str(exc))
         return 2
-    return execute(name, scenarios, out, not no_record, console, study=True)
+    return execute(name, scenarios, out, not no_record, console, study=True, live=live)
 
 
-def _run(files: list[str], out: Path | None, no_record: bool, console) -> int:
+def _run(files: list[str], out: Path | None, no_record: bool, console, live=None) -> int:
     from .commands.execute import execute
     from .commands.files import resolve
     from .scenario import ScenarioError, check_command, load
@@ -224,10 +266,10 @@ def _run(files: list[str], out: Path | None, no_record: bool, console) -> int:
         console.error(str(exc))
         return 2
     name = scenarios[0].name if len(scenarios) == 1 else "scenarios"
-    return execute(name, scenarios, out, not no_record, console)
+    return execute(name, scenarios, out, not no_record, console, live=live)
 
 
-def _run_batched(args, console) -> int:
+def _run_batched(args, console, live=None) -> int:
     """`run FILES`: a scenario with a [sweep] through the batched path (here, or on Dask with
     --workers / --scheduler) into one table, the others as single runs; all into one folder."""
     from .commands import sweep
@@ -251,6 +293,9 @@ def _run_batched(args, console) -> int:
         if no_record and args.record_variants is not None:
             raise ScenarioError("--record-variants with --no-record: the chosen variants would not be recorded")
         recorded = sweep.chosen_variants(sweeps, args.record_variants)
+        if live is not None and sweeps and not any(recorded.values()):
+            raise ScenarioError("--live and --connect stream recorded runs; a sweep's variants go into its table "
+                                "unrecorded: choose some with --record-variants, or run --one-by-one")
         check_command(singles + [s.only(recorded[s.name]) for s in sweeps if recorded.get(s.name)], record=not no_record)
     except ScenarioError as exc:
         console.error(str(exc))
@@ -259,12 +304,12 @@ def _run_batched(args, console) -> int:
     out = getattr(args, "out", None) or default_out(name)
     code = 0
     if singles:
-        code = execute(name if not sweeps else "scenarios", singles, out, not no_record, console)
+        code = execute(name if not sweeps else "scenarios", singles, out, not no_record, console, live=live)
         if code not in (0, 1):  # refused, interrupted, a full disk: the sweeps do not start
             return code
     if sweeps:
         code = max(code, sweep.command(sweeps, out, console, workers=args.workers, scheduler=args.scheduler,
-                                       chunk_size=args.chunk_size, threads=args.threads, record=recorded))
+                                       chunk_size=args.chunk_size, threads=args.threads, record=recorded, live=live))
     return code
 
 

@@ -54,11 +54,12 @@ def chosen_variants(sweeps, spec: str | None) -> dict[str, list[str]]:
 
 
 def command(scenarios, out: Path, console: Console, *, workers: int | None, scheduler: str | None,
-            chunk_size: int, threads: int = 0, record: dict[str, list[str]] | None = None) -> int:
+            chunk_size: int, threads: int = 0, record: dict[str, list[str]] | None = None, live=None) -> int:
     """Each sweep through the batched runner (scotch_yoke_sim.sweep): on Dask when `workers` or
     `scheduler` is given, else here on `threads` threads (0: all CPUs). `record`: {sweep name:
     variant names} to run again as single runs with recordings, under out/<sweep>/<variant>/
-    (the same step kernel: their figures equal their rows')."""
+    (the same step kernel: their figures equal their rows'), streamed to `live` (a
+    recording.live target) too when given."""
     from .. import tables
     from ..distributed import run_distributed
     from ..recording.run_folder import check_path_name
@@ -71,6 +72,17 @@ def command(scenarios, out: Path, console: Console, *, workers: int | None, sche
         console.error(why)
         return 2
     record = record or {}
+    live_url = None
+    if live is not None and any(record.values()):  # only the recorded variants stream
+        from ..recording.live import LiveError
+
+        try:
+            target = live.start()
+        except LiveError as exc:
+            console.error(str(exc))
+            return 2
+        live_url = target.url
+        console.info(target.describe())
     failed = 0
     for s in scenarios:
         check_path_name(s.name, "scenario name")
@@ -106,7 +118,7 @@ def command(scenarios, out: Path, console: Console, *, workers: int | None, sche
             console.info(f"{s.name}: recording {n} variant{'s' * (n != 1)} as single runs")
             progress = console.progress(s.name, None)
             try:
-                outcome = run_scenario(chosen, out, record=True, log=console.log, progress=progress)
+                outcome = run_scenario(chosen, out, record=True, log=console.log, progress=progress, live=live_url)
             finally:
                 progress.close()
             for r in outcome.runs:
