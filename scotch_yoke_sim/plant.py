@@ -127,7 +127,7 @@ class Plant:
         self.spec = build_spec(params, numerics, model_xml)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
-        self.xml = self.spec.to_xml()
+        self._xml: str | None = None
         m = self.model
         self.qpos_O, self.qpos_rail, self.qpos_slot = (m.joint(n).qposadr[0] for n in ("O", "rail", "slot"))
         self.dof_O, self.dof_rail, self.dof_slot = (m.joint(n).dofadr[0] for n in ("O", "rail", "slot"))
@@ -149,6 +149,14 @@ class Plant:
         self._s_torque_rail = slice(adr["torque_rail"], adr["torque_rail"] + 3)
         self._load_index = (int(adr["force_O"]), int(adr["force_slot"]), int(adr["force_rail"]),
                             int(adr["torque_rail"]), int(self.dof_slot), int(self.dof_rail))
+
+    @property
+    def xml(self) -> str:
+        """The compiled model's MJCF (MjSpec's output after the parameters were applied), made
+        when first asked for: a sweep's plants never need it."""
+        if self._xml is None:
+            self._xml = self.spec.to_xml()
+        return self._xml
 
     @property
     def spring_stiffnesses(self) -> np.ndarray:

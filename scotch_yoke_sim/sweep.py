@@ -17,6 +17,7 @@ completed). Closed-loop variants on the ideal plant (no MuJoCo) run one by one.
 
 from __future__ import annotations
 
+import gc
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
@@ -39,11 +40,12 @@ from .tables import Row
 from .trace import Trace
 
 CHUNK_SECONDS = 0.5
-MAX_BATCH = 256
+MAX_BATCH = 128
 """Simulations per Batch at most: a group larger than this runs as several batches, one after
-another. A simulation takes about 2.5 MB (its raw chunk log, 44 float64 a step for 0.5 s at
-10 kHz, and its compiled Plant), so a batch of 256 needs about 0.65 GB whatever the sweep's size
-(measured: 0.8 GB peak resident for 256 closed-loop variants); throughput gains little beyond."""
+another. A simulation takes about 2.3 MB while its batch runs (its raw chunk log, 40 float64 a
+step for 0.5 s at 10 kHz, and its compiled Plant), so a batch of 128 needs about 0.3 GB whatever
+the sweep's size; the step's own work in Python (friction, logging, the controller over the
+variants) is then a few per cent of the Batch's, so throughput gains little beyond."""
 MAX_SPEED = 1e3
 """|crank speed| [rad/s] beyond which a simulation has diverged (run.RunConfig.max_speed)."""
 _RANK = {"diverged": 3, INCOMPLETE: 2, "not held": 1, "held": 0}  # a variant's verdict: its worst case's
@@ -127,6 +129,7 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
     for key, group in groups.items():
         for first in range(0, len(group), max_batch):
             run_group(group[first:first + max_batch], *key[2:], nthread=nthread, advance=advance)
+            gc.collect()  # the batch's plants, Batch and raw log go before the next batch's come
     by_variant: dict[int, list[Sim]] = {}
     for sim in sims:
         by_variant.setdefault(sim.index, []).append(sim)
