@@ -4,8 +4,11 @@ The paper's closed loop (scenarios/paper_closed_loop.toml: 20 s, friction from t
 controller) runs through the single-run path (closed_loop.run_closed_loop: the step kernel at
 N = 1 on one MjData) without recording and with the default recording (MCAP + Rerun at
 200 Hz); a bare loop calls `mujoco.mj_step` the same number of times on the same compiled
-model with nothing in between. Prints each wall time and the ratios; each the best of
-`--repeat` alternating tries (the machine is shared: the best is the least disturbed).
+model with nothing in between; a floor loop does per step only what any per-step loop in Python
+must (the bearing friction from the previous step's sensors, inlined, and the raw rows copied
+into preallocated arrays), with no controller, chunks or figures: the least a loop that keeps
+the friction per step in Python can cost. Prints each wall time and the ratios; each the best
+of `--repeat` alternating tries (the machine is shared: the best is the least disturbed).
 
     .venv/bin/python benchmarks/single_run.py [--duration 20] [--repeat 2]
 """
@@ -14,13 +17,14 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import tempfile
 import time
 from pathlib import Path
 
 import mujoco
 
-from scotch_yoke_sim import scenario
+from scotch_yoke_sim import analytic, scenario
 from scotch_yoke_sim.closed_loop import run_closed_loop
 from scotch_yoke_sim.plant import Plant
 from scotch_yoke_sim.recording import McapRecorder, RerunRecorder, RunFolder
@@ -49,6 +53,33 @@ def timed_bare(s) -> float:
     return time.perf_counter() - t0
 
 
+def timed_floor(s) -> float:
+    plant = Plant(s.params, s.numerics)
+    plant.start(0.0, s.params.design_speed, None)
+    m, d = plant.model, plant.data
+    n = int(round(s.loop.duration / s.numerics.timestep))
+    raw = plant.raw_log(n + 1)
+    o, sl, _, _, a_slot, a_rail = plant._load_index
+    m2, dof_O = s.params.block_mass, plant.dof_O
+    c_O = s.params.bearing_radius_O * analytic.friction_torque_factor(s.params.friction_O)
+    c_A = s.params.bearing_radius_A * analytic.friction_torque_factor(s.params.friction_A)
+    sd, qacc, qvel, qfrc, ten = d.sensordata, d.qacc, d.qvel, d.qfrc_applied, d.ten_length
+    state, sdata, acc, length = raw.state, raw.sensordata, raw.qacc, raw.ten_length
+    spec, sqrt, copysign = int(mujoco.mjtState.mjSTATE_TIME | mujoco.mjtState.mjSTATE_QPOS
+                               | mujoco.mjtState.mjSTATE_QVEL), math.sqrt, math.copysign
+    t0 = time.perf_counter()
+    for j in range(1, n + 1):
+        F01 = sqrt(sd[o] * sd[o] + sd[o + 1] * sd[o + 1])
+        fx, fy = sd[sl] - m2 * qacc[a_slot], sd[sl + 1] - m2 * qacc[a_rail]
+        qfrc[dof_O] = -copysign(c_O * F01 + c_A * sqrt(fx * fx + fy * fy), qvel[dof_O])
+        mujoco.mj_getState(m, d, state[j], spec)
+        mujoco.mj_step(m, d)
+        sdata[j] = sd
+        acc[j] = qacc
+        length[j] = ten
+    return time.perf_counter() - t0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--duration", type=float, default=20.0)
@@ -56,16 +87,18 @@ def main() -> None:
     a = ap.parse_args()
     s = scenario.load(Path(__file__).parent.parent / "scenarios" / "paper_closed_loop.toml")
     s = dataclasses.replace(s, loop=dataclasses.replace(s.loop, duration=a.duration))
-    bare = plain = recorded = float("inf")
+    bare = floor = plain = recorded = float("inf")
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(a.repeat):
             bare = min(bare, timed_bare(s))
+            floor = min(floor, timed_floor(s))
             plain = min(plain, timed_run(s, False, Path(tmp), f"plain{k}"))
             recorded = min(recorded, timed_run(s, True, Path(tmp), f"rec{k}"))
     steps = int(round(a.duration / s.numerics.timestep))
     print(f"| {a.duration:g} s closed loop, {steps} steps | wall [s] | ratio |")
     print("|---|---|---|")
     print(f"| bare mj_step loop | {bare:.2f} | 1.00 |")
+    print(f"| floor: per-step friction and raw logging only | {floor:.2f} | {floor / bare:.2f} (to bare) |")
     print(f"| single run, no recording | {plain:.2f} | {plain / bare:.2f} (to bare) |")
     print(f"| single run, default recording | {recorded:.2f} | {recorded / plain:.2f} (to no recording) |")
 

@@ -17,6 +17,7 @@ completed). Closed-loop variants on the ideal plant (no MuJoCo) run one by one.
 
 from __future__ import annotations
 
+import ctypes
 import gc
 import math
 from dataclasses import dataclass, field
@@ -129,7 +130,7 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
     for key, group in groups.items():
         for first in range(0, len(group), max_batch):
             run_group(group[first:first + max_batch], *key[2:], nthread=nthread, advance=advance)
-            gc.collect()  # the batch's plants, Batch and raw log go before the next batch's come
+            _release_memory()  # the batch's plants, Batch and raw log go before the next batch's come
     by_variant: dict[int, list[Sim]] = {}
     for sim in sims:
         by_variant.setdefault(sim.index, []).append(sim)
@@ -144,6 +145,18 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
         else:
             rows.append(_constant_speed_row(name, s, by_variant[i]))
     return rows
+
+
+def _release_memory() -> None:
+    """Free what a finished batch held and give it back to the OS. glibc keeps freed heap for
+    reuse, and its per-thread arenas (the Batch's threads allocate too) let the resident size
+    of a long sweep climb by ~120 MB a batch until it plateaus; malloc_trim returns it (measured:
+    back to the 165 MB of an idle process after each batch). Elsewhere a no-op beyond the gc."""
+    gc.collect()
+    try:
+        ctypes.CDLL(None).malloc_trim(0)
+    except (AttributeError, OSError):  # not glibc (macOS, musl): nothing to trim
+        pass
 
 
 def run_sweep(scenario: Scenario, nthread: int = 0) -> list[Row]:

@@ -50,6 +50,22 @@ def preflight(out: Path, names: list[str]) -> str | None:
     return None
 
 
+def start_live(live, console: Console) -> tuple[str | None, bool]:
+    """Start the viewer or server of a recording.live.LiveRequest (None: nothing to start);
+    returns (the address the runs stream to, or None; True if it could not be started, said)."""
+    if live is None:
+        return None, False
+    from ..recording.live import LiveError
+
+    try:
+        target = live.start()
+    except LiveError as exc:
+        console.error(str(exc))
+        return None, True
+    console.info(target.describe())
+    return target.url, False
+
+
 def execute(name: str, scenarios, out: Path | None, record: bool, console: Console, study: bool = False,
             live=None) -> int:
     """Run the scenarios into `out` (default logs/<date-time>-<name>); return the exit code.
@@ -63,17 +79,9 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
     if why:
         console.error(why)
         return 2
-    live_url = None
-    if live is not None:
-        from ..recording.live import LiveError
-
-        try:
-            target = live.start()
-        except LiveError as exc:
-            console.error(str(exc))
-            return 2
-        live_url = target.url
-        console.info(target.describe())
+    live_url, no_live = start_live(live, console)
+    if no_live:
+        return 2
     total = sum(planned_seconds(sc) for sc in scenarios)
     n_runs = sum(len(sc.variants()) * (len(sc.cases) if sc.kind == "constant-speed" else 1) for sc in scenarios)
     console.info(f"{name}: {len(scenarios)} scenario{'s' * (len(scenarios) != 1)}, {n_runs} run{'s' * (n_runs != 1)}, "

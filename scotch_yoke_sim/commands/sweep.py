@@ -65,24 +65,16 @@ def command(scenarios, out: Path, console: Console, *, workers: int | None, sche
     from ..recording.run_folder import check_path_name
     from ..study import planned_seconds, run_scenario
     from ..sweep import run_batch
-    from .execute import preflight
+    from .execute import preflight, start_live
 
     why = preflight(out, [s.name for s in scenarios])
     if why:
         console.error(why)
         return 2
     record = record or {}
-    live_url = None
-    if live is not None and any(record.values()):  # only the recorded variants stream
-        from ..recording.live import LiveError
-
-        try:
-            target = live.start()
-        except LiveError as exc:
-            console.error(str(exc))
-            return 2
-        live_url = target.url
-        console.info(target.describe())
+    live_url, no_live = start_live(live if any(record.values()) else None, console)  # only recorded variants stream
+    if no_live:
+        return 2
     failed = 0
     for s in scenarios:
         check_path_name(s.name, "scenario name")
