@@ -47,6 +47,11 @@ class Friction:
         self._mu_rail = coef(lambda q: q.friction_rail)
         self._rail_b = coef(lambda q: q.rail_guide_spacing)
 
+    def crank_level(self, F01, F21):
+        """levels(...).O + levels(...).A: the bearings' torque level at O [N m] (the block does
+        not rotate, so A's acts there too), from in-plane |F01| and |F21| [N]."""
+        return self._c_O * F01 + self._c_A * F21
+
     def levels(self, F01, F21, N_slot, N_rail, M03) -> FrictionLevels:
         """Friction levels from one step's loads (Plant.loads): in-plane |F01|, |F21| [N], the
         slot's normal force [N], the rail's load [N] and |M03| [N m] (floats or (N,) arrays)."""

@@ -102,7 +102,15 @@ class StepKernel:
         self._i_first_on = int(first_on / dt) - 2 if math.isfinite(first_on) else None
         self._any_on = self._all_on = False
         self.raw = r = p0.raw_log(rows + 1, nsim=n)
-        self._rows = [(r.state[:, j], (r.sensordata[:, j], r.qacc[:, j], r.ten_length[:, j])) for j in range(rows + 1)]
+        # per-step access by entry, bound once: entry i of a simulation's array is a number at N = 1
+        # and a (N,) column of a batch's (views of the live arrays, so reading them costs no copy)
+        cols = (lambda x: x[0]) if n == 1 else (lambda x: np.moveaxis(x, 0, -1))  # noqa: E731
+        self._qvel, self._qfrc, self._ctrl = cols(sims.qvel), cols(sims.qfrc_applied), cols(sims.ctrl)
+        self._eq, self._fl = cols(sims.eq_data), cols(sims.frictionloss)
+        self._loads = p0.loads_reader(cols(sims.sensordata), cols(sims.qacc), self._block_mass, self._prismatic)
+        self._rows = [(r.state[:, j], cols(r.state[:, j]), (r.sensordata[:, j], r.qacc[:, j], r.ten_length[:, j]))
+                      for j in range(rows + 1)]
+        self._applied = cols(r.applied)
         self.n_est = rows // steps_per_control + 2  # update rows a chunk can span, as a ring
         self.estimates = np.full((n, self.n_est, len(ESTIMATES)), np.nan)
         self.friction_on = np.zeros(n, dtype=bool)
@@ -120,21 +128,21 @@ class StepKernel:
 
         The friction work is skipped while no variant's friction acts, the prismatic friction
         while none has any, the divergence bookkeeping until a variant diverges (`scan`)."""
-        s, p, K = self.sims, self.plant, self._K
-        state, out = self._rows[j]
+        s, p = self.sims, self.plant
+        state, now, out = self._rows[j]  # now[0]: time [s], now[1 + qpos index]: positions
         s.read_state(state)  # the start-of-step state, logged before the inputs (which it does not hold)
         if self._target0 is not None:  # prescribed motion: the drive equality's target, led by its lag
-            s.eq_data[K, p.eq_drive, 0] = self._target0 + self._speed * state[K, 0]
+            self._eq[p.eq_drive, 0] = self._target0 + self._speed * now[0]
         if not self._all_on and self._i_first_on is not None and i >= self._i_first_on:
             self.friction_on |= state[:, 0] >= self._t_on
             self._any_on, self._all_on = bool(self.friction_on.any()), bool(self.friction_on.all())
         if self._any_on:
-            self.raw.applied[K, j] = self._apply_friction()
+            self._applied[j] = self._apply_friction()
         if self.controller is not None and i % self.steps_per_control == 0:
-            s.ctrl[K, 0] = self.controller.update(state[K, 0], state[K, 1 + p.qpos_O])
+            self._ctrl[0] = self.controller.update(now[0], now[1 + p.qpos_O])
             est = self.controller.estimates
             row = [est[k] for k in ESTIMATES]
-            self.estimates[:, (i // self.steps_per_control) % self.n_est] = row if K == 0 else np.stack(row, -1)
+            self.estimates[:, (i // self.steps_per_control) % self.n_est] = row if self.n == 1 else np.stack(row, -1)
         s.step()
         sensordata, qacc, ten_length = out
         sensordata[...] = s.sensordata
@@ -146,13 +154,13 @@ class StepKernel:
         in the row before): the bearing torque at O for the step, returned, and the prismatic
         joints' dry-friction levels. The levels are not logged: `decode` computes them again from
         the logged rows with the same functions (Plant.loads, Friction.levels)."""
-        s, p, K = self.sims, self.plant, self._K
-        lv = self._friction.levels(*p.loads(s.sensordata[K], s.qacc[K], self._block_mass, self._prismatic))
+        p, loads = self.plant, self._loads()
         on = 1.0 if self._all_on else self.friction_on
-        applied = signed((lv.O + lv.A) * on, s.qvel[K, p.dof_O])  # bearings O and A, both at O
-        s.qfrc_applied[K, p.dof_O] = applied
+        applied = signed(self._friction.crank_level(loads[0], loads[1]) * on, self._qvel[p.dof_O])  # O and A, at O
+        self._qfrc[p.dof_O] = applied
         if self._prismatic:
-            s.frictionloss[K, p.dof_slot], s.frictionloss[K, p.dof_rail] = lv.slot * on, lv.rail * on
+            lv = self._friction.levels(*loads)
+            self._fl[p.dof_slot], self._fl[p.dof_rail] = lv.slot * on, lv.rail * on
         return applied
 
     def scan(self, i0: int, j0: int, j1: int) -> None:

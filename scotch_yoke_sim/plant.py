@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import mujoco
 import numpy as np
@@ -246,28 +247,42 @@ class Plant:
         """What the friction needs from one step's outputs: in-plane |F01| and |F21| [N] (Newton
         for the block, of mass `block_mass` [kg], default this plant's), and with `prismatic` the
         slot's normal force |(F23_y, F23_z)| [N], the rail's load |(F03_x, F03_z)| [N] and |M03|
-        [N m] (else zeros).
-
-        One simulation's step as 1-D arrays (nsensordata,), (nv,): floats out, in plain Python
-        math (the per-step loop of a single run: numpy costs a microsecond an operation on one
-        value), or arrays (..., nsensordata), (..., nv): arrays (...) out (a batch's step, or a
-        chunk's rows). The same lines serve both."""
+        [N m] (else zeros). One step as 1-D arrays (nsensordata,), (nv,): numbers out; or
+        arrays (..., nsensordata), (..., nv): arrays (...) out (a batch's step, a chunk's rows)."""
         if sensordata.ndim == 1:
-            x, a, sqrt = sensordata, qacc, math.sqrt
-        else:
-            x, a, sqrt = np.moveaxis(sensordata, -1, 0), np.moveaxis(qacc, -1, 0), np.sqrt
+            return self.loads_reader(sensordata, qacc, block_mass, prismatic)()
+        return self.loads_reader(np.moveaxis(sensordata, -1, 0), np.moveaxis(qacc, -1, 0), block_mass, prismatic)()
+
+    def loads_reader(self, sensordata, qacc, block_mass: float | np.ndarray | None = None,
+                     prismatic: bool = True) -> Callable[[], tuple]:
+        """`loads` as a function of no arguments that reads the arrays it was given whenever it
+        is called (the step kernel reads the simulations' live outputs every step with it).
+
+        `sensordata[i]`, `qacc[i]` must give entry i: of one simulation's 1-D arrays (numbers,
+        in plain Python math: numpy costs a microsecond an operation on one value), or of
+        arrays indexed by entry first (columns over a batch's variants or a chunk's rows). The
+        same lines serve both."""
+        one = sensordata.ndim == 1
+        sqrt = math.sqrt if one else np.sqrt
         o, s, r, m, slot, rail = self._load_index
         m2 = self.params.block_mass if block_mass is None else block_mass
-        # |(u, v)| as sqrt(u u + v v): the same IEEE operations on floats and on arrays, so a
-        # single run and a batch give bit-identical friction (hypot differs between them by an ulp)
-        F01 = sqrt(x[o] * x[o] + x[o + 1] * x[o + 1])
-        F21_x, F21_y = x[s] - m2 * a[slot], x[s + 1] - m2 * a[rail]
-        F21 = sqrt(F21_x * F21_x + F21_y * F21_y)
-        if not prismatic:
-            return F01, F21, 0.0, 0.0, 0.0
-        N_slot = sqrt(x[s + 1] * x[s + 1] + x[s + 2] * x[s + 2])
-        N_rail = sqrt(x[r] * x[r] + x[r + 2] * x[r + 2])
-        return F01, F21, N_slot, N_rail, abs(x[m + 2])
+
+        def read() -> tuple:
+            # one simulation: its rows as lists of Python floats (arithmetic on numpy scalars
+            # costs 5 times as much); a batch's columns as they are
+            x, a = (sensordata.tolist(), qacc.tolist()) if one else (sensordata, qacc)
+            # |(u, v)| as sqrt(u u + v v): the same IEEE operations on numbers and on arrays, so
+            # a single run and a batch give bit-identical friction (hypot differs by an ulp)
+            F01 = sqrt(x[o] * x[o] + x[o + 1] * x[o + 1])
+            F21_x, F21_y = x[s] - m2 * a[slot], x[s + 1] - m2 * a[rail]
+            F21 = sqrt(F21_x * F21_x + F21_y * F21_y)
+            if not prismatic:
+                return F01, F21, 0.0, 0.0, 0.0
+            N_slot = sqrt(x[s + 1] * x[s + 1] + x[s + 2] * x[s + 2])
+            N_rail = sqrt(x[r] * x[r] + x[r + 2] * x[r + 2])
+            return F01, F21, N_slot, N_rail, abs(x[m + 2])
+
+        return read
 
     def decode(self, raw: "RawLog", buffers: dict[str, np.ndarray], start: int, stop: int) -> None:
         """Turn raw rows start:stop into trace columns (world axes, the paper's signs)."""
