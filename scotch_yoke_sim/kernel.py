@@ -98,6 +98,7 @@ class StepKernel:
         self._speed = None if drive.speed is None else drive.speed[K]
         self._target0 = None if drive.speed is None else (drive.phi0 + lead * drive.speed)[K]
         self._t_on = drive.friction_start - 0.5 * dt
+        self._max_speed = float(drive.max_speed[0]) if n == 1 else drive.max_speed
         first_on = float(np.min(self._t_on))  # no variant's friction acts before this step
         self._i_first_on = int(first_on / dt) - 2 if math.isfinite(first_on) else None
         self._any_on = self._all_on = False
@@ -173,6 +174,10 @@ class StepKernel:
         if j1 < j0:
             return
         s, p, raw = self.sims, self.plant, self.raw
+        if self.n == 1 and not self.diverged[0]:  # one simulation: first the cheap test that nothing went wrong
+            t_now, v_now = s.time[0], self._qvel[p.dof_O]
+            if abs(v_now) <= self._max_speed and t_now > raw.time[0, j1] and not s.any_bad_acceleration():
+                return  # a runaway speed stays out of range (NaN included), a reset leaves the time behind
         v_after = np.concatenate([raw.qvel[:, j0 + 1:j1 + 1, p.dof_O], s.qvel[:, None, p.dof_O]], axis=1)
         t_after = np.concatenate([raw.time[:, j0 + 1:j1 + 1], s.time[:, None]], axis=1)
         bad = ~(np.abs(v_after) <= self.drive.max_speed[:, None]) | (t_after <= raw.time[:, j0:j1 + 1])
