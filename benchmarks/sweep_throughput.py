@@ -10,7 +10,7 @@ run through the single-run path (closed_loop.run_closed_loop, no recording: what
 second), measured in this one process, with their ratios; the sweep's time includes compiling
 the N models and setting up the Batch (also shown on its own, and the ratio without it). With
 `--memory`, each sweep runs once more alone in a fresh process, whose peak resident memory
-(ru_maxrss) is printed.
+(VmHWM) is printed.
 
     .venv/bin/python benchmarks/sweep_throughput.py [--variants 64 256 1024] [--threads 1 2] [--duration 0.5]
         [--repeat 3] [--one-by-one 8] [--memory]
@@ -19,7 +19,6 @@ the N models and setting up the Batch (also shown on its own, and the ratio with
 from __future__ import annotations
 
 import argparse
-import resource
 import subprocess
 import sys
 import time
@@ -75,15 +74,16 @@ def one_by_one(n: int, duration: float, count: int) -> float:
 
 
 def peak_memory(n: int, threads: int, duration: float) -> float:
-    """Peak resident memory [MiB] of a fresh process that runs the n-variant sweep once."""
-    code = (f"import sys; sys.argv = ['x']; from benchmarks_sweep import variants, sweep; "
+    """Peak resident memory [MiB] of a fresh process that runs the n-variant sweep once: its
+    VmHWM, which (unlike getrusage's maxrss) does not count the pages a forked child shares
+    with this large parent before it executes Python anew."""
+    code = (f"from sweep_throughput import variants, sweep; "
             f"rows = sweep.run_batch(variants({n}, {duration}), nthread={threads}); "
-            f"assert all(r.complete for r in rows)")
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    subprocess.run([sys.executable, "-c", code.replace("benchmarks_sweep", "sweep_throughput")], check=True,
-                   cwd=__file__.rsplit("/", 1)[0])
-    after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # the largest child so far [KiB]
-    return max(after, before) / 1024
+            f"assert all(r.complete for r in rows); "
+            f"print([l for l in open('/proc/self/status') if l.startswith('VmHWM')][0].split()[1])")
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True,
+                         cwd=__file__.rsplit("/", 1)[0])
+    return int(out.stdout.split()[-1]) / 1024  # kB -> MiB
 
 
 def main() -> None:

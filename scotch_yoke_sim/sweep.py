@@ -20,6 +20,9 @@ from __future__ import annotations
 import ctypes
 import gc
 import math
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
@@ -101,20 +104,28 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
               chunk_seconds: float = CHUNK_SECONDS, max_batch: int = MAX_BATCH,
               progress: Callable[[float], None] | None = None) -> list[Row]:
     """One Row per variant, in order. `variants`: scenarios (named by their `name`) or (name,
-    scenario) pairs as Scenario.variants() gives them; `nthread`: Batch threads (0: all CPUs);
+    scenario) pairs as Scenario.variants() gives them; `nthread`: threads (0: all CPUs);
     `max_batch`: simulations per Batch at most (MAX_BATCH); `progress(t)` is called after every
-    chunk with the simulated seconds done so far, summed over the simulations [s]."""
+    chunk with the simulated seconds done so far, summed over the simulations [s].
+
+    With several threads the batches run side by side, one thread each (each group split into
+    at least as many batches as threads): a batch's step is MuJoCo's, in C without the GIL,
+    while the Python between its steps (friction, logging, controller, figures) would leave a
+    multi-threaded Batch's threads idle; side by side one batch's Python overlaps the others'
+    stepping. The simulations are the same either way (each steps alone), so are the rows."""
     if not (isinstance(max_batch, int) and max_batch >= 1):
         raise ValueError(f"max_batch = {max_batch!r} is not allowed: must be a whole number >= 1")
     named = [v if isinstance(v, tuple) else (v.name, v) for v in variants]
     sims: list[Sim] = []
     ideal: dict[int, Sim] = {}
     done = [0.0]  # simulated seconds so far, over every simulation
+    lock = threading.Lock()
 
     def advance(seconds: float) -> None:
-        done[0] += seconds
-        if progress is not None:
-            progress(done[0])
+        with lock:  # the batches report from their threads
+            done[0] += seconds
+            if progress is not None:
+                progress(done[0])
 
     for i, (_, s) in enumerate(named):
         if s.kind == "constant-speed":
@@ -127,10 +138,17 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
     groups: dict[tuple, list[Sim]] = {}
     for sim in sims:
         groups.setdefault(sim.key(chunk_seconds), []).append(sim)
+    workers = nthread if nthread > 0 else (os.cpu_count() or 1)
+    jobs = []
     for key, group in groups.items():
-        for first in range(0, len(group), max_batch):
-            run_group(group[first:first + max_batch], *key[2:], nthread=nthread, advance=advance)
+        size = min(max_batch, -(-len(group) // workers))  # at least `workers` batches a group
+        jobs += [(group[first:first + size], key[2:]) for first in range(0, len(group), size)]
+    if workers == 1 or len(jobs) == 1:
+        for batch, (n_steps, rows, spc) in jobs:
+            run_group(batch, n_steps, rows, spc, nthread=nthread, advance=advance)
             _release_memory()  # the batch's plants, Batch and raw log go before the next batch's come
+    else:
+        _side_by_side(jobs, workers, advance)
     by_variant: dict[int, list[Sim]] = {}
     for sim in sims:
         by_variant.setdefault(sim.index, []).append(sim)
@@ -145,6 +163,31 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
         else:
             rows.append(_constant_speed_row(name, s, by_variant[i]))
     return rows
+
+
+def _side_by_side(jobs: list, workers: int, advance: Callable[[float], None]) -> None:
+    """Run the batches `workers` at a time, one Batch thread each; an exception in one (Ctrl-C
+    in this thread included) stops the others at their next controller tick or chunk."""
+    stop = threading.Event()
+
+    def one(batch: list[Sim], n_steps: int, rows: int, spc: int) -> None:
+        run_group(batch, n_steps, rows, spc, nthread=1, advance=advance, stop=stop)
+        _release_memory()
+
+    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="scotch-yoke-batch") as pool:
+        futures = [pool.submit(one, batch, *shape) for batch, shape in jobs]
+        try:
+            for f in as_completed(futures):
+                f.result()
+        except BaseException:
+            stop.set()
+            for f in futures:
+                f.cancel()
+            raise
+
+
+class Stopped(Exception):
+    """A batch was told to stop because another failed or the sweep was interrupted."""
 
 
 def _release_memory() -> None:
@@ -165,9 +208,10 @@ def run_sweep(scenario: Scenario, nthread: int = 0) -> list[Row]:
 
 
 def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int, nthread: int = 0,
-              advance: Callable[[float], None] | None = None) -> None:
+              advance: Callable[[float], None] | None = None, stop: threading.Event | None = None) -> None:
     """Step one lockstep group to its end; fills each Sim's complete, reason, result, verdict.
-    `advance(seconds)` is told the simulated seconds of every chunk, summed over the group."""
+    `advance(seconds)` is told the simulated seconds of every chunk, summed over the group;
+    `stop`, once set, ends it (raising Stopped) at its next divergence check."""
     closed = group[0].case is None
     plants = [_plant(s, closed) for s in group]
     sims = BatchSim(plants, nthread=nthread)
@@ -191,6 +235,8 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
         kernel.step(i, j)
         end = j == rows or i == n_steps - 1
         if end or (closed and (i + 1) % steps_per_control == 0):  # before every controller tick
+            if stop is not None and stop.is_set():
+                raise Stopped("the sweep stopped")
             kernel.scan(base + j_scan - 1, j_scan, j)
             j_scan = j + 1
             new = kernel.diverged & ~parked
