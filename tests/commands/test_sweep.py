@@ -104,3 +104,36 @@ def test_record_variants_that_are_not_variants_are_refused_before_anything_runs(
     assert main(["run", str(f), "--record-variants", "0", "--no-record", "--out", str(out)]) == 2
     assert main(["run", str(f), "--record-variants", "0", "--one-by-one", "--out", str(out)]) == 2
     assert not out.exists()
+
+
+def test_ctrl_c_stops_a_batched_sweep_at_once_and_writes_no_half_table(tmp_path):
+    """SIGINT to the real command while its batches step side by side: exit 130 within seconds
+    (each batch stops at its next controller tick), no table, no folder."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import threading
+    import time
+
+    f = tmp_path / "long.toml"
+    f.write_text(SMALL.replace("duration = 0.6", "duration = 60.0").replace('name = "small"', 'name = "long"'))
+    out = tmp_path / "out"
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    proc = subprocess.Popen([sys.executable, "-m", "scotch_yoke_sim", "run", str(f), "--threads", "2", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(proc.stdout), daemon=True)
+    reader.start()
+    deadline = time.monotonic() + 120
+    while not any("batched here" in line for line in lines):
+        assert proc.poll() is None, f"the command ended first: {lines}"
+        assert time.monotonic() < deadline, f"no start line: {lines}"
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    code = proc.wait(timeout=60)
+    reader.join(timeout=10)
+    assert code == 130, lines
+    assert any("interrupted (Ctrl-C)" in line for line in lines), lines
+    assert not any("Traceback" in line for line in lines), lines
+    assert not (out / "long" / "long.parquet").exists() and not (out / "long" / "long.csv").exists()
