@@ -174,16 +174,16 @@ def _side_by_side(jobs: list, workers: int, advance: Callable[[float], None]) ->
         run_group(batch, n_steps, rows, spc, nthread=1, advance=advance, stop=stop)
         _release_memory()
 
-    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="scotch-yoke-batch") as pool:
+    pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="scotch-yoke-batch")
+    try:
         futures = [pool.submit(one, batch, *shape) for batch, shape in jobs]
-        try:
-            for f in as_completed(futures):
-                f.result()
-        except BaseException:
-            stop.set()
-            for f in futures:
-                f.cancel()
-            raise
+        for f in as_completed(futures):
+            f.result()
+    except BaseException:
+        stop.set()  # first: whatever raised (Ctrl-C arrives here, between two bytecodes), the batches end
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 class Stopped(Exception):
