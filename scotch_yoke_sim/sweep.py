@@ -18,6 +18,7 @@ completed). Closed-loop variants on the ideal plant (no MuJoCo) run one by one.
 from __future__ import annotations
 
 import ctypes
+import functools
 import gc
 import math
 import os
@@ -141,7 +142,7 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
     workers = nthread if nthread > 0 else (os.cpu_count() or 1)
     jobs = []
     for key, group in groups.items():
-        size = min(max_batch, -(-len(group) // workers))  # at least `workers` batches a group
+        size = min(max_batch, -(-len(group) // workers), _fits(key[3], workers))  # >= `workers` batches
         jobs += [(group[first:first + size], key[2:]) for first in range(0, len(group), size)]
     if workers == 1 or len(jobs) == 1:
         for batch, (n_steps, rows, spc) in jobs:
@@ -163,6 +164,27 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
         else:
             rows.append(_constant_speed_row(name, s, by_variant[i]))
     return rows
+
+
+SWEEP_BYTES = 600e6
+"""Memory the batches running at once may take together [B]: their simulations' raw chunk logs
+(40 float64 a step of a chunk) and compiled plants (about 0.7 MB each). Two batches of 128
+simulations of 0.5 s chunks at 10 kHz take it (a 1024-variant sweep on 2 threads peaks at
+0.8 GB with the 0.17 GB of the process itself); more threads make each batch smaller, a finer
+timestep (a longer chunk) too, so the memory stays bounded whatever the sweep and the machine."""
+
+
+def _fits(rows: int, workers: int) -> int:
+    """Simulations a batch may hold, with `workers` batches at once, of `rows` steps a chunk."""
+    per_sim = (rows + 1) * 8 * _row_floats() + 0.7e6
+    return max(1, int(SWEEP_BYTES / workers // per_sim))
+
+
+@functools.lru_cache(maxsize=1)
+def _row_floats() -> int:
+    """float64 a raw log row holds (plant.RawLog: state, qacc, sensordata, ten_length, applied)."""
+    m = Plant(Scenario(name="layout", kind="closed-loop").params).model
+    return 1 + m.nq + 2 * m.nv + m.nsensordata + m.ntendon + 1
 
 
 def _side_by_side(jobs: list, workers: int, advance: Callable[[float], None]) -> None:
