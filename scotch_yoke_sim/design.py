@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Any, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -174,16 +174,26 @@ def verification_variants(d: Design, speeds: Sequence[float], numerics: Numerics
     """(name, (mechanism, w), constant-speed Scenario) per mechanism and speed, for
     sweep.run_batch: the crank driven at w (Params.design_speed = w) with the mechanism's
     springs. Each is validated as a scenario file's would be (scenario.from_dict)."""
+    mechanisms = d.mechanisms() if not d.single_speed else {"unbalanced": 0.0, "k*": d.k_opt}
+    return speed_variants(d.params, mechanisms, speeds, VERIFY_CASES, numerics, cycles)
+
+
+def speed_variants(p: Params, mechanisms: Mapping[str, float], speeds: Sequence[float],
+                   cases: Mapping[str, tuple[str, str | None]] = VERIFY_CASES, numerics: Numerics = Numerics(),
+                   cycles: int = 2) -> list[tuple[str, tuple[str, float], Any]]:
+    """(name, (mechanism, w), constant-speed Scenario) per mechanism {name: pair stiffness k
+    [N/m], 0: unbalanced} and crank speed w [rad/s] of mechanism p, for sweep.run_batch; each
+    runs the constant-speed cases cases[name] (without friction, with friction or None) for
+    `cycles` revolutions, validated as a scenario file's would be (scenario.from_dict)."""
     from .scenario import from_dict
 
     out = []
-    mechanisms = d.mechanisms() if not d.single_speed else {"unbalanced": 0.0, "k*": d.k_opt}
     for name, k in mechanisms.items():
         for w in speeds:
-            params = asdict(mechanism(d.params, k).replace(design_speed=w))
+            params = asdict(mechanism(p, k).replace(design_speed=w))
             raw = {"scenario": {"name": f"{name} w={w:.6g}", "kind": "constant-speed"},
                    "params": {key: v for key, v in params.items() if v is not None},
-                   "numerics": asdict(numerics), "run": {"cycles": cycles, "cases": [c for c in VERIFY_CASES[name] if c],
+                   "numerics": asdict(numerics), "run": {"cycles": cycles, "cases": [c for c in cases[name] if c],
                                                          "record_rate_hz": False}}
             out.append((f"{name} w={w:.6g}", (name, w), from_dict(raw, source="design")))
     return out
@@ -209,20 +219,33 @@ class Comparison:
         """|simulated - closed form| / |closed form| (NaN when the closed form is 0)."""
         return self.abs_error / abs(self.closed_form) if self.closed_form else math.nan
 
+    def within(self, rel_tol: float = 1e-3, abs_tol: float = 1e-3) -> bool:
+        """|simulated - closed form| <= max(rel_tol |closed form|, abs_tol) (abs_tol in the
+        figure's unit: the floor where the closed form is near zero, e.g. at the tuned speed)."""
+        return self.abs_error <= max(rel_tol * abs(self.closed_form), abs_tol)
+
 
 def simulate(d: Design, speeds: Sequence[float], numerics: Numerics = Numerics(), cycles: int = 2,
              nthread: int = 0) -> list[Comparison]:
     """Run the verification variants batched (sweep.run_batch) and compare each figure of the
     last revolution (figures.constant_speed.CycleFigures) with analytic.constant_speed_loads."""
+    return compare(verification_variants(d, speeds, numerics, cycles), VERIFY_CASES, nthread)
+
+
+def compare(variants: Sequence[tuple[str, tuple[str, float], Any]],
+            cases: Mapping[str, tuple[str, str | None]] = VERIFY_CASES, nthread: int = 0,
+            progress: Callable[[float], None] | None = None) -> list[Comparison]:
+    """Run `speed_variants` batched (sweep.run_batch; `progress` as its) and compare each
+    FIGURES entry of the last revolution with analytic.constant_speed_loads at that speed, the
+    friction figure only for mechanisms with a friction case in `cases`."""
     from .sweep import run_batch
 
-    variants = verification_variants(d, speeds, numerics, cycles)
-    rows = run_batch([(name, s) for name, _, s in variants], nthread=nthread)
+    rows = run_batch([(name, s) for name, _, s in variants], nthread=nthread, progress=progress)
     out = []
     for (_, (mech, w), s), row in zip(variants, rows):
         if not row.complete:
             raise DesignError(f"the verification run {row.name} did not complete: {row.reason}")
-        plain, fric = VERIFY_CASES[mech]
+        plain, fric = cases[mech]
         closed = analytic.constant_speed_loads(s.params, w)
         for key, sim_key, unit, with_friction in FIGURES:
             if with_friction and fric is None:
@@ -232,6 +255,6 @@ def simulate(d: Design, speeds: Sequence[float], numerics: Numerics = Numerics()
     return out
 
 
-__all__ = ["Comparison", "Design", "DesignError", "SpringPair", "check_range", "design", "eq14_stiffness",
-           "mechanism", "optimal_stiffness", "simulate", "speed_grid", "spring_pair", "verification_variants",
-           "worst_residual"]
+__all__ = ["Comparison", "Design", "DesignError", "SpringPair", "check_range", "compare", "design", "eq14_stiffness",
+           "mechanism", "optimal_stiffness", "simulate", "speed_grid", "speed_variants", "spring_pair",
+           "verification_variants", "worst_residual"]

@@ -104,7 +104,7 @@ def design_tables(d) -> str:
 
 def ok(c) -> bool:
     """A simulated figure within max(REL_TOL |closed form|, ABS_TOL) of its closed form."""
-    return c.abs_error <= max(REL_TOL * abs(c.closed_form), ABS_TOL)
+    return c.within(REL_TOL, ABS_TOL)
 
 
 def verification_table(comparisons) -> str:
