@@ -29,11 +29,21 @@ def scenarios_dir() -> Iterator[Path]:
         yield Path(path)
 
 
+STUDIES_DIR = "studies"
+"""Subfolder of the shipped scenarios holding the design studies' base scenarios
+(off-design-study, tolerance-study): shipped and found by name, not in the paper's study."""
+
+
 def shipped_scenarios() -> dict[str, Path]:
-    """Shipped scenario and study files by name (file stem) -> path.
+    """Shipped scenario and study files by name (file stem) -> path: the paper's (top level),
+    then the design studies' (STUDIES_DIR). Names are unique across both (ValueError if not).
 
     The paths stay valid while the package is installed as files (a wheel or a checkout), which
     is how pip installs it; a zipped install would need `scenarios_dir()` held open.
     """
     with scenarios_dir() as d:
-        return {p.stem: p for p in sorted(d.glob("*.toml"))}
+        found = sorted(d.glob("*.toml")) + sorted((d / STUDIES_DIR).glob("*.toml"))
+    out = {p.stem: p for p in found}
+    if len(out) != len(found):
+        raise ValueError(f"shipped scenario names must be unique across {d} and {d / STUDIES_DIR}")
+    return out

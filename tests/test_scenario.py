@@ -11,9 +11,17 @@ SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
 def test_every_shipped_scenario_loads_and_the_study_lists_them():
+    """Every scenario at the top of scenarios/ is in the paper's study (the bare command runs it);
+    the design studies' base scenarios live in scenarios/studies/, load, and are not in it."""
     name, scenarios = load_study(SCENARIOS / "paper_study.toml")
     assert name == "paper_study"
     assert {s.name for s in scenarios} == {p.stem for p in SCENARIOS.glob("*.toml")} - {"paper_study"}
+    studies = sorted((SCENARIOS / "studies").glob("*.toml"))
+    assert {p.stem for p in studies} >= {"off_design", "tolerance"}
+    for p in studies:
+        s = load(p)
+        assert s.name == p.stem and s.kind == "constant-speed" and not s.sweep
+        assert s.name not in {x.name for x in scenarios}
     sweep = next(s for s in scenarios if s.name == "paper_gains_modes")
     assert [v.controller.mode for _, v in sweep.variants()] == ["torque-observer", "acceleration-observer"]
     assert all(v.controller.T_P == 1.0 for _, v in sweep.variants())

@@ -42,6 +42,7 @@ def test_a_wheel_installed_elsewhere_runs_list_and_check(tmp_path):
     listed = subprocess.run([str(exe), "list"], cwd=empty, env=env, capture_output=True, text=True, timeout=300)
     assert listed.returncode == 0, listed.stderr
     assert "paper_closed_loop" in listed.stdout and "paper_study" in listed.stdout
+    assert "off_design" in listed.stdout and "tolerance" in listed.stdout  # scenarios/studies/ is packaged
     checked = subprocess.run([str(exe), "check"], cwd=empty, env=env, capture_output=True, text=True, timeout=600)
     assert checked.returncode == 0, checked.stdout + checked.stderr
     assert "39 of 39 checks hold" in checked.stdout

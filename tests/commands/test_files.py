@@ -13,6 +13,8 @@ def test_a_shipped_name_resolves_with_or_without_toml(tmp_path, monkeypatch):
     shipped = resources.shipped_scenarios()
     assert resolve("paper_closed_loop", "scenario") == shipped["paper_closed_loop"]
     assert resolve("paper_study.toml", "study") == shipped["paper_study"]
+    assert resolve("off_design", "scenario") == shipped["off_design"]  # a design study's, in scenarios/studies/
+    assert shipped["off_design"].parent.name == "studies" and shipped["tolerance"].parent.name == "studies"
 
 
 def test_an_unknown_name_suggests_a_shipped_one(tmp_path, monkeypatch):

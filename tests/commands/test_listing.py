@@ -19,3 +19,4 @@ def test_list_json_parses(capsys):
     items = {i["name"]: i for i in json.loads(capsys.readouterr().out)}
     assert items["paper_study"]["kind"] == "study" and "start_up" in items["paper_study"]["scenarios"]
     assert items["paper_ideal_plant"]["kind"] == "closed-loop"
+    assert items["off_design"]["kind"] == "constant-speed" and "off_design" not in items["paper_study"]["scenarios"]
