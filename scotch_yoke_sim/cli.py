@@ -13,6 +13,10 @@
     scotch-yoke gains [--tp T --tr T]  the controller design for horizons T_P, T_R [s]
     scotch-yoke design [SCENARIO] [--speed W | --range W_MIN W_MAX | --band LOW HIGH]
                                      springs for a speed range, checked by batched simulation
+    scotch-yoke off-design-study [SCENARIO]
+                                     springs tuned for one speed, run at 0.5 to 1.5 times it
+    scotch-yoke tolerance-study [SCENARIO]
+                                     manufacturing tolerances: Monte Carlo and sensitivity
 
 Exit codes: 0 every run got the verdict its scenario expects (settled or held, or e.g. diverged
 where a scenario demonstrates an instability), or every check holds; 1 a run did not (its
@@ -41,6 +45,13 @@ EXIT_CODES = """exit codes:
   130  interrupted (Ctrl-C), likewise
   141  the output pipe was closed (e.g. | head)
   143  terminated (SIGTERM), likewise"""
+
+
+EXIT_CODES_STUDY = """exit codes:
+  0    every simulated figure within its tolerance of the closed form
+  1    one is not (report.md and the table say which)
+  2    bad input: nothing simulated, nothing written
+  130  interrupted (Ctrl-C); 143 terminated (SIGTERM); 129 SIGHUP"""
 
 
 class _Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
@@ -113,6 +124,10 @@ def _parser() -> argparse.ArgumentParser:
     dg.add_argument("--no-verify", action="store_true", help="print the closed-form design only, simulate nothing")
     dg.add_argument("--threads", type=int, default=0, metavar="N", help="threads of the batched verification (0: all CPUs)")
     dg.add_argument("--json", action="store_true", help="the design and its verification as one JSON document")
+    from .commands import off_design, tolerance  # design studies: their options live beside them
+
+    off_design.add_parser(sub, fmt, EXIT_CODES_STUDY)
+    tolerance.add_parser(sub, fmt, EXIT_CODES_STUDY)
     gn = sub.add_parser("gains", help="print the controller design for T_P and T_R", formatter_class=fmt)
     gn.add_argument("--tp", type=float, default=1.0, help="regulator horizon T_P [s]")
     gn.add_argument("--tr", type=float, default=1.0, help="observer horizon T_R [s]")
@@ -202,6 +217,10 @@ def _main(argv: list[str] | None) -> int:
 
         return guard(design.command, console, args.scenario, args.param, args.speed, args.w_range, args.band,
                      args.points, args.cycles, not args.no_verify, args.json, args.threads)
+    if args.command in ("off-design-study", "tolerance-study"):
+        from .commands import off_design, tolerance
+
+        return guard((off_design if args.command == "off-design-study" else tolerance).command, console, args)
     if args.command == "recover":
         return _recover(args.run_dir)
     return _gains(args.tp, args.tr)

@@ -1,0 +1,72 @@
+"""What the design-study commands (off-design-study, tolerance-study) share: the mechanism from a
+scenario and --param, the output folder checked before anything is written, report.md."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import asdict
+from pathlib import Path
+from typing import Sequence
+
+from .design import InputError, parse_param
+
+
+def load_base(scenario: str, params: Sequence[str]):
+    """(Scenario, Params, description of the source): a constant-speed scenario without a
+    [sweep] (a file, or a shipped one by name) and its [params] with the --param changes.
+    Raises ScenarioError, ParameterError or InputError naming the file, flag or field."""
+    from ..params import from_mapping
+    from ..scenario import ScenarioError, load
+    from .files import resolve
+
+    s = load(resolve(scenario, "scenario"))
+    if s.sweep:
+        raise ScenarioError(f"{s.source}: [sweep] is not allowed here: the study makes its own variants; "
+                            "give a scenario without a sweep")
+    if s.kind != "constant-speed":
+        raise ScenarioError(f"{s.source}: [scenario] kind = {s.kind!r} is not allowed here: must be a constant-speed "
+                            "scenario (the study drives the crank at constant speed)")
+    changes = dict(parse_param(t) for t in params)
+    if not changes:
+        return s, s.params, s.source
+    values = {k: v for k, v in asdict(s.params).items() if v is not None}
+    p = from_mapping({**values, **changes}, source="--param")
+    return s, p, f"{s.source} with --param {', '.join(params)}"
+
+
+def check_out(out: Path) -> None:
+    """Raise InputError unless `out` can be made, or is an empty folder. Nothing is created."""
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise InputError(f"--out {out} is not allowed: it {'is not a folder' if not out.is_dir() else 'holds files already'}"
+                         "; give a new or empty folder")
+    probe = out
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(f"--out {out} is not allowed: {probe} exists and is not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise InputError(f"--out {out} is not allowed: {probe} is not writable")
+
+
+def check_threads(threads: int) -> None:
+    """Raise InputError unless --threads is >= 0 (0: all CPUs)."""
+    if threads < 0:
+        raise InputError(f"--threads {threads!r} is not allowed: must be >= 0 (0: all CPUs)")
+
+
+def check_cycles(cycles: int) -> None:
+    """Raise InputError unless --cycles lies in limits.CYCLES_RANGE."""
+    from ..limits import CYCLES_RANGE
+
+    lo, hi = CYCLES_RANGE
+    if not lo <= cycles <= hi:
+        raise InputError(f"--cycles {cycles!r} is not allowed: must be a whole number in [{lo}, {hi}] "
+                         "(limits.CYCLES_RANGE; the last revolution is analysed)")
+
+
+def write_report(out: Path, section: str) -> Path:
+    """out/report.md holding the study's section, written atomically."""
+    from ..recording.run_folder import atomic_write_bytes
+
+    return atomic_write_bytes(out / "report.md", section.encode("utf-8"))
+

@@ -1,0 +1,1 @@
+"""Design studies: off-design speed, manufacturing tolerances, controller settings."""
