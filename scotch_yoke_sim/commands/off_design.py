@@ -37,8 +37,8 @@ def add_parser(sub, formatter, epilog: str) -> None:
     p.add_argument("--points", type=int, default=DEFAULT_POINTS, help="speeds from LOW to HIGH, ends included")
     p.add_argument("--band", type=float, nargs=2, default=list(DEFAULT_BAND), metavar=("LOW", "HIGH"),
                    help="the band k* is designed for, as fractions of design_speed")
-    p.add_argument("--cycles", type=int, default=None, help="revolutions per run, the last analysed (default: the "
-                   "scenario's [run] cycles)")
+    p.add_argument("--cycles", type=int, default=argparse.SUPPRESS,
+                   help="revolutions per run, the last analysed (default: the scenario's [run] cycles)")
     p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of the batched runs (0: all CPUs)")
     p.add_argument("--out", type=Path, default=argparse.SUPPRESS,
                    help="output folder, new or empty (default: logs/<date-time>-off_design)")
@@ -54,7 +54,7 @@ def prepare(args: argparse.Namespace):
     from .study_input import check_cycles, check_out, check_threads, load_base
 
     s, p, source = load_base(args.scenario, args.param)
-    cycles = s.cycles if args.cycles is None else args.cycles
+    cycles = getattr(args, "cycles", s.cycles)
     check_cycles(cycles)
     check_threads(args.threads)
     flags = {"points": "--points", "speeds": "--speeds", "band": "--band"}

@@ -43,8 +43,8 @@ def add_parser(sub, formatter, epilog: str) -> None:
                         "'seat_gap_upper={distribution=\"uniform\", low=-0.001, high=0.001}' [the field's unit]; "
                         f"FIELD={OFF} leaves a field at its nominal value (repeatable)")
     p.add_argument("--scale", type=float, default=1.0, help="every spread times this (0: no tolerances at all)")
-    p.add_argument("--cycles", type=int, default=None, help="revolutions per run, the last analysed (default: the "
-                   "scenario's [run] cycles)")
+    p.add_argument("--cycles", type=int, default=argparse.SUPPRESS,
+                   help="revolutions per run, the last analysed (default: the scenario's [run] cycles)")
     p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of the batched runs (0: all CPUs)")
     p.add_argument("--out", type=Path, default=argparse.SUPPRESS,
                    help="output folder, new or empty (default: logs/<date-time>-tolerance)")
@@ -86,7 +86,7 @@ def prepare(args: argparse.Namespace):
     from .study_input import check_cycles, check_out, check_threads, load_base
 
     s, p, source = load_base(args.scenario, args.param)
-    cycles = s.cycles if args.cycles is None else args.cycles
+    cycles = getattr(args, "cycles", s.cycles)
     check_cycles(cycles)
     check_threads(args.threads)
     try:

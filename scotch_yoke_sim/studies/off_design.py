@@ -137,6 +137,7 @@ def rows(study: OffDesignStudy, comparisons: Sequence[Comparison], rel_tol: floa
     for c in comparisons:
         by.setdefault((c.mechanism, c.speed), []).append(c)
     k = study.mechanisms()
+    ratio = dict(zip(study.speeds, study.ratios))  # as planned, without w / w0's round-off
     out = []
     for (mech, w), cs in by.items():
         figures: dict[str, float] = {}
@@ -144,7 +145,7 @@ def rows(study: OffDesignStudy, comparisons: Sequence[Comparison], rel_tol: floa
             figures |= {f"{c.figure}_sim": c.simulated, f"{c.figure}_closed_form": c.closed_form,
                         f"{c.figure}_rel_error": c.rel_error}
         good = all(c.within(rel_tol, abs_tol) for c in cs)
-        varied = {"springs": mech, "params.design_speed": w, "speed_ratio": w / study.w0,
+        varied = {"springs": mech, "params.design_speed": w, "speed_ratio": ratio.get(w, w / study.w0),
                   "params.spring_stiffness": k[mech]}
         out.append(Row(f"{mech} w={w:.6g}", varied, "ok" if good else "off", True, None, figures))
     return out
