@@ -47,7 +47,8 @@ def test_a_figure_off_its_closed_form_exits_1(tmp_path):
     proc = study(str(scenario), "--points", "2", "--speeds", "0.9", "1.1", "--out", str(tmp_path / "out"), cwd=tmp_path)
     assert proc.returncode == 1, proc.stdout + proc.stderr
     assert "off-design-study:" in proc.stderr and "closed form" in proc.stderr
-    assert "FAIL" not in proc.stdout and (tmp_path / "out" / "report.md").is_file()  # written, saying what failed
+    report = (tmp_path / "out" / "report.md").read_text()  # written, saying what failed
+    assert "; outside: " in report and "figures within" in report
 
 
 @pytest.mark.parametrize("args, message", [
