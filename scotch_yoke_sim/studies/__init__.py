@@ -1,0 +1,1 @@
+"""Design studies built on the batched sweep path (issue 10)."""
