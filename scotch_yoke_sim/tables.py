@@ -13,6 +13,7 @@ metadata "units" (JSON, column -> unit). "" for names, flags and text, "1" for p
 A figure's unit follows from its name (`figure_unit`, the first rule that matches):
 
     *_rel, *_rel_error, *_vs_friction, *_vs_eq20_max_rel_error, *_crossings_last_s   1
+    pole_*   (the linearised loop's spectral radius, studies.controller)              1
     speed_settle*, speed_t_*, t_*                                                     s
     speed_*                                                                           rad/s
     torque_*, friction_*, D_hat*, M03*                                                N m
@@ -59,7 +60,7 @@ class Row:
 FIXED = ("verdict", "complete", "reason")
 _RULES: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
     # (unit, name prefixes, name suffixes): the first rule matching either way wins
-    ("1", (), ("_rel", "_rel_error", "_vs_friction", "_crossings_last_s")),
+    ("1", ("pole_",), ("_rel", "_rel_error", "_vs_friction", "_crossings_last_s")),
     ("s", ("speed_settle", "speed_t_", "t_"), ()),
     ("rad/s", ("speed_",), ()),
     ("N m", ("torque_", "friction_", "D_hat", "M03"), ()),
