@@ -11,6 +11,8 @@
     scotch-yoke recover RUN_DIR      repair the folder of a killed run (exit 0 recovered, 1 nothing
                                      to recover or failed, 2 no such folder)
     scotch-yoke gains [--tp T --tr T]  the controller design for horizons T_P, T_R [s]
+    scotch-yoke controller-study [--out DIR] [--quick]  T_P = T_R, controller rate and encoder
+                                     swept on the MuJoCo plant; stability by simulation and poles
 
 Exit codes: 0 every run got the verdict its scenario expects (settled or held, or e.g. diverged
 where a scenario demonstrates an instability), or every check holds; 1 a run did not (its
@@ -97,6 +99,9 @@ def _parser() -> argparse.ArgumentParser:
     gn = sub.add_parser("gains", help="print the controller design for T_P and T_R", formatter_class=fmt)
     gn.add_argument("--tp", type=float, default=1.0, help="regulator horizon T_P [s]")
     gn.add_argument("--tr", type=float, default=1.0, help="observer horizon T_R [s]")
+    from .commands.controller_study import add_parser as controller_study_parser
+
+    controller_study_parser(sub, fmt, EXIT_CODES)
     return ap
 
 
@@ -166,6 +171,10 @@ def _main(argv: list[str] | None) -> int:
         return view(args.run_dir)
     if args.command == "recover":
         return _recover(args.run_dir)
+    if args.command == "controller-study":
+        from .commands import controller_study
+
+        return guard(controller_study.command, args, console)
     return _gains(args.tp, args.tr)
 
 
