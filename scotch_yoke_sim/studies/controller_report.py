@@ -6,7 +6,7 @@ import math
 from typing import Sequence
 
 from ..tables import Row
-from .controller import COMPUTED_TORQUE, NAME, StudyResult
+from .controller import COMPUTED_TORQUE, StudyResult
 from .controller_checks import agreement
 from .controller_plots import _label, _lines
 
@@ -71,7 +71,7 @@ def section(result: StudyResult, images: Sequence[str] = ()) -> str:
     """The report.md section of a finished study; `images`: the plots' file names beside report.md."""
     s, fp = result.settings, result.principles
     n_rows = len(result.rows)
-    lines = [f"## Controller study", "",
+    lines = ["## Controller study", "",
              f"{n_rows} closed-loop runs on the MuJoCo plant (balanced mechanism at the design speed, its bearing "
              f"friction switched on at t = {s.friction_start:g} s), {result.simulated_seconds:.1f} s simulated through the "
              f"batched sweep path in {result.wall_seconds:.0f} s of wall time.", "",
