@@ -17,6 +17,8 @@
                                      springs tuned for one speed, run at 0.5 to 1.5 times it
     scotch-yoke tolerance-study [SCENARIO]
                                      manufacturing tolerances: Monte Carlo and sensitivity
+    scotch-yoke controller-study [--out DIR] [--quick]  T_P = T_R, controller rate and encoder
+                                     swept on the MuJoCo plant; stability by simulation and poles
 
 Exit codes: 0 every run got the verdict its scenario expects (settled or held, or e.g. diverged
 where a scenario demonstrates an instability), or every check holds; 1 a run did not (its
@@ -131,6 +133,9 @@ def _parser() -> argparse.ArgumentParser:
     gn = sub.add_parser("gains", help="print the controller design for T_P and T_R", formatter_class=fmt)
     gn.add_argument("--tp", type=float, default=1.0, help="regulator horizon T_P [s]")
     gn.add_argument("--tr", type=float, default=1.0, help="observer horizon T_R [s]")
+    from .commands.controller_study import add_parser as controller_study_parser
+
+    controller_study_parser(sub, fmt, EXIT_CODES)
     return ap
 
 
@@ -223,6 +228,10 @@ def _main(argv: list[str] | None) -> int:
         return guard((off_design if args.command == "off-design-study" else tolerance).command, console, args)
     if args.command == "recover":
         return _recover(args.run_dir)
+    if args.command == "controller-study":
+        from .commands import controller_study
+
+        return guard(controller_study.command, args, console)
     return _gains(args.tp, args.tr)
 
 

@@ -1,1 +1,1 @@
-"""Design studies: off-design speed, manufacturing tolerances, controller settings."""
+"""Design studies on the batched sweep path: off-design speed, manufacturing tolerances, controller settings."""
