@@ -12,7 +12,6 @@ not, 2 for bad input (the option and what is allowed; nothing run, nothing writt
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 from .console import Console
@@ -82,7 +81,7 @@ def command(console: Console, args: argparse.Namespace) -> int:
     from ..scenario import ScenarioError
     from ..studies import off_design, off_design_report
     from .design import InputError
-    from .study_input import write_report
+    from .study_input import simulate_with_progress, write_report
 
     try:
         study, source, out = prepare(args)
@@ -93,14 +92,8 @@ def command(console: Console, args: argparse.Namespace) -> int:
     seconds = off_design.planned_seconds(study)
     console.info(f"off-design study of {source}: {len(study.speeds)} speeds x {len(study.mechanisms())} spring sets "
                  f"x 2 cases = {n} runs, {seconds:.4g} s simulated, batched; writing to {out}")
-    progress = console.progress("off_design", None)
-    progress.start("off_design", seconds)
-    start = time.monotonic()
-    try:
-        comparisons = off_design.simulate(study, args.threads, lambda t: progress.update(t, seconds))
-    finally:
-        progress.close()
-    wall = time.monotonic() - start
+    comparisons, wall = simulate_with_progress(console, "off_design", seconds,
+                                         lambda progress: off_design.simulate(study, args.threads, progress))
     out.mkdir(parents=True, exist_ok=True)
     parquet, csv = tables.write_table(off_design.rows(study, comparisons, REL_TOL, ABS_TOL), out, off_design_report.NAME)
     plots = off_design_report.write_plots(study, comparisons, out)

@@ -70,3 +70,18 @@ def write_report(out: Path, section: str) -> Path:
 
     return atomic_write_bytes(out / "report.md", section.encode("utf-8"))
 
+
+
+def simulate_with_progress(console, name: str, seconds: float, simulate):
+    """`simulate(progress)` under a progress bar of `seconds` simulated [s] named `name`;
+    returns (its result, the wall time it took [s])."""
+    import time
+
+    progress = console.progress(name, None)
+    progress.start(name, seconds)
+    start = time.monotonic()
+    try:
+        result = simulate(lambda t: progress.update(t, seconds))
+    finally:
+        progress.close()
+    return result, time.monotonic() - start

@@ -13,7 +13,6 @@ when one is not, 2 for bad input (the option and what is allowed; nothing run, n
 from __future__ import annotations
 
 import argparse
-import time
 import tomllib
 from pathlib import Path
 
@@ -121,7 +120,7 @@ def command(console: Console, args: argparse.Namespace) -> int:
     from ..scenario import ScenarioError
     from ..studies import tolerance, tolerance_report
     from .design import InputError
-    from .study_input import write_report
+    from .study_input import simulate_with_progress, write_report
 
     try:
         study, source, out = prepare(args)
@@ -131,14 +130,8 @@ def command(console: Console, args: argparse.Namespace) -> int:
     seconds = tolerance.planned_seconds(study)
     console.info(f"tolerance study of {source}: {study.samples} samples, {len(study.distributions)} tolerances, "
                  f"{len(study.one_at_a_time)} one-at-a-time runs, {seconds:.4g} s simulated, batched; writing to {out}")
-    progress = console.progress("tolerance", None)
-    progress.start("tolerance", seconds)
-    start = time.monotonic()
-    try:
-        result = tolerance.simulate(study, args.threads, lambda t: progress.update(t, seconds))
-    finally:
-        progress.close()
-    wall = time.monotonic() - start
+    result, wall = simulate_with_progress(console, "tolerance", seconds,
+                                         lambda progress: tolerance.simulate(study, args.threads, progress))
     bad = tolerance.failures(result, REL_TOL, ABS_TOL)
     items = tolerance.sensitivity(result)
     out.mkdir(parents=True, exist_ok=True)
