@@ -74,12 +74,13 @@ class Drive:
 
 class StepKernel:
     """Steps `sims` (one per plant, in order) and logs into `raw` rows 1..rows (row 0: the step
-    before the chunk). `diverged[k]` and `why[k]` say when variant k stopped; `steps[k]` counts
-    its kept steps (a diverged step is not kept).
+    before the chunk). `diverged[k]` and `why[k]` say when variant k stopped; `kept_steps`
+    counts their kept steps (a diverged step is not kept).
 
-    One code path for every N: per-step values are read through the index `_K`, 0 for a single
-    simulation (numbers: math on floats, a few hundred ns an operation) and `:` for a batch
-    ((N,) arrays: numpy over the variants), so the same lines give both."""
+    One code path for every N: the simulations' arrays are bound once as views indexed by entry
+    (entry i is a number for a single simulation, a (N,) column for a batch: `cols` below), so
+    the same lines do plain-float math at N = 1 (a numpy operation on one value costs as much as
+    ten float ones) and numpy over the variants of a batch."""
 
     def __init__(self, sims: Sims, plants: Sequence[Plant], drive: Drive, rows: int,
                  controller: BankController | None = None, steps_per_control: int = 1) -> None:
