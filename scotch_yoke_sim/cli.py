@@ -332,7 +332,7 @@ def _run_batched(args, console, live=None) -> int:
     out = getattr(args, "out", None) or default_out(name)
     code = 0
     if singles:
-        code = execute(name if not sweeps else "scenarios", singles, out, not no_record, console, live=live)
+        code = execute(name, singles, out, not no_record, console, live=live)
         if code not in (0, 1):  # refused, interrupted, a full disk: the sweeps do not start
             return code
     if sweeps:

@@ -106,7 +106,7 @@ class StepKernel:
         self.raw = r = p0.raw_log(rows + 1, nsim=n)
         # per-step access by entry, bound once: entry i of a simulation's array is a number at N = 1
         # and a (N,) column of a batch's (views of the live arrays, so reading them costs no copy)
-        cols = (lambda x: x[0]) if n == 1 else (lambda x: np.moveaxis(x, 0, -1))  # noqa: E731
+        cols = (lambda x: x[0]) if n == 1 else (lambda x: x.T if x.ndim == 2 else np.moveaxis(x, 0, -1))  # noqa: E731
         self._qvel, self._qfrc, self._ctrl = cols(sims.qvel), cols(sims.qfrc_applied), cols(sims.ctrl)
         self._eq, self._fl = cols(sims.eq_data), cols(sims.frictionloss)
         self._loads = p0.loads_reader(cols(sims.sensordata), cols(sims.qacc), self._block_mass, self._prismatic)
