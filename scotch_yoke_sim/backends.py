@@ -55,10 +55,6 @@ class SingleSim:
     def step(self) -> None:
         mujoco.mj_step(self._m, self._d)
 
-    def bad_acceleration(self) -> np.ndarray:
-        """(1,) bool: MuJoCo reported a bad acceleration (and reset the state)."""
-        return np.array([self.any_bad_acceleration()])
-
     def any_bad_acceleration(self) -> bool:
         return self._bad_qacc.number > 0
 
@@ -96,12 +92,9 @@ class BatchSim:
         self.batch.step()
 
     def any_bad_acceleration(self) -> bool:
-        return bool(self.bad_acceleration().any())
-
-    def bad_acceleration(self) -> np.ndarray:
-        """(N,) bool: MuJoCo reported a bad acceleration in that simulation."""
+        """MuJoCo reported a bad acceleration (and reset the state) in any simulation."""
         w = np.asarray(self._warnings)
-        return w[:, _BADQACC, 1] > 0 if w.ndim == 3 else w[:, _BADQACC] > 0
+        return bool((w[:, _BADQACC, 1] if w.ndim == 3 else w[:, _BADQACC]).any())
 
 
 def _varying_fields(plants: Sequence[Plant]) -> list[str]:
