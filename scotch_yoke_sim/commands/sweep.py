@@ -50,6 +50,13 @@ def chosen_variants(sweeps, spec: str | None) -> dict[str, list[str]]:
                 raise ScenarioError(f"--record-variants: {x!r} is not a variant of {s.source} (its variants: {shown}; "
                                     "or give 0-based indices, or 'all')")
         chosen[s.name] = [n for n in names if n in pick]
+    from ..limits import MAX_RUNS_PER_COMMAND
+
+    total = sum(len(v) for v in chosen.values())
+    if total > MAX_RUNS_PER_COMMAND:  # each is a recorded single run (constant speed: its cases too)
+        raise ScenarioError(f"--record-variants {spec!r}: {total} variants to record, more than "
+                            f"{MAX_RUNS_PER_COMMAND} (limits.MAX_RUNS_PER_COMMAND): choose fewer; the table "
+                            "holds every variant's figures without recording them")
     return chosen
 
 

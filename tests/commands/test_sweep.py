@@ -137,3 +137,13 @@ def test_ctrl_c_stops_a_batched_sweep_at_once_and_writes_no_half_table(tmp_path)
     assert any("interrupted (Ctrl-C)" in line for line in lines), lines
     assert not any("Traceback" in line for line in lines), lines
     assert not (out / "long" / "long.parquet").exists() and not (out / "long" / "long.csv").exists()
+
+
+def test_recording_more_variants_than_a_command_may_run_is_refused_naming_the_option(tmp_path, capsys):
+    values = ", ".join(str(4.0 + i * 1e-3) for i in range(1001))
+    f = tmp_path / "many.toml"
+    f.write_text(SMALL.replace('name = "small"', 'name = "many"').replace("values = [4.5, 5.0, 5.5]", f"values = [{values}]"))
+    out = tmp_path / "out"
+    assert main(["run", str(f), "--record-variants", "all", "--out", str(out)]) == 2
+    assert "--record-variants 'all': 1001 variants to record, more than 1000" in capsys.readouterr().err
+    assert not out.exists()
