@@ -6,7 +6,7 @@ values, one per variant.  Error messages name the setting as ``name=value`` for 
 and ``name[k]=value`` for variant k.
 
 Representations: ``ARRAYS`` holds N variants as (N,) arrays and the observer state as (N, 3);
-``FLOATS`` holds one variant as Python floats and the state as (3,).  The controller's equations
+``FLOATS`` holds one variant as Python floats.  The controller's equations
 are written once and run on either; FLOATS is the single controller (numpy costs about 1 us
 per operation on a short array, so the scalar API would be twice as slow on (1,) arrays).
 Every operation is the same IEEE double operation in both, so the results are identical.
@@ -100,7 +100,7 @@ class NoiseStreams:
 
 
 class Arrays:
-    """N variants: (N,) arrays; observer state (N, 3), matrices (N, 3, 3)."""
+    """N variants: (N,) arrays."""
 
     scalar = False
 
@@ -116,22 +116,6 @@ class Arrays:
         if y.shape != (n,):
             raise ValueError(f"phi: shape {y.shape}, expected ({n},) (one angle per variant)")
         return y
-
-    @staticmethod
-    def columns(x: np.ndarray) -> Any:
-        """The state's columns (phi_hat, phi_hat', bias), (N,) each."""
-        return x.T
-
-    @staticmethod
-    def col(v: np.ndarray) -> np.ndarray:
-        """(N,) -> (N, 1), to scale the rows of an (N, 3) stack."""
-        return v[:, None]
-
-    @staticmethod
-    def matvec(m: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """m[k] @ w[k] for every variant: (N, 3, 3), (N, 3) -> (N, 3); each product is the
-        same 3x3 matrix-vector product (BLAS gemv) as for one variant."""
-        return (m @ w[:, :, None])[:, :, 0]
 
     @staticmethod
     def clip(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -151,30 +135,18 @@ class Arrays:
 
 
 class Floats:
-    """One variant (N = 1): Python floats; observer state (3,), matrices (3, 3)."""
+    """One variant (N = 1): Python floats."""
 
     scalar = True
 
     @staticmethod
     def take(v: np.ndarray) -> Any:
-        """Variant 0 of a per-variant constant or draw: a float, or a (3,)/(3, 3) array."""
-        return v.item() if v.ndim == 1 else v[0]
+        """Variant 0 of a per-variant constant or draw (N,): a float."""
+        return v.item()
 
     @staticmethod
     def angles(phi: Any, n: int) -> float:
         return float(phi)
-
-    @staticmethod
-    def columns(x: np.ndarray) -> list[float]:
-        return x.tolist()
-
-    @staticmethod
-    def col(v: float) -> float:
-        return v
-
-    @staticmethod
-    def matvec(m: np.ndarray, w: np.ndarray) -> np.ndarray:
-        return m @ w
 
     @staticmethod
     def clip(x: float, lo: float, hi: float) -> float:

@@ -48,8 +48,8 @@ encoders, noise streams, torque limits, initial estimates.  ``VelocityController
 N = 1 case with floats in and out: the same code (one implementation of eq. 29/34) runs on
 Python floats there (controllers.variants.FLOATS), because numpy on (1,) arrays would double
 the cost of a single run.  Every operation is the same IEEE double operation either way and
-the observer step is one 3x3 matrix-vector product (BLAS gemv) per variant in both, so a bank
-row equals the single run bit for bit, given inertia/residual functions that agree row by row
+the observer step is written out entry by entry (elementwise products and sums, no BLAS, whose
+kernels may fuse or reorder them), so a bank row equals the single run bit for bit, given inertia/residual functions that agree row by row
 (YokeModel does with analytic's closed forms); see tests/controllers/test_bank.py.
 """
 
@@ -250,7 +250,11 @@ class VelocityControllerBank:
         Phi, Ga, Gy, Gdy = discretise_observers(self.designs, self.period)
         foh = np.array([h == "foh" for h in self.holds])
         Gdy[~foh] = 0.0  # ZOH: y held, no ramp term
-        self._Phi, self._Ga, self._Gy, self._Gdy = map(rep.take, (Phi, Ga, Gy, Gdy))
+        # by entry: Phi[i][j] and Gamma[i] are floats (one variant) or (N,) columns, so that the
+        # observer step is the same elementwise IEEE operations in both representations
+        col = lambda v: rep.take(np.ascontiguousarray(v))  # noqa: E731
+        self._Phi = [[col(Phi[:, i, j]) for j in range(3)] for i in range(3)]
+        self._Ga, self._Gy, self._Gdy = ([col(G[:, i]) for i in range(3)] for G in (Ga, Gy, Gdy))
         self._foh = Choice(foh)
         self._g1 = rep.take(np.array([d.g1 for d in self.designs]))
         self._g2 = rep.take(np.array([d.g2 for d in self.designs]))
@@ -269,10 +273,10 @@ class VelocityControllerBank:
         self._phi0 = rep.take(np.array(per_variant("phi0", phi0, n, _real)))
         dphi0_ = np.array(per_variant("dphi0", dphi0, n, _optional_real))
         self._dphi0, self._dphi0_from_ref = rep.take(dphi0_), Choice(np.isnan(dphi0_))
-        # state: x = [phi_hat, phi_hat', bias], bias d_hat [rad/s^2] or D_hat [N m]
-        # (torque-observer); s = [1, 1, scale] with w3 = bias / scale; last t, y, a
-        self._x = rep.take(np.zeros((n, 3)))
-        self._s = rep.take(np.ones((n, 3)))
+        # state: x = [phi_hat, phi_hat', bias] as three columns, bias d_hat [rad/s^2] or D_hat
+        # [N m] (torque-observer); w3 = bias / scale; last t, y, a
+        self._x = [self._zero, self._zero, self._zero]
+        self._scale = self._one
         self._t: Optional[float] = None
         self._y = self._a = self._zero
         self._raw: Optional[tuple] = None
@@ -294,11 +298,15 @@ class VelocityControllerBank:
         if not abs(t - t_prev - self.period) <= 1e-6 * self.period:
             raise ValueError(f"update(t={t!r}): expected t = {t_prev + self.period!r} "
                              f"(one period {self.period!r} s after the last update)")
-        w = self._x / self._s  # D_hat -> w3 = D_hat / Delta in torque-observer mode
-        w = rep.matvec(self._Phi, w) + self._Ga * rep.col(self._a) + self._Gy * rep.col(self._y)
-        if self._foh.any:
-            w += self._Gdy * rep.col(y - self._y)
-        self._x = w * self._s
+        x0, x1, x2 = self._x
+        w2 = x2 / self._scale  # D_hat -> w3 = D_hat / Delta in torque-observer mode
+        a, y0 = self._a, self._y
+        dy = y - y0
+        new = []
+        for P, Ga, Gy, Gdy in zip(self._Phi, self._Ga, self._Gy, self._Gdy):
+            v = P[0] * x0 + P[1] * x1 + P[2] * w2 + Ga * a + Gy * y0
+            new.append(v + Gdy * dy if self._foh.any else v)
+        self._x = [new[0], new[1], new[2] * self._scale]
 
     def update(self, t: float, phi_measured: Any) -> Any:
         """Sample at t [s] with the angles phi_measured (N,) [rad]; return the torques (N,)
@@ -307,11 +315,11 @@ class VelocityControllerBank:
         y = self.measure(phi_measured)
         phi_r, dphi_r, ddphi_r = self.reference(t)
         if self._t is None:
-            self._x[..., 0] = self._phi0
-            self._x[..., 1] = self._dphi0_from_ref(dphi_r, self._dphi0)
+            zero = self._zero  # (+ 0: an (N,) column in the arrays representation)
+            self._x = [zero + self._phi0, zero + self._dphi0_from_ref(dphi_r, self._dphi0), self._x[2]]
         else:
             self._propagate(t, y)
-        phi_h, dphi_h, bias = self._rep.columns(self._x)
+        phi_h, dphi_h, bias = self._x
         delta = self.inertia(phi_h)  # Delta(phi_hat) [kg m^2]
         if not self._rep.positive_finite(delta):
             self._bad_inertia(phi_h, delta)
@@ -327,7 +335,7 @@ class VelocityControllerBank:
         if self._limited:
             tau = self._rep.clip(tau, self._lo, self._hi)
         a = (tau - r_hat) / j_cmd  # acceleration the observer's model expects (= u unsaturated)
-        self._s[..., 2] = s
+        self._scale = s
         self._t, self._y, self._a = t, y, a
         self._raw = (t, y, phi_r, dphi_r, ddphi_r, phi_h, dphi_h, d_hat, D_hat, delta, r_hat,
                      u_fb, u, tau, a)
