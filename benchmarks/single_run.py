@@ -63,8 +63,8 @@ def timed_floor(s) -> float:
     m2, dof_O = s.params.block_mass, plant.dof_O
     c_O = s.params.bearing_radius_O * analytic.friction_torque_factor(s.params.friction_O)
     c_A = s.params.bearing_radius_A * analytic.friction_torque_factor(s.params.friction_A)
-    sd, qacc, qvel, qfrc, ten = d.sensordata, d.qacc, d.qvel, d.qfrc_applied, d.ten_length
-    state, sdata, acc, length = raw.state, raw.sensordata, raw.qacc, raw.ten_length
+    sd, qacc, qvel, qfrc = d.sensordata, d.qacc, d.qvel, d.qfrc_applied
+    state, sdata, acc = raw.state, raw.sensordata, raw.qacc
     spec, sqrt, copysign = int(mujoco.mjtState.mjSTATE_TIME | mujoco.mjtState.mjSTATE_QPOS
                                | mujoco.mjtState.mjSTATE_QVEL), math.sqrt, math.copysign
     t0 = time.perf_counter()
@@ -76,7 +76,6 @@ def timed_floor(s) -> float:
         mujoco.mj_step(m, d)
         sdata[j] = sd
         acc[j] = qacc
-        length[j] = ten
     return time.perf_counter() - t0
 
 

@@ -47,6 +47,16 @@ class Friction:
         self._mu_rail = coef(lambda q: q.friction_rail)
         self._rail_b = coef(lambda q: q.rail_guide_spacing)
 
+    @property
+    def c_O(self):
+        """Bearing O's friction torque per newton of load, e_O mu_O cos(theta_O) [m] (eq. 21)."""
+        return self._c_O
+
+    @property
+    def c_A(self):
+        """Bearing A's friction torque per newton of load [m]."""
+        return self._c_A
+
     def crank_level(self, F01, F21):
         """levels(...).O + levels(...).A: the bearings' torque level at O [N m] (the block does
         not rotate, so A's acts there too), from in-plane |F01| and |F21| [N]."""

@@ -11,6 +11,12 @@ BatchSim) both step through `StepKernel.step`, vectorised over the leading varia
      step's forces after it, for the state at its start), into a RawLog of (N, rows) rows,
      with the friction torque applied at O;
   4. divergence per variant (non-finite or runaway crank speed, MuJoCo's bad acceleration).
+
+`advance` steps a block of steps: one by one through `step`, or, where nothing but the crank's
+bearing friction needs to happen between two steps (a closed loop without slot or rail
+friction), in one call into MuJoCo (`Sims.advance`, a persistent Batch's rollout) with the
+friction applied by the compiled callback (scotch_yoke_sim.native), which does step 2 with the
+same IEEE operations as `_apply_friction`: the two ways give bit-identical runs.
 """
 
 from __future__ import annotations
@@ -21,8 +27,9 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
+from . import native
 from .friction import Friction, signed
-from .plant import Plant
+from .plant import FRICTION_FIELDS, Plant
 
 ESTIMATES = ("phi_ref", "dphi_ref", "phi_hat", "dphi_hat", "d_hat", "D_hat", "u")
 """Controller signals recorded at every update and held between updates."""
@@ -40,7 +47,6 @@ class Sims(Protocol):
     frictionloss: np.ndarray
     sensordata: np.ndarray
     qacc: np.ndarray
-    ten_length: np.ndarray
 
     @property
     def time(self) -> np.ndarray: ...
@@ -48,6 +54,14 @@ class Sims(Protocol):
         """Copy (time, qpos, qvel) of every simulation into out, (N, 1 + nq + nv)."""
     def step(self) -> None: ...
     def any_bad_acceleration(self) -> bool: ...
+
+
+def steps_natively(plants: Sequence[Plant], closed_loop: bool) -> bool:
+    """Whether a kernel over these plants can step blocks inside MuJoCo (`StepKernel.advance`):
+    a closed loop (a prescribed drive moves its target every step), no slot or rail friction
+    (MuJoCo's frictionloss, set between steps), and the compiled callback in use here."""
+    prismatic = any(p.params.friction_slot > 0 or p.params.friction_rail > 0 for p in plants)
+    return closed_loop and not prismatic and native.available()
 
 
 class BankController(Protocol):
@@ -82,7 +96,8 @@ class StepKernel:
     ten float ones) and numpy over the variants of a batch."""
 
     def __init__(self, sims: Sims, plants: Sequence[Plant], drive: Drive, rows: int,
-                 controller: BankController | None = None, steps_per_control: int = 1) -> None:
+                 controller: BankController | None = None, steps_per_control: int = 1,
+                 native: bool = False) -> None:
         p0 = plants[0]
         self.sims, self.plant, self.drive, self.controller = sims, p0, drive, controller
         self.plants = list(plants)  # each variant decodes with its own plant (springs, masses, geometry)
@@ -109,7 +124,7 @@ class StepKernel:
         self._qvel, self._qfrc, self._ctrl = cols(sims.qvel), cols(sims.qfrc_applied), cols(sims.ctrl)
         self._eq, self._fl = cols(sims.eq_data), cols(sims.frictionloss)
         self._loads = p0.loads_reader(cols(sims.sensordata), cols(sims.qacc), self._block_mass, self._prismatic)
-        self._rows = [(r.state[:, j], cols(r.state[:, j]), (r.sensordata[:, j], r.qacc[:, j], r.ten_length[:, j]))
+        self._rows = [(r.state[:, j], cols(r.state[:, j]), (r.sensordata[:, j], r.qacc[:, j]))
                       for j in range(rows + 1)]
         self._applied = cols(r.applied)
         self.n_est = rows // steps_per_control + 2  # update rows a chunk can span, as a ring
@@ -120,8 +135,16 @@ class StepKernel:
         self._stopped = np.zeros(n, dtype=np.int64)
         # row 0: the state at t = 0, whose reactions set the first step's friction
         sims.read_state(r.state[:, 0])
-        r.sensordata[:, 0], r.qacc[:, 0], r.ten_length[:, 0] = sims.sensordata, sims.qacc, sims.ten_length
+        r.sensordata[:, 0], r.qacc[:, 0] = sims.sensordata, sims.qacc
         r.applied[:, 0] = sims.qfrc_applied[:, p0.dof_O]
+        self.native = native  # blocks stepped inside MuJoCo, the friction by the compiled callback
+        if native:
+            if drive.speed is not None or self._prismatic:
+                raise ValueError("native stepping is for closed loops without slot or rail friction (steps_natively)")
+            adr = p0.friction_numeric
+            t_on, armed = adr + FRICTION_FIELDS.index("t_on"), adr + FRICTION_FIELDS.index("armed")
+            sims.numeric_data[:, t_on] = self._t_on
+            sims.numeric_data[:, armed] = np.isfinite(self._t_on)
 
     # -- per step ---------------------------------------------------------------------------
     def step(self, i: int, j: int) -> None:
@@ -140,15 +163,38 @@ class StepKernel:
         if self._any_on:
             self._applied[j] = self._apply_friction()
         if self.controller is not None and i % self.steps_per_control == 0:
-            self._ctrl[0] = self.controller.update(now[0], now[1 + p.qpos_O])
-            est = self.controller.estimates
-            row = [est[k] for k in ESTIMATES]
-            self.estimates[:, (i // self.steps_per_control) % self.n_est] = row if self.n == 1 else np.stack(row, -1)
+            self._tick(i, now)
         s.step()
-        sensordata, qacc, ten_length = out
+        sensordata, qacc = out
         sensordata[...] = s.sensordata
         qacc[...] = s.qacc
-        ten_length[...] = s.ten_length
+
+    def advance(self, i: int, j: int, k: int) -> None:
+        """Physics steps i..i+k-1 of the run, logged in raw rows j..j+k-1: one by one (`step`),
+        or natively in one call into MuJoCo. A block holds at most one controller tick, at its
+        first step (k <= steps_per_control - i % steps_per_control)."""
+        if not self.native:
+            for q in range(k):
+                self.step(i + q, j + q)
+            return
+        state, now, _ = self._rows[j]
+        self.sims.read_state(state)
+        if self.controller is not None and i % self.steps_per_control == 0:
+            self._tick(i, now)
+        after, sensordata, qacc = self.sims.advance(k)
+        r, width = self.raw, self.raw.state.shape[-1]
+        r.state[:, j + 1:j + k] = after[:, :k - 1, :width]  # the last one: the next block's start, read then
+        r.applied[:, j:j + k] = after[:, :, width + self.plant.dof_O]  # the step's qfrc_applied at O
+        r.sensordata[:, j:j + k] = sensordata
+        r.qacc[:, j:j + k] = qacc
+
+    def _tick(self, i: int, now) -> None:
+        """The controller's update at step i, on the angle at the step's start (`now`); its
+        torque is held until the next tick."""
+        self._ctrl[0] = self.controller.update(now[0], now[1 + self.plant.qpos_O])
+        est = self.controller.estimates
+        row = [est[k] for k in ESTIMATES]
+        self.estimates[:, (i // self.steps_per_control) % self.n_est] = row if self.n == 1 else np.stack(row, -1)
 
     def _apply_friction(self):
         """Eq. 20-21 from the loads of the step before (still the simulations' outputs, as logged
@@ -192,6 +238,16 @@ class StepKernel:
             self._stopped[k] = i0 + r  # steps kept: 0 .. i0 + r - 1
             self.diverged[k] = True
 
+    def park(self, which: np.ndarray) -> None:
+        """Diverged simulations (mask (N,)) come to rest: no speed, no torque, no friction; they
+        step on, unused."""
+        s = self.sims
+        s.qvel[which] = 0.0
+        s.ctrl[which] = 0.0
+        s.qfrc_applied[which] = 0.0
+        if self.native:
+            s.numeric_data[which, self.plant.friction_numeric + FRICTION_FIELDS.index("armed")] = 0.0
+
     def kept_steps(self, done: int) -> np.ndarray:
         """Steps each variant kept after `done` steps of the batch (a diverged step is not kept)."""
         return np.where(self.diverged, self._stopped, done)
@@ -222,4 +278,4 @@ class StepKernel:
         self.raw.applied[:, 1:] = 0.0
 
 
-__all__ = ["ESTIMATES", "Drive", "StepKernel"]
+__all__ = ["ESTIMATES", "Drive", "StepKernel", "steps_natively"]

@@ -35,9 +35,19 @@ import mujoco
 import numpy as np
 
 from . import resources
-from .friction import signed
+from .friction import Friction, signed
 from .params import Params
 from .trace import SPRING_NAMES
+
+FRICTION_NUMERIC = "scotch_yoke_crank_friction"
+"""The custom numeric through which the compiled friction callback (scotch_yoke_sim.native)
+reads a model's crank bearing friction; its fields, in order, are FRICTION_FIELDS."""
+FRICTION_FIELDS = ("c_O", "c_A", "block_mass", "t_on", "armed", "dof_O", "force_O", "force_slot",
+                   "dof_slot", "dof_rail")
+"""c_O, c_A: the bearings' torque per newton of load [m] (eq. 21, Friction); block_mass [kg];
+t_on: friction acts from this time [s]; armed: 1 when the callback applies it (the step kernel
+arms it), 0 otherwise; then the indices of joint O's dof, the force sensors at O and at the
+block, and the slot's and rail's dofs."""
 
 _FRICTION_DOF = mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF
 
@@ -116,6 +126,8 @@ def build_spec(params: Params, numerics: Numerics, model_xml: str | None = None)
     # friction opposing the velocity to within a fraction of a degree of each reversal.
     for joint in spec.joints:
         joint.solref_friction = [numerics.constraint_timeconst_steps * numerics.timestep, 1.0]
+    if spec.numeric(FRICTION_NUMERIC) is None:  # (a model written by a run has it already)
+        spec.add_numeric(name=FRICTION_NUMERIC, size=len(FRICTION_FIELDS))  # filled by Plant, unarmed
     return spec
 
 
@@ -148,8 +160,14 @@ class Plant:
         self._s_force_slot = slice(adr["force_slot"], adr["force_slot"] + 3)
         self._s_force_rail = slice(adr["force_rail"], adr["force_rail"] + 3)
         self._s_torque_rail = slice(adr["torque_rail"], adr["torque_rail"] + 3)
+        self._s_length = np.array([m.sensor(f"length_{n}").adr[0] for n in SPRING_NAMES])
         self._load_index = (int(adr["force_O"]), int(adr["force_slot"]), int(adr["force_rail"]),
                             int(adr["torque_rail"]), int(self.dof_slot), int(self.dof_rail))
+        f = Friction(params)
+        self.friction_numeric = adr_f = int(m.numeric_adr[m.numeric(FRICTION_NUMERIC).id])
+        m.numeric_data[adr_f:adr_f + len(FRICTION_FIELDS)] = [
+            f.c_O, f.c_A, params.block_mass, math.inf, 0.0, self.dof_O, adr["force_O"], adr["force_slot"],
+            self.dof_slot, self.dof_rail]
 
     @property
     def xml(self) -> str:
@@ -307,7 +325,7 @@ class Plant:
         buffers["M03"][sl] = sd[:, self._s_torque_rail][:, 2]
         buffers["tau"][sl] = sd[:, self._s_torque_O][:, 2] - raw.applied[sl]  # drive or motor
         buffers["fric_total"][sl] = raw.applied[sl]
-        length = raw.ten_length[sl][:, self.tendons]
+        length = sd[:, self._s_length]  # the springs' tendonpos sensors: their ten_length
         buffers["spring_length"][sl] = length
         buffers["spring_force"][sl] = self._spring_k * np.maximum(self._spring_free - length, 0.0)
 
@@ -340,7 +358,7 @@ class RawLog:
     (time, qpos, qvel) side by side, as MuJoCo's mj_getState writes them; `time`, `qpos` and
     `qvel` are views of it."""
 
-    FIELDS = ("state", "qacc", "sensordata", "ten_length", "applied")
+    FIELDS = ("state", "qacc", "sensordata", "applied")
 
     def __init__(self, n: int, model: mujoco.MjModel | None, nsim: int | None = None) -> None:
         if model is None:  # filled by variant()
@@ -350,7 +368,6 @@ class RawLog:
         self.state = np.zeros((*lead, 1 + nq + nv))
         self.qacc = np.zeros((*lead, nv))
         self.sensordata = np.zeros((*lead, model.nsensordata))
-        self.ten_length = np.zeros((*lead, model.ntendon))
         self.applied = np.zeros(lead)  # bearing friction torque applied at O [N m]
         self._views(nq)
 

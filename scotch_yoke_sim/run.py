@@ -1,7 +1,11 @@
 """The run loop: plant, drive or controller, friction and sampling, with no step reaching back.
 
-One physics step per iteration, through the step kernel (scotch_yoke_sim.kernel) on one MjData
-(backends.SingleSim: the N = 1 case of a batched sweep, the same lines of physics and control):
+Blocks of physics steps (up to the next controller tick, or SCAN_EVERY steps at constant speed)
+through the step kernel (scotch_yoke_sim.kernel), the N = 1 case of a batched sweep, the same
+lines of physics and control: on one MjData (backends.SingleSim) step by step, or, for a closed
+loop whose only friction is the crank's bearings, on a persistent batch of one whose blocks
+MuJoCo steps in one call with the friction applied by the compiled callback (scotch_yoke_sim.native).
+Per step:
   1. the input for this step: the prescribed crank angle phi_R(t) (constant-speed runs), or the
      controller's torque, updated at the controller's own rate and held in between;
   2. the dry-friction levels from the reactions measured in the previous step (eq. 20);
@@ -26,8 +30,8 @@ import numpy as np
 
 from . import signals
 from .errors import RecordingError
-from .backends import SingleSim
-from .kernel import Drive, StepKernel
+from .backends import BatchSim, SingleSim
+from .kernel import Drive, StepKernel, steps_natively
 from .plant import Plant
 from .trace import History, Trace, Window
 
@@ -39,7 +43,7 @@ about 4.5 MB (MCAP + RRD); every step (10 kHz) would take about 200 MB."""
 
 SCAN_EVERY = 10
 """Steps between divergence checks of a constant-speed run (a closed loop checks before every
-controller update, so no update sees a diverged state)."""
+controller update, so no update sees a diverged state): the run loop's blocks."""
 
 
 class Recorder(Protocol):
@@ -139,7 +143,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         recorders: Sequence[Recorder] = (), scenario: dict | None = None,
         on_step: Callable[[int], None] | None = None, figures: Sequence[Figures] = (),
         judge: Callable[[bool, str | None], str] | None = None,
-        progress: Callable[[float, float], None] | None = None) -> RunResult:
+        progress: Callable[[float, float], None] | None = None, native: bool | None = None) -> RunResult:
     """Simulate `config.duration` seconds; stream the samples to figures and recorders.
 
     With `controller` None the crank follows phi0 + speed t exactly (prescribed motion);
@@ -149,7 +153,9 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     handed to `figures`, the window, the history and (decimated) the recorders, so memory does
     not grow with the duration. `judge(complete, reason)` gives the run's verdict once the
     figures are final; the recorders get it when they are closed. `progress(t, duration)` is
-    called after every chunk with the simulated time reached [s] (for progress bars).
+    called after every chunk with the simulated time reached [s] (for progress bars). `native`:
+    step blocks inside MuJoCo with the compiled friction (None: where it can, kernel.steps_natively;
+    False: step by step in Python, the same physics bit for bit).
     """
     import time
 
@@ -176,8 +182,10 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     drive = Drive(speed=one(config.speed) if controller is None else None, phi0=one(config.phi0),
                   friction_start=one(math.inf if config.friction_start is None else config.friction_start),
                   max_speed=one(config.max_speed))
-    kernel = StepKernel(SingleSim(plant), [plant], drive, flush_every, controller, steps_per_control)
-    scan_every = steps_per_control if controller is not None else SCAN_EVERY
+    if native is None or native:
+        native = steps_natively([plant], controller is not None)  # a batch of one: MuJoCo steps each block
+    sims = BatchSim([plant], nthread=1, persistent=True) if native else SingleSim(plant)
+    kernel = StepKernel(sims, [plant], drive, flush_every, controller, steps_per_control, native)
 
     has_controller = controller is not None
     geometry = plant.geometry()
@@ -228,18 +236,25 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         for rec in recorders:
             rec.open(mjcf_xml=plant.xml, scenario=scenario or {}, geometry=geometry, has_controller=has_controller)
             opened.append(rec)
-        step, check = kernel.step, signals.check
-        for i in range(n_steps):
-            step(i, rows + 1)
-            rows += 1
-            if rows - scanned == scan_every and (why := scan()) is not None:
+        advance, check, i = kernel.advance, signals.check, 0
+        while i < n_steps:  # blocks that end before each controller tick (or scan) and at the chunk's end
+            k = min(n_steps - i, flush_every - rows,
+                    steps_per_control - i % steps_per_control if has_controller else SCAN_EVERY)
+            advance(i, rows + 1, k)
+            rows, i = rows + k, i + k
+            if (why := scan()) is not None:
                 raise Diverged(why)
-            if on_step is not None:
-                on_step(i)
-            check()  # a signal held by the caller's signals.deferred_interrupts() ends the run here
+            if on_step is None:
+                check()  # a signal held by the caller's signals.deferred_interrupts() ends the run here
+            else:  # (tests): on_step and the check after each step; the run ends after the step that raised
+                for q in range(i - k, i):
+                    try:
+                        on_step(q)
+                        check()
+                    except BaseException:  # the block's later steps are not kept
+                        rows = scanned = rows - (i - 1 - q)
+                        raise
             if rows == flush_every:
-                if (why := scan()) is not None:
-                    raise Diverged(why)
                 flush()
                 if progress is not None:
                     progress(base * dt, config.duration)

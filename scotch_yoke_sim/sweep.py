@@ -37,7 +37,7 @@ from .controllers import (SpeedReferences, VelocityControllerBank, YokeModel,
 from .figures.closed_loop import ClosedLoopFigures
 from .figures.constant_speed import CycleFigures
 from .figures.verdict import INCOMPLETE, closed_loop_verdict, constant_speed_verdict
-from .kernel import ESTIMATES, Drive, StepKernel
+from .kernel import ESTIMATES, Drive, StepKernel, steps_natively
 from .plant import Plant
 from .run import record_every
 from .scenario import Scenario
@@ -168,7 +168,8 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
 
 SWEEP_BYTES = 600e6
 """Memory the batches running at once may take together [B]: their simulations' raw chunk logs
-(40 float64 a step of a chunk) and compiled plants (about 0.7 MB each). Two batches of 128
+(36 float64 a step of a chunk), compiled plants (about 0.7 MB each) and, for a batch stepped
+inside MuJoCo (persistent), each simulation's own MjData (0.2 MB). Two batches of 128
 simulations of 0.5 s chunks at 10 kHz take it (a 1024-variant sweep on 2 threads peaks at
 0.8 GB with the 0.17 GB of the process itself); more threads make each batch smaller, a finer
 timestep (a longer chunk) too, so the memory stays bounded whatever the sweep and the machine."""
@@ -176,15 +177,15 @@ timestep (a longer chunk) too, so the memory stays bounded whatever the sweep an
 
 def _fits(rows: int, workers: int) -> int:
     """Simulations a batch may hold, with `workers` batches at once, of `rows` steps a chunk."""
-    per_sim = (rows + 1) * 8 * _row_floats() + 0.7e6
+    per_sim = (rows + 1) * 8 * _row_floats() + 0.9e6
     return max(1, int(SWEEP_BYTES / workers // per_sim))
 
 
 @functools.lru_cache(maxsize=1)
 def _row_floats() -> int:
-    """float64 a raw log row holds (plant.RawLog: state, qacc, sensordata, ten_length, applied)."""
+    """float64 a raw log row holds (plant.RawLog: state, qacc, sensordata, applied)."""
     m = Plant(Scenario(name="layout", kind="closed-loop").params).model
-    return 1 + m.nq + 2 * m.nv + m.nsensordata + m.ntendon + 1
+    return 1 + m.nq + 2 * m.nv + m.nsensordata + 1
 
 
 def _side_by_side(jobs: list, workers: int, advance: Callable[[float], None]) -> None:
@@ -236,12 +237,13 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
     `stop`, once set, ends it (raising Stopped) at its next divergence check."""
     closed = group[0].case is None
     plants = [_plant(s, closed) for s in group]
-    sims = BatchSim(plants, nthread=nthread)
+    native = steps_natively(plants, closed)  # blocks between controller ticks stepped inside MuJoCo
+    sims = BatchSim(plants, nthread=nthread, persistent=native)
     arr = lambda f: np.array([f(s) for s in group], dtype=float)  # noqa: E731
     drive = Drive(speed=None if closed else arr(lambda s: s.params.design_speed), phi0=np.zeros(len(group)),
                   friction_start=arr(lambda s: s.friction_start), max_speed=np.full(len(group), MAX_SPEED))
     bank = _Guarded(_bank(group)) if closed else None
-    kernel = StepKernel(sims, plants, drive, rows, bank, steps_per_control)
+    kernel = StepKernel(sims, plants, drive, rows, bank, steps_per_control, native)
     if bank is not None:
         bank.diverged = kernel.diverged  # updated in place by kernel.scan
     dt = group[0].dt
@@ -251,19 +253,21 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
     chunk = Trace(rows + 1)
     buf = chunk.buffers
     parked = np.zeros(len(group), dtype=bool)
-    base, j_scan = 0, 1  # run index of the chunk's first step (raw row 1); first row not yet scanned
-    for i in range(n_steps):
+    base, j_scan, i = 0, 1, 0  # run index of the chunk's first step (raw row 1); first row not yet scanned
+    while i < n_steps:  # blocks that end before every controller tick and at the chunk's end
         j = i - base + 1
-        kernel.step(i, j)
-        end = j == rows or i == n_steps - 1
-        if end or (closed and (i + 1) % steps_per_control == 0):  # before every controller tick
+        k = min(n_steps - i, rows - j + 1, steps_per_control - i % steps_per_control if closed else rows)
+        kernel.advance(i, j, k)
+        i, j = i + k, j + k - 1  # j: the block's last row
+        end = j == rows or i == n_steps
+        if end or closed:  # before every controller tick
             if stop is not None and stop.is_set():
                 raise Stopped("the sweep stopped")
             kernel.scan(base + j_scan - 1, j_scan, j)
             j_scan = j + 1
             new = kernel.diverged & ~parked
             if new.any():
-                _park(sims, new)
+                kernel.park(new)
                 parked |= new
                 if parked.all():  # nothing left to simulate
                     if advance is not None:  # what is left counts as done
@@ -341,13 +345,6 @@ class _Guarded:
             phi = np.where(self.diverged, self.bank.estimates["phi_hat"], phi)
             tau = np.where(self.diverged, 0.0, self.bank.update(t0, phi))
         return float(tau[0]) if self._one else tau
-
-
-def _park(sims: BatchSim, which: np.ndarray) -> None:
-    """Diverged simulations come to rest (no speed, no torque): they step on, unused."""
-    sims.qvel[which] = 0.0
-    sims.ctrl[which] = 0.0
-    sims.qfrc_applied[which] = 0.0
 
 
 def _run_ideal(sim: Sim) -> Sim:
