@@ -27,7 +27,9 @@ mujoco.batch.Batch, which does not expose them.
 
 from __future__ import annotations
 
+import functools
 import math
+import threading
 from dataclasses import dataclass
 from typing import Callable
 
@@ -87,7 +89,7 @@ def build_spec(params: Params, numerics: Numerics, model_xml: str | None = None)
     """The model's MjSpec with the parameters and numerics applied (not yet compiled).
 
     `model_xml` is the MJCF text to start from; None: the shipped models/scotch_yoke.xml."""
-    spec = mujoco.MjSpec.from_string(model_xml if model_xml is not None else resources.model_xml())
+    spec = _parsed(model_xml if model_xml is not None else resources.model_xml())
     l_model = float(spec.site("crank_pin").pos[0])  # crank length drawn in the file
     scale = params.crank_length / l_model
     for body in spec.bodies:
@@ -129,6 +131,22 @@ def build_spec(params: Params, numerics: Numerics, model_xml: str | None = None)
     if spec.numeric(FRICTION_NUMERIC) is None:  # (a model written by a run has it already)
         spec.add_numeric(name=FRICTION_NUMERIC, size=len(FRICTION_FIELDS))  # filled by Plant, unarmed
     return spec
+
+
+_spec_lock = threading.Lock()
+
+
+@functools.lru_cache(maxsize=4)
+def _parsed_once(xml: str) -> mujoco.MjSpec:
+    return mujoco.MjSpec.from_string(xml)
+
+
+def _parsed(xml: str) -> mujoco.MjSpec:
+    """A fresh MjSpec of the MJCF text: a copy of the one parsed the first time (parsing takes
+    0.8 ms, a copy 0.07 ms: a 1024-variant sweep compiles 1024 plants). Copied under a lock, as
+    sweeps build plants on several threads."""
+    with _spec_lock:
+        return _parsed_once(xml).copy()
 
 
 class Plant:

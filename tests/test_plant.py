@@ -143,3 +143,15 @@ def test_joint_A_and_the_input_torque_equal_the_constraint_forces(springs):
     assert tr["tau"][0] == pytest.approx(d.efc_force[3], rel=1e-9, abs=1e-10)
     assert tr["fric_total"][0] < -0.2  # applied against the rotation
     assert tr["fric_total"][0] == tr["fric_O"][0] + tr["fric_A"][0]
+
+
+def test_plants_from_the_parsed_model_are_independent_and_as_a_fresh_parse():
+    """build_spec copies one parsed MjSpec: a plant's parameters must not reach the next plant."""
+    Plant(Params(yoke_mass=9.0, crank_length=0.2, spring_factor_upper_left=0.5))  # changes its copy
+    cached = Plant(Params()).model
+    fresh = Plant(Params(), model_xml=resources.model_xml() + "\n<!-- parsed again -->\n").model
+    for name in dir(fresh):
+        ref = getattr(fresh, name)
+        if isinstance(ref, np.ndarray) and not name.startswith("name"):
+            assert getattr(cached, name).tobytes() == ref.tobytes(), name
+    assert cached.body("yoke").mass[0] == Params().yoke_mass
