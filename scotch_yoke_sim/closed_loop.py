@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
 from . import analytic
-from .controllers import ConstantSpeed, SmoothStart, VelocityController, check_rate, make_design, simulate_paper
+from .controllers import (ConstantSpeed, SmoothStart, SpeedReferences, VelocityControllerBank, YokeModel, check_rate,
+                          make_design, make_designs, simulate_paper)
 from .figures.closed_loop import ClosedLoopFigures
 from .figures.verdict import VerdictSettings, closed_loop_verdict
 from .params import Params
@@ -78,16 +80,36 @@ def reference(params: Params, loop: LoopSettings) -> tuple[ConstantSpeed | Smoot
     return SmoothStart(w, loop.ramp_time), 0.0
 
 
-def build_controller(params: Params, physics_dt: float, c: ControllerSettings, loop: LoopSettings) -> VelocityController:
-    """The controller for this mechanism, reference and physics timestep (rate checked)."""
+def build_controller(params: Params, physics_dt: float, c: ControllerSettings, loop: LoopSettings
+                     ) -> VelocityControllerBank:
+    """The controller for this mechanism, reference and physics timestep (rate checked): the
+    bank of one, in Python floats (build_controllers)."""
     check_rate(c.rate_hz, physics_dt)
-    ref, dphi0 = reference(params, loop)
-    return VelocityController(
-        make_design(c.T_P, c.T_R), ref, mode=c.mode, rate_hz=c.rate_hz,
-        inertia=lambda phi: float(analytic.inertia(params, phi)),
-        residual=lambda phi, dphi: float(analytic.residual_torque(params, phi, dphi)),
-        compensate_residual=c.compensate_residual, encoder_counts=c.encoder_counts,
-        noise_std=c.noise_std, torque_limit=c.torque_limit, seed=c.seed, phi0=0.0, dphi0=dphi0)
+    return build_controllers([params], [c], [loop], floats=True)
+
+
+def build_controllers(params: Sequence[Params], settings: Sequence[ControllerSettings],
+                      loops: Sequence[LoopSettings], floats: bool = False) -> VelocityControllerBank:
+    """The controllers of N mechanisms as one bank (eq. 29, 33-34), variant k with its own
+    reference, design (T_P, T_R), mode, encoder, noise, torque limit and initial estimate, and
+    its own mechanism's inertia Delta(phi) and residual torque. `floats` (one variant): numbers
+    in and out, analytic's closed forms on numbers (the single run); otherwise (N,) arrays and
+    YokeModel's vectorised forms of the same closed forms (a sweep; bit for bit the same)."""
+    refs, dphi0 = zip(*(reference(p, lp) for p, lp in zip(params, loops)))
+    if floats:
+        p = params[0]
+        ref, inertia = refs[0], (lambda phi: float(analytic.inertia(p, phi)))
+        residual = lambda phi, dphi: float(analytic.residual_torque(p, phi, dphi))  # noqa: E731
+    else:
+        model = YokeModel.from_params(params)
+        ref, inertia, residual = SpeedReferences.of(refs), model.inertia, model.residual
+    c = list(settings)
+    return VelocityControllerBank(
+        make_designs([x.T_P for x in c], [x.T_R for x in c]), ref, mode=[x.mode for x in c],
+        rate_hz=c[0].rate_hz, inertia=inertia, residual=residual,
+        compensate_residual=[x.compensate_residual for x in c], encoder_counts=[x.encoder_counts for x in c],
+        noise_std=[x.noise_std for x in c], torque_limit=[x.torque_limit for x in c], seed=[x.seed for x in c],
+        phi0=0.0, dphi0=list(dphi0), n=len(c), floats=floats)
 
 
 def t_event(loop: LoopSettings) -> float:

@@ -30,10 +30,9 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .backends import BatchSim
-from .closed_loop import FIGURE_WINDOW, reference, run_ideal, t_event
+from .closed_loop import FIGURE_WINDOW, build_controllers, reference, run_ideal, t_event
 from .constant_speed import CASES, Case, reductions
-from .controllers import (SpeedReferences, VelocityControllerBank, YokeModel,
-                          check_rate, make_designs)
+from .controllers import VelocityControllerBank, check_rate
 from .figures.closed_loop import ClosedLoopFigures
 from .figures.constant_speed import CycleFigures
 from .figures.verdict import INCOMPLETE, closed_loop_verdict, constant_speed_verdict
@@ -305,19 +304,9 @@ def _plant(sim: Sim, closed: bool) -> Plant:
 
 
 def _bank(group: list[Sim]) -> VelocityControllerBank:
-    """The group's controllers as one bank: closed_loop.build_controller over the variants."""
-    c = [s.scenario.controller for s in group]
-    loops = [s.scenario.loop for s in group]
-    params = [s.params for s in group]
-    refs, dphi0 = zip(*(reference(p, lp) for p, lp in zip(params, loops)))
-    model = YokeModel.from_params(params)
-    return VelocityControllerBank(
-        make_designs([x.T_P for x in c], [x.T_R for x in c]), SpeedReferences.of(refs), mode=[x.mode for x in c],
-        rate_hz=c[0].rate_hz, inertia=model.inertia, residual=model.residual,
-        compensate_residual=[x.compensate_residual for x in c], encoder_counts=[x.encoder_counts for x in c],
-        noise_std=[x.noise_std for x in c], torque_limit=[x.torque_limit for x in c], seed=[x.seed for x in c],
-        phi0=0.0, dphi0=list(dphi0),
-        n=len(group))
+    """The group's controllers as one bank (closed_loop.build_controllers, arrays)."""
+    return build_controllers([s.params for s in group], [s.scenario.controller for s in group],
+                             [s.scenario.loop for s in group])
 
 
 class _Guarded:
