@@ -1,13 +1,15 @@
 """The single run against a bare `mj_step` loop, and with its default recording, in one process.
 
-The paper's closed loop (scenarios/paper_closed_loop.toml: 20 s, friction from t = 1 s, 1 kHz
+The paper's closed loop (scenarios/paper_closed_loop.toml: 20 s, friction from t = 4 s, 1 kHz
 controller) runs through the single-run path (closed_loop.run_closed_loop: the step kernel at
-N = 1 on one MjData) without recording and with the default recording (MCAP + Rerun at
+N = 1, each controller period stepped inside MuJoCo with the compiled bearing friction,
+scotch_yoke_sim.native) without recording and with the default recording (MCAP + Rerun at
 200 Hz); a bare loop calls `mujoco.mj_step` the same number of times on the same compiled
 model with nothing in between; a floor loop does per step only what any per-step loop in Python
 must (the bearing friction from the previous step's sensors, inlined, and the raw rows copied
 into preallocated arrays), with no controller, chunks or figures: the least a loop that keeps
-the friction per step in Python can cost. Prints each wall time and the ratios; each the best
+the friction per step in Python can cost (what the single run would be without the callback,
+at best). Prints each wall time and the ratios; each the best
 of `--repeat` alternating tries (the machine is shared: the best is the least disturbed).
 
     .venv/bin/python benchmarks/single_run.py [--duration 20] [--repeat 2]

@@ -169,6 +169,13 @@ class StepKernel:
         sensordata[...] = s.sensordata
         qacc[...] = s.qacc
 
+    def block(self, i: int, j: int, rows: int, n_steps: int, most: int) -> int:
+        """Steps in the block that starts at run step i in chunk row j: up to the chunk's end
+        (row `rows`), the run's end (`n_steps`) and the next controller tick (a block holds at
+        most one, at its start), and at most `most` otherwise."""
+        k = min(n_steps - i, rows - j + 1, most)
+        return k if self.controller is None else min(k, self.steps_per_control - i % self.steps_per_control)
+
     def advance(self, i: int, j: int, k: int) -> None:
         """Physics steps i..i+k-1 of the run, logged in raw rows j..j+k-1: one by one (`step`),
         or natively in one call into MuJoCo. A block holds at most one controller tick, at its

@@ -238,8 +238,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
             opened.append(rec)
         advance, check, i = kernel.advance, signals.check, 0
         while i < n_steps:  # blocks that end before each controller tick (or scan) and at the chunk's end
-            k = min(n_steps - i, flush_every - rows,
-                    steps_per_control - i % steps_per_control if has_controller else SCAN_EVERY)
+            k = kernel.block(i, rows + 1, flush_every, n_steps, n_steps if has_controller else SCAN_EVERY)
             advance(i, rows + 1, k)
             rows, i = rows + k, i + k
             if (why := scan()) is not None:

@@ -255,7 +255,7 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
     base, j_scan, i = 0, 1, 0  # run index of the chunk's first step (raw row 1); first row not yet scanned
     while i < n_steps:  # blocks that end before every controller tick and at the chunk's end
         j = i - base + 1
-        k = min(n_steps - i, rows - j + 1, steps_per_control - i % steps_per_control if closed else rows)
+        k = kernel.block(i, j, rows, n_steps, rows)
         kernel.advance(i, j, k)
         i, j = i + k, j + k - 1  # j: the block's last row
         end = j == rows or i == n_steps
