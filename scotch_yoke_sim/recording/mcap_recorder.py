@@ -17,11 +17,9 @@ there is one; D_hat is `D_hat_torque`, as protobuf's camelCase JSON names of
 d_hat and D_hat would clash). Each channel's metadata holds `units` (JSON: field -> SI unit)
 and `doc`.
 
-Channels (log_time = publish_time = simulation time in ns, round(t * 1e9); one
-message per recorded row on each channel, except /scene). Related signals share
-a message (nested, named sub-messages) because the pure-Python MCAP writer
-costs about 12 us a message: 7 messages a row instead of 15 makes recording
-about five times faster.
+Channels (log_time = publish_time = simulation time in ns, round(t * 1e9), so t >= 0;
+one message per recorded row on each channel, except /scene). Related signals
+share a message (nested, named sub-messages): 7 messages a row instead of 15.
 
 | topic          | schema                        | fields (paths as Foxglove's Plot panel writes them)      |
 |----------------|-------------------------------|----------------------------------------------------------|
@@ -38,6 +36,15 @@ The channel set is fixed at `open()` by `has_controller`, never by the data:
 without a controller the /controller channel is absent; with one, NaN
 values are recorded as they are. In-plane magnitudes are |(fx, fy)|.
 
+How a write is encoded: the messages of a row have a fixed shape (`LAYOUTS`, field by
+field), so `mcap_rows.RecordEncoder` builds the MCAP records of a whole chunk from the
+numpy columns at once, and `mcap_writer.ChunkedWriter` writes them; both produce the bytes
+that protobuf's serialiser and `mcap.writer.Writer` would (setting each message's fields
+per row and adding each message to mcap's pure-Python Writer cost about 15 us a message,
+0.43 s for the 28,000 messages of the paper's 20 s closed loop; built from the arrays, the
+same file takes 0.07 s, zstd included). tests/recording/test_mcap_writer.py compares the two
+paths' files byte for byte, after every write and at the end.
+
 File-level records: attachments `model.xml` (the MJCF, application/xml) and
 `scenario.json` (application/json); metadata `run` (application, version,
 has_controller, geometry JSON), `scenario` (JSON) and, written by `close()`,
@@ -46,7 +53,7 @@ has_controller, geometry JSON), `scenario` (JSON) and, written by `close()`,
 The file is written as `run.mcap.part` and renamed to its final name by
 `close()` (also when `complete=False`: the file is valid and says so in
 `run_status`). Every `write()` ends with the writer's current chunk closed
-and handed to the OS (`Writer.flush()`: one chunk per write, 0.5 s of
+and handed to the OS (`ChunkedWriter.flush()`: one chunk per write, 0.5 s of
 simulation in a run), so a process killed outright (SIGKILL) loses at most the
 chunk being written; the `.part` it leaves then lacks only the summary and
 footer, and `recording.recover` (`scotch-yoke recover RUN_DIR`) rewrites it as
@@ -73,10 +80,12 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from foxglove_schemas_protobuf.SpherePrimitive_pb2 import SpherePrimitive
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from google.protobuf.descriptor import FileDescriptor
-from mcap.writer import CompressionType, Writer
+from mcap.writer import CompressionType
 
 from .. import __version__
 from ..trace import COLUMN_BY_NAME, SPRING_NAMES, in_plane
+from .mcap_rows import TIME, Layout, RecordEncoder
+from .mcap_writer import ChunkedWriter
 from .run_folder import (
     PartFileRecorder,
     RecordingError,
@@ -173,11 +182,6 @@ def _columns_meta(fields: Mapping[str, str], prefix: str = "") -> tuple[dict[str
     return units, doc
 
 
-def _quat_z(angle: float) -> tuple[float, float, float, float]:
-    """Quaternion (x, y, z, w) of a rotation by `angle` about z."""
-    return 0.0, 0.0, math.sin(0.5 * angle), math.cos(0.5 * angle)
-
-
 class McapRecorder(PartFileRecorder):
     """Records a run to an MCAP file at `path` (written as `<path>.part`, renamed at close).
 
@@ -200,7 +204,8 @@ class McapRecorder(PartFileRecorder):
             "none": CompressionType.NONE,
         }[compression]
         self._chunk_size = chunk_size
-        self._writer: Writer | None = None
+        self._writer: Any = None  # ChunkedWriter (or mcap's Writer: the same calls, see _make_writer)
+        self._encoder: RecordEncoder | None = None
         self._channels: dict[str, int] = {}
         self._has_controller = False
         self._rows = 0
@@ -223,10 +228,10 @@ class McapRecorder(PartFileRecorder):
     def _write_start(self, mjcf_xml: str, scenario_json: str, geometry_json: str, geometry: dict) -> None:
         """Everything open() writes, flushed to the OS; RecordingError (remembered) on failure."""
         with self._guard():
-            w = Writer(self._file, chunk_size=self._chunk_size, compression=self._compression)
-            self._writer = w
+            w = self._writer = self._make_writer()
             w.start(profile="", library=f"{APPLICATION} {__version__}")
             self._register_channels(w)
+            self._encoder = row_encoder(self._channels)
             w.add_attachment(0, 0, "model.xml", "application/xml", mjcf_xml.encode("utf-8"))
             w.add_attachment(0, 0, "scenario.json", "application/json", scenario_json.encode("utf-8"))
             w.add_metadata(
@@ -251,9 +256,10 @@ class McapRecorder(PartFileRecorder):
         if accepted is None:
             return
         cols, ns = accepted
+        if ns[0] < 0:
+            raise ValueError(f"MCAP times are >= 0: t = {ns[0] / 1e9!r} s")
         with self._guard():
-            self._write_rows(cols, ns.tolist())
-            assert self._writer is not None
+            self._write_rows(cols, ns)
             self._writer.flush()
             self._rows += len(ns)
             self._last_ns = int(ns[-1])
@@ -307,7 +313,12 @@ class McapRecorder(PartFileRecorder):
             self._failed = recording_error("could not write", self.part_path, exc)
             raise self._failed from exc
 
-    def _register_channels(self, w: Writer) -> None:
+    def _make_writer(self) -> ChunkedWriter:
+        """The MCAP writer of the open file (a seam: the tests' reference recorder puts
+        mcap's own Writer here, whose file ChunkedWriter reproduces byte for byte)."""
+        return ChunkedWriter(self._file, chunk_size=self._chunk_size, compression=self._compression)
+
+    def _register_channels(self, w: Any) -> None:
         schema_ids: dict[str, int] = {}
 
         def channel(topic: str, cls: type, metadata: dict[str, str]) -> None:
@@ -322,7 +333,7 @@ class McapRecorder(PartFileRecorder):
 
         channel(
             "/joint_states",
-            JointStates,
+            ROW_MESSAGES["/joint_states"],
             _meta(
                 {
                     "O.position": "rad", "O.velocity": "rad/s", "O.acceleration": "rad/s^2",
@@ -334,7 +345,7 @@ class McapRecorder(PartFileRecorder):
                 "block position block_x along the slot",
             ),
         )
-        channel("/actuator", PROTO["ActuatorTorque"], _meta(*_columns_meta({"tau": "tau"})))
+        channel("/actuator", ROW_MESSAGES["/actuator"], _meta(*_columns_meta({"tau": "tau"})))
         units: dict[str, str] = {}
         docs = []
         for joint, col in (("O", "F01"), ("A", "F21"), ("slot", "F23"), ("rail", "F03")):
@@ -345,12 +356,12 @@ class McapRecorder(PartFileRecorder):
         docs.append(f"rail.moment_z = M03: {COLUMN_BY_NAME['M03'].doc}")
         channel(
             "/reactions",
-            PROTO["Reactions"],
+            ROW_MESSAGES["/reactions"],
             _meta(units, "; ".join(docs) + "; world axes; magnitude_xy = |(fx, fy)| (in-plane)"),
         )
         channel(
             "/springs",
-            PROTO["Springs"],
+            ROW_MESSAGES["/springs"],
             _meta(
                 {f"{n}.{f}": u for n in SPRING_NAMES for f, u in (("length", "m"), ("force", "N"))},
                 "per spring tendon (" + ", ".join(SPRING_NAMES) + "): length, compression force (>= 0)",
@@ -358,7 +369,7 @@ class McapRecorder(PartFileRecorder):
         )
         channel(
             "/friction",
-            PROTO["Friction"],
+            ROW_MESSAGES["/friction"],
             _meta(*_columns_meta({k: k for k in ("fric_O", "fric_A", "fric_total", "fric_slot", "fric_rail")})),
         )
         if self._has_controller:
@@ -372,10 +383,10 @@ class McapRecorder(PartFileRecorder):
                 u, d = _columns_meta({f: f.removesuffix("_torque") for f in fields}, prefix=f"{part}.")
                 units.update(u)
                 docs.append(d)
-            channel("/controller", PROTO["Controller"], _meta(units, "; ".join(docs)))
+            channel("/controller", ROW_MESSAGES["/controller"], _meta(units, "; ".join(docs)))
         channel(
             "/tf",
-            FrameTransforms,
+            ROW_MESSAGES["/tf"],
             _meta(
                 {"translation": "m"},
                 "poses in frame 'world': crank (rotation phi about z at O), "
@@ -388,7 +399,7 @@ class McapRecorder(PartFileRecorder):
             _meta({"*": "m"}, "static shapes of the mechanism, frame-locked to the /tf frames"),
         )
 
-    def _write_scene(self, w: Writer, g: Mapping[str, Any]) -> None:
+    def _write_scene(self, w: Any, g: Mapping[str, Any]) -> None:
         """One SceneUpdate at t = 0 with the shapes, in the frames that /tf moves."""
         l = float(g["crank_length"])
         r = float(g["pin_radius"])
@@ -461,74 +472,100 @@ class McapRecorder(PartFileRecorder):
         msg = SceneUpdate(entities=entities)
         w.add_message(self._channels["/scene"], log_time=0, publish_time=0, data=msg.SerializeToString())
 
-    def _write_rows(self, cols: dict[str, np.ndarray], ns: list[int]) -> None:
-        w = self._writer
-        assert w is not None
-        add = w.add_message
-        ch = self._channels
-        c_js, c_act, c_reac, c_spr, c_fric, c_tf = (
-            ch[k] for k in ("/joint_states", "/actuator", "/reactions", "/springs", "/friction", "/tf")
-        )
-        P = PROTO
+    def _write_rows(self, cols: dict[str, np.ndarray], ns: np.ndarray) -> None:
+        """Every channel's message of every row, as records built at once (mcap_rows), in
+        blocks of ENCODE_ROWS rows (the encoder's arrays take about 6 kB a row)."""
+        assert self._writer is not None and self._encoder is not None
+        values = row_values(cols)
+        for start in range(0, len(ns), ENCODE_ROWS):
+            block = slice(start, start + ENCODE_ROWS)
+            rec = self._encoder.encode({k: v[block] for k, v in values.items()}, ns[block])
+            self._writer.add_messages(rec.data, rec.channel_ids, rec.log_times, rec.ends)
 
-        # Python floats once per column: numpy scalar access per element is slow.
-        L = {k: v.tolist() for k, v in cols.items()}
-        mags = {k: in_plane(cols[k]).tolist() for k in ("F01", "F21", "F23", "F03")}
 
-        js = JointStates()
-        jO, jrail, jslot = js.joints.add(name="O"), js.joints.add(name="rail"), js.joints.add(name="slot")
-        act = P["ActuatorTorque"]()
-        reac = P["Reactions"]()
-        joints = ((reac.O, "F01"), (reac.A, "F21"), (reac.slot, "F23"), (reac.rail, "F03"))
-        springs = P["Springs"]()
-        spring_msgs = [getattr(springs, name) for name in SPRING_NAMES]
-        fric = P["Friction"]()
-        tf = FrameTransforms()
-        t_crank = tf.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id="crank")
-        t_block = tf.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id="block")
-        t_yoke = tf.transforms.add(parent_frame_id=WORLD_FRAME, child_frame_id="yoke")
-        t_block.rotation.w = t_yoke.rotation.w = 1.0
-        ctrl = P["Controller"]() if self._has_controller else None
+ENCODE_ROWS = 1000
+"""Rows encoded at a time: bounds the encoder's memory (about 6 MB) for large writes (a chunk
+of 0.5 s recorded at every 0.1 ms step is 5000 rows)."""
 
-        for i, t_ns in enumerate(ns):
-            phi = L["phi"][i]
-            s = L["s"][i]
-            js.timestamp.FromNanoseconds(t_ns)
-            jO.position, jO.velocity, jO.acceleration, jO.effort = phi, L["dphi"][i], L["ddphi"][i], L["tau"][i]
-            jrail.position, jrail.velocity = s, L["ds"][i]
-            jslot.position = L["block_x"][i]
-            add(c_js, t_ns, js.SerializeToString(), t_ns)
 
-            act.tau = L["tau"][i]
-            add(c_act, t_ns, act.SerializeToString(), t_ns)
+def row_values(cols: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The value columns LAYOUTS name, from the trace columns of a chunk (each (n,))."""
+    v = {k: cols[k] for k in _SCALARS}
+    for col in ("F01", "F21", "F23", "F03"):
+        a = cols[col]
+        v[f"{col}.x"], v[f"{col}.y"], v[f"{col}.z"] = a[:, 0], a[:, 1], a[:, 2]
+        v[f"{col}.xy"] = in_plane(a)
+    for k in range(len(SPRING_NAMES)):
+        v[f"spring_length.{k}"] = cols["spring_length"][:, k]
+        v[f"spring_force.{k}"] = cols["spring_force"][:, k]
+    # the crank's rotation phi about z as a quaternion (0, 0, sin(phi/2), cos(phi/2)), with
+    # math.sin/cos (libm) of each half angle: numpy's vectorised sin may differ in the last bit
+    half = (0.5 * cols["phi"]).tolist()
+    v["crank.qz"] = np.array([math.sin(a) for a in half])
+    v["crank.qw"] = np.array([math.cos(a) for a in half])
+    return v
 
-            for m, key in joints:
-                m.fx, m.fy, m.fz = L[key][i]
-                m.magnitude_xy = mags[key][i]
-            reac.rail.moment_z = L["M03"][i]
-            add(c_reac, t_ns, reac.SerializeToString(), t_ns)
 
-            lengths, forces = L["spring_length"][i], L["spring_force"][i]
-            for k, m in enumerate(spring_msgs):
-                m.length, m.force = lengths[k], forces[k]
-            add(c_spr, t_ns, springs.SerializeToString(), t_ns)
+_SCALARS = ("phi", "dphi", "ddphi", "tau", "s", "ds", "block_x", "M03", "fric_O", "fric_A", "fric_total",
+            "fric_slot", "fric_rail", "phi_ref", "dphi_ref", "phi_hat", "dphi_hat", "d_hat", "D_hat", "u")
 
-            fric.fric_O, fric.fric_A, fric.fric_total = L["fric_O"][i], L["fric_A"][i], L["fric_total"][i]
-            fric.fric_slot, fric.fric_rail = L["fric_slot"][i], L["fric_rail"][i]
-            add(c_fric, t_ns, fric.SerializeToString(), t_ns)
 
-            if ctrl is not None:
-                ctrl.reference.phi_ref, ctrl.reference.dphi_ref = L["phi_ref"][i], L["dphi_ref"][i]
-                o = ctrl.observer
-                o.phi_hat, o.dphi_hat = L["phi_hat"][i], L["dphi_hat"][i]
-                o.d_hat, o.D_hat_torque = L["d_hat"][i], L["D_hat"][i]
-                ctrl.command.u = L["u"][i]
-                add(ch["/controller"], t_ns, ctrl.SerializeToString(), t_ns)
+def _reaction(col: str, moment: str | None = None) -> Layout:
+    fields = (("fx", f"{col}.x"), ("fy", f"{col}.y"), ("fz", f"{col}.z"), ("magnitude_xy", f"{col}.xy"))
+    return fields + ((("moment_z", moment),) if moment else ())
 
-            for tr in (t_crank, t_block, t_yoke):
-                tr.timestamp.FromNanoseconds(t_ns)
-            r = t_crank.rotation
-            r.x, r.y, r.z, r.w = _quat_z(phi)
-            t_block.translation.x, t_block.translation.y = L["block_x"][i], s
-            t_yoke.translation.y = s
-            add(c_tf, t_ns, tf.SerializeToString(), t_ns)
+
+def _transform(child: str, translation: Layout | None, rotation: Layout) -> Layout:
+    fields: tuple = (("timestamp", TIME), ("parent_frame_id", WORLD_FRAME), ("child_frame_id", child))
+    return fields + ((("translation", translation),) if translation else ()) + (("rotation", rotation),)
+
+
+# What each channel's message holds, field by field (mcap_rows.Layout): the message set per
+# row that the module docstring's table describes. Fields left out are absent (Foxglove's
+# optional doubles) or zero (proto3 doubles: x and y of the crank's rotation).
+LAYOUTS: dict[str, Layout] = {
+    "/joint_states": (
+        ("timestamp", TIME),
+        ("joints", (("name", "O"), ("position", "phi"), ("velocity", "dphi"), ("acceleration", "ddphi"),
+                    ("effort", "tau"))),
+        ("joints", (("name", "rail"), ("position", "s"), ("velocity", "ds"))),
+        ("joints", (("name", "slot"), ("position", "block_x"))),
+    ),
+    "/actuator": (("tau", "tau"),),
+    "/reactions": (("O", _reaction("F01")), ("A", _reaction("F21")), ("slot", _reaction("F23")),
+                   ("rail", _reaction("F03", "M03"))),
+    "/springs": tuple((name, (("length", f"spring_length.{k}"), ("force", f"spring_force.{k}")))
+                      for k, name in enumerate(SPRING_NAMES)),
+    "/friction": tuple((k, k) for k in ("fric_O", "fric_A", "fric_total", "fric_slot", "fric_rail")),
+    "/controller": (
+        ("reference", (("phi_ref", "phi_ref"), ("dphi_ref", "dphi_ref"))),
+        ("observer", (("phi_hat", "phi_hat"), ("dphi_hat", "dphi_hat"), ("d_hat", "d_hat"),
+                      ("D_hat_torque", "D_hat"))),
+        ("command", (("u", "u"),)),
+    ),
+    "/tf": (
+        ("transforms", _transform("crank", None, (("z", "crank.qz"), ("w", "crank.qw")))),
+        ("transforms", _transform("block", (("x", "block_x"), ("y", "s")), (("w", 1.0),))),
+        ("transforms", _transform("yoke", (("y", "s"),), (("w", 1.0),))),
+    ),
+}
+ROW_MESSAGES: dict[str, type] = {
+    "/joint_states": JointStates,
+    "/actuator": PROTO["ActuatorTorque"],
+    "/reactions": PROTO["Reactions"],
+    "/springs": PROTO["Springs"],
+    "/friction": PROTO["Friction"],
+    "/controller": PROTO["Controller"],
+    "/tf": FrameTransforms,
+}
+"""The message class of each channel with one message a row, in the order a row's messages
+are written."""
+
+
+def row_encoder(channel_ids: Mapping[str, int]) -> RecordEncoder:
+    """The encoder of a row's messages on those channels of ROW_MESSAGES that `channel_ids`
+    (topic -> MCAP channel id) has (no /controller without a controller)."""
+    return RecordEncoder([
+        (channel_ids[topic], cls.DESCRIPTOR, LAYOUTS[topic])  # type: ignore[attr-defined]
+        for topic, cls in ROW_MESSAGES.items() if topic in channel_ids
+    ])
