@@ -92,17 +92,18 @@ def build_spec(params: Params, numerics: Numerics, model_xml: str | None = None)
     spec = _parsed(model_xml if model_xml is not None else resources.model_xml())
     l_model = float(spec.site("crank_pin").pos[0])  # crank length drawn in the file
     scale = params.crank_length / l_model
-    for body in spec.bodies:
-        body.pos = np.asarray(body.pos) * scale
-    for geom in spec.geoms:
-        geom.size = np.asarray(geom.size) * scale
-        if not np.isnan(geom.fromto[0]):
-            geom.fromto = np.asarray(geom.fromto) * scale
-        geom.pos = np.asarray(geom.pos) * scale
-    for site in spec.sites:
-        site.pos = np.asarray(site.pos) * scale
-    for light in spec.lights:
-        light.pos = np.asarray(light.pos) * scale
+    if scale != 1.0:  # (x 1.0 changes no bit: the drawn crank length needs no pass, 0.3 ms a plant)
+        for body in spec.bodies:
+            body.pos = np.asarray(body.pos) * scale
+        for geom in spec.geoms:
+            geom.size = np.asarray(geom.size) * scale
+            if not np.isnan(geom.fromto[0]):
+                geom.fromto = np.asarray(geom.fromto) * scale
+            geom.pos = np.asarray(geom.pos) * scale
+        for site in spec.sites:
+            site.pos = np.asarray(site.pos) * scale
+        for light in spec.lights:
+            light.pos = np.asarray(light.pos) * scale
 
     l = params.crank_length
     crank = spec.body("crank")
