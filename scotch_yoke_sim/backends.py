@@ -94,7 +94,7 @@ class BatchSim:
         b.forward()
         w = b.warning  # a live view: (N, mjNWARNING, 2), lastinfo and number
         self._bad_qacc = w[:, _BADQACC, 1] if w.ndim == 3 else w[:, _BADQACC]
-        self._records: dict[int, dict] = {}  # advance's (N, nstep, ...) buffers, by nstep
+        self._records: dict[int, tuple[list, tuple]] = {}  # advance's binding records and (N, nstep, ...) buffers, by nstep
 
     def read_state(self, out: np.ndarray) -> None:
         """(time, qpos, qvel) of every simulation into out (N, 1 + nq + nv)."""
