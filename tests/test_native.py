@@ -84,3 +84,17 @@ def test_the_callback_acts_only_on_an_armed_plant():
         mujoco.mj_step(plant.model, plant.data)
     assert not unarmed.data.qfrc_applied.any() and not od.qfrc_applied.any()
     assert d.qfrc_applied[armed.dof_O] == expected < 0 and np.count_nonzero(d.qfrc_applied) == 1
+
+
+def test_the_switch_turns_it_off_and_says_why():
+    import os
+    import subprocess
+    import sys
+
+    code = ("import scotch_yoke_sim.native as n, scotch_yoke_sim.kernel as k; from scotch_yoke_sim.plant import Plant; "
+            "from scotch_yoke_sim.params import Params; "
+            "print(n.available(), k.steps_natively([Plant(Params())], True), n.why_not())")
+    env = {**os.environ, "SCOTCH_YOKE_NATIVE": "0"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False False turned off by SCOTCH_YOKE_NATIVE=0"
