@@ -44,7 +44,7 @@ def _load() -> tuple[object | None, str | None]:
     if built != loaded:
         return None, f"built against MuJoCo headers {built}, but MuJoCo {loaded} is loaded (reinstall the package)"
     callback = lib.scotch_yoke_passive
-    current = mujoco.get_mjcb_passive()
+    current = mujoco.get_mjcb_passive()  # (what the bindings installed; a callback set from C is not seen)
     if current is not None and ctypes.cast(current, ctypes.c_void_p).value != ctypes.cast(callback, ctypes.c_void_p).value:
         return None, "another passive-force callback (mjcb_passive) is installed"
     mujoco.set_mjcb_passive(callback)

@@ -154,8 +154,8 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     not grow with the duration. `judge(complete, reason)` gives the run's verdict once the
     figures are final; the recorders get it when they are closed. `progress(t, duration)` is
     called after every chunk with the simulated time reached [s] (for progress bars). `native`:
-    step blocks inside MuJoCo with the compiled friction (None: where it can, kernel.steps_natively;
-    False: step by step in Python, the same physics bit for bit).
+    None (or True): step blocks inside MuJoCo with the compiled friction where it can
+    (kernel.steps_natively); False: step by step in Python, the same physics bit for bit.
     """
     import time
 
