@@ -27,7 +27,7 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
-from . import native
+from .native import available as callback_available, why_not as callback_missing
 from .friction import Friction, signed
 from .plant import FRICTION_FIELDS, Plant
 
@@ -61,7 +61,7 @@ def steps_natively(plants: Sequence[Plant], closed_loop: bool) -> bool:
     a closed loop (a prescribed drive moves its target every step), no slot or rail friction
     (MuJoCo's frictionloss, set between steps), and the compiled callback in use here."""
     prismatic = any(p.params.friction_slot > 0 or p.params.friction_rail > 0 for p in plants)
-    return closed_loop and not prismatic and native.available()
+    return closed_loop and not prismatic and callback_available()
 
 
 class BankController(Protocol):
@@ -141,6 +141,8 @@ class StepKernel:
         if native:
             if drive.speed is not None or self._prismatic:
                 raise ValueError("native stepping is for closed loops without slot or rail friction (steps_natively)")
+            if not callback_available():  # (installs it in MuJoCo): without it the friction would be missing
+                raise RuntimeError(f"native stepping needs the compiled friction callback: {callback_missing()}")
             adr = p0.friction_numeric
             t_on, armed = adr + FRICTION_FIELDS.index("t_on"), adr + FRICTION_FIELDS.index("armed")
             sims.numeric_data[:, t_on] = self._t_on

@@ -87,3 +87,56 @@ def test_one_steps_loads_in_floats_equal_the_batched_arrays_bit_for_bit():
         one = plant.loads(raw.sensordata[j], raw.qacc[j])
         assert all(isinstance(v, float) for v in one)
         assert list(one) == [float(r[j - 1]) for r in rows]
+
+
+def closed_loop_kernel(plants, variants, native, friction_start=0.0123, steps=ROWS):
+    """Closed loops of `variants` on one back end: a bank of their controllers (the sweep's),
+    natively on a persistent batch or step by step (one MjData for a single variant)."""
+    from scotch_yoke_sim.closed_loop import build_controllers
+    from scotch_yoke_sim.scenario import ControllerSettings, LoopSettings
+    from scotch_yoke_sim.sweep import _Guarded
+
+    loop = LoopSettings(duration=steps * 1e-4, friction_start=friction_start)
+    n = len(variants)
+    bank = build_controllers(variants, [ControllerSettings()] * n, [loop] * n, floats=n == 1 and not native)
+    controller = bank if n == 1 and not native else _Guarded(bank)
+    sims = BatchSim(plants, nthread=2, persistent=True) if native else (SingleSim(plants[0]) if n == 1 else BatchSim(plants))
+    a = lambda v: np.full(n, v, dtype=float)  # noqa: E731
+    k = StepKernel(sims, plants, Drive(None, a(0.0), a(friction_start), a(1e3)), steps, controller, 10, native)
+    i = 0
+    while i < steps:
+        size = k.block(i, i + 1, steps, steps, steps)
+        k.advance(i, i + 1, size)
+        i += size
+    k.scan(0, 1, steps)
+    out = []
+    for v in range(n):
+        tr = Trace(steps + 1)
+        k.decode(v, tr.buffers, steps, 0)
+        tr.n = steps + 1
+        out.append({name: arr[1:] for name, arr in tr.columns().items()})
+    return out, k
+
+
+def closed_loop_plants(variants):
+    plants = []
+    for p in variants:
+        plant = Plant(p)
+        plant.start(0.0, p.design_speed, None)
+        plants.append(plant)
+    return plants
+
+
+def test_closed_loops_in_a_native_batch_step_as_single_runs_step_by_step():
+    """The back ends and the two ways of stepping, together: a batch of closed loops stepped
+    inside MuJoCo (friction by the compiled callback, a bank of controllers) equals each variant
+    run alone on one MjData with the friction and the controller in Python, bit for bit."""
+    variants = [Params(), Params(yoke_mass=5.5, friction_O=0.3), Params(springs=False), Params(design_speed=25.0)]
+    batch, k = closed_loop_kernel(closed_loop_plants(variants), variants, native=True)
+    assert k.native and not k.diverged.any()
+    for v, p in enumerate(variants):
+        (single,), ks = closed_loop_kernel(closed_loop_plants([p]), [p], native=False)
+        assert not ks.native
+        for name in single:
+            np.testing.assert_array_equal(batch[v][name], single[name], err_msg=f"variant {v}: {name}")
+        assert (single["fric_total"][single["t"] >= 0.0123] < 0).all()
