@@ -1,7 +1,7 @@
 """One physics step of N Scotch yoke simulations: the one definition of a step's physics and control.
 
-A single run (scotch_yoke_sim.run, N = 1 on a SingleSim) and a batched sweep (N variants on a
-BatchSim) both step through `StepKernel.step`, vectorised over the leading variant axis:
+A single run (scotch_yoke_sim.run, N = 1) and a batched sweep (N variants on a BatchSim) both
+step through this kernel, vectorised over the leading variant axis; a step (`StepKernel.step`):
   1. the input: the prescribed crank angle phi0 + w t (constant-speed runs: the drive equality's
      target, led by its steady lag), or at each controller tick the controller's torque on the
      angle measured at the step's start (held in between);
