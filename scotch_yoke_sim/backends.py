@@ -94,6 +94,8 @@ class BatchSim:
         b.forward()
         w = b.warning  # a live view: (N, mjNWARNING, 2), lastinfo and number
         self._bad_qacc = w[:, _BADQACC, 1] if w.ndim == 3 else w[:, _BADQACC]
+        # Batch.rollout's binding, called directly by `advance` (mujoco 4.0's Batch; None: the public call)
+        self._binding = getattr(b, "_b", None)
         self._records: dict[int, tuple[list, tuple]] = {}  # advance's binding records and (N, nstep, ...) buffers, by nstep
 
     def read_state(self, out: np.ndarray) -> None:
@@ -112,8 +114,7 @@ class BatchSim:
         (bad acceleration) stops, and its remaining records repeat its last ones."""
         if not self.persistent:
             raise RuntimeError("BatchSim.advance needs a persistent batch (the callback reads the step before)")
-        known = self._records.get(nstep)
-        binding = getattr(self.batch, "_b", None)
+        known, binding = self._records.get(nstep), self._binding
         if known is None or binding is None:  # the public call checks the arguments, makes the buffers
             out = self.batch.rollout(nstep, record=_RECORD, out=None if known is None else dict(zip(_RECORD, known[1])))
             bufs = tuple(out[item] for item in _RECORD)
@@ -122,7 +123,7 @@ class BatchSim:
             return bufs
         # Later calls with the same buffers go straight to the binding Batch.rollout wraps: its
         # checks of the same arguments cost 18 us a call, a sixth of a 10-step block at N = 1
-        # (mujoco 4.0's Batch; without `_b` every call takes the public path above)
+        # (without it every call takes the public path above)
         records, bufs = known
         failed = binding.rollout(None, nstep, None, _CTRL, records)
         if failed:

@@ -118,6 +118,7 @@ class StepKernel:
         self._i_first_on = int(first_on / dt) - 2 if math.isfinite(first_on) else None
         self._any_on = self._all_on = False
         self.raw = r = p0.raw_log(rows + 1, nsim=n)
+        self._width = r.state.shape[-1]  # (time, qpos, qvel) of a row; `advance`'s records carry qfrc_applied after it
         # per-step access by entry, bound once: entry i of a simulation's array is a number at N = 1
         # and a (N,) column of a batch's (views of the live arrays, so reading them costs no copy)
         cols = (lambda x: x[0]) if n == 1 else (lambda x: x.T if x.ndim == 2 else np.moveaxis(x, 0, -1))  # noqa: E731
@@ -144,9 +145,9 @@ class StepKernel:
             if not callback_available():  # (installs it in MuJoCo): without it the friction would be missing
                 raise RuntimeError(f"native stepping needs the compiled friction callback: {callback_missing()}")
             adr = p0.friction_numeric
-            t_on, armed = adr + FRICTION_FIELDS.index("t_on"), adr + FRICTION_FIELDS.index("armed")
-            sims.numeric_data[:, t_on] = self._t_on
-            sims.numeric_data[:, armed] = np.isfinite(self._t_on)
+            self._armed = adr + FRICTION_FIELDS.index("armed")  # the numeric's column saying whether it acts
+            sims.numeric_data[:, adr + FRICTION_FIELDS.index("t_on")] = self._t_on
+            sims.numeric_data[:, self._armed] = np.isfinite(self._t_on)
 
     # -- per step ---------------------------------------------------------------------------
     def step(self, i: int, j: int) -> None:
@@ -191,7 +192,7 @@ class StepKernel:
         if self.controller is not None and i % self.steps_per_control == 0:
             self._tick(i, now)
         after, sensordata, qacc = self.sims.advance(k)
-        r, width = self.raw, self.raw.state.shape[-1]
+        r, width = self.raw, self._width
         r.state[:, j + 1:j + k] = after[:, :k - 1, :width]  # the last one: the next block's start, read then
         r.applied[:, j:j + k] = after[:, :, width + self.plant.dof_O]  # the step's qfrc_applied at O
         r.sensordata[:, j:j + k] = sensordata
@@ -255,7 +256,7 @@ class StepKernel:
         s.ctrl[which] = 0.0
         s.qfrc_applied[which] = 0.0
         if self.native:
-            s.numeric_data[which, self.plant.friction_numeric + FRICTION_FIELDS.index("armed")] = 0.0
+            s.numeric_data[which, self._armed] = 0.0
 
     def kept_steps(self, done: int) -> np.ndarray:
         """Steps each variant kept after `done` steps of the batch (a diverged step is not kept)."""

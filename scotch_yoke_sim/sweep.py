@@ -241,7 +241,8 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
     arr = lambda f: np.array([f(s) for s in group], dtype=float)  # noqa: E731
     drive = Drive(speed=None if closed else arr(lambda s: s.params.design_speed), phi0=np.zeros(len(group)),
                   friction_start=arr(lambda s: s.friction_start), max_speed=np.full(len(group), MAX_SPEED))
-    bank = _Guarded(_bank(group)) if closed else None
+    bank = (_Guarded(build_controllers([s.params for s in group], [s.scenario.controller for s in group],
+                                       [s.scenario.loop for s in group])) if closed else None)
     kernel = StepKernel(sims, plants, drive, rows, bank, steps_per_control, native)
     if bank is not None:
         bank.diverged = kernel.diverged  # updated in place by kernel.scan
@@ -301,12 +302,6 @@ def _plant(sim: Sim, closed: bool) -> Plant:
     dphi0 = reference(p, sim.scenario.loop)[1] if closed else w
     plant.start(0.0, dphi0, None if closed else w)
     return plant
-
-
-def _bank(group: list[Sim]) -> VelocityControllerBank:
-    """The group's controllers as one bank (closed_loop.build_controllers, arrays)."""
-    return build_controllers([s.params for s in group], [s.scenario.controller for s in group],
-                             [s.scenario.loop for s in group])
 
 
 class _Guarded:
