@@ -77,17 +77,12 @@ def canonical(args: argparse.Namespace, study) -> str:
 def command(console: Console, args: argparse.Namespace) -> int:
     """The command (module docstring); returns its exit code."""
     from .. import tables
-    from ..params import ParameterError
-    from ..scenario import ScenarioError
     from ..studies import off_design, off_design_report
-    from .design import InputError
-    from .study_input import simulate_with_progress, write_report
+    from .study_input import prepared, simulate_with_progress, write_report
 
-    try:
-        study, source, out = prepare(args)
-    except (ScenarioError, ParameterError, InputError) as exc:
-        console.error(str(exc))
+    if (ready := prepared(console, prepare, args)) is None:
         return 2
+    study, source, out = ready
     n = 2 * len(study.speeds) * len(study.mechanisms())
     seconds = off_design.planned_seconds(study)
     console.info(f"off-design study of {source}: {len(study.speeds)} speeds x {len(study.mechanisms())} spring sets "

@@ -64,6 +64,20 @@ def check_cycles(cycles: int) -> None:
                          "(limits.CYCLES_RANGE; the last revolution is analysed)")
 
 
+def prepared(console, prepare, args):
+    """`prepare(args)` (the study, its source, the output folder), or None once a bad input
+    (ScenarioError, ParameterError, InputError: each names the file, flag or field) is printed;
+    the command then exits 2, with nothing written."""
+    from ..params import ParameterError
+    from ..scenario import ScenarioError
+
+    try:
+        return prepare(args)
+    except (ScenarioError, ParameterError, InputError) as exc:
+        console.error(str(exc))
+        return None
+
+
 def write_report(out: Path, section: str) -> Path:
     """out/report.md holding the study's section, written atomically."""
     from ..recording.run_folder import atomic_write_bytes

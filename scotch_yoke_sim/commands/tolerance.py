@@ -116,17 +116,12 @@ def canonical(args: argparse.Namespace, study) -> str:
 def command(console: Console, args: argparse.Namespace) -> int:
     """The command (module docstring); returns its exit code."""
     from .. import tables
-    from ..params import ParameterError
-    from ..scenario import ScenarioError
     from ..studies import tolerance, tolerance_report
-    from .design import InputError
-    from .study_input import simulate_with_progress, write_report
+    from .study_input import prepared, simulate_with_progress, write_report
 
-    try:
-        study, source, out = prepare(args)
-    except (ScenarioError, ParameterError, InputError) as exc:
-        console.error(str(exc))
+    if (ready := prepared(console, prepare, args)) is None:
         return 2
+    study, source, out = ready
     seconds = tolerance.planned_seconds(study)
     console.info(f"tolerance study of {source}: {study.samples} samples, {len(study.distributions)} tolerances, "
                  f"{len(study.one_at_a_time)} one-at-a-time runs, {seconds:.4g} s simulated, batched; writing to {out}")
