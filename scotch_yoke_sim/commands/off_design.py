@@ -47,24 +47,18 @@ def prepare(args: argparse.Namespace):
     """(OffDesignStudy, mechanism source, out folder), every input checked; raises
     ScenarioError, ParameterError or InputError (exit 2) before anything is written."""
     from ..design import DesignError
-    from ..study import default_out
     from ..studies.off_design import plan
     from .design import InputError
-    from .study_input import check_cycles, check_out, check_threads, load_base
+    from .study_input import checked_base, checked_out
 
-    s, p, source = load_base(args.scenario, args.param)
-    cycles = getattr(args, "cycles", s.cycles)
-    check_cycles(cycles)
-    check_threads(args.threads)
+    s, p, source, cycles = checked_base(args)
     flags = {"points": "--points", "speeds": "--speeds", "band": "--band"}
     try:
         study = plan(p, args.speeds, args.points, args.band, s.numerics, cycles)
     except DesignError as exc:
         flag = next((f for k, f in flags.items() if str(exc).startswith(k)), source)
         raise InputError(f"{flag}: {exc}") from None
-    out = getattr(args, "out", None) or default_out("off_design")
-    check_out(out)
-    return study, source, out
+    return study, source, checked_out(args, "off_design")
 
 
 def canonical(args: argparse.Namespace, study) -> str:

@@ -34,6 +34,25 @@ def load_base(scenario: str, params: Sequence[str]):
     return s, p, f"{s.source} with --param {', '.join(params)}"
 
 
+def checked_base(args):
+    """(Scenario, Params, source, cycles): load_base of --scenario and --param, and the revolutions
+    a run makes (--cycles, default the scenario's), with --cycles and --threads checked."""
+    s, p, source = load_base(args.scenario, args.param)
+    cycles = getattr(args, "cycles", s.cycles)
+    check_cycles(cycles)
+    check_threads(args.threads)
+    return s, p, source, cycles
+
+
+def checked_out(args, name: str) -> Path:
+    """The output folder: --out, or logs/<date-time>-<name>; checked (check_out), not created."""
+    from ..study import default_out
+
+    out = getattr(args, "out", None) or default_out(name)
+    check_out(out)
+    return out
+
+
 def check_out(out: Path) -> None:
     """Raise InputError unless `out` can be made, or is an empty folder. Nothing is created."""
     if out.exists() and (not out.is_dir() or any(out.iterdir())):

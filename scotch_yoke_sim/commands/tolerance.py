@@ -79,15 +79,11 @@ def prepare(args: argparse.Namespace):
     """(ToleranceStudy, mechanism source, out folder), every input checked; raises
     ScenarioError, ParameterError or InputError (exit 2) before anything is written."""
     from ..scenario import ScenarioError
-    from ..study import default_out
     from ..studies.tolerance import ToleranceError, plan, scaled
     from .design import InputError
-    from .study_input import check_cycles, check_out, check_threads, load_base
+    from .study_input import checked_base, checked_out
 
-    s, p, source = load_base(args.scenario, args.param)
-    cycles = getattr(args, "cycles", s.cycles)
-    check_cycles(cycles)
-    check_threads(args.threads)
+    s, p, source, cycles = checked_base(args)
     try:
         dists = scaled(tolerances(args.tolerance), args.scale)
         study = plan(p, dists, args.samples, args.seed, s.numerics, cycles)
@@ -97,9 +93,7 @@ def prepare(args: argparse.Namespace):
         text = str(exc)
         flag = "--samples" if "samples =" in text else "--seed" if "seed =" in text else "--tolerance"
         raise InputError(f"{flag}: {text}") from None
-    out = getattr(args, "out", None) or default_out("tolerance")
-    check_out(out)
-    return study, source, out
+    return study, source, checked_out(args, "tolerance")
 
 
 def canonical(args: argparse.Namespace, study) -> str:
