@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -17,3 +19,10 @@ def write_tiny_study(d: Path) -> Path:
     study = d / "tiny.toml"
     study.write_text('[study]\nname = "tiny"\nscenarios = ["subset.toml", "loop.toml"]\n')
     return study
+
+
+def scotch_yoke(command: str, *args: str, cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess:
+    """`python -m scotch_yoke_sim COMMAND ARGS` in `cwd`, as a process with only the checkout on
+    its path (PYTHONPATH, PATH /usr/bin:/bin), its output captured."""
+    return subprocess.run([sys.executable, "-m", "scotch_yoke_sim", command, *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=timeout, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})

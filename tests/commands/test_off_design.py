@@ -1,11 +1,9 @@
 """`scotch-yoke off-design-study` as a process: its table, plots and report.md in --out and nowhere
 else, exit 1 when a figure misses its closed form, exit 2 on bad input with nothing written."""
 
-import subprocess
-import sys
 
 import pytest
-from tiny_study import ROOT
+from tiny_study import scotch_yoke
 
 from scotch_yoke_sim import tables
 
@@ -18,8 +16,7 @@ constraint_timeconst_steps = 200  # a very soft loop closure: the reactions lag 
 
 
 def study(*args, cwd, timeout=300):
-    return subprocess.run([sys.executable, "-m", "scotch_yoke_sim", "off-design-study", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=timeout, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    return scotch_yoke("off-design-study", *args, cwd=cwd, timeout=timeout)
 
 
 def test_three_speeds_write_table_plots_and_report_into_out_only(tmp_path):

@@ -2,11 +2,9 @@
 else, exit 2 on bad input with nothing written."""
 
 import math
-import subprocess
-import sys
 
 import pytest
-from tiny_study import ROOT
+from tiny_study import scotch_yoke
 
 from scotch_yoke_sim import tables
 
@@ -16,8 +14,7 @@ ONLY_TWO = [f"--tolerance={f}=off" for f in ("block_mass", "crank_length", "seat
 
 
 def study(*args, cwd, timeout=300):
-    return subprocess.run([sys.executable, "-m", "scotch_yoke_sim", "tolerance-study", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=timeout, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    return scotch_yoke("tolerance-study", *args, cwd=cwd, timeout=timeout)
 
 
 def test_a_small_study_writes_tables_plots_and_report_into_out_only(tmp_path):
