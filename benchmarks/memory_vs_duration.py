@@ -20,8 +20,8 @@ import time
 CHILD = """
 import sys
 from pathlib import Path
-from scotch_yoke_sim.closed_loop import ControllerSettings, LoopSettings, run_closed_loop
-from scotch_yoke_sim.params import Params
+from scotch_yoke_sim.runner.closed_loop import ControllerSettings, LoopSettings, run_closed_loop
+from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.recording import McapRecorder, RerunRecorder, RunFolder
 duration, out, record = float(sys.argv[1]), Path(sys.argv[2]), sys.argv[3] == "1"
 recorders = ()

@@ -3,7 +3,7 @@
 The paper's closed loop (scenarios/paper_closed_loop.toml: 20 s, friction from t = 4 s, 1 kHz
 controller) runs through the single-run path (closed_loop.run_closed_loop: the step kernel at
 N = 1, each controller period stepped inside MuJoCo with the compiled bearing friction,
-scotch_yoke_sim.native) without recording and with the default recording (MCAP + Rerun at
+scotch_yoke_sim.sim.native) without recording and with the default recording (MCAP + Rerun at
 200 Hz); a bare loop calls `mujoco.mj_step` the same number of times on the same compiled
 model with nothing in between; a floor loop does per step only what any per-step loop in Python
 must (the bearing friction from the previous step's sensors, inlined, and the raw rows copied
@@ -26,9 +26,10 @@ from pathlib import Path
 
 import mujoco
 
-from scotch_yoke_sim import analytic, scenario
-from scotch_yoke_sim.closed_loop import run_closed_loop
-from scotch_yoke_sim.plant import Plant
+from scotch_yoke_sim.model import analytic
+from scotch_yoke_sim.config import scenario
+from scotch_yoke_sim.runner.closed_loop import run_closed_loop
+from scotch_yoke_sim.model.plant import Plant
 from scotch_yoke_sim.recording import McapRecorder, RerunRecorder, RunFolder
 
 

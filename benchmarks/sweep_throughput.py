@@ -3,7 +3,7 @@ against the one-by-one single-run path; the sweep's peak resident memory.
 
 A closed-loop sweep of N variants (yoke mass varied, so the models differ per simulation;
 T_P = T_R = 0.1 s, 1 kHz controller, bearing friction from t = 0.1 s, 0.5 s simulated each) runs
-through scotch_yoke_sim.sweep.run_batch; then a BatchSim over the same plants is stepped the same
+through scotch_yoke_sim.runner.sweep.run_batch; then a BatchSim over the same plants is stepped the same
 number of steps with nothing in between (bare `Batch.step`); then `--one-by-one` of the variants
 run through the single-run path (closed_loop.run_closed_loop, no recording: what `run
 --one-by-one --no-record` does per variant). All in simulated steps per second (N x steps / wall
@@ -25,9 +25,10 @@ import time
 
 import numpy as np
 
-from scotch_yoke_sim import scenario, sweep
-from scotch_yoke_sim.backends import BatchSim
-from scotch_yoke_sim.closed_loop import run_closed_loop
+from scotch_yoke_sim.config import scenario
+from scotch_yoke_sim.runner import sweep
+from scotch_yoke_sim.sim.backends import BatchSim
+from scotch_yoke_sim.runner.closed_loop import run_closed_loop
 
 
 def variants(n: int, duration: float) -> list:

@@ -9,9 +9,9 @@ the ratio to the next larger timestep (4 for second-order convergence).
 
 from __future__ import annotations
 
-from scotch_yoke_sim.constant_speed import Case, run_case
-from scotch_yoke_sim.params import Params
-from scotch_yoke_sim.plant import Numerics
+from scotch_yoke_sim.runner.constant_speed import Case, run_case
+from scotch_yoke_sim.model.params import Params
+from scotch_yoke_sim.model.plant import Numerics
 
 TIMESTEPS = (8e-4, 4e-4, 2e-4, 1e-4, 5e-5)
 

@@ -4,7 +4,7 @@
     r(phi, phi') = 0.5 l^2 sin(2 phi) (k - m3 phi'^2)               [N m]
 
 (Delta(phi) phi'' + r(phi, phi') = tau + friction torque; k is the active spring stiffness, 0
-without springs.)  These are scotch_yoke_sim.analytic.inertia and residual_torque, evaluated in
+without springs.)  These are scotch_yoke_sim.model.analytic.inertia and residual_torque, evaluated in
 the same order, with the squares taken as C pow() takes them for Python floats, so variant k's
 row equals the scalar closed form of its parameters bit for bit.
 """
@@ -61,7 +61,7 @@ class YokeModel:
 
     @classmethod
     def from_params(cls, params: Sequence[Any]) -> "YokeModel":
-        """From N parameter sets with the attributes of scotch_yoke_sim.params.Params
+        """From N parameter sets with the attributes of scotch_yoke_sim.model.params.Params
         (crank_length, crank_mass, r_S1, I_S1, block_mass, yoke_mass, k_active)."""
         return cls.from_arrays(*([getattr(p, a) for p in params] for a in (
             "crank_length", "crank_mass", "r_S1", "I_S1", "block_mass", "yoke_mass",

@@ -14,38 +14,42 @@ The public Python API (README, "Python"), importable from here:
     ScenarioError, OutputError, LiveError   bad input; nothing run or written
 
 Names load on first use, so `import scotch_yoke_sim` (and the command's start) stays light.
-(`run_scenario`, not `run`: `scotch_yoke_sim.run` is the run loop's module.)
+(`run_scenario`, not `run`: `scotch_yoke_sim.sim.loop` is the run loop's module.)
 """
 
 import importlib as _importlib
 import typing as _typing
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 _EXPORTS = {
     "load_scenario": "api", "with_values": "api", "run_scenario": "api", "run_sweep": "api", "OutputError": "api",
     "Result": "results", "RunResult": "results", "SweepResult": "results",
-    "Scenario": "scenario", "ScenarioError": "scenario", "Params": "params",
+    "Scenario": "config.scenario", "ScenarioError": "config.scenario", "Params": "model.params",
     "LiveError": "recording.live",
     "design_controller": ("controllers", "make_design"), "ControllerDesign": ("controllers", "Design"),
 }
 
-__all__ = sorted([*_EXPORTS, "analytic", "__version__"])
+__all__ = [
+    "ControllerDesign", "LiveError", "OutputError", "Params", "Result", "RunResult", "Scenario", "ScenarioError",
+    "SweepResult", "__version__", "analytic", "design_controller", "load_scenario", "run_scenario",
+    "run_sweep", "with_values",
+]
 
 if _typing.TYPE_CHECKING:  # for type checkers and editors; at run time __getattr__ below imports on use
-    from . import analytic
+    from .model import analytic
     from .api import OutputError, load_scenario, run_scenario, run_sweep, with_values
     from .controllers import Design as ControllerDesign
     from .controllers import make_design as design_controller
-    from .params import Params
+    from .model.params import Params
     from .recording.live import LiveError
     from .results import Result, RunResult, SweepResult
-    from .scenario import Scenario, ScenarioError
+    from .config.scenario import Scenario, ScenarioError
 
 
 def __getattr__(name: str) -> _typing.Any:
     if name == "analytic":
-        return _importlib.import_module(".analytic", __name__)
+        return _importlib.import_module(".model.analytic", __name__)
     where = _EXPORTS.get(name)
     if where is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -4,7 +4,7 @@ loads, before main() handles signals, exits 130 without a traceback too."""
 import sys
 
 try:
-    from .cli import main
+    from .cli.main import main
 
     code = main()
 except KeyboardInterrupt as exc:

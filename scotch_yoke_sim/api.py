@@ -20,9 +20,9 @@ import copy
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from . import mujoco_log
+from .sim import mujoco_log
 from .results import Result, RunResult, SweepResult
-from .scenario import Scenario, ScenarioError, check_command, from_dict, load
+from .config.scenario import Scenario, ScenarioError, check_command, from_dict, load
 
 LiveOption = bool | str | None
 """`live=`: False/None off; True: a viewer spawned here (a display) or a server with the web
@@ -42,7 +42,7 @@ def load_scenario(source: str | Path | Mapping[str, Any] | Scenario) -> Scenario
         return source
     if isinstance(source, Mapping):
         return from_dict(copy.deepcopy(dict(source)), source="<dict>", batched=True)
-    from .commands.files import resolve
+    from .config.files import resolve
 
     return load(resolve(source, "scenario"), batched=True)
 
@@ -54,7 +54,7 @@ def with_values(scenario: Scenario | str | Path | Mapping[str, Any], changes: Ma
     "controller.T_P": 0.2} (SI units, as in a scenario file); a value None removes the field
     (back to its default, e.g. spring_stiffness to eq. 14's k). A key without a dot replaces or,
     with None, removes a whole table ({"sweep": None}: no sweep)."""
-    from .scenario import _to_raw
+    from .config.scenario import _to_raw
 
     scenario = load_scenario(scenario)
     raw = copy.deepcopy(scenario._raw) if scenario._raw is not None else _to_raw(scenario)
@@ -87,7 +87,7 @@ def run_scenario(scenario: Scenario | str | Path | Mapping[str, Any], *, out: st
     live: stream every run to a Rerun viewer while it runs (LiveOption; needs record=True).
     log: called with each status line (default: silent).
     Returns a Result; its runs keep their full-rate windows (signals("window"))."""
-    from .study import run_scenario as _run_folders
+    from .runner.folders import run_scenario as _run_folders
 
     sc = load_scenario(scenario)
     if sc.sweep is not None:
@@ -115,8 +115,8 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
     workers / scheduler: run on Dask instead, a LocalCluster of `workers` processes here or the
         cluster of the scheduler at that address (tcp://host:8786), in chunks of `chunk_size`.
     """
-    from . import tables
-    from .study import run_scenario as _run_folders
+    from .reports import sweep_table as tables
+    from .runner.folders import run_scenario as _run_folders
 
     sc = load_scenario(scenario)
     if sc.sweep is None:
@@ -145,14 +145,14 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
 
 
 def _sweep_rows(sc: Scenario, threads: int, workers: int | None, scheduler: str | None, chunk_size: int, log):
-    """The one place the API enters the batched sweep (scotch_yoke_sim.sweep, distributed), as
+    """The one place the API enters the batched sweep (scotch_yoke_sim.runner.sweep, distributed), as
     commands.sweep does: one tables.Row per variant, in order."""
     variants = sc.variants()
     if workers is None and scheduler is None:
-        from .sweep import run_batch
+        from .runner.sweep import run_batch
 
         return run_batch(variants, nthread=threads)
-    from .distributed import run_distributed
+    from .runner.distributed import run_distributed
 
     return run_distributed(variants, chunk_size=chunk_size, workers=workers, scheduler=scheduler,
                            on_chunk=lambda done, total: log(f"{sc.name}: chunk {done} of {total} back"))
@@ -161,7 +161,7 @@ def _sweep_rows(sc: Scenario, threads: int, workers: int | None, scheduler: str 
 def _rows(sc: Scenario, runs) -> list:
     """Table rows of a sweep run one by one: a variant's runs (constant speed: its cases, their
     figures as "<case>.<figure>"), its folder, the first unexpected verdict (else the expected)."""
-    from .tables import Row
+    from .reports.sweep_table import Row
 
     varied = dict(zip([n for n, _ in sc.variants()], sc.sweep_table()))
     by_variant: dict[str, list] = {}
@@ -184,8 +184,8 @@ def _run_result(r, expected: str) -> RunResult:
 
 
 def _out(out: str | Path | None, name: str) -> Path:
-    from .commands.execute import preflight
-    from .study import default_out
+    from .cli.execute import preflight
+    from .runner.folders import default_out
 
     folder = Path(out) if out is not None else default_out(name)
     why = preflight(folder, [name])

@@ -1,8 +1,11 @@
-"""Errors that cross the package's layers (kept here so that no layer imports another's to catch them)."""
+"""Errors that cross the package's layers (kept here so that no layer imports another's to catch them),
+and the "did you mean ...?" hint their messages give for a mistyped name."""
 
 from __future__ import annotations
 
+import difflib
 from pathlib import Path
+from typing import Iterable
 
 
 class RecordingError(RuntimeError):
@@ -15,3 +18,16 @@ class RecordingError(RuntimeError):
     def __init__(self, message: str, path: Path | str | None = None) -> None:
         super().__init__(message)
         self.path = None if path is None else Path(path)
+
+
+
+def did_you_mean(word: str, allowed: Iterable[str]) -> str:
+    """' (did you mean "x"?)' for the closest allowed names to `word`, or "" when none is close.
+
+    >>> did_you_mean("yoke_mas", ["yoke_mass", "crank_mass"])
+    ' (did you mean "yoke_mass"?)'
+    """
+    matches = difflib.get_close_matches(str(word), [str(a) for a in allowed], n=2, cutoff=0.6)
+    if not matches:
+        return ""
+    return " (did you mean " + " or ".join(f'"{m}"' for m in matches) + "?)"

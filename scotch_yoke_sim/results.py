@@ -6,7 +6,7 @@
                   where a band was never reached), folder, the files in it, and its signals
     SweepResult   a sweep by `scotch_yoke_sim.run_sweep`: the table (one row per variant)
 
-Signals are the trace columns (`scotch_yoke_sim.trace.COLUMNS`: `t` [s], `phi` [rad], `dphi`
+Signals are the trace columns (`scotch_yoke_sim.model.trace.COLUMNS`: `t` [s], `phi` [rad], `dphi`
 [rad/s], `tau` [N m], `F01` (n, 3) [N], ...) as numpy arrays: `signals("window")` is the run's
 last second (closed loop) or revolution (constant speed) at the full physics rate, kept in
 memory; `signals("recording")` reads the whole run back from its `run.mcap`, at its recording
@@ -158,7 +158,7 @@ class SweepResult:
             recorded variants their run folders.
         table: one row per variant (pyarrow Table): `variant`, the varied fields ("params.
             yoke_mass", ...), `verdict`, `complete`, `reason`, every figure (float64, NaN where
-            not measured); units in the schema's metadata (scotch_yoke_sim.tables).
+            not measured); units in the schema's metadata (scotch_yoke_sim.reports.sweep_table).
     """
 
     scenario: str

@@ -8,9 +8,9 @@ import math
 
 import numpy as np
 
-from scotch_yoke_sim import analytic
+from scotch_yoke_sim.model import analytic
 from scotch_yoke_sim.controllers.metrics import settling_time, speed_dip
-from scotch_yoke_sim.trace import in_plane
+from scotch_yoke_sim.model.trace import in_plane
 
 
 def closed_loop_figures(trace, t_event: float, dt: float, friction_on: bool, window: float = 1.0) -> dict:

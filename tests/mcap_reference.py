@@ -19,7 +19,7 @@ from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
 from mcap.writer import Writer
 
 from scotch_yoke_sim.recording.mcap_recorder import PROTO, WORLD_FRAME, McapRecorder
-from scotch_yoke_sim.trace import SPRING_NAMES, in_plane
+from scotch_yoke_sim.model.trace import SPRING_NAMES, in_plane
 
 
 def _quat_z(angle: float) -> tuple[float, float, float, float]:

@@ -13,7 +13,7 @@ import rerun as rr
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
-from scotch_yoke_sim.trace import SPRING_NAMES, Trace
+from scotch_yoke_sim.model.trace import SPRING_NAMES, Trace
 
 L, W = 0.1, 10 * math.pi
 M1, M2, M3 = 3.0, 0.5, 5.0

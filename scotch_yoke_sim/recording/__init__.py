@@ -15,11 +15,11 @@ outright is repaired by `recover(run_dir)` (`scotch-yoke recover RUN_DIR`).
 
 from __future__ import annotations
 
-from ..run import DEFAULT_RECORD_RATE_HZ, Recorder
+from ..sim.loop import DEFAULT_RECORD_RATE_HZ, Recorder
 from .mcap_recorder import McapRecorder
 from .rerun_recorder import RerunRecorder, build_blueprint
 from .recover import NothingToRecover, read_columns, recover
-from .run_folder import RecordingError, RunFolder, check_path_name
+from ..rundir.run_folder import RecordingError, RunFolder, check_path_name
 from .viewer import view
 
 __all__ = [

@@ -1,6 +1,6 @@
 """Where a live run streams to: a Rerun viewer spawned here, a server on loopback, or an address.
 
-`scotch-yoke run ... --live` (and `scotch_yoke_sim.run(..., live=True)`) streams every run's Rerun
+`scotch-yoke run ... --live` (and `scotch_yoke_sim.sim.loop(..., live=True)`) streams every run's Rerun
 recording, while it runs, to a Rerun gRPC server, besides writing it to `run.rrd`
 (`RerunRecorder(live_url=...)` adds a gRPC sink beside its file sink: the same entities and
 blueprint). `start_live` finds or starts that server, before anything runs:

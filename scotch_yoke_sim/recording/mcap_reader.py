@@ -14,7 +14,7 @@ from pathlib import Path
 from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
 from mcap.reader import make_reader
 
-from ..trace import SPRING_NAMES, Trace
+from ..model.trace import SPRING_NAMES, Trace
 from .mcap_recorder import PROTO
 
 _TOPICS = ("/joint_states", "/reactions", "/springs", "/friction", "/controller")

@@ -82,17 +82,11 @@ from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from google.protobuf.descriptor import FileDescriptor
 from mcap.writer import CompressionType
 
-from .. import __version__
-from ..trace import COLUMN_BY_NAME, SPRING_NAMES, in_plane
+from .._version import __version__
+from ..model.trace import COLUMN_BY_NAME, SPRING_NAMES, in_plane
 from .mcap_rows import TIME, Layout, RecordEncoder
 from .mcap_writer import ChunkedWriter
-from .run_folder import (
-    PartFileRecorder,
-    RecordingError,
-    recording_error,
-    seal_part,
-    to_json,
-)
+from ..rundir.run_folder import PartFileRecorder, RecordingError, recording_error, seal_part, to_json
 
 APPLICATION = "scotch_yoke_sim"
 PROTO_PACKAGE = "scotch_yoke.v1"

@@ -40,15 +40,8 @@ from mcap.records import Attachment, Channel, Footer, Header, Message, Metadata,
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from ..trace import COLUMNS, SPRING_NAMES
-from .run_folder import (
-    PART_SUFFIX,
-    RecordingError,
-    RunFolder,
-    commit_part,
-    part_path,
-    recording_error,
-)
+from ..model.trace import COLUMNS, SPRING_NAMES
+from ..rundir.run_folder import PART_SUFFIX, RecordingError, RunFolder, commit_part, part_path, recording_error
 
 SUMMARY_NAME = "summary.json"
 FiguresFromColumns = Callable[[dict[str, np.ndarray]], Mapping[str, float]]

@@ -69,15 +69,9 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from ..trace import SPRING_NAMES, in_plane
+from ..model.trace import SPRING_NAMES, in_plane
 from .rrd_stream import RrdAppender, RrdFormatError
-from .run_folder import (
-    PartFileRecorder,
-    RecordingError,
-    recording_error,
-    seal_part,
-    to_json,
-)
+from ..rundir.run_folder import PartFileRecorder, RecordingError, recording_error, seal_part, to_json
 
 TIMELINE = "sim_time"
 

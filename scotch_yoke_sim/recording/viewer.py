@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 from typing import Mapping, TextIO
 
-from .run_folder import MCAP_NAME, PART_SUFFIX, RRD_NAME
+from ..rundir.run_folder import MCAP_NAME, PART_SUFFIX, RRD_NAME
 
 EXIT_OK = 0
 EXIT_HEADLESS = 1

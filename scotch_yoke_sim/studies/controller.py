@@ -27,10 +27,10 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .. import analytic
-from ..params import Params
-from ..scenario import Scenario, from_dict
-from ..tables import Row
+from ..model import analytic
+from ..model.params import Params
+from ..config.scenario import Scenario, from_dict
+from ..reports.sweep_table import Row
 from . import linear_loop
 
 NAME = "controller_study"
@@ -221,11 +221,11 @@ def run(s: StudySettings, variants: Sequence[Variant] | None = None, threads: in
     start = time.perf_counter()
     pairs = [(v.name, v.scenario) for v in variants]
     if workers is None:
-        from ..sweep import run_batch
+        from ..runner.sweep import run_batch
 
         rows = run_batch(pairs, nthread=threads, progress=progress)
     else:
-        from ..distributed import run_distributed
+        from ..runner.distributed import run_distributed
 
         total = simulated_seconds(variants)
         rows = run_distributed(pairs, workers=workers, chunk_size=16,

@@ -21,7 +21,7 @@ import math
 
 from typing import Sequence
 
-from ..tables import Row
+from ..reports.sweep_table import Row
 
 RULE_TOLERANCE = 0.35
 """Largest relative shortfall of the measured dip below the rule of thumb at T >= pi / (2 w)."""

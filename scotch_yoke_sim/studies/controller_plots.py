@@ -15,7 +15,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..tables import Row
+from ..reports.sweep_table import Row
 from . import linear_loop
 from .controller import COMPUTED_TORQUE, NAME, StudyResult
 
@@ -40,7 +40,7 @@ def _label(key: tuple) -> str:
 
 def figures_vs_T(result: StudyResult, folder: Path) -> Path:
     """folder/controller_study-vs-T.png: the performance part's figures against T [s]."""
-    from ..report import _pyplot, _save
+    from ..reports.comparison import _pyplot, _save
 
     plt = _pyplot()
     panels = (("speed_dip", "speed dip [rad/s]"), ("speed_settle_1pct", "back within 1 % [s]"),
@@ -101,7 +101,7 @@ def _allowed_rates(lo: float, hi: float, physics_dt: float, n: int = 14) -> list
 
 def stability_chart(result: StudyResult, folder: Path, physics_dt: float = 1e-4) -> Path:
     """folder/controller_study-stability.png: where each mode is stable, by simulation and by poles."""
-    from ..report import _pyplot, _save
+    from ..reports.comparison import _pyplot, _save
 
     plt = _pyplot()
     s, fp = result.settings, result.principles

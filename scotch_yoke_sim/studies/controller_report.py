@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from ..tables import Row
+from ..reports.sweep_table import Row
 from .controller import COMPUTED_TORQUE, StudyResult
 from .controller_checks import agreement
 from .controller_plots import _label, _lines

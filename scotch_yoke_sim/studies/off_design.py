@@ -24,11 +24,11 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .. import design
-from ..design import Comparison, DesignError
-from ..params import Params
-from ..plant import Numerics
-from ..tables import Row
+from . import spring_design as design
+from .spring_design import Comparison, DesignError
+from ..model.params import Params
+from ..model.plant import Numerics
+from ..reports.sweep_table import Row
 
 DEFAULT_SPEEDS = (0.5, 1.5)
 """The speed range as fractions of the design speed w0 [-]."""

@@ -6,7 +6,7 @@ import math
 from pathlib import Path
 from typing import Sequence
 
-from ..design import Comparison
+from .spring_design import Comparison
 from .off_design import FIGURES, LABELS, OffDesignStudy, band_worst, failures
 
 NAME = "off_design"
@@ -23,8 +23,8 @@ def closed_curve(study: OffDesignStudy, mech: str, figure: str, n: int = 401) ->
     (analytic.constant_speed_loads), to draw the closed form between the simulated speeds."""
     import numpy as np
 
-    from .. import analytic
-    from ..design import mechanism
+    from ..model import analytic
+    from .spring_design import mechanism
 
     p = mechanism(study.params, study.mechanisms()[mech])
     ratios = np.linspace(study.ratios[0], study.ratios[-1], n)
@@ -34,7 +34,7 @@ def closed_curve(study: OffDesignStudy, mech: str, figure: str, n: int = 401) ->
 def write_plots(study: OffDesignStudy, comparisons: Sequence[Comparison], folder: Path) -> list[Path]:
     """folder/off_design-<figure>.png per figure: simulated (markers) and closed form (line)
     against w / w0 for both spring sets, the band shaded; below, simulated minus closed form."""
-    from ..report import _pyplot, _save  # Agg backend; PNG written atomically
+    from ..reports.comparison import _pyplot, _save  # Agg backend; PNG written atomically
 
     plt = _pyplot()
     paths = []

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-from .. import tables
+from ..reports import sweep_table as tables
 from .tolerance import OUTPUTS, PERCENTILES, Sensitivity, ToleranceResult, centre_and_sigma, percentiles
 
 NAME = "tolerance"
@@ -18,7 +18,7 @@ def _cell(text: str) -> str:
 
 
 def _unit(field: str) -> str:
-    from ..sweep_spec import unit
+    from ..config.sweep_spec import unit
 
     u = unit(field)
     return "" if u == "1" else f" {u}"
@@ -28,7 +28,7 @@ def write_plots(result: ToleranceResult, items: Sequence[Sensitivity], folder: P
     """tables.write_plots of the samples (each output against each drawn field, the costliest
     tolerances first, and the histograms, tolerance-histograms.png) and
     tolerance-sensitivity.png: each tolerance's one-at-a-time cost per output, as bars."""
-    from ..report import _pyplot, _save  # Agg backend; PNG written atomically
+    from ..reports.comparison import _pyplot, _save  # Agg backend; PNG written atomically
 
     order = [s.field for s in items]
     rows = [tables.Row(r.name, {f: r.varied[f] for f in order if f in r.varied}, r.verdict, r.complete, r.reason,

@@ -20,9 +20,9 @@ if len(sys.argv) > 1:
     import old_controllers as old
 else:
     old = None
-from scotch_yoke_sim import analytic
-from scotch_yoke_sim.params import Params
-from scotch_yoke_sim.run import ESTIMATES
+from scotch_yoke_sim.model import analytic
+from scotch_yoke_sim.model.params import Params
+from scotch_yoke_sim.sim.loop import ESTIMATES
 
 p = Params(); W = p.design_speed
 

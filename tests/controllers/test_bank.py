@@ -7,8 +7,8 @@ import pytest
 
 import scotch_yoke_sim.controllers as c
 import scotch_yoke_sim.controllers.velocity as velocity
-from scotch_yoke_sim import analytic
-from scotch_yoke_sim.params import Params
+from scotch_yoke_sim.model import analytic
+from scotch_yoke_sim.model.params import Params
 
 W = 10 * math.pi
 T_DIST, D = 0.05, -0.484  # friction torque step [s], [N m]

@@ -22,9 +22,9 @@ import pytest
 import rerun as rr
 from mcap.reader import make_reader
 
-from scotch_yoke_sim import report
+from scotch_yoke_sim.reports import comparison as report
 from scotch_yoke_sim.recording import RecordingError
-from scotch_yoke_sim.trace import Trace
+from scotch_yoke_sim.model.trace import Trace
 from support import closed_loop_toml, constant_speed_trace
 
 ROOT = Path(__file__).resolve().parents[2]

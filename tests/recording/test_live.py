@@ -17,10 +17,10 @@ from pathlib import Path
 
 import pytest
 
-from scotch_yoke_sim.cli import main
+from scotch_yoke_sim.cli.main import main
 from scotch_yoke_sim.recording.live import LiveError, choose, listening, parse_address, rerun_binary, start_live
-from scotch_yoke_sim.scenario import from_dict
-from scotch_yoke_sim.study import run_scenario
+from scotch_yoke_sim.config.scenario import from_dict
+from scotch_yoke_sim.runner.folders import run_scenario
 from support import Rrd
 
 DEADLINE_S = 120.0  # a loaded 2-core machine: Rerun's processes start in seconds, given that long

@@ -6,7 +6,7 @@ from support import constant_speed_trace, record
 
 from scotch_yoke_sim.recording import McapRecorder
 from scotch_yoke_sim.recording.mcap_reader import read_trace
-from scotch_yoke_sim.trace import COLUMNS
+from scotch_yoke_sim.model.trace import COLUMNS
 
 
 @pytest.mark.parametrize("controller", [False, True])

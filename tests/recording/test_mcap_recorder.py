@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from scotch_yoke_sim.recording import McapRecorder, RecordingError
-from scotch_yoke_sim.trace import SPRING_NAMES, Trace, in_plane
+from scotch_yoke_sim.model.trace import SPRING_NAMES, Trace, in_plane
 from support import EXPECTED_TOPICS, GEOMETRY, MJCF, SCENARIO, K, L, constant_speed_trace, read_mcap
 from support import record as support_record
 

@@ -20,7 +20,7 @@ from support import constant_speed_trace
 
 from scotch_yoke_sim.recording.mcap_recorder import PROTO, ROW_MESSAGES, row_encoder, row_values
 from scotch_yoke_sim.recording.mcap_rows import TIME, RecordEncoder
-from scotch_yoke_sim.trace import COLUMNS
+from scotch_yoke_sim.model.trace import COLUMNS
 
 HEAD = struct.Struct("<BQHIQQ")  # MCAP message record: opcode, length, channel, sequence, log, publish
 CHANNELS = {topic: 10 + k for k, topic in enumerate(ROW_MESSAGES)}  # ids other than 1.. on purpose

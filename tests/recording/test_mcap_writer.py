@@ -15,8 +15,8 @@ from mcap.writer import CompressionType, Writer
 from mcap_reference import ReferenceMcapRecorder
 from support import GEOMETRY, MJCF, SCENARIO, constant_speed_trace, read_mcap
 
-from scotch_yoke_sim import scenario as scenario_mod
-from scotch_yoke_sim.closed_loop import run_closed_loop
+from scotch_yoke_sim.config import scenario as scenario_mod
+from scotch_yoke_sim.runner.closed_loop import run_closed_loop
 from scotch_yoke_sim.recording import McapRecorder
 from scotch_yoke_sim.recording.mcap_writer import ChunkedWriter
 

@@ -21,10 +21,10 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from scotch_yoke_sim import cli
+from scotch_yoke_sim.cli import main as cli
 from scotch_yoke_sim.recording import McapRecorder, RunFolder
 from scotch_yoke_sim.recording.recover import NothingToRecover, read_columns, recover
-from scotch_yoke_sim.trace import COLUMNS
+from scotch_yoke_sim.model.trace import COLUMNS
 from support import GEOMETRY, MJCF, SCENARIO, Rrd, closed_loop_toml, constant_speed_trace, read_mcap
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -36,8 +36,8 @@ CHILD = textwrap.dedent(
     """
     import sys
     from pathlib import Path
-    from scotch_yoke_sim.scenario import load
-    from scotch_yoke_sim.study import run_scenario
+    from scotch_yoke_sim.config.scenario import load
+    from scotch_yoke_sim.runner.folders import run_scenario
 
     scenario = load(Path(sys.argv[1]))
     dt = scenario.numerics.timestep

@@ -17,7 +17,7 @@ from scotch_yoke_sim.recording.viewer import (
     EXIT_VIEWER_FAILED,
     has_display,
 )
-from scotch_yoke_sim.trace import Trace
+from scotch_yoke_sim.model.trace import Trace
 
 
 

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from scotch_yoke_sim.params import Params
+from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.studies import controller as cs
 from scotch_yoke_sim.studies import linear_loop as ll
 from scotch_yoke_sim.studies.controller_checks import checks
@@ -74,7 +74,7 @@ def test_variants_are_validated_and_named():
     assert len({v.name for v in vs}) == len(vs)
     assert vs[0].scenario.loop.friction_start == s.friction_start
     assert cs.full_settings().after(1.0) == 24.0 and cs.full_settings().after(0.02) == 4.0
-    from scotch_yoke_sim.scenario import ScenarioError
+    from scotch_yoke_sim.config.scenario import ScenarioError
 
     with pytest.raises(ScenarioError, match="rate_hz"):
         _variant("bad", "torque-observer", 0.1, 0.1, 300.0, 2.0)

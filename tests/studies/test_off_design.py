@@ -5,8 +5,8 @@ import math
 
 import pytest
 
-from scotch_yoke_sim.design import DesignError
-from scotch_yoke_sim.params import Params
+from scotch_yoke_sim.studies.spring_design import DesignError
+from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.studies.off_design import failures, plan, rows, simulate
 
 P = Params()

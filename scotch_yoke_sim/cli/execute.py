@@ -1,0 +1,248 @@
+"""`run`, `study` and the bare command: scenarios into an output folder, then what to read.
+
+Before anything runs: every file is validated, the output folder is checked (a folder that
+already holds one of the scenarios is refused: choose another --out; one that cannot be made
+is refused naming the path). Then a line per run, the tables, and where the full report is.
+
+Printed tables: a study (or several scenarios) prints one headline table (paper, closed form,
+simulated, in under 100 columns); one scenario prints its table, a sweep as one table with a
+column per value; each controller design once. `--verbose` prints every table in full.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from ..reports import comparison as report
+from ..sim import interrupts as signals
+from .console import EXIT_PIPE, Console, PipeClosed
+
+HEADLINE_CONSTANT_SPEED = {
+    "unbalanced: input torque amplitude (Fig. 2)": "unbalanced: input torque amplitude",
+    "balanced: |F01| joint O, max": "balanced: |F01| joint O",
+    "balanced: |F21| joint A, max": "balanced: |F21| joint A",
+    "balanced+friction: input torque, mean (Fig. 7)": "balanced + friction: input torque",
+    "reduction of peak |F21|, joint A": "reduction of peak reaction, joint A",
+    "reduction of peak |F01|, joint O": "reduction of peak reaction, joint O",
+    "reduction of peak input torque": "reduction of input torque",
+}
+
+
+def preflight(out: Path, names: list[str]) -> str | None:
+    """Why `out` cannot take these scenarios, or None. Nothing is created."""
+    seen = set()
+    for n in names:
+        if n in seen:
+            return f"two scenarios are named {n!r}: they would share the folder {out / n}; rename one"
+        seen.add(n)
+        if (out / n).exists():
+            return f"output folder {out} already holds {n}/ (from an earlier run): choose another --out"
+    probe = out
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        return f"cannot create the output folder {out}: {probe} exists and is not a folder"
+    if probe.exists() and not os.access(probe, os.W_OK | os.X_OK):
+        return f"cannot create the output folder {out}: {probe} is not writable"
+    return None
+
+
+def start_live(live, console: Console) -> tuple[str | None, bool]:
+    """Start the viewer or server of a recording.live.LiveRequest (None: nothing to start);
+    returns (the address the runs stream to, or None; True if it could not be started, said)."""
+    if live is None:
+        return None, False
+    from ..recording.live import LiveError
+
+    try:
+        target = live.start()
+    except LiveError as exc:
+        console.error(str(exc))
+        return None, True
+    console.info(target.describe())
+    return target.url, False
+
+
+def execute(name: str, scenarios, out: Path | None, record: bool, console: Console, study: bool = False,
+            live=None) -> int:
+    """Run the scenarios into `out` (default logs/<date-time>-<name>); return the exit code.
+    `live`: a recording.live.LiveRequest, started after the folder is checked and before
+    anything runs (exit 2 if it cannot be used); every run's Rerun recording streams to it."""
+    from ..recording import RecordingError
+    from ..runner.folders import default_out, planned_seconds, run_scenario
+
+    out = out or default_out(name)
+    why = preflight(out, [sc.name for sc in scenarios])
+    if why:
+        console.error(why)
+        return 2
+    live_url, no_live = start_live(live, console)
+    if no_live:
+        return 2
+    total = sum(planned_seconds(sc) for sc in scenarios)
+    n_runs = sum(len(sc.variants()) * (len(sc.cases) if sc.kind == "constant-speed" else 1) for sc in scenarios)
+    console.info(f"{name}: {len(scenarios)} scenario{'s' * (len(scenarios) != 1)}, {n_runs} run{'s' * (n_runs != 1)}, "
+                 f"{total:.1f} s simulated; writing to {out}")
+    several = study or len(scenarios) > 1
+    progress = console.progress(name, total if several else None)
+    outcomes = []
+    code = None
+    try:
+        for sc in scenarios:
+            outcomes.append(run_scenario(sc, out, record=record, log=console.log, progress=progress, live=live_url))
+    except RecordingError as exc:
+        code = 2
+        progress.close()
+        console.error(str(exc))
+    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP: the interrupted run's files are written
+        code = signals.exit_code(exc)
+        progress.close()
+        console.error(f"{signals.describe(exc)}; the runs so far are in {out}")
+    except PipeClosed:
+        code = EXIT_PIPE
+    finally:
+        progress.close()
+        if several and any((out / sc.name / "summary.json").is_file() for sc in scenarios):
+            from ..reports.folder import write_study_index, write_study_report
+
+            write_study_index(out, name, [sc.name for sc in scenarios if (out / sc.name / "summary.json").is_file()])
+            write_study_report(out)
+    if code is not None:
+        return code
+    try:
+        _print_results(name, outcomes, out, console, several)
+        failed = False
+        for o in outcomes:
+            for r in o.runs:
+                if r.as_expected:
+                    continue
+                failed = True
+                ended = "" if r.complete else f", ended early: {str(r.reason).splitlines()[0]}"
+                console.error(f"{o.scenario.name}/{r.name}: verdict {r.verdict}, expected {o.scenario.expected}"
+                              f"{ended} (see {r.dir / 'summary.json'})")
+    except PipeClosed:
+        return EXIT_PIPE
+    return 1 if failed else 0
+
+
+def _views(outcomes):
+    from ..reports.folder import load_scenario
+
+    return [load_scenario(o.dir) for o in outcomes if o.runs]
+
+
+def _print_results(name: str, outcomes, out: Path, console: Console, several: bool) -> None:
+    views = _views(outcomes)
+    if console.level == "json":
+        console.document(json.dumps(json_document(name, out, views), indent=2, sort_keys=True))
+        return
+    if console.level == "verbose":
+        for v in views:
+            console.detail("\n" + _title(v))
+            console.detail(report.text_table(v.rows()))
+    elif several:
+        rows = [r for v in views for r in headline_rows(v)]
+        if rows:
+            console.result("\n" + headline_table(rows))
+    else:
+        for v in views:
+            console.result("\n" + _title(v))
+            console.result(scenario_table(v))
+    designs = sorted({d for v in views for d in v.designs})
+    if designs and console.level != "verbose":
+        console.result("\n" + "\n".join(design_line(*d) for d in designs))
+    target = out / "report.md" if several else (views[0].dir / "report.md" if views else out)
+    console.info(f"\nfull report: {target} (and report.html beside it); results in {out}")
+
+
+def _title(view) -> str:
+    desc = view.resolved.get("description")
+    return f"{view.name}: {desc}" if desc else view.name
+
+
+def json_document(name: str, out: Path, views) -> dict:
+    """The --json document: every run's summary.json as written, by scenario."""
+    return {"name": name, "out": str(out),
+            "scenarios": [{"name": v.name, "dir": str(v.dir), "report": str(v.dir / "report.md"),
+                           "runs": {r.label: dict(r.summary, dir=str(r.dir)) for r in v.runs}} for v in views]}
+
+
+def _row_cells(r: report.Row) -> list[str]:
+    return [r[0], r[1], report.fmt(r[4]), report.fmt(r[3]), report.fmt(r[2])]
+
+
+def headline_rows(view) -> list[report.Row]:
+    """The few numbers of a scenario that a study's headline table shows."""
+    if view.resolved["kind"] == "constant-speed":
+        out = []
+        for sec in view.sections:
+            prefix = f"{sec.title}: " if view.swept else ""
+            out += [(prefix + HEADLINE_CONSTANT_SPEED[r[0]], *r[1:]) for r in sec.rows if r[0] in HEADLINE_CONSTANT_SPEED]
+        return out
+    out = []
+    for sec, run in zip(view.sections, view.runs):
+        label = view.name if not view.swept else f"{view.name}/{sec.title.split('=', 1)[-1]}"
+        rows = {r[0]: r for r in sec.rows}
+        if not run.summary.get("complete"):
+            out.append((f"{label}: {run.summary.get('verdict')} at t", "s", run.summary.get("t_end"), None, None))
+            continue
+        for key, short in (("back within 0.1 % at t", "0.1 % band from t"),
+                           ("mean control torque, last second", "torque, last s")):
+            if key in rows:
+                out.append((f"{label}: {short}", *rows[key][1:]))
+    return out
+
+
+def headline_table(rows: list[report.Row]) -> str:
+    """quantity, unit, paper, closed form, simulated: under 100 columns (long labels cut)."""
+    cut = lambda s: s if len(s) <= 58 else s[:55] + "..."  # noqa: E731
+    body = [[cut(c[0]), *c[1:]] for c in map(_row_cells, rows)]
+    return report.grid_table(["quantity", "unit", "paper", "closed form", "simulated"], body)
+
+
+def scenario_table(view) -> str:
+    """One scenario's table for the terminal: a sweep as one table with a column per value."""
+    if not view.swept or len(view.sections) < 2:
+        return report.text_table([r for s in view.sections for r in s.rows])
+    labels: list[tuple[str, str]] = []
+    values: dict[str, dict[str, report.Row]] = {}
+    for s in view.sections:
+        values[s.title] = {r[0]: r for r in s.rows}
+        for r in s.rows:
+            if (r[0], r[1]) not in labels:
+                labels.append((r[0], r[1]))
+    titles = [s.title for s in view.sections]
+    body = [[lab, unit] + [report.fmt(values[t][lab][2]) if lab in values[t] else "-" for t in titles]
+            for lab, unit in labels]
+    return report.grid_table(["quantity (simulated)", "unit", *titles], body)
+
+
+def design_line(T_P: float, T_R: float) -> str:
+    """A controller design on three lines: gains and observer coefficients, then the poles."""
+    from ..controllers import make_design, natural_frequencies, observer_poles, regulator_poles
+
+    d = make_design(T_P, T_R)
+    reg = "; ".join(f"w_n {w:.4g} rad/s, zeta {z:.3f}" for w, z in natural_frequencies(regulator_poles(d)))
+    obs = "; ".join(f"w_n {w:.4g} rad/s, zeta {z:.3f}" for w, z in natural_frequencies(observer_poles(d)))
+    return (f"design T_P = {T_P:g} s, T_R = {T_R:g} s: g1 = {d.g1:.5g}, g2 = {d.g2:.5g}; "
+            f"k1..k3 = {d.K[0]:.5g}, {d.K[1]:.5g}, {d.K[2]:.5g}\n"
+            f"  regulator poles: {reg}\n  observer poles: {obs}")
+
+
+def guard(fn, *args, **kwargs) -> int:
+    """Run a command; a closed standard output ends it quietly with 141."""
+    try:
+        return fn(*args, **kwargs)
+    except (BrokenPipeError, PipeClosed):
+        from .console import silence_stdout
+
+        silence_stdout()
+        return EXIT_PIPE
+
+
+__all__ = ["execute", "guard", "preflight", "headline_rows", "headline_table", "scenario_table", "json_document",
+           "design_line"]

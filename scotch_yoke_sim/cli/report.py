@@ -1,0 +1,82 @@
+"""`scotch-yoke report DIR`: re-render a finished run's, scenario's or study's figures and
+report from the files in its folder, without simulating.
+
+- a study folder (study.json): every scenario's, then the study's report.md and report.html;
+- a scenario folder (scenario.json and summary.json listing its runs): its figures and report;
+- a run folder (summary.json of one run): its scenario folder's, the folder above.
+Figures are redrawn from each run's run.mcap (every column at the recording rate); a run
+recorded with --no-record keeps the figures it has. The tables come from the summary.json
+figures through the same functions the run used, so an unchanged folder gets its report.md
+back byte for byte.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..reports.folder import (SCENARIO_INDEX, STUDY_INDEX, ReportError, load_scenario, params_of,
+                              write_scenario_report, write_study_report)
+from .console import Console
+
+
+def scenario_dirs(folder: Path) -> tuple[list[Path], bool]:
+    """The scenario folders to re-render, and whether `folder` is a study."""
+    if (folder / STUDY_INDEX).is_file():
+        index = json.loads((folder / STUDY_INDEX).read_text(encoding="utf-8"))
+        return [folder / n for n in index["scenarios"]], True
+    for d in (folder, folder.parent, folder.parent.parent):
+        if (d / "scenario.json").is_file() and (d / SCENARIO_INDEX).is_file() and "runs" in _json(d / SCENARIO_INDEX):
+            return [d], False
+    raise ReportError(f"{folder} is not a finished run, scenario or study folder "
+                      f"(no {STUDY_INDEX}, and no scenario.json with a {SCENARIO_INDEX} listing runs)")
+
+
+def _json(p: Path) -> dict:
+    try:
+        return json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+
+
+def redraw_figures(sc_dir: Path) -> list[Path]:
+    """Redraw a scenario folder's figures from its runs' MCAP files; return the files drawn."""
+    from ..reports import comparison as report
+    from ..recording.mcap_reader import read_trace
+
+    view = load_scenario(sc_dir)
+    drawn: list[Path] = []
+    if view.resolved["kind"] == "constant-speed":
+        groups: dict[Path, dict] = {}
+        for r in view.runs:
+            if r.summary.get("complete") and (r.dir / "run.mcap").is_file():
+                groups.setdefault(r.dir.parent, {})[r.case] = (r, read_trace(r.dir / "run.mcap"))
+        for vdir, runs in groups.items():
+            first = next(iter(runs.values()))[0]
+            title = view.name + (f" {first.variant}" if first.variant else "")
+            drawn += report.constant_speed_figures(vdir, params_of(first.scenario), {k: v[1] for k, v in runs.items()}, title)
+    else:
+        for r in view.runs:
+            if (r.dir / "run.mcap").is_file():
+                trace = read_trace(r.dir / "run.mcap")
+                if trace.n > 1:
+                    title = view.name if r.label == view.name else f"{view.name} {r.label}"
+                    drawn += report.closed_loop_figures(r.dir, trace, title)
+    return drawn
+
+
+def command(folder: Path, console: Console, figures: bool = True) -> int:
+    try:
+        dirs, study = scenario_dirs(folder)
+        for d in dirs:
+            drawn = redraw_figures(d) if figures else []
+            write_scenario_report(d)
+            console.info(f"{d}: report.md, report.html" + (f", {len(drawn)} figures from run.mcap" if drawn else
+                                                          " (no run.mcap: figures kept as they were)" if figures else ""))
+        if study:
+            write_study_report(folder)
+            console.info(f"{folder}: report.md, report.html")
+    except ReportError as exc:
+        console.error(str(exc))
+        return 2
+    return 0

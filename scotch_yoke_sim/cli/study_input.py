@@ -1,0 +1,120 @@
+"""What the design-study commands (off-design-study, tolerance-study) share: the mechanism from a
+scenario and --param, the output folder checked before anything is written, report.md."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import asdict
+from pathlib import Path
+from typing import Sequence
+
+from .design import InputError, parse_param
+
+
+def load_base(scenario: str, params: Sequence[str]):
+    """(Scenario, Params, description of the source): a constant-speed scenario without a
+    [sweep] (a file, or a shipped one by name) and its [params] with the --param changes.
+    Raises ScenarioError, ParameterError or InputError naming the file, flag or field."""
+    from ..model.params import from_mapping
+    from ..config.scenario import ScenarioError, load
+    from ..config.files import resolve
+
+    s = load(resolve(scenario, "scenario"))
+    if s.sweep:
+        raise ScenarioError(f"{s.source}: [sweep] is not allowed here: the study makes its own variants; "
+                            "give a scenario without a sweep")
+    if s.kind != "constant-speed":
+        raise ScenarioError(f"{s.source}: [scenario] kind = {s.kind!r} is not allowed here: must be a constant-speed "
+                            "scenario (the study drives the crank at constant speed)")
+    changes = dict(parse_param(t) for t in params)
+    if not changes:
+        return s, s.params, s.source
+    values = {k: v for k, v in asdict(s.params).items() if v is not None}
+    p = from_mapping({**values, **changes}, source="--param")
+    return s, p, f"{s.source} with --param {', '.join(params)}"
+
+
+def checked_base(args):
+    """(Scenario, Params, source, cycles): load_base of --scenario and --param, and the revolutions
+    a run makes (--cycles, default the scenario's), with --cycles and --threads checked."""
+    s, p, source = load_base(args.scenario, args.param)
+    cycles = getattr(args, "cycles", s.cycles)
+    check_cycles(cycles)
+    check_threads(args.threads)
+    return s, p, source, cycles
+
+
+def checked_out(args, name: str) -> Path:
+    """The output folder: --out, or logs/<date-time>-<name>; checked (check_out), not created."""
+    from ..runner.folders import default_out
+
+    out = getattr(args, "out", None) or default_out(name)
+    check_out(out)
+    return out
+
+
+def check_out(out: Path) -> None:
+    """Raise InputError unless `out` can be made, or is an empty folder. Nothing is created."""
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise InputError(f"--out {out} is not allowed: it {'is not a folder' if not out.is_dir() else 'holds files already'}"
+                         "; give a new or empty folder")
+    probe = out
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(f"--out {out} is not allowed: {probe} exists and is not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise InputError(f"--out {out} is not allowed: {probe} is not writable")
+
+
+def check_threads(threads: int) -> None:
+    """Raise InputError unless --threads is >= 0 (0: all CPUs)."""
+    if threads < 0:
+        raise InputError(f"--threads {threads!r} is not allowed: must be >= 0 (0: all CPUs)")
+
+
+def check_cycles(cycles: int) -> None:
+    """Raise InputError unless --cycles lies in limits.CYCLES_RANGE."""
+    from ..config.limits import CYCLES_RANGE
+
+    lo, hi = CYCLES_RANGE
+    if not lo <= cycles <= hi:
+        raise InputError(f"--cycles {cycles!r} is not allowed: must be a whole number in [{lo}, {hi}] "
+                         "(limits.CYCLES_RANGE; the last revolution is analysed)")
+
+
+def prepared(console, prepare, args):
+    """`prepare(args)` (the study, its source, the output folder), or None once a bad input
+    (ScenarioError, ParameterError, InputError: each names the file, flag or field) is printed;
+    the command then exits 2, with nothing written."""
+    from ..model.params import ParameterError
+    from ..config.scenario import ScenarioError
+
+    try:
+        return prepare(args)
+    except (ScenarioError, ParameterError, InputError) as exc:
+        console.error(str(exc))
+        return None
+
+
+def write_report(out: Path, section: str) -> Path:
+    """out/report.md holding the study's section, written atomically."""
+    from ..rundir.run_folder import atomic_write_bytes
+
+    return atomic_write_bytes(out / "report.md", section.encode("utf-8"))
+
+
+
+def simulate_with_progress(console, name: str, seconds: float, simulate):
+    """`simulate(progress)` under a progress bar of `seconds` simulated [s] named `name`;
+    returns (its result, the wall time it took [s])."""
+    import time
+
+    progress = console.progress(name, None)
+    progress.start(name, seconds)
+    start = time.monotonic()
+    try:
+        result = simulate(lambda t: progress.update(t, seconds))
+    finally:
+        progress.close()
+    return result, time.monotonic() - start

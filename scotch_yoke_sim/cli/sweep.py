@@ -1,0 +1,125 @@
+"""`run SWEEP.toml` (batched here), `--workers N` or `--scheduler ADDRESS`: a sweep into one table.
+
+The sweep's variants run through the batched runner (scotch_yoke_sim.runner.sweep: mujoco.batch, the
+step kernel, the controller over N variants), here or on a Dask cluster in chunks
+(scotch_yoke_sim.runner.distributed); nothing is written on the workers. The client writes, under out/<scenario>/,
+`<scenario>.parquet` and `.csv` (one row per variant: its varied values, verdict, how it ended,
+every figure, the chunk and the worker it ran on) and the sweep's plots (PNG), then runs the
+variants chosen with --record-variants again as single runs with their recordings. The exit code
+follows the verdicts as for any run: 1 when a variant's verdict is not the expected one.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .console import Console
+
+
+def chosen_variants(sweeps, spec: str | None) -> dict[str, list[str]]:
+    """The variants `--record-variants SPEC` names, per sweep: {sweep name: [variant names]}.
+
+    SPEC: "all", or comma-separated variant names or 0-based indices into each sweep's variants
+    (an index applies to every sweep; a name to the sweep that has it). Raises ScenarioError
+    naming what is not a variant, and what is allowed."""
+    from ..config.scenario import ScenarioError
+
+    if spec is None:
+        return {}
+    items = [x.strip() for x in spec.split(",")]
+    if spec.strip() == "" or any(x == "" for x in items):
+        raise ScenarioError(f"--record-variants {spec!r}: give 'all', or variant names or 0-based indices "
+                            "separated by commas")
+    chosen: dict[str, list[str]] = {}
+    for s in sweeps:
+        names = [n for n, _ in s.variants()]
+        if items == ["all"]:
+            chosen[s.name] = names
+            continue
+        pick = set()
+        for x in items:
+            if x.isdigit() and x not in names:
+                if int(x) >= len(names):
+                    raise ScenarioError(f"--record-variants: index {x} is not a variant of {s.source}: it has "
+                                        f"{len(names)} (0 to {len(names) - 1})")
+                pick.add(names[int(x)])
+            elif x in names:
+                pick.add(x)
+            elif not any(x in [n for n, _ in o.variants()] for o in sweeps):
+                shown = ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
+                raise ScenarioError(f"--record-variants: {x!r} is not a variant of {s.source} (its variants: {shown}; "
+                                    "or give 0-based indices, or 'all')")
+        chosen[s.name] = [n for n in names if n in pick]
+    from ..config.limits import MAX_RUNS_PER_COMMAND
+
+    total = sum(len(v) for v in chosen.values())
+    if total > MAX_RUNS_PER_COMMAND:  # each is a recorded single run (constant speed: its cases too)
+        raise ScenarioError(f"--record-variants {spec!r}: {total} variants to record, more than "
+                            f"{MAX_RUNS_PER_COMMAND} (limits.MAX_RUNS_PER_COMMAND): choose fewer; the table "
+                            "holds every variant's figures without recording them")
+    return chosen
+
+
+def command(scenarios, out: Path, console: Console, *, workers: int | None, scheduler: str | None,
+            chunk_size: int, threads: int = 0, record: dict[str, list[str]] | None = None, live=None) -> int:
+    """Each sweep through the batched runner (scotch_yoke_sim.runner.sweep): on Dask when `workers` or
+    `scheduler` is given, else here on `threads` threads (0: all CPUs). `record`: {sweep name:
+    variant names} to run again as single runs with recordings, under out/<sweep>/<variant>/
+    (the same step kernel: their figures equal their rows'), streamed to `live` (a
+    recording.live target) too when given."""
+    from ..reports import sweep_table as tables
+    from ..runner.distributed import run_distributed
+    from ..rundir.run_folder import check_path_name
+    from ..runner.folders import planned_seconds, run_scenario
+    from ..runner.sweep import run_batch
+    from .execute import preflight, start_live
+
+    why = preflight(out, [s.name for s in scenarios])
+    if why:
+        console.error(why)
+        return 2
+    record = record or {}
+    live_url, no_live = start_live(live if any(record.values()) else None, console)  # only recorded variants stream
+    if no_live:
+        return 2
+    failed = 0
+    for s in scenarios:
+        check_path_name(s.name, "scenario name")
+        variants = s.variants()
+        seconds = planned_seconds(s)
+        progress = console.progress(s.name, None)
+        progress.start(f"{s.name}: {len(variants)} variants", seconds)
+        try:
+            if workers is None and scheduler is None:
+                console.info(f"{s.name}: {len(variants)} variants, {seconds:.4g} s simulated, batched here; "
+                             f"writing to {out / s.name}")
+                table = run_batch(variants, nthread=threads, progress=lambda t: progress.update(t, seconds))
+            else:
+                console.info(f"{s.name}: {len(variants)} variants in chunks of {chunk_size} on "
+                             f"{f'{workers} local worker processes' if workers else scheduler}; writing to {out / s.name}")
+                table = run_distributed(variants, chunk_size=chunk_size, workers=workers, scheduler=scheduler,
+                                        on_chunk=lambda done, total: progress.update(seconds * done / total, seconds))
+        finally:
+            progress.close()
+        folder = out / s.name
+        folder.mkdir(parents=True, exist_ok=True)
+        parquet, csv = tables.write_table(table, folder, s.name)
+        tables.write_plots(table, folder, s.name, monte_carlo=s.sweep.form == "monte-carlo")  # histograms too
+        bad = [r for r in table if r.verdict != s.expected]
+        failed += len(bad)
+        for r in bad:
+            console.warning(f"{s.name}/{r.name}: verdict {r.verdict}, expected {s.expected}")
+        console.result(f"{s.name}: {len(table) - len(bad)} of {len(table)} variants {s.expected}; table {parquet} "
+                       f"and {csv.name}")
+        if record.get(s.name):
+            chosen = s.only(record[s.name])
+            n = len(chosen.variants())
+            console.info(f"{s.name}: recording {n} variant{'s' * (n != 1)} as single runs")
+            progress = console.progress(s.name, None)
+            try:
+                outcome = run_scenario(chosen, out, record=True, log=console.log, progress=progress, live=live_url)
+            finally:
+                progress.close()
+            for r in outcome.runs:
+                console.result(f"{s.name}/{r.name}: recorded in {r.dir}, verdict {r.verdict}")
+    return 1 if failed else 0

@@ -1,0 +1,145 @@
+"""`scotch-yoke tolerance-study [SCENARIO]`: the nominal mechanism's masses, spring stiffnesses,
+seat gaps and crank length drawn from distributions (Monte Carlo through the sweep path), and
+the cost of each tolerance alone (scotch_yoke_sim.studies.tolerance).
+
+Writes into --out (a new or empty folder; default logs/<date-time>-tolerance): tolerance.parquet
+and .csv (one row per sample: drawn values, outputs simulated and closed form),
+tolerance_sensitivity.parquet and .csv, the plots (PNG: outputs against the drawn fields,
+histograms, sensitivity bars) and report.md with P50/P95/P99. Exit 0 when every output of every
+run is within max(1e-3 relative, 1e-3 absolute) of its closed form at the same crank angles, 1
+when one is not, 2 for bad input (the option and what is allowed; nothing run, nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tomllib
+from pathlib import Path
+
+from .console import Console
+
+DEFAULT_SCENARIO = "tolerance"
+REL_TOL = ABS_TOL = 1e-3
+OFF = "off"
+
+
+def add_parser(sub, formatter, epilog: str) -> None:
+    """The subcommand's options."""
+    from ..studies.tolerance import DEFAULT_SAMPLES, DEFAULT_SEED
+
+    p = sub.add_parser("tolerance-study", help="manufacturing tolerances: Monte Carlo (batched), percentiles and "
+                       "which tolerance costs the most", formatter_class=formatter, epilog=epilog)
+    p.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO, metavar="SCENARIO",
+                   help="constant-speed scenario (file or shipped name) whose [params] is the nominal mechanism and "
+                        "whose [numerics] and [run] cycles set the runs")
+    p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
+                   help="change a [params] field of the nominal mechanism (repeatable)")
+    p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, help="Monte Carlo samples")
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of numpy's default_rng")
+    p.add_argument("--tolerance", action="append", default=[], metavar="FIELD=DIST",
+                   help="replace or add a field's distribution, as in a sweep's [sweep.random]: e.g. "
+                        "--tolerance 'yoke_mass={distribution=\"normal\", rel_std=0.02}' or "
+                        "'seat_gap_upper={distribution=\"uniform\", low=-0.001, high=0.001}' [the field's unit]; "
+                        f"FIELD={OFF} leaves a field at its nominal value (repeatable)")
+    p.add_argument("--scale", type=float, default=1.0, help="every spread times this (0: no tolerances at all)")
+    p.add_argument("--cycles", type=int, default=argparse.SUPPRESS,
+                   help="revolutions per run, the last analysed (default: the scenario's [run] cycles)")
+    p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of the batched runs (0: all CPUs)")
+    p.add_argument("--out", type=Path, default=argparse.SUPPRESS,
+                   help="output folder, new or empty (default: logs/<date-time>-tolerance)")
+
+
+def tolerances(specs: list[str]) -> dict:
+    """The default distributions with the --tolerance changes; InputError naming the one not allowed."""
+    from ..studies.tolerance import DEFAULT_TOLERANCES
+    from .design import InputError
+
+    out = {k: dict(v) for k, v in DEFAULT_TOLERANCES.items()}
+    for text in specs:
+        key, sep, value = text.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise InputError(f"--tolerance {text!r} is not allowed: must be FIELD=DIST, e.g. "
+                             "yoke_mass={distribution=\"normal\", rel_std=0.02}, or FIELD=off")
+        name = key if "." in key else f"params.{key}"
+        if value.strip() == OFF:
+            if name not in out:
+                raise InputError(f"--tolerance {text!r} is not allowed: {name} is not drawn (drawn: {', '.join(out)})")
+            del out[name]
+            continue
+        try:
+            out[name] = tomllib.loads(f"v = {value.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            raise InputError(f"--tolerance {text!r}: {value.strip()!r} is not allowed: must be a TOML inline table "
+                             "such as {distribution=\"normal\", rel_std=0.02}, or off") from None
+    return out
+
+
+def prepare(args: argparse.Namespace):
+    """(ToleranceStudy, mechanism source, out folder), every input checked; raises
+    ScenarioError, ParameterError or InputError (exit 2) before anything is written."""
+    from ..config.scenario import ScenarioError
+    from ..studies.tolerance import ToleranceError, plan, scaled
+    from .design import InputError
+    from .study_input import checked_base, checked_out
+
+    s, p, source, cycles = checked_base(args)
+    try:
+        dists = scaled(tolerances(args.tolerance), args.scale)
+        study = plan(p, dists, args.samples, args.seed, s.numerics, cycles)
+    except ToleranceError as exc:
+        raise InputError(f"{'--scale' if 'scale' in str(exc) else '--tolerance'}: {exc}") from None
+    except ScenarioError as exc:
+        text = str(exc)
+        flag = "--samples" if "samples =" in text else "--seed" if "seed =" in text else "--tolerance"
+        raise InputError(f"{flag}: {text}") from None
+    return study, source, checked_out(args, "tolerance")
+
+
+def canonical(args: argparse.Namespace, study) -> str:
+    """The command that reproduces this study."""
+    import shlex
+
+    extra = "".join(f" --param {shlex.quote(t)}" for t in args.param)
+    extra += "".join(f" --tolerance {shlex.quote(t)}" for t in args.tolerance)
+    extra += f" --scale {args.scale:g}" if args.scale != 1 else ""
+    return (f"scotch-yoke tolerance-study {args.scenario}{extra} --samples {study.samples} --seed {study.seed} "
+            f"--cycles {study.nominal.cycles}")
+
+
+def command(console: Console, args: argparse.Namespace) -> int:
+    """The command (module docstring); returns its exit code."""
+    from ..reports import sweep_table as tables
+    from ..studies import tolerance, tolerance_report
+    from .study_input import prepared, simulate_with_progress, write_report
+
+    if (ready := prepared(console, prepare, args)) is None:
+        return 2
+    study, source, out = ready
+    seconds = tolerance.planned_seconds(study)
+    console.info(f"tolerance study of {source}: {study.samples} samples, {len(study.distributions)} tolerances, "
+                 f"{len(study.one_at_a_time)} one-at-a-time runs, {seconds:.4g} s simulated, batched; writing to {out}")
+    result, wall = simulate_with_progress(console, "tolerance", seconds,
+                                         lambda progress: tolerance.simulate(study, args.threads, progress))
+    bad = tolerance.failures(result, REL_TOL, ABS_TOL)
+    items = tolerance.sensitivity(result)
+    out.mkdir(parents=True, exist_ok=True)
+    parquet, csv = tables.write_table(tolerance.with_verdicts(result, REL_TOL, ABS_TOL), out, tolerance_report.NAME)
+    tables.write_table(tolerance.sensitivity_rows(items), out, tolerance_report.SENSITIVITY)
+    plots = tolerance_report.write_plots(result, items, out)
+    report = write_report(out, tolerance_report.section(result, items, plots, wall, canonical(args, study), len(bad),
+                                                         REL_TOL, ABS_TOL))
+    pct = tolerance.percentiles(result)
+    for o, (_, label, unit) in tolerance.OUTPUTS.items():
+        v = pct[o]
+        console.result(f"{label}: nominal {v['nominal']:.5g}, P50 {v['P50']:.5g}, P95 {v['P95']:.5g}, "
+                       f"P99 {v['P99']:.5g} {unit}")
+    top = items[0]
+    console.result(f"costliest tolerance (residual torque, one at a time at -+ sigma): {top.field}, "
+                   f"{top.cost('torque_amplitude'):.4g} N m")
+    total = (1 + study.samples + len(study.one_at_a_time)) * len(tolerance.OUTPUTS)
+    console.result(f"{total - len(bad)} of {total} figures within max({REL_TOL:g} relative, {ABS_TOL:g} absolute) of "
+                   f"their closed forms ({wall:.1f} s); table {parquet} and {csv.name}, report {report}")
+    for run, o, s, a in bad[:20]:
+        console.error(f"tolerance-study: {run}: {o} simulated {s:.6g}, closed form {a:.6g}")
+    return 1 if bad else 0

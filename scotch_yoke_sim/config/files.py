@@ -1,0 +1,48 @@
+"""Scenario and study files, given by path or by the name of a shipped one.
+
+`scotch-yoke run paper_closed_loop` and `scotch-yoke run scenarios/paper_closed_loop.toml` are
+the same; a study file given to `run`, or a scenario file given to `study`, is refused with the
+command that takes it.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+from ..model import resources
+from .scenario import ScenarioError
+from ..errors import did_you_mean
+
+
+def file_kind(path: Path) -> str | None:
+    """"study" for a file with a [study] table, "scenario" for one with [scenario], else None
+    (unreadable files too: the loader then says what is wrong)."""
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return None
+    if "study" in raw:
+        return "study"
+    return "scenario" if "scenario" in raw else None
+
+
+def resolve(arg: str | Path, want: str) -> Path:
+    """The file `arg` names: a path, else a shipped scenario or study by name (with or without
+    .toml). Raises ScenarioError saying what exists, or which command takes the file."""
+    path = Path(arg)
+    shipped = resources.shipped_scenarios()
+    if not path.exists():
+        name = path.name.removesuffix(".toml")
+        if path.parent == Path(".") and name in shipped:
+            path = shipped[name]
+        else:
+            hint = did_you_mean(name, shipped) if path.parent == Path(".") else ""
+            raise ScenarioError(f"{arg}: no such {want} file, and no shipped scenario or study of that name{hint} "
+                                f"(`scotch-yoke list` shows them)")
+    kind = file_kind(path)
+    if want == "scenario" and kind == "study":
+        raise ScenarioError(f"{arg} is a study file (a [study] table): run it with `scotch-yoke study {arg}`")
+    if want == "study" and kind == "scenario":
+        raise ScenarioError(f"{arg} is a scenario file (a [scenario] table): run it with `scotch-yoke run {arg}`")
+    return path

@@ -1,0 +1,579 @@
+"""Scenario files: one TOML file per study, validated before anything is simulated.
+
+A scenario names its kind and overrides what differs from the paper:
+
+    [scenario]  name = "...", kind = "constant-speed" | "closed-loop", description = "..."
+    [params]    any `Params` field (masses, crank_length, design_speed, springs, ...)
+    [numerics]  timestep, constraint_timeconst_steps, impedance
+    [run]       constant-speed: cases = [...], cycles = 2, record_rate_hz
+                closed-loop:    duration, friction_start (s, or false), reference,
+                                ramp_time, record_rate_hz (a number, or false for every step),
+                                plant ("mujoco", or "ideal": the paper's double integrator)
+    [controller] closed-loop only: mode, T_P, T_R, rate_hz, compensate_residual,
+                encoder_counts, noise_std, torque_limit, seed
+    [verdict]   thresholds of the run's verdict: band, hold [s], oscillation, speed_tolerance
+                (see figures.verdict); [scenario] expected = the verdict the runs should get
+    [sweep]     the variants: one field, a grid or a Monte Carlo sample (below)
+
+A sweep takes one of three forms (scotch_yoke_sim.config.sweep_spec; fields are "table.key"):
+
+    [sweep]                                   # one field: variants key=value, as written
+    field = "controller.mode"
+    values = ["torque-observer", "acceleration-observer"]
+
+    [sweep.product]                           # a grid: every combination, variants grid-0000, ...
+    "params.yoke_mass" = [4.0, 5.0, 6.0]
+    "controller.T_P" = [0.1, 0.2]
+    [sweep.zip]                               # optional: fields that move together (equal lengths),
+    "params.design_speed" = [20.0, 31.4]      # one more axis of the product (or alone)
+    "params.spring_stiffness" = [2000.0, 4934.8]
+
+    [sweep]                                   # Monte Carlo: variants mc-0000, ...
+    samples = 1000                            # 1 to limits.SWEEP_VALUES_MAX
+    seed = 7                                  # numpy default_rng(seed); default 0
+    [sweep.random]
+    "params.yoke_mass" = { distribution = "normal", mean = 5.0, std = 0.1 }   # std [field's unit]
+    "params.spring_stiffness" = { distribution = "normal", rel_std = 0.03 }   # std = 0.03 |mean|;
+                                              # mean omitted: the scenario's own value (here eq. 14)
+    "controller.T_P" = { distribution = "uniform", low = 0.05, high = 0.2 }
+
+Grid order: the product's fields alphabetically, then the zip group, the last varying fastest.
+Monte Carlo: the fields alphabetically, each drawing its N samples in one call. Varied: every
+[params], [numerics], [controller] and [run] field except run.cases and run.plant; only plain
+numbers can be drawn (not rates, whole numbers, flags or names): `sweep_spec.FIELDS` lists them.
+Keys may be quoted ("params.yoke_mass") or dotted (params.yoke_mass). Every variant is validated
+as a scenario of its own; `Scenario.sweep_table()` gives each variant's varied values.
+`load(path, batched=True)` is for the batched sweep path: without it, a sweep of more than
+limits.MAX_RUNS_PER_COMMAND runs is refused before its variants are built.
+
+Every error names the file, the table and field, the value and what is allowed. Everything
+knowable before running is checked here, for every sweep variant: names are safe folder names,
+durations, timesteps and rates are within the bounds of `limits`, the MuJoCo model compiles with
+the parameters, and a run's memory fits (`limits.estimate_run_memory_bytes`). `check_command`
+then checks what one command runs as a whole: distinct folders, the number of runs, the disk.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import functools
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any, Sequence
+
+from ..controllers import ControllerConfigError, VelocityController, check_rate, make_design
+from ..controllers.design import check_positive
+from ..controllers.reference import ConstantSpeed
+
+from ..metrics.verdict import (CLOSED_LOOP_VERDICTS, CONSTANT_SPEED_VERDICTS, LEGACY_EXPECTED, VerdictSettings,
+                               VerdictSettingsError, expected_verdict, settings_from_table)
+from ..runner.closed_loop import PLANTS, REFERENCES, ControllerSettings, LoopSettings
+from ..runner.constant_speed import CASES
+from . import limits, sweep_spec
+from .limits import NAME_RULE, safe_name
+from ..model.params import ParameterError, Params, finite, from_mapping
+from ..model.plant import Numerics, NumericsError
+from ..sim.loop import DEFAULT_RECORD_RATE_HZ, RunConfigError, record_every
+from ..errors import did_you_mean
+from .sweep_spec import Sweep
+
+KINDS = ("constant-speed", "closed-loop")
+EXPECTED = CLOSED_LOOP_VERDICTS + CONSTANT_SPEED_VERDICTS[:2] + tuple(LEGACY_EXPECTED)
+"""What a scenario's runs may be expected to do: a verdict of its kind (see figures.verdict), or
+"completes" (settled, or held) and "diverges" (a demonstration of instability)."""
+CASE_NAMES = tuple(c.name for c in CASES)
+_TABLES = ("scenario", "params", "numerics", "run", "controller", "verdict", "sweep")
+_RUN_KEYS = {
+    "constant-speed": ("cases", "cycles", "record_rate_hz"),
+    "closed-loop": ("duration", "friction_start", "reference", "ramp_time", "record_rate_hz", "plant"),
+}
+
+
+class ScenarioError(ValueError):
+    """A scenario file cannot be read or holds a value that is not allowed."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. `variants()` expands its sweep, if any; a variant's `varied` holds
+    the values its sweep gave it ({"params.yoke_mass": 5.0, ...}; empty when not a variant)."""
+
+    name: str
+    kind: str
+    description: str = ""
+    params: Params = field(default_factory=Params)
+    numerics: Numerics = field(default_factory=Numerics)
+    cases: tuple[str, ...] = CASE_NAMES
+    cycles: int = 2
+    controller: ControllerSettings = field(default_factory=ControllerSettings)
+    loop: LoopSettings = field(default_factory=LoopSettings)
+    sweep_field: str | None = None  # the one-field form's field and values (None and () otherwise)
+    sweep_values: tuple[Any, ...] = ()
+    sweep: Sweep | None = None  # any form: names and values of the variants
+    varied: dict[str, Any] = field(default_factory=dict, compare=False)
+    source: str = "<scenario>"
+    expected: str = "settled"
+    verdict: VerdictSettings = field(default_factory=VerdictSettings)
+    # the variants built while validating; a copy made with dataclasses.replace builds them again
+    _variants: tuple[tuple[str, "Scenario"], ...] | None = field(default=None, init=False, repr=False, compare=False)
+    # the tables it was validated from (from_dict), for a copy with some fields changed (api.with_values)
+    _raw: dict[str, Any] | None = field(default=None, init=False, repr=False, compare=False)
+
+    def resolved(self) -> dict[str, Any]:
+        """Every setting, derived values included, as plain data (for scenario.json)."""
+        out: dict[str, Any] = {"name": self.name, "kind": self.kind, "description": self.description,
+                               "expected": self.expected, "source": self.source, "params": self.params.resolved(),
+                               "numerics": asdict(self.numerics), "verdict": asdict(self.verdict)}
+        if self.kind == "constant-speed":
+            out["run"] = {"cases": list(self.cases), "cycles": self.cycles,
+                          "record_rate_hz": self.loop.record_rate_hz}
+        else:
+            out["run"] = asdict(self.loop)
+            out["controller"] = asdict(self.controller)
+        if self.sweep:
+            out["sweep"] = self.sweep.spec
+        if self.varied:
+            out["varied"] = dict(self.varied)
+        return out
+
+    def variants(self) -> list[tuple[str, "Scenario"]]:
+        """(variant name, scenario) per sweep variant; the scenario itself when there is no sweep."""
+        if not self.sweep:
+            return [(self.name, self)]
+        if self._variants is None:  # a copy (dataclasses.replace): build them again, as validation did
+            object.__setattr__(self, "_variants", _build_variants(_to_raw(self), self.source, self.sweep))
+        return list(self._variants)
+
+    def only(self, names: Sequence[str]) -> "Scenario":
+        """This sweep with only the named variants, in the sweep's order (to record chosen ones)."""
+        keep = set(names)
+        out = dataclasses.replace(self)
+        object.__setattr__(out, "_variants", tuple((n, v) for n, v in self.variants() if n in keep))
+        return out
+
+    def sweep_table(self) -> list[dict[str, Any]]:
+        """Each variant's varied values {"table.key": value}, in the order of `variants()`."""
+        return [varied for _, varied in self.sweep.points()] if self.sweep else [{}]
+
+
+def load(path: Path | str, batched: bool = False) -> Scenario:
+    """Read and validate a scenario file; raise ScenarioError naming the file and field.
+
+    `batched`: its sweep runs on the batched path, so the one-by-one limit of
+    limits.MAX_RUNS_PER_COMMAND runs does not apply (limits.SWEEP_VALUES_MAX variants does)."""
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such scenario file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot be read: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{path}: not valid TOML here: arrays or tables nested too deeply") from None
+    return from_dict(raw, source=str(path), batched=batched)
+
+
+def check_command(scenarios: Sequence[Scenario], record: bool = True, batched: bool = False) -> None:
+    """What the scenarios of one command must satisfy together, checked before anything runs:
+    distinct names (their folders would collide; also a file given twice), at most
+    `limits.MAX_RUNS_PER_COMMAND` runs (unless `batched`), and recordings (when `record`) within
+    `limits.DISK_LIMIT_BYTES`."""
+    seen: dict[str, Scenario] = {}
+    for s in scenarios:
+        other = seen.get(s.name.casefold())  # casefold: "A" and "a" collide on macOS and Windows
+        if other is not None:
+            what = "is given twice" if other.source == s.source else f"has the name of {other.source} ({other.name!r})"
+            raise _fail(s.source, "scenario", f"name = {s.name!r}: the file {what}; its run folder would collide: "
+                                              "give each scenario its own name, and each file once")
+        seen[s.name.casefold()] = s
+    if not batched:
+        _check_run_count(scenarios)
+    if record:
+        _check_disk(scenarios)
+
+
+def _check_run_count(scenarios: Sequence[Scenario]) -> None:
+    runs = [len(s.sweep or (None,)) * (len(s.cases) if s.kind == "constant-speed" else 1) for s in scenarios]
+    if sum(runs) > limits.MAX_RUNS_PER_COMMAND:
+        n, s = max(zip(runs, scenarios), key=lambda x: x[0])
+        raise _fail(s.source, "sweep" if s.sweep else "scenario",
+                    f"this command would run {sum(runs)} runs one by one ({n} from this file), more than "
+                    f"{limits.MAX_RUNS_PER_COMMAND} (limits.MAX_RUNS_PER_COMMAND): sweeps larger than that need "
+                    f"the batched sweep path, or split the sweep into files of at most {limits.MAX_RUNS_PER_COMMAND} runs")
+
+
+def _check_disk(scenarios: Sequence[Scenario]) -> None:
+    sizes = []
+    for s in scenarios:
+        cases = len(s.cases) if s.kind == "constant-speed" else 1
+        sizes.append((sum(limits.estimate_recording_bytes(v) for _, v in s.variants()) * cases, s))
+    total = sum(n for n, _ in sizes)
+    if total > limits.DISK_LIMIT_BYTES:
+        n, s = max(sizes, key=lambda x: x[0])
+        rate = s.loop.record_rate_hz
+        rate_text = f"record_rate_hz = {rate:g} Hz" if rate is not None else "record_rate_hz = false (every step)"
+        length = (f"duration = {s.loop.duration:g} s" if s.kind == "closed-loop" else f"cycles = {s.cycles}")
+        raise _fail(s.source, "run", f"{length} at {rate_text} records about {limits.gb(n)} "
+                                     f"({limits.RECORDING_BYTES_PER_SAMPLE} bytes a sample in run.mcap + run.rrd); "
+                                     f"this command would record {limits.gb(total)}, more than "
+                                     f"{limits.gb(limits.DISK_LIMIT_BYTES)} (limits.DISK_LIMIT_BYTES): lower "
+                                     "record_rate_hz, shorten the run, or run with --no-record")
+
+
+def from_dict(raw: dict[str, Any], source: str = "<scenario>", batched: bool = False) -> Scenario:
+    """Validate a scenario given as nested tables (what a TOML file parses to); `batched` as in `load`."""
+    import copy
+
+    scenario = _build(raw, source, allow_sweep=True, batched=batched)
+    object.__setattr__(scenario, "_raw", copy.deepcopy(raw))
+    return scenario
+
+
+def _fail(source: str, table: str, message: str) -> ScenarioError:
+    return ScenarioError(f"{source}: [{table}] {message}")
+
+
+def _table(raw: dict[str, Any], name: str, source: str) -> dict[str, Any]:
+    value = raw.get(name, {})
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{source}: [{name}] must be a table, got {value!r}")
+    return value
+
+
+def _keys(table: dict[str, Any], allowed: tuple[str, ...], source: str, name: str) -> None:
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        hint = "".join(did_you_mean(u, allowed) for u in unknown[:1])
+        raise _fail(source, name, f"unknown field(s) {', '.join(unknown)}{hint}; allowed: {', '.join(allowed)}")
+
+
+def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = False) -> Scenario:
+    unknown = sorted(set(raw) - set(_TABLES))
+    if unknown:
+        hint = "".join(did_you_mean(u, _TABLES) for u in unknown[:1])
+        raise ScenarioError(f"{source}: unknown table(s) {', '.join(unknown)}{hint}; allowed: {', '.join(_TABLES)}")
+    head = _table(raw, "scenario", source)
+    _keys(head, ("name", "kind", "description", "expected"), source, "scenario")
+    name, kind = head.get("name"), head.get("kind")
+    expected = head.get("expected", "completes")
+    problem = safe_name(name)
+    if problem:
+        raise _fail(source, "scenario", f"name = {name!r} is not allowed: it {problem}; {NAME_RULE}")
+    if kind not in KINDS:
+        raise _fail(source, "scenario", f"kind = {kind!r} is not allowed: must be one of {', '.join(KINDS)}")
+    try:
+        expected = expected_verdict(expected, kind)
+    except ValueError as exc:
+        raise _fail(source, "scenario", str(exc)) from None
+    try:
+        verdict = settings_from_table(_table(raw, "verdict", source))
+    except (VerdictSettingsError, TypeError) as exc:
+        raise _fail(source, "verdict", str(exc)) from None
+    description = head.get("description", "")
+    if not isinstance(description, str):
+        raise _fail(source, "scenario", f"description = {description!r} is not allowed: must be a string")
+
+    params = _params(_table(raw, "params", source), source)
+    numerics = _numerics(_table(raw, "numerics", source), source)
+    run_raw = _table(raw, "run", source)
+    _keys(run_raw, _RUN_KEYS[kind], source, "run")
+    rate = _rate(run_raw, source)
+    if rate is not None:
+        try:
+            record_every(run_raw.get("record_rate_hz", rate), numerics.timestep)  # the value as written
+        except RunConfigError as exc:
+            raise _fail(source, "run", str(exc)) from None
+    more: dict[str, Any] = {}
+    if kind == "constant-speed":
+        if "controller" in raw:
+            raise _fail(source, "controller", "is not allowed in a constant-speed scenario (the crank motion is prescribed)")
+        cases = run_raw.get("cases", list(CASE_NAMES))
+        if not (isinstance(cases, list) and cases and all(c in CASE_NAMES for c in cases)
+                and len(set(cases)) == len(cases)):
+            raise _fail(source, "run", f"cases = {cases!r} is not allowed: must be a non-empty list of "
+                                       f"{', '.join(CASE_NAMES)}, each once")
+        cycles = run_raw.get("cycles", 2)
+        lo, hi = limits.CYCLES_RANGE
+        if not _is_int(cycles) or not lo <= cycles <= hi:
+            raise _fail(source, "run", f"cycles = {cycles!r} is not allowed: must be an integer in [{lo}, {hi}] "
+                                       "(limits.CYCLES_RANGE)")
+        more = {"cases": tuple(cases), "cycles": cycles, "loop": LoopSettings(record_rate_hz=rate)}
+    else:
+        loop = _loop(run_raw, rate, numerics.timestep, source)
+        controller = _controller(_table(raw, "controller", source), numerics, source)
+        if loop.duration < 1.0 / controller.rate_hz:
+            raise _fail(source, "run", f"duration = {loop.duration!r} is not allowed: must last at least one controller "
+                                       f"period 1 / rate_hz = {1.0 / controller.rate_hz:g} s")
+        more = {"loop": loop, "controller": controller}
+
+    sweep_table = _table(raw, "sweep", source)
+    if sweep_table and not allow_sweep:
+        raise _fail(source, "sweep", "a sweep cannot sweep itself")
+    scenario = Scenario(name=name, kind=kind, description=str(description), params=params, numerics=numerics,
+                        source=source, expected=expected, verdict=verdict, **more)
+    if not sweep_table:
+        _check_runnable(scenario, raw, source)
+        return scenario
+    sweep = _sweep(sweep_table, scenario, source)
+    one = sweep.form == "values"
+    object.__setattr__(scenario, "sweep", sweep)
+    object.__setattr__(scenario, "sweep_field", sweep.fields[0] if one else None)
+    object.__setattr__(scenario, "sweep_values", tuple(r[0] for r in sweep.rows) if one else ())
+    if not batched:  # a sweep too large to run one by one is refused before its variants are built
+        _check_run_count([scenario])
+    # every variant must be valid before anything runs; keep them for variants()
+    object.__setattr__(scenario, "_variants", _build_variants(raw, source, sweep))
+    return scenario
+
+
+def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep) -> tuple[tuple[str, Scenario], ...]:
+    """Each variant of `sweep` validated as a scenario of its own (tables `raw` with its values)."""
+    base = {k: v for k, v in raw.items() if k != "sweep"}
+    out = []
+    for name, varied in sweep.points():
+        variant = dict(base)  # only the tables a variant changes are copied
+        for target, value in varied.items():
+            table, key = target.split(".", 1)
+            variant[table] = {**variant.get(table, {}), key: value}
+        try:
+            scenario = _build(variant, source, allow_sweep=False)
+        except ScenarioError as exc:
+            given = ", ".join(f"{k} = {v!r}" for k, v in varied.items())
+            hint = (" (a drawn value can leave the field's allowed range: narrow the normal's std, or keep a "
+                    "uniform's low and high within the range)" if sweep.form == "monte-carlo" else "")
+            raise ScenarioError(f"{exc}; in sweep variant {name}: {given}{hint}") from None
+        object.__setattr__(scenario, "varied", varied)
+        out.append((name, scenario))
+    return tuple(out)
+
+
+def _params(table: dict[str, Any], source: str) -> Params:
+    key = tuple((k, type(v), v) for k, v in table.items())  # with the type: True == 1, but springs = 1 is refused
+    try:
+        hash(key)
+    except TypeError:  # a list or table as a value: not cached, refused below
+        key = None
+    try:
+        return _cached_params(key, source) if key is not None else from_mapping(table, source=f"{source}: [params]")
+    except ParameterError as exc:
+        raise ScenarioError(str(exc)) from None
+
+
+@functools.lru_cache(maxsize=1024)
+def _cached_params(items: tuple[tuple[str, type, Any], ...], source: str) -> Params:
+    """Params of a [params] table, once per distinct table (a sweep over another table repeats it)."""
+    return from_mapping({k: v for k, _, v in items}, source=f"{source}: [params]")
+
+
+def _sweep(table: dict[str, Any], scenario: Scenario, source: str) -> Sweep:
+    """The [sweep] table's variants (sweep_spec), the form checked, the variants not yet built."""
+    _keys(table, sweep_spec.KEYS, source, "sweep")
+    try:
+        return sweep_spec.parse(table, scenario.kind, lambda target: _own_value(scenario, target))
+    except sweep_spec.SweepError as exc:
+        raise _fail(source, "sweep", str(exc)) from None
+
+
+def _own_value(s: Scenario, target: str) -> Any:
+    """The scenario's value of a sweep field "table.key": derived where the file leaves it out
+    (crank_com r_S1, crank_inertia I_S1, spring_stiffness k by eq. 14); None when it has none."""
+    table, key = target.split(".", 1)
+    derived = {"crank_com": "r_S1", "crank_inertia": "I_S1", "spring_stiffness": "k"}
+    if table == "params":
+        return getattr(s.params, derived.get(key, key))
+    if table == "run" and key == "cycles":
+        return s.cycles
+    return getattr({"numerics": s.numerics, "run": s.loop, "controller": s.controller}[table], key, None)
+
+
+def _check_runnable(s: Scenario, raw: dict[str, Any], source: str) -> None:
+    """The checks that need a whole run's settings: the model compiles, the memory fits."""
+    # every kind compiles the model (the ideal plant too, for the recorders' geometry); the
+    # constant-speed cases switch the springs on and off
+    springs = {c.springs for c in CASES if c.name in s.cases} if s.kind == "constant-speed" else {s.params.springs}
+    for on in sorted(springs):
+        problem = limits.compile_problem(s.params if s.params.springs == on else s.params.replace(springs=on), s.numerics)
+        if problem:
+            given = [f"{k} = {v!r}" for k, v in raw.get("params", {}).items()]
+            given += [f"[numerics] {k} = {v!r}" for k, v in raw.get("numerics", {}).items()]
+            raise _fail(source, "params", f"the MuJoCo model does not compile with {', '.join(given) or 'the paper values'}: "
+                                          f"{problem}; allowed: values for which MuJoCo compiles the model")
+    duration = limits.run_duration_s(s)
+    if s.kind == "constant-speed" and duration > limits.DURATION_MAX_S:
+        raise _fail(source, "run", f"cycles = {s.cycles} at design_speed = {s.params.design_speed:g} rad/s last "
+                                   f"{duration:.4g} s, more than {limits.DURATION_MAX_S:g} s (limits.DURATION_MAX_S): "
+                                   "use fewer cycles or a higher [params] design_speed")
+    need = limits.estimate_run_memory_bytes(s)
+    if need > limits.MEMORY_LIMIT_BYTES:
+        raise _fail(source, "run", _memory_message(s, need, duration))
+
+
+def _memory_message(s: Scenario, need: int, duration: float) -> str:
+    dt, rate = s.numerics.timestep, s.loop.record_rate_hz
+    rate_text = f"record_rate_hz = {rate:g} Hz" if rate is not None else "record_rate_hz = false (every step)"
+    head = f"a run needs about {limits.gib(need)} of memory, more than {limits.gib(limits.MEMORY_LIMIT_BYTES)} " \
+           "(limits.MEMORY_LIMIT_BYTES): "
+    if s.kind == "closed-loop" and s.loop.plant == "ideal":
+        return head + (f"the ideal plant keeps every controller sample of duration = {duration:g} s at [controller] "
+                       f"rate_hz = {s.controller.rate_hz:g} Hz; shorten the run or lower rate_hz")
+    window = max(limits.WINDOW_MIN_S, 2 * math.pi / s.params.design_speed)
+    return head + (f"the run loop keeps max({limits.WINDOW_MIN_S:g} s, one revolution 2 pi / [params] design_speed = "
+                   f"{s.params.design_speed:g} rad/s) = {window:.4g} s of full-rate rows at [numerics] timestep = {dt:g} s, "
+                   f"and {limits.CHUNK_S:g} s of samples at {rate_text} per recorder chunk, "
+                   f"{limits.ROW_FLOATS} float64 a row; raise timestep or design_speed, lower record_rate_hz, "
+                   "or shorten the run")
+
+
+def _numerics(table: dict[str, Any], source: str) -> Numerics:
+    _keys(table, tuple(f.name for f in fields(Numerics)), source, "numerics")
+    for key, value in table.items():
+        if not finite(value):
+            raise _fail(source, "numerics", f"{key} = {value!r} is not allowed: must be a finite number")
+    lo, hi = limits.TIMESTEP_RANGE_S
+    dt = table.get("timestep", Numerics.timestep)
+    if not lo <= dt <= hi:
+        raise _fail(source, "numerics", f"timestep = {dt!r} is not allowed: must be in [{lo:g}, {hi:g}] s "
+                                        "(limits.TIMESTEP_RANGE_S)")
+    try:
+        return Numerics(**table)
+    except (NumericsError, TypeError) as exc:
+        raise _fail(source, "numerics", str(exc)) from None
+
+
+def _to_raw(s: Scenario) -> dict[str, Any]:
+    from ..model.params import _FIELD_NAMES
+
+    out: dict[str, Any] = {"scenario": {"name": s.name, "kind": s.kind, "description": s.description,
+                                        "expected": s.expected},
+                           "verdict": asdict(s.verdict),
+                           "params": {k: getattr(s.params, k) for k in _FIELD_NAMES},
+                           "numerics": asdict(s.numerics)}
+    rate = s.loop.record_rate_hz if s.loop.record_rate_hz is not None else False
+    if s.kind == "constant-speed":
+        out["run"] = {"cases": list(s.cases), "cycles": s.cycles, "record_rate_hz": rate}
+    else:
+        loop = asdict(s.loop) | {"record_rate_hz": rate}
+        loop["friction_start"] = loop["friction_start"] if loop["friction_start"] is not None else False
+        out["run"] = loop
+        out["controller"] = {k: v for k, v in asdict(s.controller).items() if v is not None}
+    out["params"] = {k: v for k, v in out["params"].items() if v is not None}
+    return out
+
+
+def _rate(run_raw: dict[str, Any], source: str) -> float | None:
+    rate = run_raw.get("record_rate_hz", DEFAULT_RECORD_RATE_HZ)
+    if rate is False:
+        return None
+    if not finite(rate) or rate < limits.RATE_MIN_HZ:
+        raise _fail(source, "run", f"record_rate_hz = {rate!r} is not allowed: must be a number > 0 [Hz], at least "
+                                   f"{limits.RATE_MIN_HZ:g} Hz and dividing the physics rate 1 / timestep, "
+                                   "or false for every physics step")
+    return float(rate)
+
+
+def _loop(run_raw: dict[str, Any], rate: float | None, timestep: float, source: str) -> LoopSettings:
+    def number(key: str, default: float, low: float, allowed: str) -> float:
+        v = run_raw.get(key, default)
+        if not finite(v) or v < low or v > limits.DURATION_MAX_S or (low == 0 and key != "friction_start" and v == 0):
+            raise _fail(source, "run", f"{key} = {v!r} is not allowed: must be {allowed}, at most "
+                                       f"{limits.DURATION_MAX_S:g} s (limits.DURATION_MAX_S)")
+        return float(v)
+
+    duration = number("duration", 20.0, 0.0, "a number > 0 [s]")
+    if duration <= timestep:
+        raise _fail(source, "run", f"duration = {duration!r} is not allowed: must be longer than one [numerics] "
+                                   f"timestep = {timestep:g} s, at most {limits.DURATION_MAX_S:g} s")
+    fs = run_raw.get("friction_start", 4.0)
+    friction_start = None if fs is False else number("friction_start", 4.0, 0.0, "a number >= 0 [s], or false for no friction")
+    reference = run_raw.get("reference", "constant")
+    if reference not in REFERENCES:
+        raise _fail(source, "run", f"reference = {reference!r} is not allowed: must be one of {', '.join(REFERENCES)}")
+    ramp = number("ramp_time", 2.0, 0.0, "a number > 0 [s]")
+    plant = run_raw.get("plant", "mujoco")
+    if plant not in PLANTS:
+        raise _fail(source, "run", f"plant = {plant!r} is not allowed: must be one of {', '.join(PLANTS)}")
+    if plant == "ideal" and reference != "constant":
+        raise _fail(source, "run", "plant = 'ideal' runs the paper's constant reference only: set reference = 'constant'")
+    if friction_start is not None and friction_start >= duration:
+        raise _fail(source, "run", f"friction_start = {friction_start!r} is not allowed: must be before the end of "
+                                   f"the run (duration = {duration!r} s), or false for no friction")
+    return LoopSettings(duration=duration, friction_start=friction_start, reference=reference,
+                        ramp_time=ramp, record_rate_hz=rate, plant=plant)
+
+
+_CONTROLLER_TYPES: dict[str, tuple[str, Any]] = {
+    # field: (what is allowed, check)
+    "mode": ("a string", lambda v: isinstance(v, str)),
+    "T_P": ("a number [s]", lambda v: _is_number(v)),
+    "T_R": ("a number [s]", lambda v: _is_number(v)),
+    "rate_hz": ("a number [Hz]", lambda v: _is_number(v)),
+    "compensate_residual": ("true or false", lambda v: isinstance(v, bool)),
+    "encoder_counts": ("a whole number of counts per revolution, >= 1", lambda v: _is_int(v) and v >= 1),
+    "noise_std": ("a finite number >= 0 [rad]", lambda v: finite(v) and v >= 0),
+    "torque_limit": ("a finite number > 0 [N m]", lambda v: finite(v) and v > 0),
+    "seed": ("a whole number >= 0", lambda v: _is_int(v) and v >= 0),
+}
+"""Each field's type and range; T_P, T_R, mode and rate_hz are checked by the controllers package."""
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, float) or finite(v)  # inf and nan pass here, for the controllers' own message
+
+
+def _controller(table: dict[str, Any], numerics: Numerics, source: str) -> ControllerSettings:
+    allowed = tuple(f.name for f in fields(ControllerSettings))
+    _keys(table, allowed, source, "controller")
+    for key, value in table.items():
+        what, ok = _CONTROLLER_TYPES[key]
+        if not ok(value):
+            raise _fail(source, "controller", f"{key} = {value!r} is not allowed: must be {what}")
+    settings = ControllerSettings(**table)
+    if not settings.rate_hz >= limits.RATE_MIN_HZ:  # also NaN; the upper end is check_rate's
+        raise _fail(source, "controller", f"rate_hz = {settings.rate_hz!r} is not allowed: must be a number of at least "
+                                          f"{limits.RATE_MIN_HZ:g} Hz dividing the physics rate 1 / timestep "
+                                          f"= {1 / numerics.timestep:g} Hz")
+    lo, hi = limits.HORIZON_RANGE_S
+    for name in ("T_P", "T_R"):
+        value = getattr(settings, name)
+        try:
+            check_positive(name, value)
+        except ControllerConfigError as exc:
+            raise _fail(source, "controller", str(exc)) from None
+        if not lo <= value <= hi:
+            raise _fail(source, "controller", f"{name} = {value!r} is not allowed: must be in [{lo:g}, {hi:g}] s "
+                                              "(limits.HORIZON_RANGE_S, where the design is verified)")
+    problem = _controller_problem(settings.mode, settings.rate_hz, settings.compensate_residual, numerics.timestep)
+    if problem:
+        raise _fail(source, "controller", problem)
+    return settings
+
+
+@functools.lru_cache(maxsize=1)
+def _design_1s():
+    return make_design(1.0, 1.0)
+
+
+@functools.lru_cache(maxsize=1024)
+def _controller_problem(mode: str, rate_hz: float, compensate_residual: bool, timestep: float) -> str | None:
+    """What the controllers package says of a controller with these settings, or None.
+
+    Built once per distinct (mode, rate, timestep), with the design for T_P = T_R = 1 s (the
+    design scales with the horizons, see controllers.design) and the other fields, already
+    checked by _CONTROLLER_TYPES, at their defaults: a sweep over T_P, noise_std or seed does
+    not solve Riccati equations or take a matrix exponential per value."""
+    try:
+        check_rate(rate_hz, timestep)
+        VelocityController(_design_1s(), ConstantSpeed(1.0), mode=mode, rate_hz=rate_hz,
+                           residual=lambda phi, dphi: 0.0, compensate_residual=compensate_residual)
+    except (ControllerConfigError, TypeError, ValueError, ArithmeticError) as exc:
+        return str(exc)
+    return None

@@ -1,0 +1,316 @@
+"""Running scenarios into run folders: recordings, summaries, tables and figures.
+
+Layout of one invocation (`out` defaults to logs/<date-time>-<study or scenario name>/):
+
+    out/<scenario>/<run>/    scenario.json, model.xml, summary.json, run.mcap, run.rrd, figures,
+                             mujoco.log (MuJoCo's warnings, if it gave any)
+    out/<scenario>/          scenario.json (resolved), summary.json (its runs in order, their
+                             verdicts and figures), report.md and report.html, figures across
+                             its runs (constant speed; a swept one has them per variant folder)
+    out/study.json, out/report.md, out/report.html   a study: its scenarios in order, every report
+
+A constant-speed scenario has one run per case, a closed-loop scenario one per sweep value.
+Reports are written from these files only (`folder_report`), as `scotch-yoke report` redoes them.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..sim import mujoco_log, interrupts as signals
+from ..reports import comparison as report
+from .closed_loop import run_closed_loop
+from .constant_speed import CASES, run_case
+from ..recording import McapRecorder, RecordingError, RerunRecorder, RunFolder
+from ..rundir.run_folder import to_json
+from ..config.scenario import Scenario, ScenarioError, load
+
+
+MUJOCO_LOG = "mujoco.log"
+"""MuJoCo's own warnings during a run, in the run's folder (only when it has any)."""
+
+
+@dataclass
+class RunOutcome:
+    """One run's folder, how it ended and its verdict; `as_expected` compares the verdict with
+    the scenario's `expected` one."""
+
+    name: str
+    dir: Path
+    complete: bool
+    reason: str | None
+    figures: dict[str, float]
+    wall_seconds: float
+    as_expected: bool = True
+    verdict: str | None = None
+    variant: str | None = None  # the sweep variant (constant speed: its folder), if any
+    case: str | None = None  # the constant-speed case
+    signals: Any = field(default=None, repr=False, compare=False)  # the full-rate window, if kept
+
+
+@dataclass
+class ScenarioOutcome:
+    """A scenario's runs and its table."""
+
+    scenario: Scenario
+    dir: Path
+    runs: list[RunOutcome] = field(default_factory=list)
+    table: list[report.Row] = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return all(r.complete for r in self.runs)
+
+    @property
+    def as_expected(self) -> bool:
+        return all(r.as_expected for r in self.runs)
+
+
+def _status(complete: bool, reason: str | None, verdict: str | None, expected: str) -> str:
+    finished = "finished" if complete else f"ended early: {str(reason).splitlines()[0]}"
+    if verdict == expected:
+        return f"{finished}; {verdict}, as expected"
+    return f"{finished}; {verdict} (expected {expected})"
+
+
+def default_out(name: str, logs: Path = Path("logs")) -> Path:
+    """logs/<YYYYmmdd-HHMMSS>-<name>, made unique if it exists."""
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    out = logs / f"{stamp}-{name}"
+    k = 1
+    while out.exists():
+        k += 1
+        out = logs / f"{stamp}-{name}-{k}"
+    return out
+
+
+def _recorders(folder: RunFolder, record: bool, live: str | None = None):
+    return (McapRecorder(folder.mcap_path), RerunRecorder(folder.rrd_path, live_url=live)) if record else ()
+
+
+def finite_or_none(figures: dict[str, float]) -> dict[str, float | None]:
+    """Figures for JSON: NaN (not measured, e.g. reactions of the ideal plant) and inf (never
+    settled) become null; `not_finite` in the summary lists which were which."""
+    return {k: (v if isinstance(v, (int, float)) and math.isfinite(v) else None) for k, v in figures.items()}
+
+
+def _summary(folder: RunFolder, scenario: Scenario, run_name: str, result, figures: dict, as_expected: bool) -> None:
+    folder.write_json("summary.json", {
+        "scenario": scenario.name, "run": run_name, "complete": result.complete, "reason": result.reason,
+        "verdict": result.verdict, "expected": scenario.expected, "as_expected": as_expected,
+        "verdict_settings": asdict(scenario.verdict), "t_end": result.t_end,
+        "samples_full_rate": result.steps, "wall_seconds": result.wall_seconds, "figures": finite_or_none(figures),
+        "not_finite": {k: str(v) for k, v in figures.items() if not math.isfinite(v)},
+    })
+
+
+def _finish_run(folder: RunFolder, scenario: Scenario, run_name: str, label: str, result, figures: dict,
+                outcome: ScenarioOutcome, log, variant: str | None = None, case: str | None = None,
+                keep_signals: bool = False) -> None:
+    """Everything after a run: its model.xml, summary.json, outcome entry, the scenario's index
+    and log line; a run ended by Ctrl-C, SIGTERM or SIGHUP then stops the scenario (raises its
+    KeyboardInterrupt)."""
+    if result.mjcf_xml:  # the ideal plant has no MuJoCo model
+        folder.write_text("model.xml", result.mjcf_xml)
+    ok = result.verdict == scenario.expected
+    _summary(folder, scenario, run_name, result, figures, ok)
+    outcome.runs.append(RunOutcome(label, folder.dir, result.complete, result.reason, figures,
+                                   result.wall_seconds, ok, result.verdict, variant, case,
+                                   result.trace if keep_signals else None))
+    _write_index(outcome)
+    status = _status(result.complete, result.reason, result.verdict, scenario.expected)
+    log(f"  {_run_label(outcome.scenario.name, label)}: {status} ({result.wall_seconds:.1f} s wall)")
+    if not ok:
+        log(f"WARNING: {outcome.scenario.name}/{label}: verdict {result.verdict}, expected {scenario.expected} "
+            f"(see {folder.dir / 'summary.json'})")
+    if result.interrupted:
+        raise result.interrupted
+
+
+def _run_label(scenario: str, run: str) -> str:
+    """scenario/run, or the scenario's name alone for its only run of the same name."""
+    return scenario if run == scenario else f"{scenario}/{run}"
+
+
+def planned_seconds(scenario: Scenario) -> float:
+    """Simulated seconds the scenario's runs will take (for a study's progress bar)."""
+    total = 0.0
+    for _, v in scenario.variants():
+        if scenario.kind == "constant-speed":
+            total += len(v.cases) * v.cycles * 2 * math.pi / abs(v.params.design_speed)
+        else:
+            total += v.loop.duration
+    return total
+
+
+@signals.deferred_interrupts()  # see the docstring: files under way are finished first
+def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, on_step=None,
+                 progress=None, live: str | None = None, keep_signals: bool = False) -> ScenarioOutcome:
+    """Run every case or variant of a scenario under out/<scenario name>/; write its index,
+    figures and report (report.md, report.html, through `folder_report`, from the files only).
+
+    A signal (Ctrl-C, SIGTERM, SIGHUP) ends the run loop under way; one arriving while files
+    are written is held until they are, then stops the scenario before its next run or at its
+    end.
+    `on_step(i)` is passed to every run loop (tests interrupt runs with it). `progress`, if
+    given, has `start(label, seconds)`, `update(t, duration)` (the run loop's callback) and
+    `end()`, called around each run. `live`: a Rerun gRPC proxy URL (recording.live) every run's
+    Rerun recording also streams to while it runs. `keep_signals`: each RunOutcome keeps its
+    run's full-rate window (`signals`, bounded: the last second or revolution)."""
+    from ..rundir.run_folder import atomic_write_bytes
+
+    base = out / scenario.name
+    outcome = ScenarioOutcome(scenario, base)
+    try:
+        if scenario.kind == "constant-speed":
+            variants = scenario.variants()
+            for name, variant in variants:
+                swept = len(variants) > 1 or scenario.sweep_field is not None
+                _constant_speed_variant(variant, base / name if swept else base, f"{name}: " if swept else "",
+                                        outcome, record, log, on_step, progress, name if swept else None, live,
+                                        keep_signals)
+        else:
+            for name, variant in scenario.variants():
+                signals.check()  # a signal held while the last run's files were written stops here
+                folder = RunFolder.create(base, name)
+                if not outcome.runs:
+                    atomic_write_bytes(base / "scenario.json", (to_json(scenario.resolved()) + "\n").encode())
+                run_json = variant.resolved()
+                folder.write_json("scenario.json", run_json)
+                _start(progress, _run_label(scenario.name, name), variant.loop.duration)
+                try:
+                    with mujoco_log.log_to(folder.path(MUJOCO_LOG)):
+                        result, figures = run_closed_loop(variant.params, variant.controller, variant.loop,
+                                                          variant.numerics, _recorders(folder, record, live),
+                                                          scenario=run_json, on_step=on_step, verdict=variant.verdict,
+                                                          progress=_update(progress))
+                finally:
+                    _end(progress)
+                if result.history.n > 1:
+                    report.closed_loop_figures(folder.dir, result.history, scenario.name if name == scenario.name else f"{scenario.name} {name}")
+                _finish_run(folder, variant, name, name, result, figures, outcome, log, name,
+                            keep_signals=keep_signals)
+    finally:
+        if outcome.runs:
+            from ..reports.folder import write_scenario_report
+
+            view = write_scenario_report(base)
+            outcome.table = view.rows()
+    return outcome
+
+
+def _start(progress, label: str, seconds: float) -> None:
+    if progress is not None:
+        progress.start(label, seconds)
+
+
+def _update(progress):
+    return None if progress is None else progress.update
+
+
+def _end(progress) -> None:
+    if progress is not None:
+        progress.end()
+
+
+def _write_index(outcome: ScenarioOutcome) -> None:
+    """<scenario>/summary.json: the runs so far, in order, with their folders and figures."""
+    runs = {r.name: {"order": i, "dir": r.dir.relative_to(outcome.dir).as_posix(), "variant": r.variant,
+                     "case": r.case, "complete": r.complete, "reason": r.reason, "verdict": r.verdict,
+                     "as_expected": r.as_expected, "figures": finite_or_none(r.figures)}
+            for i, r in enumerate(outcome.runs)}
+    _write(outcome.dir / "summary.json", to_json({"scenario": outcome.scenario.name,
+                                                  "kind": outcome.scenario.kind, "runs": runs}) + "\n")
+
+
+def scenario_report(outcome: ScenarioOutcome) -> str:
+    """A scenario's report.md as written in its folder (see folder_report)."""
+    return (outcome.dir / "report.md").read_text(encoding="utf-8")
+
+
+def _constant_speed_variant(scenario: Scenario, vdir: Path, prefix: str, outcome: ScenarioOutcome, record: bool,
+                            log, on_step, progress=None, variant: str | None = None, live: str | None = None,
+                            keep_signals: bool = False) -> None:
+    """The cases of one constant-speed variant under vdir; its figures there, for whichever
+    cases completed."""
+    from ..rundir.run_folder import atomic_write_bytes
+
+    resolved = scenario.resolved()
+    traces = {}
+    period = 2 * math.pi / abs(scenario.params.design_speed)
+    try:
+        for case in (c for c in CASES if c.name in scenario.cases):
+            signals.check()  # a signal held while the last run's files were written stops here
+            folder = RunFolder.create(vdir, case.name)
+            if not outcome.runs:
+                atomic_write_bytes(outcome.dir / "scenario.json", (to_json(outcome.scenario.resolved()) + "\n").encode())
+            run_json = resolved | {"case": {"name": case.name, "springs": case.springs, "friction": case.friction}}
+            folder.write_json("scenario.json", run_json)
+            label = f"{vdir.name}/{case.name}" if prefix else case.name
+            _start(progress, f"{outcome.scenario.name}/{label}", scenario.cycles * period)
+            try:
+                with mujoco_log.log_to(folder.path(MUJOCO_LOG)):
+                    _, result, figures = run_case(case, scenario.params, scenario.numerics, scenario.cycles,
+                                                  _recorders(folder, record, live), scenario.loop.record_rate_hz,
+                                                  scenario=run_json, on_step=on_step, verdict=scenario.verdict,
+                                                  progress=_update(progress))
+            finally:
+                _end(progress)
+            if result.complete:
+                traces[case.name] = result.trace
+            _finish_run(folder, scenario, case.name, label, result, figures, outcome, log, variant, case.name,
+                        keep_signals)
+    finally:
+        if traces:  # the figures of whichever cases completed, also when a later one was interrupted
+            title = outcome.scenario.name + (f" {variant}" if variant else "")
+            report.constant_speed_figures(vdir, scenario.params, traces, title)
+
+
+def _write(path: Path, text: str) -> None:
+    from ..rundir.run_folder import atomic_write_bytes
+
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def load_study(path: Path) -> tuple[str, list[Scenario]]:
+    """A study file's name and its scenarios, all validated before anything runs.
+
+    The name (default: the file's stem) names the output folder, so it must be a safe folder name."""
+    from ..config.limits import NAME_RULE, safe_name
+
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such study file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot be read: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    study = raw.get("study")
+    if not isinstance(study, dict) or set(study) - {"name", "scenarios"}:
+        raise ScenarioError(f"{path}: [study] must hold name and scenarios, got {study!r}")
+    if set(raw) - {"study"}:
+        raise ScenarioError(f"{path}: unknown table(s) {', '.join(sorted(set(raw) - {'study'}))}; allowed: study")
+    files = study.get("scenarios")
+    if not isinstance(files, list) or not files or not all(isinstance(f, str) and f for f in files):
+        raise ScenarioError(f"{path}: [study] scenarios = {files!r} is not allowed: must be a non-empty list of file names")
+    name = study.get("name", path.stem)
+    problem = safe_name(name)
+    if problem:
+        raise ScenarioError(f"{path}: [study] name = {name!r} is not allowed: it {problem}; {NAME_RULE}")
+    return name, [load(path.parent / f) for f in files]
+
+
+def print_table(outcome: ScenarioOutcome, log=print) -> None:
+    if outcome.table:
+        log(f"\n{outcome.scenario.name}: {outcome.scenario.description}")
+        log(report.text_table(outcome.table))
+
+
+__all__ = ["RunOutcome", "ScenarioOutcome", "run_scenario", "load_study", "default_out", "print_table",
+           "RecordingError"]

@@ -1,0 +1,353 @@
+"""The batched sweep runner: many variants of one sweep stepped together on mujoco.batch.Batch.
+
+`run_batch(variants)` turns every variant into simulations (a closed-loop variant is one, a
+constant-speed variant one per case: variant x case), groups the simulations that can step in
+lockstep (same kind, timestep, number of steps, chunk length and controller rate; other groups
+are batches of their own, a group of more than `max_batch` several), and runs each batch as one
+BatchSim through the one StepKernel the single run defines (with a VelocityControllerBank for
+closed loop). As run.py does, the raw
+rows are decoded every chunk (`chunk_seconds`, 0.5 s by default, on the single run's grid) and
+streamed to each simulation's own figures (ClosedLoopFigures, CycleFigures): memory does not
+grow with the duration. A diverging simulation is marked diverged with its reason and time, is
+parked (its speed and torque zeroed, its samples no longer used) and the others go on. The
+result is one tables.Row per variant: name, varied values, verdict, complete, reason, figures
+(a constant-speed variant's as "<case>.<figure>", with "reduction.<name>" when all four cases
+completed). Closed-loop variants on the ideal plant (no MuJoCo) run one by one.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import gc
+import math
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from ..sim.backends import BatchSim
+from .closed_loop import FIGURE_WINDOW, build_controllers, reference, run_ideal, t_event
+from .constant_speed import CASES, Case, reductions
+from ..controllers import VelocityControllerBank, check_rate
+from ..metrics.closed_loop import ClosedLoopFigures
+from ..metrics.constant_speed import CycleFigures
+from ..metrics.verdict import INCOMPLETE, closed_loop_verdict, constant_speed_verdict
+from ..sim.kernel import ESTIMATES, Drive, StepKernel, steps_natively
+from ..model.plant import Plant
+from ..sim.loop import record_every
+from ..config.scenario import Scenario
+from ..reports.sweep_table import Row
+from ..model.trace import Trace
+
+CHUNK_SECONDS = 0.5
+MAX_BATCH = 128
+"""Simulations per Batch at most: a group larger than this runs as several batches, one after
+another. A simulation takes about 2.3 MB while its batch runs (its raw chunk log, 40 float64 a
+step for 0.5 s at 10 kHz, and its compiled Plant), so a batch of 128 needs about 0.3 GB whatever
+the sweep's size; the step's own work in Python (friction, logging, the controller over the
+variants) is then a few per cent of the Batch's, so throughput gains little beyond."""
+MAX_SPEED = 1e3
+"""|crank speed| [rad/s] beyond which a simulation has diverged (run.RunConfig.max_speed)."""
+_RANK = {"diverged": 3, INCOMPLETE: 2, "not held": 1, "held": 0}  # a variant's verdict: its worst case's
+
+
+@dataclass
+class Sim:
+    """One simulation of a batch: variant `index`, and for constant speed its case."""
+
+    index: int
+    scenario: Scenario
+    case: Case | None = None
+    figures: Any = None
+    complete: bool = True
+    reason: str | None = None
+    result: dict[str, float] = field(default_factory=dict)
+    verdict: str | None = None
+
+    @property
+    def params(self):
+        s = self.scenario
+        return s.params if self.case is None else s.params.replace(springs=self.case.springs)
+
+    @property
+    def dt(self) -> float:
+        return self.scenario.numerics.timestep
+
+    @property
+    def duration(self) -> float:
+        s = self.scenario
+        return s.loop.duration if self.case is None else s.cycles * 2 * math.pi / abs(s.params.design_speed)
+
+    @property
+    def friction_start(self) -> float:
+        if self.case is not None:
+            return 0.0 if self.case.friction else math.inf
+        fs = self.scenario.loop.friction_start
+        return math.inf if fs is None else fs
+
+    def key(self, chunk_seconds: float) -> tuple:
+        """Simulations with equal keys step in lockstep (one batch)."""
+        dt, s = self.dt, self.scenario
+        n_steps = int(round(self.duration / dt))
+        rate = s.loop.record_rate_hz
+        every = 1 if rate is None else record_every(rate, dt)  # run.py's chunk grid, so the figures match
+        flush = every * max(1, int(round(chunk_seconds / (every * dt))))
+        spc = 1 if self.case is not None else check_rate(s.controller.rate_hz, dt)
+        return (self.case is None, dt, n_steps, flush, spc)
+
+
+def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int = 0,
+              chunk_seconds: float = CHUNK_SECONDS, max_batch: int = MAX_BATCH,
+              progress: Callable[[float], None] | None = None) -> list[Row]:
+    """One Row per variant, in order. `variants`: scenarios (named by their `name`) or (name,
+    scenario) pairs as Scenario.variants() gives them; `nthread`: threads (0: all CPUs);
+    `max_batch`: simulations per Batch at most (MAX_BATCH); `progress(t)` is called after every
+    chunk with the simulated seconds done so far, summed over the simulations [s].
+
+    With several threads the batches run side by side, one thread each (each group split into
+    at least as many batches as threads): a batch's step is MuJoCo's, in C without the GIL,
+    while the Python between its steps (friction, logging, controller, figures) would leave a
+    multi-threaded Batch's threads idle; side by side one batch's Python overlaps the others'
+    stepping. The simulations are the same either way (each steps alone), so are the rows."""
+    if not (isinstance(max_batch, int) and max_batch >= 1):
+        raise ValueError(f"max_batch = {max_batch!r} is not allowed: must be a whole number >= 1")
+    named = [v if isinstance(v, tuple) else (v.name, v) for v in variants]
+    sims: list[Sim] = []
+    ideal: dict[int, Sim] = {}
+    done = [0.0]  # simulated seconds so far, over every simulation
+    lock = threading.Lock()
+
+    def advance(seconds: float) -> None:
+        with lock:  # the batches report from their threads
+            done[0] += seconds
+            if progress is not None:
+                progress(done[0])
+
+    for i, (_, s) in enumerate(named):
+        if s.kind == "constant-speed":
+            sims += [Sim(i, s, c) for c in CASES if c.name in s.cases]
+        elif s.loop.plant == "ideal":
+            ideal[i] = _run_ideal(Sim(i, s))
+            advance(s.loop.duration)
+        else:
+            sims.append(Sim(i, s))
+    groups: dict[tuple, list[Sim]] = {}
+    for sim in sims:
+        groups.setdefault(sim.key(chunk_seconds), []).append(sim)
+    workers = nthread if nthread > 0 else (os.cpu_count() or 1)
+    jobs = []
+    for key, group in groups.items():
+        size = min(max_batch, -(-len(group) // workers), _fits(key[3], workers))  # >= `workers` batches
+        jobs += [(group[first:first + size], key[2:]) for first in range(0, len(group), size)]
+    if workers == 1 or len(jobs) == 1:
+        for batch, (n_steps, rows, spc) in jobs:
+            run_group(batch, n_steps, rows, spc, nthread=nthread, advance=advance)
+            _release_memory()  # the batch's plants, Batch and raw log go before the next batch's come
+    else:
+        _side_by_side(jobs, workers, advance)
+    by_variant: dict[int, list[Sim]] = {}
+    for sim in sims:
+        by_variant.setdefault(sim.index, []).append(sim)
+    rows = []
+    for i, (name, s) in enumerate(named):
+        if i in ideal:
+            sim = ideal[i]
+            rows.append(Row(name, dict(s.varied), sim.verdict, sim.complete, sim.reason, sim.result))
+        elif s.kind == "closed-loop":
+            (sim,) = by_variant[i]
+            rows.append(Row(name, dict(s.varied), sim.verdict, sim.complete, sim.reason, sim.result))
+        else:
+            rows.append(_constant_speed_row(name, s, by_variant[i]))
+    return rows
+
+
+SWEEP_BYTES = 600e6
+"""Memory the batches running at once may take together [B]: their simulations' raw chunk logs
+(36 float64 a step of a chunk), compiled plants (about 0.7 MB each) and, for a batch stepped
+inside MuJoCo (persistent), each simulation's own MjData (0.2 MB). Two batches of 128
+simulations of 0.5 s chunks at 10 kHz take it (a 1024-variant sweep on 2 threads peaks at
+0.8 GB with the 0.17 GB of the process itself); more threads make each batch smaller, a finer
+timestep (a longer chunk) too, so the memory stays bounded whatever the sweep and the machine."""
+
+
+def _fits(rows: int, workers: int) -> int:
+    """Simulations a batch may hold, with `workers` batches at once, of `rows` steps a chunk."""
+    per_sim = (rows + 1) * 8 * _row_floats() + 0.9e6
+    return max(1, int(SWEEP_BYTES / workers // per_sim))
+
+
+@functools.lru_cache(maxsize=1)
+def _row_floats() -> int:
+    """float64 a raw log row holds (plant.RawLog: state, qacc, sensordata, applied)."""
+    m = Plant(Scenario(name="layout", kind="closed-loop").params).model
+    return 1 + m.nq + 2 * m.nv + m.nsensordata + 1
+
+
+def _side_by_side(jobs: list, workers: int, advance: Callable[[float], None]) -> None:
+    """Run the batches `workers` at a time, one Batch thread each; an exception in one (Ctrl-C
+    in this thread included) stops the others at their next controller tick or chunk."""
+    stop = threading.Event()
+
+    def one(batch: list[Sim], n_steps: int, rows: int, spc: int) -> None:
+        run_group(batch, n_steps, rows, spc, nthread=1, advance=advance, stop=stop)
+        _release_memory()
+
+    pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="scotch-yoke-batch")
+    try:
+        futures = [pool.submit(one, batch, *shape) for batch, shape in jobs]
+        for f in as_completed(futures):
+            f.result()
+    except BaseException:
+        stop.set()  # first: whatever raised (Ctrl-C arrives here, between two bytecodes), the batches end
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+class Stopped(Exception):
+    """A batch was told to stop because another failed or the sweep was interrupted."""
+
+
+def _release_memory() -> None:
+    """Free what a finished batch held and give it back to the OS. glibc keeps freed heap for
+    reuse, and its per-thread arenas (the Batch's threads allocate too) let the resident size
+    of a long sweep climb by ~120 MB a batch until it plateaus; malloc_trim returns it (measured:
+    back to the 165 MB of an idle process after each batch). Elsewhere a no-op beyond the gc."""
+    gc.collect()
+    try:
+        ctypes.CDLL(None).malloc_trim(0)
+    except (AttributeError, OSError):  # not glibc (macOS, musl): nothing to trim
+        pass
+
+
+def run_sweep(scenario: Scenario, nthread: int = 0) -> list[Row]:
+    """Every variant of a (batched) sweep scenario: run_batch(scenario.variants())."""
+    return run_batch(scenario.variants(), nthread)
+
+
+def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int, nthread: int = 0,
+              advance: Callable[[float], None] | None = None, stop: threading.Event | None = None) -> None:
+    """Step one lockstep group to its end; fills each Sim's complete, reason, result, verdict.
+    `advance(seconds)` is told the simulated seconds of every chunk, summed over the group;
+    `stop`, once set, ends it (raising Stopped) at its next divergence check."""
+    closed = group[0].case is None
+    plants = [_plant(s, closed) for s in group]
+    native = steps_natively(plants, closed)  # blocks between controller ticks stepped inside MuJoCo
+    sims = BatchSim(plants, nthread=nthread, persistent=native)
+    arr = lambda f: np.array([f(s) for s in group], dtype=float)  # noqa: E731
+    drive = Drive(speed=None if closed else arr(lambda s: s.params.design_speed), phi0=np.zeros(len(group)),
+                  friction_start=arr(lambda s: s.friction_start), max_speed=np.full(len(group), MAX_SPEED))
+    bank = (_Guarded(build_controllers([s.params for s in group], [s.scenario.controller for s in group],
+                                       [s.scenario.loop for s in group])) if closed else None)
+    kernel = StepKernel(sims, plants, drive, rows, bank, steps_per_control, native)
+    if bank is not None:
+        bank.diverged = kernel.diverged  # updated in place by kernel.scan
+    dt = group[0].dt
+    for s, plant in zip(group, plants):
+        s.figures = (ClosedLoopFigures(n_steps, dt, t_event(s.scenario.loop), FIGURE_WINDOW, s.scenario.verdict.band)
+                     if closed else CycleFigures(s.params, n_steps, dt, s.case.friction, plant.spring_arms))
+    chunk = Trace(rows + 1)
+    buf = chunk.buffers
+    parked = np.zeros(len(group), dtype=bool)
+    base, j_scan, i = 0, 1, 0  # run index of the chunk's first step (raw row 1); first row not yet scanned
+    while i < n_steps:  # blocks that end before every controller tick and at the chunk's end
+        j = i - base + 1
+        k = kernel.block(i, j, rows, n_steps, rows)
+        kernel.advance(i, j, k)
+        i, j = i + k, j + k - 1  # j: the block's last row
+        end = j == rows or i == n_steps
+        if end or closed:  # before every controller tick
+            if stop is not None and stop.is_set():
+                raise Stopped("the sweep stopped")
+            kernel.scan(base + j_scan - 1, j_scan, j)
+            j_scan = j + 1
+            new = kernel.diverged & ~parked
+            if new.any():
+                kernel.park(new)
+                parked |= new
+                if parked.all():  # nothing left to simulate
+                    if advance is not None:  # what is left counts as done
+                        advance((n_steps - base) * dt * len(group))
+                    break
+        if end:
+            for k in np.flatnonzero(~kernel.diverged):
+                kernel.decode(k, buf, j, base)
+                group[k].figures.update({name: a[1:j + 1] for name, a in buf.items()}, base)
+            kernel.end_chunk(j)
+            base, j_scan = base + j, 1
+            if advance is not None:
+                advance(j * dt * len(group))
+    for k, s in enumerate(group):
+        s.complete = not kernel.diverged[k]
+        s.reason = None if s.complete else f"diverged: {kernel.why[k]}"
+        w = s.params.design_speed
+        if closed:
+            s.result = s.figures.result(s.scenario.loop.friction_start is not None) if s.complete else {}
+            s.verdict = closed_loop_verdict(s.result, s.scenario.verdict, s.complete, s.reason, w)
+        else:
+            s.result = s.figures.result() if s.complete else {}
+            s.verdict = constant_speed_verdict(s.result, s.scenario.verdict, s.complete, s.reason, w)
+        s.figures = None  # the accumulators are done with
+
+
+def _plant(sim: Sim, closed: bool) -> Plant:
+    """The simulation's plant in its initial state, as run.run sets it up."""
+    p = sim.params
+    plant = Plant(p, sim.scenario.numerics)
+    w = p.design_speed
+    dphi0 = reference(p, sim.scenario.loop)[1] if closed else w
+    plant.start(0.0, dphi0, None if closed else w)
+    return plant
+
+
+class _Guarded:
+    """The bank as the kernel's controller: one time for the batch (the simulations step in
+    lockstep), and diverged variants fed their own estimate and given no torque, so a runaway
+    simulation cannot disturb the others' controllers (or stop the bank). A batch of one
+    simulation is stepped with numbers (StepKernel), so its inputs and outputs are numbers."""
+
+    def __init__(self, bank: VelocityControllerBank) -> None:
+        self.bank, self.period = bank, bank.period
+        self.diverged = np.zeros(bank.n, dtype=bool)
+        self._one = bank.n == 1
+
+    @property
+    def estimates(self) -> dict[str, np.ndarray | float]:
+        est = self.bank.estimates
+        return {k: float(est[k][0]) for k in ESTIMATES} if self._one else est
+
+    def update(self, t: np.ndarray | float, phi: np.ndarray | float) -> np.ndarray | float:
+        t0 = float(np.max(t))  # a simulation MuJoCo reset has an earlier time; the others share this one
+        phi = np.atleast_1d(phi)
+        if not self.diverged.any():
+            tau = self.bank.update(t0, phi)
+        else:
+            phi = np.where(self.diverged, self.bank.estimates["phi_hat"], phi)
+            tau = np.where(self.diverged, 0.0, self.bank.update(t0, phi))
+        return float(tau[0]) if self._one else tau
+
+
+def _run_ideal(sim: Sim) -> Sim:
+    s = sim.scenario
+    result, sim.result = run_ideal(s.params, s.controller, s.loop, s.numerics, verdict=s.verdict)
+    sim.complete, sim.reason, sim.verdict = result.complete, result.reason, result.verdict
+    return sim
+
+
+def _constant_speed_row(name: str, s: Scenario, cases: list[Sim]) -> Row:
+    """One row for a constant-speed variant's cases: the worst case's verdict, every case's figures."""
+    figures = {f"{c.case.name}.{k}": v for c in cases for k, v in c.result.items()}
+    results = {c.case.name: c.result for c in cases if c.complete}
+    if {"unbalanced", "balanced", "balanced_friction"} <= set(results):
+        figures |= {f"reduction.{k}": v for k, v in reductions(results).items()}
+    verdict = max((c.verdict for c in cases), key=lambda v: _RANK.get(v, 2))
+    bad = [c for c in cases if not c.complete]
+    reason = "; ".join(f"{c.case.name}: {c.reason}" for c in bad) or None
+    return Row(name, dict(s.varied), verdict, not bad, reason, figures)
+
+
+__all__ = ["CHUNK_SECONDS", "MAX_BATCH", "MAX_SPEED", "Sim", "run_batch", "run_group", "run_sweep"]

@@ -1,0 +1,154 @@
+"""Two ways to step N simulations of the Scotch yoke, behind one small interface.
+
+The step kernel (scotch_yoke_sim.sim.kernel) reads and writes (N, ...) arrays and calls `step()`:
+- `SingleSim`: one plant's MjData and MjModel (N = 1); the arrays are views of theirs;
+- `BatchSim`: N plants stepped by mujoco.batch.Batch on a thread pool. The plants must share
+  the model's layout (compiled from the one MJCF, with their own parameters); every model field
+  in which they differ becomes a per-simulation field (`Batch.expand`), copied from each plant's
+  compiled model, so simulation k runs exactly plant k's model (bit-identical to stepping it
+  alone). The per-step inputs (drive target in eq_data, the slot's and rail's dry-friction
+  levels) are per-simulation fields too; the crank's bearing friction and the motor are state.
+
+Arrays: inputs `eq_data` (N, neq, mjNEQDATA), `frictionloss` (N, nv), `qfrc_applied` (N, nv),
+`ctrl` (N, nu); state `qpos` (N, nq), `qvel` (N, nv), `time` (N,); outputs after a step, for
+the state at its start (as mj_step), `sensordata`, `qacc`.
+
+A BatchSim made `persistent` keeps one MjData per simulation (the outputs of a simulation's
+last step are still there when its next call starts), which the compiled friction callback
+needs (scotch_yoke_sim.sim.native reads the step before's reactions from them); `advance` then
+steps n substeps in one call and records every step's rows (Batch.rollout).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from ..model.plant import Plant
+
+_BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
+_STATE = int(mujoco.mjtState.mjSTATE_TIME | mujoco.mjtState.mjSTATE_QPOS | mujoco.mjtState.mjSTATE_QVEL)
+_INPUT_FIELDS = ("eq_data", "dof_frictionloss", "numeric_data")  # written by the kernel, so always per simulation
+_CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
+_RECORD = (_STATE | int(mujoco.mjtState.mjSTATE_QFRC_APPLIED), "sensordata", "qacc")  # `advance`'s records
+
+
+class SingleSim:
+    """One plant (N = 1): (1, ...) views of its MjData and MjModel arrays."""
+
+    def __init__(self, plant: Plant) -> None:
+        m, d = plant.model, plant.data
+        self._m, self._d = m, d
+        self.n = 1
+        self.qpos, self.qvel, self.ctrl, self.qfrc_applied = d.qpos[None], d.qvel[None], d.ctrl[None], d.qfrc_applied[None]
+        self.sensordata, self.qacc = d.sensordata[None], d.qacc[None]
+        self.eq_data, self.frictionloss = m.eq_data[None], m.dof_frictionloss[None]
+        self._time = np.zeros(1)
+        self._bad_qacc = d.warning[_BADQACC]  # a live view: indexing d.warning costs 6 us a call
+
+    @property
+    def time(self) -> np.ndarray:
+        """Simulation time [s], (1,)."""
+        self._time[0] = self._d.time
+        return self._time
+
+    def read_state(self, out: np.ndarray) -> None:
+        """(time, qpos, qvel) into out (1, 1 + nq + nv), in one call."""
+        mujoco.mj_getState(self._m, self._d, out[0], _STATE)
+
+    def step(self) -> None:
+        mujoco.mj_step(self._m, self._d)
+
+    def any_bad_acceleration(self) -> bool:
+        return self._bad_qacc.number > 0
+
+
+class BatchSim:
+    """N plants on a mujoco.batch.Batch with `nthread` threads (0: all CPUs); `persistent`: one
+    MjData per simulation (for `advance` with the compiled friction)."""
+
+    def __init__(self, plants: Sequence[Plant], nthread: int = 0, persistent: bool = False) -> None:
+        base = plants[0].model
+        self.n = len(plants)
+        self.persistent = persistent
+        self.batch = b = mujoco.batch.Batch(base, nsim=self.n, nthread=nthread, persistent=persistent)
+        for name in _varying_fields(plants):
+            per_sim = b.expand(name)
+            for k, p in enumerate(plants):
+                per_sim[k] = getattr(p.model, name)
+        self.eq_data, self.frictionloss = b.expand("eq_data"), b.expand("dof_frictionloss")
+        self.numeric_data = b.expand("numeric_data")
+        self.qpos, self.qvel, self.time = b.bind("qpos"), b.bind("qvel"), b.bind("time")
+        self.ctrl, self.qfrc_applied, eq_active = b.bind("ctrl"), b.bind("qfrc_applied"), b.bind("eq_active")
+        for k, p in enumerate(plants):  # each plant's own initial state (Plant.set_state)
+            self.qpos[k], self.qvel[k], self.time[k] = p.data.qpos, p.data.qvel, p.data.time
+            self.ctrl[k], self.qfrc_applied[k], eq_active[k] = p.data.ctrl, p.data.qfrc_applied, p.data.eq_active
+            self.eq_data[k], self.frictionloss[k] = p.model.eq_data, p.model.dof_frictionloss
+            self.numeric_data[k] = p.model.numeric_data
+        # outputs are copied out after every call to the batch: bound before the first one, so that
+        # they hold the initial state's reactions (which set the first step's friction)
+        self.sensordata, self.qacc = b.bind("sensordata"), b.bind("qacc")
+        b.forward()
+        w = b.warning  # a live view: (N, mjNWARNING, 2), lastinfo and number
+        self._bad_qacc = w[:, _BADQACC, 1] if w.ndim == 3 else w[:, _BADQACC]
+        # Batch.rollout's binding, called directly by `advance` (mujoco 4.0's Batch; None: the public call)
+        self._binding = getattr(b, "_b", None)
+        self._records: dict[int, tuple[list, tuple]] = {}  # advance's binding records and (N, nstep, ...) buffers, by nstep
+
+    def read_state(self, out: np.ndarray) -> None:
+        """(time, qpos, qvel) of every simulation into out (N, 1 + nq + nv)."""
+        nq = self.qpos.shape[1]
+        out[:, 0], out[:, 1:1 + nq], out[:, 1 + nq:] = self.time, self.qpos, self.qvel
+
+    def step(self) -> None:
+        self.batch.step()
+
+    def advance(self, nstep: int) -> tuple[np.ndarray, ...]:
+        """Step every simulation nstep substeps in one call (a persistent batch, the inputs held
+        or set by the compiled callback); returns each substep's records, (N, nstep, ...):
+        the state after it with the qfrc_applied it had (time, qpos, qvel, qfrc_applied), its
+        sensordata and qacc (for the state at its start, as `step`). A simulation that MuJoCo reset
+        (bad acceleration) stops, and its remaining records repeat its last ones."""
+        if not self.persistent:
+            raise RuntimeError("BatchSim.advance needs a persistent batch (the callback reads the step before)")
+        known, binding = self._records.get(nstep), self._binding
+        if known is None or binding is None:  # the public call checks the arguments, makes the buffers
+            out = self.batch.rollout(nstep, record=_RECORD, out=None if known is None else dict(zip(_RECORD, known[1])))
+            bufs = tuple(out[item] for item in _RECORD)
+            self._records[nstep] = ([(None, item, buf) if isinstance(item, int) else (item, 0, buf)
+                                     for item, buf in zip(_RECORD, bufs)], bufs)
+            return bufs
+        # Later calls with the same buffers go straight to the binding Batch.rollout wraps: its
+        # checks of the same arguments cost 18 us a call, a sixth of a 10-step block at N = 1
+        # (without it every call takes the public path above)
+        records, bufs = known
+        failed = binding.rollout(None, nstep, None, _CTRL, records)
+        if failed:
+            self.batch._check(None, failed)  # raises SimulationError naming the simulations
+        return bufs
+
+    def any_bad_acceleration(self) -> bool:
+        """MuJoCo reported a bad acceleration (and reset the state) in any simulation."""
+        return self._bad_qacc[0] > 0 if self.n == 1 else bool(self._bad_qacc.any())  # (.any() costs 2.6 us)
+
+
+def _varying_fields(plants: Sequence[Plant]) -> list[str]:
+    """Model fields in which the plants differ (and the per-step inputs), to expand."""
+    base = plants[0].model
+    out = list(_INPUT_FIELDS)
+    for name in mujoco.batch.MODEL_FIELDS:
+        if name in out or name.startswith("opt."):
+            continue
+        ref = getattr(base, name, None)
+        if not isinstance(ref, np.ndarray):
+            continue
+        ref_bytes = ref.tobytes()  # equal bytes: bit-identical values (a few us a field, not np.array_equal's 14)
+        if any(getattr(p.model, name).tobytes() != ref_bytes for p in plants[1:]):
+            out.append(name)
+    for name in ("timestep", "gravity"):
+        if any(not np.array_equal(getattr(p.model.opt, name), getattr(base.opt, name)) for p in plants[1:]):
+            raise ValueError(f"the plants of one batch must share opt.{name}")
+    return out

@@ -1,0 +1,33 @@
+"""`scotch-yoke check`: all of the paper's numbers hold; a perturbed reference value fails."""
+
+import json
+
+from scotch_yoke_sim.model import paper
+from scotch_yoke_sim.cli.main import main
+from scotch_yoke_sim.cli.check import checks, measure
+
+
+def test_check_passes_and_lists_every_paper_number(capsys):
+    assert main(["check"]) == 0
+    out = capsys.readouterr().out
+    for value in ("24.7", "4934.8", "197.39", "49.35", "0.48", "98", "91", "72", "1.732", "1.861", "7.198",
+                  "21.408", "26.83"):
+        assert f" {value} " in out, value
+    assert "FAIL" not in out and "39 of 39 checks hold" in out
+
+
+def test_check_exits_1_when_a_reference_value_it_compares_against_is_perturbed(monkeypatch, capsys):
+    monkeypatch.setitem(paper.CONSTANT_SPEED, "F01_balanced", 197.42)  # 0.03 N off: beyond the +-0.005 rounding
+    assert main(["check", "--json"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    failed = [c["label"] for c in data["checks"] if not c["passed"]]
+    assert failed == ["|F01| joint O, balanced, min", "|F01| joint O, balanced, max"]
+    assert data["passed"] is False
+
+
+def test_a_perturbed_gain_fails_through_the_paper_values_parameter():
+    m = measure()
+    values = dict(paper.CONSTANT_SPEED) | dict(paper.CLOSED_LOOP)
+    assert all(c.passed for c in checks(m, values))
+    values["c3"] = 26.84
+    assert [c.label for c in checks(m, values) if not c.passed] == ["observer k3 = c3, T_R = 1 s"]

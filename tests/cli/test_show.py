@@ -1,0 +1,43 @@
+"""`scotch-yoke show`: the resolved TOML loads back to the same scenario; JSON has the design."""
+
+import dataclasses
+import json
+
+import pytest
+
+from scotch_yoke_sim.model import resources
+from scotch_yoke_sim.cli.main import main
+from scotch_yoke_sim.config.scenario import load
+
+SCENARIOS = [n for n, p in resources.shipped_scenarios().items() if n != "paper_study"]
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_show_round_trips_every_shipped_scenario(name, tmp_path, capsys):
+    assert main(["show", name]) == 0
+    text = capsys.readouterr().out
+    f = tmp_path / "shown.toml"
+    f.write_text(text)
+    original = load(resources.shipped_scenarios()[name])
+    assert load(f) == dataclasses.replace(original, source=str(f))
+    assert "# derived: r_S1 = 0.05, I_S1 = 0.0025, x_max = 0.1, k = 4934.802201" in text
+
+
+def test_show_round_trips_a_sweep_of_a_custom_file(tmp_path, capsys):
+    src = tmp_path / "s.toml"
+    src.write_text('[scenario]\nname = "m"\nkind = "constant-speed"\n[params]\nyoke_mass = 7.0\n'
+                   '[sweep]\nfield = "params.design_speed"\nvalues = [25.0, 40.0]\n')
+    assert main(["show", str(src)]) == 0
+    f = tmp_path / "shown.toml"
+    f.write_text(capsys.readouterr().out)
+    assert load(f) == dataclasses.replace(load(src), source=str(f))
+
+
+def test_show_json_holds_derived_values_and_the_design(capsys):
+    assert main(["show", "paper_ideal_plant", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["params"]["derived"]["k"] == pytest.approx(4934.8022)
+    (design,) = data["design"]
+    assert design["g1"] == pytest.approx(3 ** 0.5) and design["k3"] == pytest.approx(12 * 5 ** 0.5)
+    assert design["regulator_natural_frequencies"][0]["zeta"] == pytest.approx(2 ** -0.5)
+    assert "# design T_P = 1 s" not in json.dumps(data)

@@ -1,0 +1,32 @@
+"""Scenario and study files by path or shipped name; the wrong command says which to use."""
+
+import pytest
+
+from scotch_yoke_sim.model import resources
+from scotch_yoke_sim.cli.main import main
+from scotch_yoke_sim.config.files import resolve
+from scotch_yoke_sim.config.scenario import ScenarioError
+
+
+def test_a_shipped_name_resolves_with_or_without_toml(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # no scenarios/ folder here
+    shipped = resources.shipped_scenarios()
+    assert resolve("paper_closed_loop", "scenario") == shipped["paper_closed_loop"]
+    assert resolve("paper_study.toml", "study") == shipped["paper_study"]
+    assert resolve("off_design", "scenario") == shipped["off_design"]  # a design study's, in scenarios/studies/
+    assert shipped["off_design"].parent.name == "studies" and shipped["tolerance"].parent.name == "studies"
+
+
+def test_an_unknown_name_suggests_a_shipped_one(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ScenarioError, match='did you mean "paper_closed_loop"') as exc:
+        resolve("paper_closed_lop", "scenario")
+    assert "scotch-yoke list" in str(exc.value)
+
+
+def test_run_on_a_study_and_study_on_a_scenario_name_the_other_command(capsys):
+    shipped = resources.shipped_scenarios()
+    assert main(["run", str(shipped["paper_study"])]) == 2
+    assert "scotch-yoke study" in capsys.readouterr().err
+    assert main(["study", "paper_closed_loop"]) == 2
+    assert "scotch-yoke run paper_closed_loop" in capsys.readouterr().err

@@ -1,0 +1,24 @@
+"""Constant-speed figures streamed chunk by chunk equal those of the last revolution's trace."""
+
+import math
+
+import pytest
+from figures_reference import cycle_figures as whole_trace_figures
+
+from scotch_yoke_sim.runner.constant_speed import CASES, run_case
+from scotch_yoke_sim.model.params import Params
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+def test_streamed_cycle_figures_equal_the_whole_cycle_figures(case):
+    params = Params(design_speed=25.0)  # off the design speed: nothing cancels exactly
+    p, result, streamed = run_case(case, params, cycles=3, record_rate_hz=None)
+    assert result.complete and result.verdict == "held"
+    whole = whole_trace_figures(p, result.trace, case.friction, 1e-4)  # the window holds the last revolution
+    assert set(whole) == set(streamed)
+    for key, value in whole.items():
+        got = streamed[key]
+        if math.isnan(value):
+            assert math.isnan(got), key
+        else:
+            assert got == pytest.approx(value, rel=1e-9, abs=1e-13), key
