@@ -35,6 +35,9 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
+from .errors import ControllerConfigError, check_positive
+from .variants import count_variants, per_variant
+
 __all__ = [
     "A", "B", "C", "A_E", "B_E", "C_E",
     "ControllerConfigError", "Design", "make_design", "make_designs",
@@ -51,21 +54,6 @@ C = np.array([[1.0, 0.0]])
 A_E = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
 B_E = np.array([[0.0], [1.0], [0.0]])
 C_E = np.array([[1.0, 0.0, 0.0]])
-
-
-class ControllerConfigError(ValueError):
-    """A controller setting is out of range; the message names field, value and what is allowed."""
-
-
-def check_positive(name: str, value: float) -> float:
-    """Return ``value`` as float if it is finite and > 0, else raise ControllerConfigError."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ControllerConfigError(f"{name}={value!r}: must be a finite number > 0") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise ControllerConfigError(f"{name}={value!r}: must be a finite number > 0")
-    return v
 
 
 def finite_horizon_gramian(a: np.ndarray, b: np.ndarray, T: float) -> np.ndarray:
@@ -143,7 +131,6 @@ def make_design(T_P: float, T_R: float) -> Design:
 def make_designs(T_P: Any, T_R: Any) -> list[Design]:
     """Designs for N variants: T_P, T_R [s] each a float (all variants) or a sequence of N;
     one make_design per distinct (T_P, T_R), shared by the variants that have it."""
-    from .variants import count_variants, per_variant
 
     n = count_variants(None, dict(T_P=T_P, T_R=T_R))
     pairs = zip(per_variant("T_P", T_P, n, check_positive), per_variant("T_R", T_R, n, check_positive))

@@ -19,7 +19,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .design import ControllerConfigError
+from .errors import ControllerConfigError
 
 __all__ = ["is_sequence", "count_variants", "per_variant", "Choice", "NoiseStreams", "ARRAYS", "FLOATS"]
 

@@ -20,6 +20,7 @@ import copy
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
+from .rundir.preflight import default_out, preflight
 from .sim import mujoco_log
 from .results import Result, RunResult, SweepResult
 from .config.scenario import Scenario, ScenarioError, check_command, from_dict, load
@@ -184,9 +185,6 @@ def _run_result(r, expected: str) -> RunResult:
 
 
 def _out(out: str | Path | None, name: str) -> Path:
-    from .cli.execute import preflight
-    from .runner.folders import default_out
-
     folder = Path(out) if out is not None else default_out(name)
     why = preflight(folder, [name])
     if why:

@@ -76,7 +76,7 @@ def settings_from(args):
 
 def _problem(out: Path) -> str | None:
     """Why the study cannot write into `out`, or None (nothing is created)."""
-    from .execute import preflight
+    from ..rundir.preflight import preflight
 
     held = [f for f in FILES if (out / f).exists()]
     if held:
@@ -87,7 +87,7 @@ def _problem(out: Path) -> str | None:
 def command(args, console: Console) -> int:
     """Run the study; 0 every check holds, 1 one fails, 2 bad input (nothing written)."""
     from ..config.scenario import ScenarioError
-    from ..runner.folders import default_out
+    from ..rundir.preflight import default_out
 
     if args.threads < 0 or (args.workers is not None and args.workers < 1):
         console.error("--threads must be at least 0 (0: all CPUs) and --workers at least 1")

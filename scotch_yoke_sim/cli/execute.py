@@ -18,6 +18,7 @@ from pathlib import Path
 from ..reports import comparison as report
 from ..sim import interrupts as signals
 from .console import EXIT_PIPE, Console, PipeClosed
+from ..rundir.preflight import default_out, preflight
 
 HEADLINE_CONSTANT_SPEED = {
     "unbalanced: input torque amplitude (Fig. 2)": "unbalanced: input torque amplitude",
@@ -28,27 +29,6 @@ HEADLINE_CONSTANT_SPEED = {
     "reduction of peak |F01|, joint O": "reduction of peak reaction, joint O",
     "reduction of peak input torque": "reduction of input torque",
 }
-
-
-def preflight(out: Path, names: list[str]) -> str | None:
-    """Why `out` cannot take these scenarios, or None. Nothing is created."""
-    seen = set()
-    for n in names:
-        if n in seen:
-            return f"two scenarios are named {n!r}: they would share the folder {out / n}; rename one"
-        seen.add(n)
-        if (out / n).exists():
-            return f"output folder {out} already holds {n}/ (from an earlier run): choose another --out"
-    probe = out
-    while not probe.exists():
-        if probe.parent == probe:
-            break
-        probe = probe.parent
-    if probe.exists() and not probe.is_dir():
-        return f"cannot create the output folder {out}: {probe} exists and is not a folder"
-    if probe.exists() and not os.access(probe, os.W_OK | os.X_OK):
-        return f"cannot create the output folder {out}: {probe} is not writable"
-    return None
 
 
 def start_live(live, console: Console) -> tuple[str | None, bool]:
@@ -73,7 +53,7 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
     `live`: a recording.live.LiveRequest, started after the folder is checked and before
     anything runs (exit 2 if it cannot be used); every run's Rerun recording streams to it."""
     from ..recording import RecordingError
-    from ..runner.folders import default_out, planned_seconds, run_scenario
+    from ..runner.folders import planned_seconds, run_scenario
 
     out = out or default_out(name)
     why = preflight(out, [sc.name for sc in scenarios])

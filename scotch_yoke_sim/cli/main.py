@@ -305,7 +305,7 @@ def _run_batched(args, console, live=None) -> int:
     from .execute import execute
     from ..config.files import resolve
     from ..config.scenario import ScenarioError, check_command, load
-    from ..runner.folders import default_out
+    from ..rundir.preflight import default_out
 
     if args.workers is not None and args.workers < 1 or args.chunk_size < 1 or args.threads < 0:
         console.error("--workers and --chunk-size must be at least 1, --threads at least 0")

@@ -46,7 +46,7 @@ def checked_base(args):
 
 def checked_out(args, name: str) -> Path:
     """The output folder: --out, or logs/<date-time>-<name>; checked (check_out), not created."""
-    from ..runner.folders import default_out
+    from ..rundir.preflight import default_out
 
     out = getattr(args, "out", None) or default_out(name)
     check_out(out)

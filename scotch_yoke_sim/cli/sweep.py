@@ -72,7 +72,8 @@ def command(scenarios, out: Path, console: Console, *, workers: int | None, sche
     from ..rundir.run_folder import check_path_name
     from ..runner.folders import planned_seconds, run_scenario
     from ..runner.sweep import run_batch
-    from .execute import preflight, start_live
+    from ..rundir.preflight import preflight
+    from .execute import start_live
 
     why = preflight(out, [s.name for s in scenarios])
     if why:

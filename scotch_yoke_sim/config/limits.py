@@ -23,12 +23,23 @@ from __future__ import annotations
 
 import math
 import unicodedata
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..model.params import Params
-    from ..model.plant import Numerics
-    from .scenario import Scenario
+    from ..model.numerics import Numerics
+    from .settings import ControllerSettings, LoopSettings
+
+
+class Scenario(Protocol):
+    """What the estimates below read of a scenario (config.scenario.Scenario has it)."""
+
+    kind: str
+    cycles: int
+    params: "Params"
+    numerics: "Numerics"
+    loop: "LoopSettings"
+    controller: "ControllerSettings"
 
 # Names ---------------------------------------------------------------------------------------
 NAME_MAX_CHARS = 100

@@ -70,13 +70,12 @@ from ..controllers.reference import ConstantSpeed
 
 from ..metrics.verdict import (CLOSED_LOOP_VERDICTS, CONSTANT_SPEED_VERDICTS, LEGACY_EXPECTED, VerdictSettings,
                                VerdictSettingsError, expected_verdict, settings_from_table)
-from ..runner.closed_loop import PLANTS, REFERENCES, ControllerSettings, LoopSettings
-from ..runner.constant_speed import CASES
 from . import limits, sweep_spec
 from .limits import NAME_RULE, safe_name
 from ..model.params import ParameterError, Params, finite, from_mapping
-from ..model.plant import Numerics, NumericsError
-from ..sim.loop import DEFAULT_RECORD_RATE_HZ, RunConfigError, record_every
+from ..model.numerics import Numerics, NumericsError
+from .settings import (CASES, DEFAULT_RECORD_RATE_HZ, PLANTS, REFERENCES, ControllerSettings, LoopSettings,
+                       RunConfigError, record_every)
 from ..errors import did_you_mean
 from .sweep_spec import Sweep
 

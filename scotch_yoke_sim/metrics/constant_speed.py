@@ -129,3 +129,25 @@ class CycleFigures:
                 "friction_A_mean_sim": mean("fric_A_abs"),
             }
         return out
+
+
+def last_cycle(trace, speed: float) -> slice:
+    """Rows of the last full crank revolution (2 pi / speed seconds) of a trace or window."""
+    t = trace["t"]
+    n = int(round(2 * math.pi / abs(speed) / (t[1] - t[0])))
+    if n > trace.n:
+        raise ValueError(f"trace of {trace.n} samples is shorter than one revolution ({n} samples)")
+    return slice(trace.n - n, trace.n)
+
+
+def reductions(figures: dict[str, dict[str, float]]) -> dict[str, float]:
+    """Reductions [%] from unbalanced to balanced: peak reactions at A and O, and input torque."""
+    u, b, bf = figures["unbalanced"], figures["balanced"], figures["balanced_friction"]
+    return {
+        "joint_A_sim": 100 * (1 - b["F21_max_sim"] / u["F21_max_sim"]),
+        "joint_A_analytic": 100 * (1 - b["F21_max_analytic"] / u["F21_max_analytic"]),
+        "joint_O_sim": 100 * (1 - b["F01_max_sim"] / u["F01_max_sim"]),
+        "joint_O_analytic": 100 * (1 - b["F01_max_analytic"] / u["F01_max_analytic"]),
+        "input_torque_sim": 100 * (1 - bf["torque_peak_sim"] / u["torque_peak_sim"]),
+        "input_torque_analytic": 100 * (1 - bf["torque_peak_analytic"] / u["torque_peak_analytic"]),
+    }

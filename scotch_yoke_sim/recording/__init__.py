@@ -15,7 +15,8 @@ outright is repaired by `recover(run_dir)` (`scotch-yoke recover RUN_DIR`).
 
 from __future__ import annotations
 
-from ..sim.loop import DEFAULT_RECORD_RATE_HZ, Recorder
+from ..config.settings import DEFAULT_RECORD_RATE_HZ
+from ..sim.loop import Recorder
 from .mcap_recorder import McapRecorder
 from .rerun_recorder import RerunRecorder, build_blueprint
 from .recover import NothingToRecover, read_columns, recover

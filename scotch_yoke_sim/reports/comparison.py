@@ -162,7 +162,7 @@ def _pyplot():
 
 
 def _cycle(trace: Trace, speed: float) -> tuple[slice, np.ndarray]:
-    from ..runner.constant_speed import last_cycle
+    from ..metrics.constant_speed import last_cycle
 
     sl = last_cycle(trace, speed)
     return sl, np.degrees(np.mod(trace["phi"][sl], 2 * math.pi))

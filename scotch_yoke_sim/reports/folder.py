@@ -110,7 +110,8 @@ class ScenarioView:
 
 def load_scenario(sc_dir: Path) -> ScenarioView:
     """Read a finished scenario folder and rebuild its tables from the saved figures."""
-    from ..runner.constant_speed import CASES, reductions
+    from ..config.settings import CASES
+    from ..metrics.constant_speed import reductions
 
     sc_dir = Path(sc_dir)
     resolved = _read(sc_dir / "scenario.json")

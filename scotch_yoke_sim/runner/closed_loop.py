@@ -23,54 +23,12 @@ from ..metrics.closed_loop import ClosedLoopFigures
 from ..metrics.verdict import VerdictSettings, closed_loop_verdict
 from ..model.params import Params
 from ..model.plant import Numerics, Plant
-from ..sim.loop import DEFAULT_RECORD_RATE_HZ, Recorder, RunConfig, RunResult, run
+from ..config.settings import DEFAULT_RECORD_RATE_HZ, PLANTS, REFERENCES, ControllerSettings, LoopSettings
+from ..sim.loop import Recorder, RunConfig, RunResult, run
 from ..model.trace import History, Trace, Window
 
-REFERENCES = ("constant", "smooth-start")
 FIGURE_WINDOW = 1.0
 """Steady-state window of the closed-loop figures: the last second of a run [s]."""
-PLANTS = ("mujoco", "ideal")
-
-
-@dataclass(frozen=True)
-class ControllerSettings:
-    """The controller's settings; see controllers.velocity for their meaning (SI units)."""
-
-    mode: str = "torque-observer"
-    T_P: float = 0.1
-    T_R: float = 0.1
-    rate_hz: float = 1000.0
-    compensate_residual: bool = False
-    encoder_counts: int | None = None
-    noise_std: float = 0.0
-    torque_limit: float | None = None
-    seed: int = 0
-
-
-@dataclass(frozen=True)
-class LoopSettings:
-    """The closed-loop run: its length, disturbance and reference.
-
-    Attributes:
-        duration: simulated time [s].
-        friction_start: time the bearing friction switches on [s] (the paper's disturbance
-            at t = 4 s); None: never.
-        reference: "constant" (phi_R = w t from phi' = w) or "smooth-start" (from rest).
-        ramp_time: speed ramp of the smooth start [s].
-        record_rate_hz: recorders' sample rate [Hz]; None: every physics step.
-        plant: "mujoco", or "ideal" for the paper's unit-inertia double integrator
-            phi'' = u + d (no MuJoCo), with d the friction torque the balanced MuJoCo plant
-            would have, as a number (eq. 21).
-    """
-
-    duration: float = 20.0
-    friction_start: float | None = 4.0
-    reference: str = "constant"
-    ramp_time: float = 2.0
-    record_rate_hz: float | None = DEFAULT_RECORD_RATE_HZ
-    plant: str = "mujoco"
-
-
 def reference(params: Params, loop: LoopSettings) -> tuple[ConstantSpeed | SmoothStart, float]:
     """The speed reference of a closed-loop run and the crank speed it starts from [rad/s]: the
     design speed (constant reference) or rest (smooth start)."""

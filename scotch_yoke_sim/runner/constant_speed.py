@@ -12,35 +12,11 @@ from dataclasses import dataclass
 
 from ..model.params import Params
 from ..model.plant import Numerics, Plant
-from ..sim.loop import DEFAULT_RECORD_RATE_HZ, Recorder, RunConfig, RunResult, run
+from ..config.settings import CASES, DEFAULT_RECORD_RATE_HZ, Case
+from ..metrics.constant_speed import last_cycle, reductions
+from ..sim.loop import Recorder, RunConfig, RunResult, run
 from ..metrics.constant_speed import CycleFigures
 from ..metrics.verdict import VerdictSettings, constant_speed_verdict
-
-
-@dataclass(frozen=True)
-class Case:
-    """One constant-speed run: springs on or off, bearing friction on or off."""
-
-    name: str
-    springs: bool
-    friction: bool
-
-
-CASES: tuple[Case, ...] = (
-    Case("unbalanced", springs=False, friction=False),
-    Case("unbalanced_friction", springs=False, friction=True),
-    Case("balanced", springs=True, friction=False),
-    Case("balanced_friction", springs=True, friction=True),
-)
-
-
-def last_cycle(trace, speed: float) -> slice:
-    """Rows of the last full crank revolution (2 pi / speed seconds) of a trace or window."""
-    t = trace["t"]
-    n = int(round(2 * math.pi / abs(speed) / (t[1] - t[0])))
-    if n > trace.n:
-        raise ValueError(f"trace of {trace.n} samples is shorter than one revolution ({n} samples)")
-    return slice(trace.n - n, trace.n)
 
 
 def run_case(case: Case, params: Params = Params(), numerics: Numerics = Numerics(), cycles: int = 2,
@@ -66,16 +42,3 @@ def run_case(case: Case, params: Params = Params(), numerics: Numerics = Numeric
                  judge=judge, progress=progress)
     figures = stream.result() if result.complete else {}
     return p, result, figures
-
-
-def reductions(figures: dict[str, dict[str, float]]) -> dict[str, float]:
-    """Reductions [%] from unbalanced to balanced: peak reactions at A and O, and input torque."""
-    u, b, bf = figures["unbalanced"], figures["balanced"], figures["balanced_friction"]
-    return {
-        "joint_A_sim": 100 * (1 - b["F21_max_sim"] / u["F21_max_sim"]),
-        "joint_A_analytic": 100 * (1 - b["F21_max_analytic"] / u["F21_max_analytic"]),
-        "joint_O_sim": 100 * (1 - b["F01_max_sim"] / u["F01_max_sim"]),
-        "joint_O_analytic": 100 * (1 - b["F01_max_analytic"] / u["F01_max_analytic"]),
-        "input_torque_sim": 100 * (1 - bf["torque_peak_sim"] / u["torque_peak_sim"]),
-        "input_torque_analytic": 100 * (1 - bf["torque_peak_analytic"] / u["torque_peak_analytic"]),
-    }

@@ -27,6 +27,7 @@ from ..reports import comparison as report
 from .closed_loop import run_closed_loop
 from .constant_speed import CASES, run_case
 from ..recording import McapRecorder, RecordingError, RerunRecorder, RunFolder
+from ..rundir.preflight import default_out
 from ..rundir.run_folder import to_json
 from ..config.scenario import Scenario, ScenarioError, load
 
@@ -76,17 +77,6 @@ def _status(complete: bool, reason: str | None, verdict: str | None, expected: s
     if verdict == expected:
         return f"{finished}; {verdict}, as expected"
     return f"{finished}; {verdict} (expected {expected})"
-
-
-def default_out(name: str, logs: Path = Path("logs")) -> Path:
-    """logs/<YYYYmmdd-HHMMSS>-<name>, made unique if it exists."""
-    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    out = logs / f"{stamp}-{name}"
-    k = 1
-    while out.exists():
-        k += 1
-        out = logs / f"{stamp}-{name}-{k}"
-    return out
 
 
 def _recorders(folder: RunFolder, record: bool, live: str | None = None):

@@ -34,12 +34,8 @@ from .backends import BatchSim, SingleSim
 from .kernel import Drive, StepKernel, steps_natively
 from ..model.plant import Plant
 from ..model.trace import History, Trace, Window
+from ..config.settings import DEFAULT_RECORD_RATE_HZ, RunConfigError, record_every
 
-
-DEFAULT_RECORD_RATE_HZ = 200.0
-"""Recorders' default sample rate [Hz]: 40 samples a crank turn at the design speed (5 rev/s),
-20 per period of the sin(2 phi) torque (peaks within 1.2 %). A 20 s closed-loop run takes
-about 4.5 MB (MCAP + RRD); every step (10 kHz) would take about 200 MB."""
 
 SCAN_EVERY = 10
 """Steps between divergence checks of a constant-speed run (a closed loop checks before every
@@ -66,10 +62,6 @@ class Controller(Protocol):
 
 class Diverged(RuntimeError):
     """The simulation left the physically meaningful range (non-finite or runaway state)."""
-
-
-class RunConfigError(ValueError):
-    """A run setting is out of range."""
 
 
 @dataclass(frozen=True)
@@ -282,13 +274,3 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
 
 def _judge(judge: Callable[[bool, str | None], str] | None, complete: bool, reason: str | None) -> str | None:
     return None if judge is None else judge(complete, reason)
-
-
-def record_every(rate_hz: float, dt: float) -> int:
-    """Physics steps between recorded samples; the rate must divide the physics rate 1/dt."""
-    ratio = 1.0 / (rate_hz * dt)
-    n = round(ratio)
-    if n < 1 or abs(ratio - n) > 1e-9 * ratio:
-        raise RunConfigError(f"record_rate_hz = {rate_hz!r} is not allowed: must divide the physics rate "
-                             f"{1 / dt:g} Hz into a whole number of steps (e.g. {1 / (dt * max(1, n)):g} Hz)")
-    return int(n)
