@@ -13,7 +13,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from scotch_yoke_sim.runner.closed_loop import ControllerSettings, LoopSettings, run_closed_loop
+from scotch_yoke_sim.runner.closed_loop import run_closed_loop
+from scotch_yoke_sim.config.settings import ControllerSettings, LoopSettings
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.recording import DEFAULT_RECORD_RATE_HZ, McapRecorder, RerunRecorder, RunFolder
 

@@ -9,7 +9,8 @@ the ratio to the next larger timestep (4 for second-order convergence).
 
 from __future__ import annotations
 
-from scotch_yoke_sim.runner.constant_speed import Case, run_case
+from scotch_yoke_sim.runner.constant_speed import run_case
+from scotch_yoke_sim.config.settings import Case
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.model.plant import Numerics
 

@@ -28,7 +28,6 @@ g2 ~ 1/T_P and k_i ~ 1/T_R^i (all poles ~ 1/T); the numerical design is used for
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 

@@ -294,7 +294,7 @@ class VelocityControllerBank:
     def _propagate(self, t: float, y: Any) -> None:
         """One exact observer step (eq. 34) over the period ending at t: a and y[k] held,
         plus the ramp to y[k+1] (FOH)."""
-        t_prev, rep = self._t, self._rep
+        t_prev = self._t
         if not abs(t - t_prev - self.period) <= 1e-6 * self.period:
             raise ValueError(f"update(t={t!r}): expected t = {t_prev + self.period!r} "
                              f"(one period {self.period!r} s after the last update)")

@@ -12,7 +12,8 @@ from typing import Iterator
 
 import pytest
 
-from scotch_yoke_sim.runner.constant_speed import CASES, run_case
+from scotch_yoke_sim.runner.constant_speed import run_case
+from scotch_yoke_sim.config.settings import CASES
 from scotch_yoke_sim.model.params import Params
 
 

@@ -58,7 +58,9 @@ def measure() -> dict[str, Any]:
     """Run what the check needs (see the module docstring); return the figures by source."""
     from ..model import resources
     from ..runner.closed_loop import run_closed_loop
-    from ..runner.constant_speed import CASES, reductions, run_case
+    from ..runner.constant_speed import run_case
+    from ..config.settings import CASES
+    from ..metrics.constant_speed import reductions
     from ..controllers import make_design
     from ..config.scenario import load
 

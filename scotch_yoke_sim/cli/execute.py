@@ -12,7 +12,6 @@ column per value; each controller design once. `--verbose` prints every table in
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 from ..reports import comparison as report

@@ -30,7 +30,6 @@ from __future__ import annotations
 import functools
 import math
 import threading
-from dataclasses import dataclass
 from typing import Callable
 
 import mujoco
@@ -38,7 +37,7 @@ import numpy as np
 
 from . import resources
 from .friction import Friction, signed
-from .numerics import Numerics, NumericsError
+from .numerics import Numerics
 from .params import Params
 from .trace import SPRING_NAMES
 

@@ -11,7 +11,6 @@ The friction is not given to it: the plant's load-dependent bearing friction swi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -23,7 +22,7 @@ from ..metrics.closed_loop import ClosedLoopFigures
 from ..metrics.verdict import VerdictSettings, closed_loop_verdict
 from ..model.params import Params
 from ..model.plant import Numerics, Plant
-from ..config.settings import DEFAULT_RECORD_RATE_HZ, PLANTS, REFERENCES, ControllerSettings, LoopSettings
+from ..config.settings import REFERENCES, ControllerSettings, LoopSettings
 from ..sim.loop import Recorder, RunConfig, RunResult, run
 from ..model.trace import History, Trace, Window
 

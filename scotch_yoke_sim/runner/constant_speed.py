@@ -8,12 +8,10 @@ without and with bearing friction. Every simulated figure is paired with its clo
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 from ..model.params import Params
 from ..model.plant import Numerics, Plant
-from ..config.settings import CASES, DEFAULT_RECORD_RATE_HZ, Case
-from ..metrics.constant_speed import last_cycle, reductions
+from ..config.settings import DEFAULT_RECORD_RATE_HZ, Case
 from ..sim.loop import Recorder, RunConfig, RunResult, run
 from ..metrics.constant_speed import CycleFigures
 from ..metrics.verdict import VerdictSettings, constant_speed_verdict

@@ -15,7 +15,6 @@ Reports are written from these files only (`folder_report`), as `scotch-yoke rep
 
 from __future__ import annotations
 
-import datetime as _dt
 import math
 import tomllib
 from dataclasses import asdict, dataclass, field
@@ -25,7 +24,8 @@ from typing import Any
 from ..sim import mujoco_log, interrupts as signals
 from ..reports import comparison as report
 from .closed_loop import run_closed_loop
-from .constant_speed import CASES, run_case
+from .constant_speed import run_case
+from ..config.settings import CASES
 from ..recording import McapRecorder, RecordingError, RerunRecorder, RunFolder
 from ..rundir.preflight import default_out
 from ..rundir.run_folder import to_json

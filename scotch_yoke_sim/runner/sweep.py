@@ -31,14 +31,15 @@ import numpy as np
 
 from ..sim.backends import BatchSim
 from .closed_loop import FIGURE_WINDOW, build_controllers, reference, run_ideal, t_event
-from .constant_speed import CASES, Case, reductions
+from ..config.settings import CASES, Case
+from ..metrics.constant_speed import reductions
 from ..controllers import VelocityControllerBank, check_rate
 from ..metrics.closed_loop import ClosedLoopFigures
 from ..metrics.constant_speed import CycleFigures
 from ..metrics.verdict import INCOMPLETE, closed_loop_verdict, constant_speed_verdict
 from ..sim.kernel import ESTIMATES, Drive, StepKernel, steps_natively
 from ..model.plant import Plant
-from ..sim.loop import record_every
+from ..config.settings import record_every
 from ..config.scenario import Scenario
 from ..reports.sweep_table import Row
 from ..model.trace import Trace

@@ -10,7 +10,7 @@ import pytest
 
 from scotch_yoke_sim.cli import main as cli
 from scotch_yoke_sim.config import limits, scenario, sweep_spec
-from scotch_yoke_sim.runner.closed_loop import ControllerSettings
+from scotch_yoke_sim.config.settings import ControllerSettings
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.model.plant import Numerics
 from scotch_yoke_sim.config.scenario import ScenarioError, check_command, load

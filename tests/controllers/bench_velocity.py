@@ -22,7 +22,7 @@ else:
     old = None
 from scotch_yoke_sim.model import analytic
 from scotch_yoke_sim.model.params import Params
-from scotch_yoke_sim.sim.loop import ESTIMATES
+from scotch_yoke_sim.sim.kernel import ESTIMATES
 
 p = Params(); W = p.design_speed
 

@@ -5,7 +5,8 @@ import math
 import pytest
 from figures_reference import closed_loop_figures as whole_trace_figures
 
-from scotch_yoke_sim.runner.closed_loop import ControllerSettings, LoopSettings, run_closed_loop, t_event
+from scotch_yoke_sim.runner.closed_loop import run_closed_loop, t_event
+from scotch_yoke_sim.config.settings import ControllerSettings, LoopSettings
 from scotch_yoke_sim.model.params import Params
 
 

@@ -5,7 +5,8 @@ import math
 import pytest
 from figures_reference import cycle_figures as whole_trace_figures
 
-from scotch_yoke_sim.runner.constant_speed import CASES, run_case
+from scotch_yoke_sim.runner.constant_speed import run_case
+from scotch_yoke_sim.config.settings import CASES
 from scotch_yoke_sim.model.params import Params
 
 

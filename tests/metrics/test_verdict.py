@@ -7,7 +7,8 @@ import sys
 
 import pytest
 
-from scotch_yoke_sim.runner.closed_loop import ControllerSettings, LoopSettings, run_closed_loop
+from scotch_yoke_sim.runner.closed_loop import run_closed_loop
+from scotch_yoke_sim.config.settings import ControllerSettings, LoopSettings
 from scotch_yoke_sim.metrics.verdict import (VerdictSettings, VerdictSettingsError, closed_loop_verdict,
                                              constant_speed_verdict, expected_verdict)
 from scotch_yoke_sim.model.params import Params

@@ -6,10 +6,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from scotch_yoke_sim.runner.constant_speed import Case, run_case
+from scotch_yoke_sim.runner.constant_speed import run_case
+from scotch_yoke_sim.config.settings import Case
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.model import resources
-from scotch_yoke_sim.model.plant import Numerics, NumericsError, Plant
+from scotch_yoke_sim.model.plant import Numerics, Plant
+from scotch_yoke_sim.model.numerics import NumericsError
 
 
 def test_model_file_compiles_on_its_own_with_the_papers_names():

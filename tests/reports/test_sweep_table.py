@@ -11,8 +11,10 @@ import pyarrow.parquet as pq
 import pytest
 
 from scotch_yoke_sim.reports import sweep_table as tables
-from scotch_yoke_sim.runner.closed_loop import ControllerSettings, LoopSettings, run_closed_loop
-from scotch_yoke_sim.runner.constant_speed import CASES, run_case
+from scotch_yoke_sim.runner.closed_loop import run_closed_loop
+from scotch_yoke_sim.config.settings import ControllerSettings, LoopSettings
+from scotch_yoke_sim.runner.constant_speed import run_case
+from scotch_yoke_sim.config.settings import CASES
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.reports.sweep_table import Row, figure_unit, read_table, write_plots, write_table
 

@@ -7,7 +7,8 @@ import pytest
 
 from scotch_yoke_sim.controllers import make_design
 from scotch_yoke_sim.model import analytic
-from scotch_yoke_sim.runner.closed_loop import ControllerSettings, LoopSettings, run_closed_loop
+from scotch_yoke_sim.runner.closed_loop import run_closed_loop
+from scotch_yoke_sim.config.settings import ControllerSettings, LoopSettings
 from scotch_yoke_sim.model.params import Params
 
 W = 10 * math.pi

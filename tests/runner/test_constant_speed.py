@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from scotch_yoke_sim.model import analytic
-from scotch_yoke_sim.runner.constant_speed import Case, last_cycle, reductions, run_case
+from scotch_yoke_sim.runner.constant_speed import run_case
+from scotch_yoke_sim.config.settings import Case
+from scotch_yoke_sim.metrics.constant_speed import last_cycle, reductions
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.model.trace import in_plane
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from support import Rrd, read_mcap
 
-from scotch_yoke_sim.runner.constant_speed import CASES, run_case
+from scotch_yoke_sim.runner.constant_speed import run_case
+from scotch_yoke_sim.config.settings import CASES
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.recording import McapRecorder, RerunRecorder, RunFolder
 from scotch_yoke_sim.config.scenario import from_dict

@@ -9,12 +9,12 @@ figure is compared exactly, with friction too.
 
 import math
 
-import numpy as np
 import pytest
 
 from scotch_yoke_sim.config import scenario as sc
 from scotch_yoke_sim.runner.closed_loop import run_closed_loop
-from scotch_yoke_sim.runner.constant_speed import CASES, run_case
+from scotch_yoke_sim.runner.constant_speed import run_case
+from scotch_yoke_sim.config.settings import CASES
 from scotch_yoke_sim.runner.sweep import run_batch
 
 def closed_loop_sweep(modes=("torque-observer",)):

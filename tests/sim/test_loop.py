@@ -7,7 +7,8 @@ import pytest
 
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.model.plant import Plant
-from scotch_yoke_sim.sim.loop import RunConfig, RunConfigError, run
+from scotch_yoke_sim.sim.loop import RunConfig, run
+from scotch_yoke_sim.config.settings import RunConfigError
 
 
 class ListRecorder:

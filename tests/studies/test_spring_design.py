@@ -1,6 +1,5 @@
 """Spring design for a speed range: k*, eq. 14, the pair, and the batched verification (real MuJoCo)."""
 
-import math
 
 import pytest
 

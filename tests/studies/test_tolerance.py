@@ -5,7 +5,8 @@ run exactly, and the one-at-a-time sensitivity matches its closed form (real MuJ
 import pytest
 
 from scotch_yoke_sim.reports import sweep_table as tables
-from scotch_yoke_sim.runner.constant_speed import CASES, run_case
+from scotch_yoke_sim.runner.constant_speed import run_case
+from scotch_yoke_sim.config.settings import CASES
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.config.scenario import ScenarioError
 from scotch_yoke_sim.studies.tolerance import (DEFAULT_TOLERANCES, OUTPUTS, ToleranceError, failures, plan, scaled,
