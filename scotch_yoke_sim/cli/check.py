@@ -23,6 +23,7 @@ check runs (`paper_values` replaces them), never used as results.
 from __future__ import annotations
 
 import json
+import argparse
 import math
 from dataclasses import asdict, dataclass
 from typing import Any, Mapping
@@ -164,3 +165,11 @@ def command(console: Console, as_json: bool = False, paper_values: Mapping[str, 
     for k, v in bad_verdicts.items():
         console.error(f"check: run {k} got the verdict {v}")
     return 1 if failed or bad_verdicts else 0
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="the checks as JSON")
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    return command(console, args.json)

@@ -199,3 +199,12 @@ class Progress:
         if self.run_bar is not None:
             self.run_bar.close()
             self.run_bar = None
+
+
+def guard(fn, *args, **kwargs) -> int:
+    """Run a command; a closed standard output ends it quietly with 141."""
+    try:
+        return fn(*args, **kwargs)
+    except (BrokenPipeError, PipeClosed):
+        silence_stdout()
+        return EXIT_PIPE

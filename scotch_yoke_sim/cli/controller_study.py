@@ -8,6 +8,7 @@ controller_study-stability.png and report.md. Exit 0 when every check holds, 1 w
 
 from __future__ import annotations
 
+import argparse
 import math
 from dataclasses import replace
 from pathlib import Path
@@ -137,17 +138,13 @@ def _write(result, out: Path) -> None:
                                            + controller_report.section(result, images)).encode())
 
 
-def add_parser(sub, formatter, epilog: str) -> None:
-    """The subcommand's options on the CLI's subparsers."""
-    import argparse
-
-    cs = sub.add_parser("controller-study", help="controller study: T_P = T_R, controller rate and encoder on the "
-                        "MuJoCo plant, stability by simulation and by the linearised loop's poles",
-                        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=epilog,
-                        description="T = T_P = T_R swept with the controller rate and encoder varied, on the MuJoCo plant "
-                        "with bearing friction (batched); where each controller mode is stable, by simulation and by "
-                        "the linearised sampled loop's poles. Writes a table (Parquet, CSV), plots (PNG) and report.md "
-                        "into --out; exit 0 when every check holds, 1 when one fails, 2 on bad input (nothing written).")
+def add_arguments(cs: argparse.ArgumentParser) -> None:
+    """The subcommand's options."""
+    cs.formatter_class = argparse.RawDescriptionHelpFormatter
+    cs.description = ("T = T_P = T_R swept with the controller rate and encoder varied, on the MuJoCo plant "
+                      "with bearing friction (batched); where each controller mode is stable, by simulation and by "
+                      "the linearised sampled loop's poles. Writes a table (Parquet, CSV), plots (PNG) and report.md "
+                      "into --out; exit 0 when every check holds, 1 when one fails, 2 on bad input (nothing written).")
     cs.add_argument("--out", type=Path, default=argparse.SUPPRESS,  # not reset when given before the subcommand
                     help="output folder, which must not hold this study's files yet (default: logs/<date-time>-controller_study)")
     cs.add_argument("--quick", action="store_true", help="a small version: 2 horizons, 2 lines, small grids, short runs")
@@ -164,3 +161,8 @@ def add_parser(sub, formatter, epilog: str) -> None:
                     help="run on a Dask LocalCluster of N worker processes instead (distributed.run_distributed)")
     cs.add_argument("-q", "--quiet", dest="level", action="store_const", const="quiet", default=argparse.SUPPRESS,
                     help="print errors only")
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    return command(args, console)
+

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from ..reports import comparison as report
 from ..sim import interrupts as signals
-from .console import EXIT_PIPE, Console, PipeClosed
+from .console import EXIT_PIPE, Console, PipeClosed, guard
 from ..rundir.preflight import default_out, preflight
 
 HEADLINE_CONSTANT_SPEED = {
@@ -212,16 +212,5 @@ def design_line(T_P: float, T_R: float) -> str:
             f"  regulator poles: {reg}\n  observer poles: {obs}")
 
 
-def guard(fn, *args, **kwargs) -> int:
-    """Run a command; a closed standard output ends it quietly with 141."""
-    try:
-        return fn(*args, **kwargs)
-    except (BrokenPipeError, PipeClosed):
-        from .console import silence_stdout
-
-        silence_stdout()
-        return EXIT_PIPE
-
-
-__all__ = ["execute", "guard", "preflight", "headline_rows", "headline_table", "scenario_table", "json_document",
+__all__ = ["execute", "guard", "headline_rows", "headline_table", "scenario_table", "json_document",
            "design_line"]

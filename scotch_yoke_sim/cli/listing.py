@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import argparse
 import tomllib
 
 from ..model import resources
@@ -36,3 +37,11 @@ def command(console: Console, as_json: bool = False) -> int:
     for i in items:
         console.document(f"  {i['name']:<{width}}  {i['kind']:<{kind_w}}  {i['description']}")
     return 0
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="as JSON")
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    return command(console, args.json)

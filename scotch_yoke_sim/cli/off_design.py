@@ -20,12 +20,10 @@ DEFAULT_SCENARIO = "off_design"
 REL_TOL = ABS_TOL = 1e-3
 
 
-def add_parser(sub, formatter, epilog: str) -> None:
+def add_arguments(p: argparse.ArgumentParser) -> None:
     """The subcommand's options."""
     from ..studies.off_design import DEFAULT_BAND, DEFAULT_POINTS, DEFAULT_SPEEDS
 
-    p = sub.add_parser("off-design-study", help="springs tuned for one speed, driven across a range of speeds "
-                       "(batched, against the closed forms)", formatter_class=formatter, epilog=epilog)
     p.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO, metavar="SCENARIO",
                    help="constant-speed scenario (file or shipped name) whose [params] is the mechanism, tuned at its "
                         "design_speed, and whose [numerics] and [run] cycles set the runs")
@@ -99,3 +97,8 @@ def command(console: Console, args: argparse.Namespace) -> int:
         console.error(f"off-design-study: {off_design.LABELS[c.mechanism]} at w = {c.speed:.5g} rad/s: {c.figure} "
                       f"simulated {c.simulated:.6g}, closed form {c.closed_form:.6g} {c.unit}")
     return 1 if bad else 0
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    return command(console, args)
+

@@ -13,6 +13,7 @@ back byte for byte.
 from __future__ import annotations
 
 import json
+import argparse
 from pathlib import Path
 
 from ..reports.folder import (SCENARIO_INDEX, STUDY_INDEX, ReportError, load_scenario, params_of,
@@ -80,3 +81,12 @@ def command(folder: Path, console: Console, figures: bool = True) -> int:
         console.error(str(exc))
         return 2
     return 0
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a study, scenario or run folder of a finished run")
+    p.add_argument("--no-figures", action="store_true", help="rewrite the reports only, keep the figures")
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    return command(args.run_dir, console, not args.no_figures)

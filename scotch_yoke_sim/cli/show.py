@@ -9,10 +9,12 @@ a file that set them too could contradict itself.
 from __future__ import annotations
 
 import json
+import argparse
 import math
 from typing import Any
 
-from ..config.scenario import Scenario, _to_raw
+from ..config.files import resolve
+from ..config.scenario import Scenario, ScenarioError, _to_raw, load
 from .console import Console
 
 
@@ -85,3 +87,17 @@ def as_toml(s: Scenario) -> str:
 def command(s: Scenario, console: Console, as_json: bool = False) -> int:
     console.document(json.dumps(as_data(s), indent=2, sort_keys=True) if as_json else as_toml(s).rstrip("\n"))
     return 0
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", metavar="SCENARIO", help="scenario file, or the name of a shipped scenario")
+    p.add_argument("--json", action="store_true", help="as JSON (scenario.json's content and the design) instead of TOML")
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    try:
+        scenario = load(resolve(args.scenario, "scenario"), check_model=False)  # printed, not run: no MuJoCo
+    except ScenarioError as exc:
+        console.error(str(exc))
+        return 2
+    return command(scenario, console, args.json)

@@ -23,12 +23,10 @@ REL_TOL = ABS_TOL = 1e-3
 OFF = "off"
 
 
-def add_parser(sub, formatter, epilog: str) -> None:
+def add_arguments(p: argparse.ArgumentParser) -> None:
     """The subcommand's options."""
     from ..studies.tolerance import DEFAULT_SAMPLES, DEFAULT_SEED
 
-    p = sub.add_parser("tolerance-study", help="manufacturing tolerances: Monte Carlo (batched), percentiles and "
-                       "which tolerance costs the most", formatter_class=formatter, epilog=epilog)
     p.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO, metavar="SCENARIO",
                    help="constant-speed scenario (file or shipped name) whose [params] is the nominal mechanism and "
                         "whose [numerics] and [run] cycles set the runs")
@@ -143,3 +141,8 @@ def command(console: Console, args: argparse.Namespace) -> int:
     for run, o, s, a in bad[:20]:
         console.error(f"tolerance-study: {run}: {o} simulated {s:.6g}, closed form {a:.6g}")
     return 1 if bad else 0
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    return command(console, args)
+

@@ -158,7 +158,7 @@ class Scenario:
         return [varied for _, varied in self.sweep.points()] if self.sweep else [{}]
 
 
-def load(path: Path | str, batched: bool = False) -> Scenario:
+def load(path: Path | str, batched: bool = False, check_model: bool = True) -> Scenario:
     """Read and validate a scenario file; raise ScenarioError naming the file and field.
 
     `batched`: its sweep runs on the batched path, so the one-by-one limit of
@@ -174,7 +174,7 @@ def load(path: Path | str, batched: bool = False) -> Scenario:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
     except RecursionError:
         raise ScenarioError(f"{path}: not valid TOML here: arrays or tables nested too deeply") from None
-    return from_dict(raw, source=str(path), batched=batched)
+    return from_dict(raw, source=str(path), batched=batched, check_model=check_model)
 
 
 def check_command(scenarios: Sequence[Scenario], record: bool = True, batched: bool = False) -> None:
@@ -224,11 +224,12 @@ def _check_disk(scenarios: Sequence[Scenario]) -> None:
                                      "record_rate_hz, shorten the run, or run with --no-record")
 
 
-def from_dict(raw: dict[str, Any], source: str = "<scenario>", batched: bool = False) -> Scenario:
+def from_dict(raw: dict[str, Any], source: str = "<scenario>", batched: bool = False,
+              check_model: bool = True) -> Scenario:
     """Validate a scenario given as nested tables (what a TOML file parses to); `batched` as in `load`."""
     import copy
 
-    scenario = _build(raw, source, allow_sweep=True, batched=batched)
+    scenario = _build(raw, source, allow_sweep=True, batched=batched, check_model=check_model)
     object.__setattr__(scenario, "_raw", copy.deepcopy(raw))
     return scenario
 
@@ -251,7 +252,8 @@ def _keys(table: dict[str, Any], allowed: tuple[str, ...], source: str, name: st
         raise _fail(source, name, f"unknown field(s) {', '.join(unknown)}{hint}; allowed: {', '.join(allowed)}")
 
 
-def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = False) -> Scenario:
+def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = False,
+           check_model: bool = True) -> Scenario:
     unknown = sorted(set(raw) - set(_TABLES))
     if unknown:
         hint = "".join(did_you_mean(u, _TABLES) for u in unknown[:1])
@@ -316,7 +318,7 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = 
     scenario = Scenario(name=name, kind=kind, description=str(description), params=params, numerics=numerics,
                         source=source, expected=expected, verdict=verdict, **more)
     if not sweep_table:
-        _check_runnable(scenario, raw, source)
+        _check_runnable(scenario, raw, source, check_model)
         return scenario
     sweep = _sweep(sweep_table, scenario, source)
     one = sweep.form == "values"
@@ -326,11 +328,12 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = 
     if not batched:  # a sweep too large to run one by one is refused before its variants are built
         _check_run_count([scenario])
     # every variant must be valid before anything runs; keep them for variants()
-    object.__setattr__(scenario, "_variants", _build_variants(raw, source, sweep))
+    object.__setattr__(scenario, "_variants", _build_variants(raw, source, sweep, check_model))
     return scenario
 
 
-def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep) -> tuple[tuple[str, Scenario], ...]:
+def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep,
+                    check_model: bool = True) -> tuple[tuple[str, Scenario], ...]:
     """Each variant of `sweep` validated as a scenario of its own (tables `raw` with its values)."""
     base = {k: v for k, v in raw.items() if k != "sweep"}
     out = []
@@ -340,7 +343,7 @@ def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep) -> tuple[tup
             table, key = target.split(".", 1)
             variant[table] = {**variant.get(table, {}), key: value}
         try:
-            scenario = _build(variant, source, allow_sweep=False)
+            scenario = _build(variant, source, allow_sweep=False, check_model=check_model)
         except ScenarioError as exc:
             given = ", ".join(f"{k} = {v!r}" for k, v in varied.items())
             hint = (" (a drawn value can leave the field's allowed range: narrow the normal's std, or keep a "
@@ -390,12 +393,13 @@ def _own_value(s: Scenario, target: str) -> Any:
     return getattr({"numerics": s.numerics, "run": s.loop, "controller": s.controller}[table], key, None)
 
 
-def _check_runnable(s: Scenario, raw: dict[str, Any], source: str) -> None:
-    """The checks that need a whole run's settings: the model compiles, the memory fits."""
+def _check_runnable(s: Scenario, raw: dict[str, Any], source: str, check_model: bool = True) -> None:
+    """The checks that need a whole run's settings: the model compiles (unless not `check_model`:
+    `scotch-yoke show` prints a scenario without loading MuJoCo), the memory fits."""
     # every kind compiles the model (the ideal plant too, for the recorders' geometry); the
     # constant-speed cases switch the springs on and off
     springs = {c.springs for c in CASES if c.name in s.cases} if s.kind == "constant-speed" else {s.params.springs}
-    for on in sorted(springs):
+    for on in sorted(springs) if check_model else ():
         problem = limits.compile_problem(s.params if s.params.springs == on else s.params.replace(springs=on), s.numerics)
         if problem:
             given = [f"{k} = {v!r}" for k, v in raw.get("params", {}).items()]

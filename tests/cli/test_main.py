@@ -196,3 +196,29 @@ def test_the_process_exits_2_with_the_message_and_no_traceback_and_creates_nothi
     assert message in proc.stderr and str(bad) in proc.stderr
     assert "Traceback" not in proc.stderr and "writing to" not in proc.stdout
     assert not out.exists() and not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+HEAVY = ("mujoco", "rerun", "matplotlib", "pyarrow", "dask", "distributed")
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["--version"], ["list"], ["list", "--json"], ["show", "paper_closed_loop"],
+                                  ["show", "paper_constant_speed", "--json"], ["run", "--help"], ["gains"]])
+def test_light_commands_import_nothing_heavy(argv):
+    """The command registry imports only the command given; these need no MuJoCo, Rerun,
+    matplotlib, pyarrow or Dask (a fresh process, as a user starts it)."""
+    code = ("import sys, contextlib, io\nfrom scotch_yoke_sim.cli.main import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    try:\n        code = main(sys.argv[1:])\n    except SystemExit as e:\n        code = e.code\n"
+            f"print(code, sorted(m for m in {HEAVY!r} if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split()[-1] == "[]" and proc.stdout.split()[0] in ("0", "None"), proc.stdout
+
+
+def test_a_command_runs_only_after_the_registry_imports_its_module():
+    from scotch_yoke_sim.cli.main import BY_NAME, COMMANDS, _module
+
+    assert len(BY_NAME) == len(COMMANDS)
+    for c in COMMANDS:  # every registered module has the two functions the registry calls
+        m = _module(c)
+        assert callable(m.add_arguments) and callable(m.run), c.name

@@ -1,0 +1,32 @@
+"""`scotch-yoke gains [--tp T --tr T]`: the controller design for horizons T_P, T_R [s] (eq. 27-35)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..controllers import (ControllerConfigError, make_design, natural_frequencies, observer_poles,
+                           observer_polynomial, regulator_poles)
+from .console import Console
+from .options import err
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--tp", type=float, default=1.0, help="regulator horizon T_P [s]")
+    p.add_argument("--tr", type=float, default=1.0, help="observer horizon T_R [s]")
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    """The gains, polynomials and poles of the design for T_P, T_R; exit 2 for horizons out of range."""
+    tp, tr = args.tp, args.tr
+    try:
+        d = make_design(tp, tr)
+    except ControllerConfigError as exc:
+        err(str(exc))
+        return 2
+    print(f"T_P = {tp:g} s: G = [g1, g2] = [{d.g1:.4f}, {d.g2:.4f}]  (L = {d.L:.4g})")
+    print(f"T_R = {tr:g} s: K = [k1, k2, k3] = [{d.K[0]:.4f}, {d.K[1]:.4f}, {d.K[2]:.4f}]")
+    print("observer polynomial s^3 + " + " + ".join(f"{c:.4f} s^{2 - i}" for i, c in enumerate(observer_polynomial(d)[1:])))
+    for label, poles in (("regulator", regulator_poles(d)), ("observer", observer_poles(d))):
+        nf = ", ".join(f"w_n = {w:.4f} rad/s, zeta = {z:.4f}" for w, z in natural_frequencies(poles))
+        print(f"{label} poles: {', '.join(f'{p:.4f}' for p in poles)}  ({nf})")
+    return 0

@@ -1,0 +1,43 @@
+"""`scotch-yoke recover RUN_DIR`: repair the folder of a killed run (run.mcap.part left, no summary.json)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..metrics.recorded import figures_from_recording
+from ..recording import RecordingError
+from ..recording.recover import NothingToRecover, recover
+from .console import Console
+from .options import err
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="the killed run's folder")
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    """Exit 0 recovered, 1 nothing to recover or the recovery failed, 2 no such folder."""
+    run_dir = args.run_dir
+    if not run_dir.is_dir():
+        err(f"{run_dir} is not a run folder (no such directory)")
+        return 2
+
+    def figures(columns):  # the figures of what was recorded, from the run's own scenario.json
+        return figures_from_recording(columns, json.loads((run_dir / "scenario.json").read_text(encoding="utf-8")))
+
+    try:
+        recover(run_dir, figures_from_columns=figures)
+    except NothingToRecover as exc:
+        err(str(exc))
+        return 1
+    except RecordingError as exc:
+        err(f"recovery of {run_dir} failed: {exc}")
+        return 1
+    summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    rec = summary["recorded"]
+    print(f"{run_dir}: {summary['reason']}")
+    print(f"  recovered {rec['rows']} rows, t = {rec['t_start_s']} to {rec['t_end_s']} s; "
+          "wrote run.mcap, run.rrd and summary.json (complete: false)")
+    return 0

@@ -1,0 +1,95 @@
+"""`scotch-yoke run SCENARIO...`: scenario files or shipped scenarios by name into one folder; a
+scenario with a [sweep] batched (here, or on Dask with --workers / --scheduler) into one table."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..config.files import resolve
+from ..config.scenario import ScenarioError, check_command, load
+from ..rundir.preflight import default_out
+from . import sweep
+from .console import Console
+from .execute import execute
+from .options import live_request, output_options
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("files", nargs="+", metavar="SCENARIO",
+                   help="scenario file (TOML), or the name of a shipped scenario (see `scotch-yoke list`)")
+    dask = p.add_mutually_exclusive_group()
+    dask.add_argument("--batched", action="store_true",
+                      help="the default for a scenario with a [sweep]: its variants batched here (mujoco.batch) into "
+                           "one table (Parquet + CSV) and plots, none recorded but those of --record-variants")
+    dask.add_argument("--one-by-one", action="store_true",
+                      help="run each sweep variant as a run of its own (folder, recordings, report), at most "
+                           "1000 runs a command")
+    dask.add_argument("--workers", type=int, metavar="N", default=None,
+                      help="run the sweeps on a Dask LocalCluster of N worker processes here, into one table each")
+    dask.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                      help="run the sweeps on the Dask cluster of that scheduler (tcp://host:8786), into one table each")
+    p.add_argument("--record-variants", metavar="LIST", default=None,
+                   help="sweep variants to run again as single runs with recordings (MCAP, Rerun) beside the table: "
+                        "comma-separated variant names or 0-based indices, or 'all'")
+    p.add_argument("--chunk-size", type=int, default=16, metavar="N", help="variants per Dask task")
+    p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of a batched run (0: all CPUs)")
+    output_options(p)
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    live, code = live_request(args, console)
+    if code:
+        return code
+    if not args.one_by_one:
+        return _run_batched(args, console, live)
+    if args.record_variants is not None:
+        console.error("--record-variants chooses variants of a batched sweep; with --one-by-one every "
+                      "variant is recorded already (or none, with --no-record)")
+        return 2
+    no_record = getattr(args, "no_record", False)
+    try:
+        scenarios = [load(resolve(f, "scenario")) for f in args.files]  # every file is checked before anything runs
+        check_command(scenarios, record=not no_record)  # folders, run count, disk: before anything runs
+    except ScenarioError as exc:
+        console.error(str(exc))
+        return 2
+    name = scenarios[0].name if len(scenarios) == 1 else "scenarios"
+    return execute(name, scenarios, getattr(args, "out", None), not no_record, console, live=live)
+
+
+def _run_batched(args, console, live=None) -> int:
+    """`run FILES`: a scenario with a [sweep] through the batched path (here, or on Dask with
+    --workers / --scheduler) into one table, the others as single runs; all into one folder."""
+    if args.workers is not None and args.workers < 1 or args.chunk_size < 1 or args.threads < 0:
+        console.error("--workers and --chunk-size must be at least 1, --threads at least 0")
+        return 2
+    no_record = getattr(args, "no_record", False)
+    try:
+        scenarios = [load(resolve(f, "scenario"), batched=True) for f in args.files]
+        check_command(scenarios, record=False, batched=True)  # distinct names across all of them
+        singles = [s for s in scenarios if s.sweep is None]
+        sweeps = [s for s in scenarios if s.sweep is not None]
+        if singles and (args.batched or args.workers is not None or args.scheduler is not None):
+            raise ScenarioError(f"{', '.join(s.source for s in singles)}: --batched, --workers and --scheduler run "
+                                "sweeps; this file has no [sweep]")
+        if no_record and args.record_variants is not None:
+            raise ScenarioError("--record-variants with --no-record: the chosen variants would not be recorded")
+        recorded = sweep.chosen_variants(sweeps, args.record_variants)
+        if live is not None and sweeps and not any(recorded.values()):
+            raise ScenarioError("--live and --connect stream recorded runs; a sweep's variants go into its table "
+                                "unrecorded: choose some with --record-variants, or run --one-by-one")
+        check_command(singles + [s.only(recorded[s.name]) for s in sweeps if recorded.get(s.name)], record=not no_record)
+    except ScenarioError as exc:
+        console.error(str(exc))
+        return 2
+    name = scenarios[0].name if len(scenarios) == 1 else ("sweeps" if not singles else "scenarios")
+    out = getattr(args, "out", None) or default_out(name)
+    code = 0
+    if singles:
+        code = execute(name, singles, out, not no_record, console, live=live)
+        if code not in (0, 1):  # refused, interrupted, a full disk: the sweeps do not start
+            return code
+    if sweeps:
+        code = max(code, sweep.command(sweeps, out, console, workers=args.workers, scheduler=args.scheduler,
+                                       chunk_size=args.chunk_size, threads=args.threads, record=recorded, live=live))
+    return code

@@ -1,0 +1,33 @@
+"""`scotch-yoke study [FILE]`, and the bare `scotch-yoke`: a study file's scenarios into one folder."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..config.files import resolve
+from ..config.scenario import ScenarioError, check_command
+from ..runner.folders import load_study
+from .console import Console
+from .execute import execute
+from .options import live_request, output_options
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", nargs="?", default="paper_study",
+                   help="study file (a [study] table listing scenario files), or a shipped study's name")
+    output_options(p)
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    """Load and check every scenario of the study (exit 2, nothing written, if one is bad), then run them."""
+    live, code = live_request(args, console)
+    if code:
+        return code
+    no_record = getattr(args, "no_record", False)
+    try:
+        name, scenarios = load_study(resolve(getattr(args, "file", "paper_study"), "study"))
+        check_command(scenarios, record=not no_record)  # folders, run count, disk: before anything runs
+    except ScenarioError as exc:
+        console.error(str(exc))
+        return 2
+    return execute(name, scenarios, getattr(args, "out", None), not no_record, console, study=True, live=live)
