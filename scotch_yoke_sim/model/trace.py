@@ -122,6 +122,10 @@ class Window:
         """Samples held (at most `capacity`)."""
         return min(self.total, self.capacity)
 
+    def update(self, chunk: Mapping[str, np.ndarray], start: int) -> None:
+        """A listener of the run loop (sim.loop.ChunkLoop): every row of `chunk`, the run's rows start..."""
+        self.append(chunk, len(chunk["t"]))
+
     def append(self, chunk: Mapping[str, np.ndarray], n: int) -> None:
         """Append rows 0:n of every column of `chunk` (arrays shaped (>= n, ...))."""
         cap, buf = self.capacity, self._ring.buffers
@@ -170,6 +174,10 @@ class History:
     @property
     def n(self) -> int:
         return self._rows.n
+
+    def update(self, chunk: Mapping[str, np.ndarray], start: int) -> None:
+        """A listener of the run loop (sim.loop.ChunkLoop): every row of `chunk`, the run's rows start..."""
+        self.append(chunk, len(chunk["t"]))
 
     def append(self, chunk: Mapping[str, np.ndarray], n: int) -> None:
         """Offer rows 0:n of `chunk` (the run's samples total .. total+n-1)."""

@@ -38,11 +38,11 @@ from ..metrics.closed_loop import ClosedLoopFigures
 from ..metrics.constant_speed import CycleFigures
 from ..metrics.verdict import INCOMPLETE, closed_loop_verdict, constant_speed_verdict
 from ..sim.kernel import ESTIMATES, Drive, StepKernel, steps_natively
+from ..sim.loop import ChunkLoop
 from ..model.plant import Plant
 from ..config.settings import record_every
 from ..config.scenario import Scenario
 from ..reports.sweep_table import Row
-from ..model.trace import Trace
 
 CHUNK_SECONDS = 0.5
 MAX_BATCH = 128
@@ -251,37 +251,25 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
     for s, plant in zip(group, plants):
         s.figures = (ClosedLoopFigures(n_steps, dt, t_event(s.scenario.loop), FIGURE_WINDOW, s.scenario.verdict.band)
                      if closed else CycleFigures(s.params, n_steps, dt, s.case.friction, plant.spring_arms))
-    chunk = Trace(rows + 1)
-    buf = chunk.buffers
-    parked = np.zeros(len(group), dtype=bool)
-    base, j_scan, i = 0, 1, 0  # run index of the chunk's first step (raw row 1); first row not yet scanned
-    while i < n_steps:  # blocks that end before every controller tick and at the chunk's end
-        j = i - base + 1
-        k = kernel.block(i, j, rows, n_steps, rows)
-        kernel.advance(i, j, k)
-        i, j = i + k, j + k - 1  # j: the block's last row
-        end = j == rows or i == n_steps
-        if end or closed:  # before every controller tick
-            if stop is not None and stop.is_set():
-                raise Stopped("the sweep stopped")
-            kernel.scan(base + j_scan - 1, j_scan, j)
-            j_scan = j + 1
-            new = kernel.diverged & ~parked
-            if new.any():
-                kernel.park(new)
-                parked |= new
-                if parked.all():  # nothing left to simulate
-                    if advance is not None:  # what is left counts as done
-                        advance((n_steps - base) * dt * len(group))
-                    break
-        if end:
-            for k in np.flatnonzero(~kernel.diverged):
-                kernel.decode(k, buf, j, base)
-                group[k].figures.update({name: a[1:j + 1] for name, a in buf.items()}, base)
-            kernel.end_chunk(j)
-            base, j_scan = base + j, 1
-            if advance is not None:
-                advance(j * dt * len(group))
+    reported = [0]  # steps of the group told to `advance`
+
+    def chunk_done(done: int, new: int) -> None:
+        reported[0] = done
+        if advance is not None:
+            advance(new * dt * len(group))
+
+    def stopped() -> None:
+        if stop is not None and stop.is_set():
+            raise Stopped("the sweep stopped")
+
+    loop = ChunkLoop(kernel, n_steps, rows, rows, [[s.figures] for s in group], check=stopped, progress=chunk_done)
+    loop.run()
+    if not loop.parked.all():  # the last chunk, shorter than the others
+        new = loop.rows
+        loop.flush()
+        chunk_done(loop.base, new)
+    if advance is not None and reported[0] < n_steps:  # every simulation diverged: what is left counts as done
+        advance((n_steps - reported[0]) * dt * len(group))
     for k, s in enumerate(group):
         s.complete = not kernel.diverged[k]
         s.reason = None if s.complete else f"diverged: {kernel.why[k]}"

@@ -22,14 +22,16 @@ did on disk. Any exception
 from __future__ import annotations
 
 import math
+import time
 import traceback
 from dataclasses import dataclass
 from typing import Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 
-from . import interrupts as signals
+from . import interrupts
 from ..errors import RecordingError
+from ..controllers import check_rate
 from .backends import BatchSim, SingleSim
 from .kernel import Drive, StepKernel, steps_natively
 from ..model.plant import Plant
@@ -58,10 +60,6 @@ class Controller(Protocol):
     estimates: dict[str, float]
 
     def update(self, t: float, phi_measured: float) -> float: ...
-
-
-class Diverged(RuntimeError):
-    """The simulation left the physically meaningful range (non-finite or runaway state)."""
 
 
 @dataclass(frozen=True)
@@ -131,6 +129,139 @@ class Figures(Protocol):
     def update(self, chunk: Mapping[str, np.ndarray], start: int) -> None: ...
 
 
+class Listener(Protocol):
+    """Gets every chunk of one simulation's full-rate samples (trace columns), with the index of
+    its first row in the run: streamed figures (scotch_yoke_sim.metrics), the run's Window and
+    History, a recorder behind `Decimated`."""
+
+    def update(self, chunk: Mapping[str, np.ndarray], start: int) -> None: ...
+
+
+class ChunkLoop:
+    """The one loop over the step kernel: a single run (N = 1) and a batch of N variants in
+    lockstep (runner.sweep) both step through it.
+
+    Blocks of steps (StepKernel.block: at most one controller tick, at its start; at constant
+    speed at most `scan_every` steps) are followed by a divergence check (a diverged variant is
+    parked and keeps its steps up to the last good one), then `check()` (an interruption raises
+    there) and `on_step(i)` for each step of the block (tests). Every `rows` steps, and at the
+    end (`flush(final=True)`), each variant's rows are decoded into trace columns and handed to
+    its `listeners[k]`; with one simulation, then to `writers` (recorders), after the chunk is
+    accounted for, so a writer that fails loses none of the figures. The loop's state (`base`,
+    `rows`, `parked`) stays readable after an exception, for the final flush."""
+
+    def __init__(self, kernel: StepKernel, n_steps: int, rows: int, scan_every: int,
+                 listeners: Sequence[Sequence[Listener]], writers: list[Listener] | None = None,
+                 check: Callable[[], None] | None = None, on_step: Callable[[int], None] | None = None,
+                 progress: Callable[[int, int], None] | None = None) -> None:
+        if writers and kernel.n != 1:
+            raise ValueError("writers (recorders) are for a single simulation: a batch records nothing")
+        self.kernel, self.n_steps, self.chunk_rows, self.scan_every = kernel, n_steps, rows, scan_every
+        self.listeners, self.writers = listeners, writers if writers is not None else []
+        self.check, self.on_step, self.progress = check, on_step, progress
+        self.buffers = Trace(rows + 1).buffers  # row 0 unused: the kernel's raw row 0 is the step before the chunk
+        self.base = 0  # run index of the chunk's first step (raw row 1)
+        self.rows = 0  # steps logged in the chunk
+        self.scanned = 0  # of them, checked for divergence
+        self.parked = np.zeros(kernel.n, dtype=bool)
+        self.errors: list[str] = []  # writers that failed in the final flush
+
+    def run(self) -> None:
+        """Step to the end, or until every simulation diverged; exceptions (an interruption, a
+        failing writer) propagate with the loop's state kept."""
+        kernel, n_steps = self.kernel, self.n_steps
+        most = n_steps if kernel.controller is not None else self.scan_every
+        i = self.base + self.rows
+        while i < n_steps:
+            k = kernel.block(i, self.rows + 1, self.chunk_rows, n_steps, most)
+            kernel.advance(i, self.rows + 1, k)
+            self.rows, i = self.rows + k, i + k
+            if self._scan():
+                return
+            self._after_block(i - k, k)
+            if self.rows == self.chunk_rows:
+                new = self.rows
+                self.flush()
+                if self.progress is not None:
+                    self.progress(self.base, new)
+
+    def _after_block(self, i: int, k: int) -> None:
+        """`check()` after the block, or `on_step(q)` and `check()` after each of its steps; the
+        block's steps after the one that raised are not kept."""
+        if self.on_step is None:
+            if self.check is not None:
+                self.check()
+            return
+        for q in range(i, i + k):
+            try:
+                self.on_step(q)
+                if self.check is not None:
+                    self.check()
+            except BaseException:
+                self.rows = self.scanned = self.rows - (i + k - 1 - q)
+                raise
+
+    def _scan(self) -> bool:
+        """Check the chunk's unchecked rows; newly diverged simulations are parked. True when
+        every one has diverged: the chunk then ends at the last step any of them kept."""
+        kernel = self.kernel
+        if self.rows > self.scanned:
+            kernel.scan(self.base + self.scanned, self.scanned + 1, self.rows)
+            self.scanned = self.rows
+        new = kernel.diverged & ~self.parked
+        if not new.any():
+            return False
+        kernel.park(new)
+        self.parked |= new
+        if not self.parked.all():
+            return False
+        self.rows = self.scanned = int(kernel.kept_steps(self.base + self.rows).max()) - self.base
+        return True
+
+    def flush(self, final: bool = False) -> None:
+        """Decode the chunk's rows of every simulation (each up to the steps it kept) for its
+        listeners, start the next chunk, then give the rows to the writers. In the final flush
+        each writer is on its own: one that fails is noted in `errors`, the others still write."""
+        if final:
+            self._scan()  # rows an exception left unchecked
+        kernel, rows, base, buf = self.kernel, self.rows, self.base, self.buffers
+        if rows == 0:
+            return
+        kept = kernel.kept_steps(base + rows) - base
+        cols: dict[str, np.ndarray] | None = None
+        for k, listeners in enumerate(self.listeners):
+            r = min(rows, int(kept[k]))
+            if r <= 0:  # diverged before this chunk
+                continue
+            kernel.decode(k, buf, r, base)
+            cols = {name: arr[1:r + 1] for name, arr in buf.items()}
+            for listener in listeners:
+                listener.update(cols, base)
+        kernel.end_chunk(rows)  # the chunk is accounted for before any writer can fail
+        self.base, self.rows, self.scanned = base + rows, 0, 0
+        for writer in self.writers if cols is not None else ():
+            if not final:
+                writer.update(cols, base)  # a failure ends the run
+                continue
+            try:
+                writer.update(cols, base)
+            except Exception as exc:
+                self.errors.append(f"recording failed: {type(exc).__name__}: {exc}")
+
+
+class Decimated:
+    """A recorder as a listener of the loop: every `every`-th sample of the run (the grid kept
+    across chunks: run rows 0, every, 2 every, ...)."""
+
+    def __init__(self, recorder: Recorder, every: int) -> None:
+        self.recorder, self.every = recorder, every
+
+    def update(self, chunk: Mapping[str, np.ndarray], start: int) -> None:
+        first = (-start) % self.every
+        if first < len(chunk["t"]):
+            self.recorder.write({name: arr[first::self.every] for name, arr in chunk.items()})
+
+
 def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         recorders: Sequence[Recorder] = (), scenario: dict | None = None,
         on_step: Callable[[int], None] | None = None, figures: Sequence[Figures] = (),
@@ -140,34 +271,65 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
 
     With `controller` None the crank follows phi0 + speed t exactly (prescribed motion);
     otherwise the controller's torque drives it. `on_step(i)` is called after step i (tests use
-    it to interrupt a run midway). MuJoCo's raw outputs are logged per step into a chunk buffer
-    of `chunk_seconds`; each full chunk is decoded into trace columns in vectorised form and
-    handed to `figures`, the window, the history and (decimated) the recorders, so memory does
-    not grow with the duration. `judge(complete, reason)` gives the run's verdict once the
-    figures are final; the recorders get it when they are closed. `progress(t, duration)` is
-    called after every chunk with the simulated time reached [s] (for progress bars). `native`:
-    None (or True): step blocks inside MuJoCo with the compiled friction where it can
-    (kernel.steps_natively); False: step by step in Python, the same physics bit for bit.
+    it to interrupt a run midway). The samples go through the one loop (ChunkLoop) in chunks of
+    `chunk_seconds` to `figures`, the window, the history and (decimated) the recorders, so
+    memory does not grow with the duration. `judge(complete, reason)` gives the run's verdict
+    once the figures are final; the recorders get it when they are closed. `progress(t,
+    duration)` is called after every chunk with the simulated time reached [s] (for progress
+    bars). `native`: None (or True): step blocks inside MuJoCo with the compiled friction where
+    it can (kernel.steps_natively); False: step by step in Python, the same physics bit for bit.
     """
-    import time
+    t_wall = time.perf_counter()
+    kernel, n_steps, every, flush_every = _kernel(plant, config, controller, native)
+    dt = plant.model.opt.timestep
+    window = Window(min(n_steps, int(math.ceil(config.window_seconds / dt)) + 1))
+    history = History()
+    writers: list[Listener] = []
+    loop = ChunkLoop(kernel, n_steps, flush_every, SCAN_EVERY, [[window, history, *figures]], writers,
+                     check=interrupts.check, on_step=on_step,  # a signal held by interrupts.deferred_interrupts()
+                     progress=None if progress is None else (lambda done, _: progress(done * dt, config.duration)))
+    opened: list[Recorder] = []
+    complete, reason, interrupted = False, None, None
+    try:
+        for rec in recorders:
+            rec.open(mjcf_xml=plant.xml, scenario=scenario or {}, geometry=plant.geometry(),
+                     has_controller=controller is not None)
+            opened.append(rec)
+            writers.append(Decimated(rec, every))
+        loop.run()
+        complete = not kernel.diverged[0]
+        reason = None if complete else f"diverged: {kernel.why[0]}"
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM / SIGHUP as interrupts.Interrupted
+        reason, interrupted = f"{interrupts.describe(exc)} at t = {(loop.base + loop.rows) * dt:.4f} s", exc
+    except RecordingError as exc:  # a full disk, a folder made read-only: its message says it all
+        reason = f"recording failed at t = {(loop.base + loop.rows) * dt:.4f} s: {exc}"
+    except Exception as exc:  # a controller or recorder fault ends the run, recorded as such
+        reason = f"{type(exc).__name__} at t = {(loop.base + loop.rows) * dt:.4f} s: {exc}\n{traceback.format_exc()}"
+    loop.flush(final=True)  # the last rows reach the window, the figures and every recorder that still works
+    if loop.errors:
+        complete, reason = False, reason or loop.errors[0]
+    verdict = _judge(judge, complete, reason)
+    for rec in opened:  # every recorder is closed, whatever the others do
+        try:
+            rec.close(complete=complete, reason=reason, verdict=verdict)
+        except Exception as exc:
+            complete, reason = False, reason or f"recording failed: {type(exc).__name__}: {exc}"
+            verdict = _judge(judge, complete, reason)
+    return RunResult(window, history, loop.base, complete, reason, time.perf_counter() - t_wall, plant.xml,
+                     interrupted, loop.base * dt, verdict)
 
+
+def _kernel(plant: Plant, config: RunConfig, controller: Controller | None,
+            native: bool | None) -> tuple[StepKernel, int, int, int]:
+    """The run's step kernel over its plant (started), its steps, the recorders' decimation and
+    the chunk length in steps."""
     if (controller is None) == (config.speed is None):
         raise RunConfigError("give either a constant speed (prescribed motion) or a controller, not both")
     dt = plant.model.opt.timestep
     n_steps = int(round(config.duration / dt))
     every = 1 if config.record_rate_hz is None else record_every(config.record_rate_hz, dt)
     flush_every = every * max(1, int(round(config.chunk_seconds / (every * dt))))
-    steps_per_control = 1
-    if controller is not None:
-        from ..controllers import check_rate
-
-        steps_per_control = check_rate(1.0 / controller.period, dt)
-
-    window = Window(min(n_steps, int(math.ceil(config.window_seconds / dt)) + 1))
-    history = History()
-    chunk = Trace(flush_every + 1)  # row 0 unused: the kernel's raw row 0 is the step before the chunk
-    buf = chunk.buffers
-
+    steps_per_control = 1 if controller is None else check_rate(1.0 / controller.period, dt)
     dphi0 = config.dphi0 if config.dphi0 is not None else (config.speed or 0.0)
     plant.start(config.phi0, dphi0, config.speed if controller is None else None)
     one = lambda x: np.array([x], dtype=float)  # noqa: E731  (the kernel's variant axis, N = 1)
@@ -177,99 +339,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
     if native is None or native:
         native = steps_natively([plant], controller is not None)  # a batch of one: MuJoCo steps each block
     sims = BatchSim([plant], nthread=1, persistent=True) if native else SingleSim(plant)
-    kernel = StepKernel(sims, [plant], drive, flush_every, controller, steps_per_control, native)
-
-    has_controller = controller is not None
-    geometry = plant.geometry()
-    opened: list[Recorder] = []
-    complete, reason, interrupted = False, None, None
-    base = 0  # run index of the chunk's first step (raw row 1)
-    rows = 0  # steps logged in the chunk
-    scanned = 0  # of them, checked for divergence
-    t_wall = time.perf_counter()
-
-    def scan() -> str | None:
-        """Check the chunk's unchecked rows for divergence; a diverged step and the ones after
-        it are dropped from the chunk. Returns why, or None."""
-        nonlocal rows, scanned
-        if rows > scanned:
-            kernel.scan(base + scanned, scanned + 1, rows)
-            scanned = rows
-        if not kernel.diverged[0]:
-            return None
-        rows = scanned = int(kernel.kept_steps(base + rows)[0]) - base
-        return kernel.why[0]
-
-    def flush(final: bool = False) -> None:
-        nonlocal base, rows, scanned, complete, reason
-        scan()
-        if rows == 0:
-            return
-        kernel.decode(0, buf, rows, base)
-        cols = {name: arr[1:rows + 1] for name, arr in buf.items()}
-        window.append(cols, rows)
-        history.append(cols, rows)
-        for f in figures:
-            f.update(cols, base)
-        first = (-base) % every  # keep the decimation grid global across chunks
-        part = {name: arr[first::every] for name, arr in cols.items()} if first < rows else None
-        kernel.end_chunk(rows)  # the chunk is accounted for before any recorder can fail
-        base, rows, scanned = base + rows, 0, 0
-        for rec in opened if part is not None else ():
-            if not final:
-                rec.write(part)  # a failure ends the run (caught below)
-                continue
-            try:  # the last rows: each recorder on its own, so one failure does not starve the others
-                rec.write(part)
-            except Exception as exc:
-                complete, reason = False, reason or f"recording failed: {type(exc).__name__}: {exc}"
-
-    try:
-        for rec in recorders:
-            rec.open(mjcf_xml=plant.xml, scenario=scenario or {}, geometry=geometry, has_controller=has_controller)
-            opened.append(rec)
-        advance, check, i = kernel.advance, signals.check, 0
-        while i < n_steps:  # blocks that end before each controller tick (or scan) and at the chunk's end
-            k = kernel.block(i, rows + 1, flush_every, n_steps, n_steps if has_controller else SCAN_EVERY)
-            advance(i, rows + 1, k)
-            rows, i = rows + k, i + k
-            if (why := scan()) is not None:
-                raise Diverged(why)
-            if on_step is None:
-                check()  # a signal held by the caller's signals.deferred_interrupts() ends the run here
-            else:  # (tests): on_step and the check after each step; the run ends after the step that raised
-                for q in range(i - k, i):
-                    try:
-                        on_step(q)
-                        check()
-                    except BaseException:  # the block's later steps are not kept
-                        rows = scanned = rows - (i - 1 - q)
-                        raise
-            if rows == flush_every:
-                flush()
-                if progress is not None:
-                    progress(base * dt, config.duration)
-        if (why := scan()) is not None:
-            raise Diverged(why)
-        complete = True
-    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM / SIGHUP as signals.Interrupted
-        reason, interrupted = f"{signals.describe(exc)} at t = {(base + rows) * dt:.4f} s", exc
-    except Diverged as exc:
-        reason = f"diverged: {exc}"
-    except RecordingError as exc:  # a full disk, a folder made read-only: its message says it all
-        reason = f"recording failed at t = {(base + rows) * dt:.4f} s: {exc}"
-    except Exception as exc:  # a controller or recorder fault ends the run, recorded as such
-        reason = f"{type(exc).__name__} at t = {(base + rows) * dt:.4f} s: {exc}\n{traceback.format_exc()}"
-    flush(final=True)  # the last rows reach the window, the figures and every recorder that still works
-    verdict = _judge(judge, complete, reason)
-    for rec in opened:  # every recorder is closed, whatever the others do
-        try:
-            rec.close(complete=complete, reason=reason, verdict=verdict)
-        except Exception as exc:
-            complete, reason = False, reason or f"recording failed: {type(exc).__name__}: {exc}"
-            verdict = _judge(judge, complete, reason)
-    return RunResult(window, history, base, complete, reason, time.perf_counter() - t_wall, plant.xml,
-                     interrupted, base * dt, verdict)
+    return StepKernel(sims, [plant], drive, flush_every, controller, steps_per_control, native), n_steps, every, flush_every
 
 
 def _judge(judge: Callable[[bool, str | None], str] | None, complete: bool, reason: str | None) -> str | None:
