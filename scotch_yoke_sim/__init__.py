@@ -6,6 +6,7 @@ mechanisms with improved driving dynamics". SI units throughout.
 The public Python API (README, "Python"), importable from here:
 
     load_scenario, with_values          a scenario by name, path or dict; fields changed
+    compile_model                       the mujoco.MjModel a scenario's run steps (keyframe "start")
     run_scenario, run_sweep             a scenario's runs, a sweep's table (as the command)
     Result, RunResult, SweepResult      verdicts, figures, signals, paths written
     Scenario, Params                    a validated scenario; the paper's parameter set (eq. 23)
@@ -23,7 +24,7 @@ import typing as _typing
 from ._version import __version__
 
 _EXPORTS = {
-    "load_scenario": "api", "with_values": "api", "run_scenario": "api", "run_sweep": "api", "OutputError": "api",
+    "compile_model": "api", "load_scenario": "api", "with_values": "api", "run_scenario": "api", "run_sweep": "api", "OutputError": "api",
     "Result": "results", "RunResult": "results", "SweepResult": "results",
     "Scenario": "config.scenario", "ScenarioError": "config.scenario", "Params": "model.params",
     "LiveError": "recording.live",
@@ -32,13 +33,13 @@ _EXPORTS = {
 
 __all__ = [
     "ControllerDesign", "LiveError", "OutputError", "Params", "Result", "RunResult", "Scenario", "ScenarioError",
-    "SweepResult", "__version__", "analytic", "design_controller", "load_scenario", "run_scenario",
+    "SweepResult", "__version__", "analytic", "compile_model", "design_controller", "load_scenario", "run_scenario",
     "run_sweep", "with_values",
 ]
 
 if _typing.TYPE_CHECKING:  # for type checkers and editors; at run time __getattr__ below imports on use
     from .model import analytic
-    from .api import OutputError, load_scenario, run_scenario, run_sweep, with_values
+    from .api import OutputError, compile_model, load_scenario, run_scenario, run_sweep, with_values
     from .controllers import Design as ControllerDesign
     from .controllers import make_design as design_controller
     from .model.params import Params

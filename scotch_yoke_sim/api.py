@@ -20,7 +20,15 @@ import copy
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from .rundir.preflight import default_out, preflight
+import mujoco
+
+from .config.settings import CASES
+from .model.plant import Plant, build_spec
+from .reports import sweep_table as tables
+from .rundir.preflight import preflight
+from .runner.closed_loop import reference
+from .runner.folders import run_scenario as run_into_folders
+from .runner.in_memory import run_in_memory
 from .sim import mujoco_log
 from .results import Result, RunResult, SweepResult
 from .config.scenario import Scenario, ScenarioError, check_command, from_dict, load
@@ -79,26 +87,66 @@ def with_values(scenario: Scenario | str | Path | Mapping[str, Any], changes: Ma
     return from_dict(raw, source=scenario.source, batched=True)
 
 
+def compile_model(scenario: Scenario | str | Path | Mapping[str, Any], case: str | None = None) -> mujoco.MjModel:
+    """The MuJoCo model a run of `scenario` steps, compiled with its [params] and [numerics], for
+    scripts, notebooks, `python -m mujoco.viewer` or a loop of one's own (`mujoco.mj_step`).
+
+    It holds one keyframe, "start": the state the run starts from (crank at rest angle 0, turning
+    at the run's initial speed, the loop closed), so `mujoco.mj_resetDataKeyframe(model, data, 0)`
+    puts a new MjData where the run began. A closed loop's crank is driven through
+    `data.ctrl[0]` (the motor on joint O, N m; a run's `tau` column is what its controller
+    applied); its drive equality is inactive. A constant-speed scenario has one model per case
+    (`case`: one of its [run] cases, default the first): its crank is held by the drive equality,
+    whose target `model.eq_data[drive, 0]` the run advances every step (phi0 + w t, led by the
+    constraint's lag). The bearing friction is not in the model: a run applies it in
+    `data.qfrc_applied` at joint O (its `fric_O` + `fric_A` columns) from the reactions."""
+    sc = load_scenario(scenario)
+    params, speed = sc.params, None
+    if sc.kind == "constant-speed":
+        name = sc.cases[0] if case is None else case
+        if name not in sc.cases:
+            raise ScenarioError(f"{sc.source}: case = {name!r} is not allowed: must be one of {list(sc.cases)}")
+        params = params.replace(springs=next(c.springs for c in CASES if c.name == name))
+        speed = params.design_speed
+    elif case is not None:
+        raise ScenarioError(f"{sc.source}: case = {case!r}: a closed-loop scenario has no cases")
+    plant = Plant(params, sc.numerics)  # the run's own start, on the run's own model
+    plant.start(0.0, speed if speed is not None else reference(params, sc.loop)[1], speed)
+    spec = build_spec(params, sc.numerics)
+    spec.add_key(name="start", time=0.0, qpos=plant.data.qpos.copy(), qvel=plant.data.qvel.copy())
+    drive = spec.equality("drive")
+    drive.active = bool(plant.data.eq_active[plant.eq_drive])
+    drive.data = plant.model.eq_data[plant.eq_drive].copy()
+    model: mujoco.MjModel = spec.compile()
+    return model
+
+
 def run_scenario(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str | Path | None = None, record: bool = True,
         live: LiveOption = False, log: Callable[[str], None] | None = None) -> Result:
-    """Run a scenario (no sweep: see run_sweep) into `out`/<scenario>/, as `scotch-yoke run` does.
+    """Run a scenario (no sweep: see run_sweep): into `out`/<scenario>/ as `scotch-yoke run` does,
+    or, with `out` None, in memory only (nothing written anywhere; `folder` and `paths` empty).
 
-    out: the output folder (default logs/<date-time>-<name>); it must not hold the scenario yet.
-    record: write run.mcap and run.rrd (the command's --no-record is record=False).
-    live: stream every run to a Rerun viewer while it runs (LiveOption; needs record=True).
+    out: the output folder (e.g. "logs/try"); it must not hold the scenario yet. None: no files.
+    record: write run.mcap and run.rrd (the command's --no-record is record=False); needs `out`.
+    live: stream every run to a Rerun viewer while it runs (LiveOption; needs `out` and record).
     log: called with each status line (default: silent).
     Returns a Result; its runs keep their full-rate windows (signals("window"))."""
-    from .runner.folders import run_scenario as _run_folders
-
     sc = load_scenario(scenario)
     if sc.sweep is not None:
         raise ScenarioError(f"{sc.source}: [sweep] {sc.name} is a sweep of {len(sc.sweep)} variants: run it with "
                             "run_sweep(), or drop the sweep with with_values(scenario, {'sweep': None})")
+    if out is None:
+        if live:
+            raise ValueError("live streams the runs' Rerun recordings, which out=None does not write: give out=")
+        check_command([sc], record=False)
+        with mujoco_log.nowhere_but_console():
+            runs = run_in_memory(sc)
+        return Result(sc.name, sc.kind, None, tuple(_run_result(r, sc.expected) for r in runs))
     check_command([sc], record=record)
     folder = _out(out, sc.name)
     live_url = _live_url(live, record, log)
     with mujoco_log.nowhere_but_console():
-        outcome = _run_folders(sc, folder, record=record, log=log or _silent, live=live_url, keep_signals=True)
+        outcome = run_into_folders(sc, folder, record=record, log=log or _silent, live=live_url, keep_signals=True)
     return Result(sc.name, sc.kind, outcome.dir, tuple(_run_result(r, sc.expected) for r in outcome.runs))
 
 
@@ -108,17 +156,14 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
               log: Callable[[str], None] | None = None) -> SweepResult:
     """Run a sweep's variants into one table, written to `out`/<scenario>/<scenario>.parquet
     and .csv with its plots, as `scotch-yoke run SWEEP.toml --batched` (or --workers,
-    --scheduler) does.
+    --scheduler) does; with `out` None the table is returned and nothing is written.
 
     record_variants: run the variants one by one, each into its own recorded run folder (at
-        most 1000), instead of batched with nothing recorded; `live` needs it.
+        most 1000), instead of batched with nothing recorded; `live` needs it (and `out`).
     threads: threads of the batched runner here (0: every CPU).
     workers / scheduler: run on Dask instead, a LocalCluster of `workers` processes here or the
         cluster of the scheduler at that address (tcp://host:8786), in chunks of `chunk_size`.
     """
-    from .reports import sweep_table as tables
-    from .runner.folders import run_scenario as _run_folders
-
     sc = load_scenario(scenario)
     if sc.sweep is None:
         raise ScenarioError(f"{sc.source}: [sweep] {sc.name} has no sweep: run it with run_scenario()")
@@ -129,12 +174,17 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
         raise ValueError("workers or scheduler run on Dask, batched: record_variants and threads are for a run here")
     if live and not record_variants:
         raise ValueError("live streams recorded runs: give record_variants=True with it")
+    if out is None and record_variants:
+        raise ValueError("record_variants writes a run folder per variant: give out= with it")
     check_command([sc], record=record_variants, batched=not record_variants)
+    if out is None:
+        return SweepResult(sc.name, sc.expected, None, tables.to_arrow(
+            _sweep_rows(sc, threads, workers, scheduler, chunk_size, log or _silent)))
     folder = _out(out, sc.name)
     if record_variants:
         live_url = _live_url(live, True, log)
         with mujoco_log.nowhere_but_console():
-            outcome = _run_folders(sc, folder, record=True, log=log or _silent, live=live_url)
+            outcome = run_into_folders(sc, folder, record=True, log=log or _silent, live=live_url)
         rows = _rows(sc, outcome.runs)
     else:
         rows = _sweep_rows(sc, threads, workers, scheduler, chunk_size, log or _silent)
@@ -184,8 +234,8 @@ def _run_result(r, expected: str) -> RunResult:
                      r.variant, r.case, r.signals)
 
 
-def _out(out: str | Path | None, name: str) -> Path:
-    folder = Path(out) if out is not None else default_out(name)
+def _out(out: str | Path, name: str) -> Path:
+    folder = Path(out)
     why = preflight(folder, [name])
     if why:
         raise OutputError(why)

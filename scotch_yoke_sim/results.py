@@ -38,7 +38,8 @@ class RunResult:
 
     Attributes:
         name: the run's name (the scenario's, the sweep variant's, or the constant-speed case's).
-        folder: its run folder (summary.json, scenario.json, model.xml, run.mcap, run.rrd, figures).
+        folder: its run folder (summary.json, scenario.json, model.xml, run.mcap, run.rrd, figures);
+            None for a run made in memory (`out=None`).
         verdict: settled, oscillating, not settled, diverged (closed loop), held, not held
             (constant speed), or incomplete (see README, Verdicts).
         expected: the verdict the scenario expects.
@@ -51,7 +52,7 @@ class RunResult:
     """
 
     name: str
-    folder: Path
+    folder: Path | None
     verdict: str | None
     expected: str
     complete: bool
@@ -81,8 +82,8 @@ class RunResult:
                 raise ValueError(f"run {self.name}: no full-rate window kept")
             return {k: np.array(v) for k, v in self._window.columns().items()}
         if source == "recording":
-            mcap = self.folder / "run.mcap"
-            if not mcap.is_file():
+            mcap = self.folder / "run.mcap" if self.folder is not None else None
+            if mcap is None or not mcap.is_file():
                 raise FileNotFoundError(f"run {self.name}: no recording at {mcap} (was it run with record=False?)")
             from .recording import read_columns
 
@@ -97,13 +98,14 @@ class Result:
     Attributes:
         scenario: the scenario's name.
         kind: "closed-loop" or "constant-speed".
-        folder: the scenario's folder (out/<scenario>/: summary.json, report.md, report.html).
+        folder: the scenario's folder (out/<scenario>/: summary.json, report.md, report.html);
+            None when run with `out=None` (nothing written).
         runs: the runs in order (a closed loop: one; constant speed: one per case).
     """
 
     scenario: str
     kind: str
-    folder: Path
+    folder: Path | None
     runs: tuple[RunResult, ...]
 
     @property
@@ -155,7 +157,7 @@ class SweepResult:
         scenario: the sweep scenario's name.
         expected: the verdict its variants should get.
         folder: out/<scenario>/, holding <scenario>.parquet and .csv, the plots, and with
-            recorded variants their run folders.
+            recorded variants their run folders; None when run with `out=None`.
         table: one row per variant (pyarrow Table): `variant`, the varied fields ("params.
             yoke_mass", ...), `verdict`, `complete`, `reason`, every figure (float64, NaN where
             not measured); units in the schema's metadata (scotch_yoke_sim.reports.sweep_table).
@@ -163,7 +165,7 @@ class SweepResult:
 
     scenario: str
     expected: str
-    folder: Path
+    folder: Path | None
     table: Any  # pyarrow.Table (pyarrow is imported only when a sweep runs)
 
     @property

@@ -17,7 +17,7 @@ import pytest
 import scotch_yoke_sim as sy
 
 PUBLIC = {"ControllerDesign", "LiveError", "OutputError", "Params", "Result", "RunResult", "Scenario",
-          "ScenarioError", "SweepResult", "__version__", "analytic", "design_controller", "load_scenario",
+          "ScenarioError", "SweepResult", "__version__", "analytic", "compile_model", "design_controller", "load_scenario",
           "run_scenario", "run_sweep", "with_values"}
 
 SHORT = {"run.duration": 0.5, "run.friction_start": 0.2}
@@ -144,3 +144,78 @@ def test_notebook_use_leaves_no_global_state(tmp_path: Path) -> None:
     assert _open_fds() - fds == set(), "descriptors left open"
     assert first.figures != second.figures  # the second run's parameters, not the first's
     assert not list(tmp_path.rglob("*.part")), "unfinished files"
+
+
+def test_compile_model_stepped_by_plain_mj_step_reproduces_a_runs_trace(tmp_path) -> None:
+    """The model of a closed-loop run, reset to its "start" keyframe and stepped by
+    mujoco.mj_step with the run's recorded motor torque (tau) and bearing friction at O
+    (fric_O + fric_A) as inputs, follows the run's crank angle and speed to round-off."""
+    import mujoco
+
+    sc = sy.with_values("paper_closed_loop", {"run.duration": 0.3, "run.friction_start": 0.1,
+                                              "run.record_rate_hz": None})
+    w = sy.run_scenario(sc, out=tmp_path / "out", record=False).runs[0].signals("window")
+    model = sy.compile_model(sc)
+    assert isinstance(model, mujoco.MjModel) and model.nkey == 1
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    O = model.joint("O")
+    phi, dphi = np.empty(len(w["t"])), np.empty(len(w["t"]))
+    for i in range(len(w["t"])):
+        phi[i], dphi[i] = data.qpos[O.qposadr[0]], data.qvel[O.dofadr[0]]
+        data.ctrl[0] = w["tau"][i]
+        data.qfrc_applied[O.dofadr[0]] = w["fric_O"][i] + w["fric_A"][i]
+        mujoco.mj_step(model, data)
+    assert np.all(w["fric_O"][w["t"] > 0.11] != 0)  # the friction did act, and is replayed
+    np.testing.assert_allclose(phi, w["phi"], rtol=0, atol=1e-11)
+    np.testing.assert_allclose(dphi, w["dphi"], rtol=0, atol=1e-9)
+
+
+def test_compile_model_of_each_constant_speed_case_and_bad_cases() -> None:
+    import mujoco
+
+    sc = sy.load_scenario("paper_constant_speed")
+    k = {c: sy.compile_model(sc, c).tendon_stiffness.sum() for c in ("unbalanced", "balanced")}
+    assert k["unbalanced"] == 0 and k["balanced"] > 0  # the springs are what the case says
+    m = sy.compile_model(sc, "balanced")
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    assert d.qvel[m.joint("O").dofadr[0]] == pytest.approx(sc.params.design_speed)
+    assert m.eq_active0[m.equality("drive").id] == 1
+    with pytest.raises(sy.ScenarioError, match="case = 'nope' is not allowed"):
+        sy.compile_model(sc, "nope")
+    with pytest.raises(sy.ScenarioError, match="has no cases"):
+        sy.compile_model("paper_closed_loop", "balanced")
+
+
+def test_out_none_runs_in_memory_with_the_figures_of_a_folder_run(tmp_path, monkeypatch) -> None:
+    """out=None writes nothing (not in the working folder, not in logs/) and gives the same
+    verdicts, figures and full-rate windows, bit for bit, as the run into a folder."""
+    sc = sy.with_values("paper_constant_speed", {"run.cases": ["balanced", "unbalanced"]})
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+    memory = sy.run_scenario(sc)
+    assert list(cwd.iterdir()) == [] and memory.folder is None and memory.paths == {}
+    on_disk = sy.run_scenario(sc, out=tmp_path / "out", record=False)
+    assert [r.name for r in memory.runs] == [r.name for r in on_disk.runs] == ["unbalanced", "balanced"]
+    for a, b in zip(memory.runs, on_disk.runs):
+        assert (a.verdict, a.complete, a.case) == (b.verdict, b.complete, b.case) and a.folder is None
+        assert dict(a.figures) == dict(b.figures)
+        for name, column in b.signals().items():
+            np.testing.assert_array_equal(a.signals()[name], column)
+    with pytest.raises(FileNotFoundError, match="no recording"):
+        memory.runs[0].signals("recording")
+    with pytest.raises(ValueError, match="out=None does not write"):
+        sy.run_scenario(sc, live=True)
+
+
+def test_a_sweep_with_out_none_returns_its_table_and_writes_nothing(tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    sweep = sy.with_values("paper_closed_loop", {"run.duration": 0.2, "run.friction_start": 0.1,
+                                                 "sweep": {"field": "controller.T_P", "values": [0.1, 0.2]}})
+    result = sy.run_sweep(sweep, threads=1)
+    assert result.folder is None and list(tmp_path.iterdir()) == []
+    assert result.table.column("variant").to_pylist() == ["T_P=0.1", "T_P=0.2"]
+    with pytest.raises(ValueError, match="give out="):
+        sy.run_sweep(sweep, record_variants=True)
