@@ -1,7 +1,7 @@
 """Recording a run: one folder per run with an MCAP and a Rerun file.
 
     folder = RunFolder.create(out_dir, name)
-    recorders = [McapRecorder(folder.mcap_path), RerunRecorder(folder.rrd_path)]
+    recorders = make_recorders(folder)   # McapRecorder, RerunRecorder and any registered (registry)
     for r in recorders: r.open(mjcf_xml=..., scenario=..., geometry=..., has_controller=...)
     for chunk in ...:  (dict column name -> array, rows at the recording rate)
         for r in recorders: r.write(chunk)
@@ -22,6 +22,10 @@ from .rerun_recorder import RerunRecorder, build_blueprint
 from .recover import NothingToRecover, read_columns, recover
 from ..rundir.run_folder import RecordingError, RunFolder, check_path_name
 from .viewer import view
+from .registry import make_recorders, recorder_names, register_recorder, unregister_recorder
+
+register_recorder("mcap", lambda folder, live_url: McapRecorder(folder.mcap_path))
+register_recorder("rerun", lambda folder, live_url: RerunRecorder(folder.rrd_path, live_url=live_url))
 
 __all__ = [
     "DEFAULT_RECORD_RATE_HZ",
@@ -33,6 +37,10 @@ __all__ = [
     "RunFolder",
     "build_blueprint",
     "check_path_name",
+    "make_recorders",
+    "recorder_names",
+    "register_recorder",
+    "unregister_recorder",
     "read_columns",
     "recover",
     "view",

@@ -26,7 +26,7 @@ from ..reports import comparison as report
 from .closed_loop import run_closed_loop
 from .constant_speed import run_case
 from ..config.settings import CASES
-from ..recording import McapRecorder, RecordingError, RerunRecorder, RunFolder
+from ..recording import RecordingError, RunFolder, make_recorders
 from ..rundir.preflight import default_out
 from ..rundir.run_folder import to_json
 from ..config.scenario import Scenario, ScenarioError, load
@@ -80,7 +80,7 @@ def _status(complete: bool, reason: str | None, verdict: str | None, expected: s
 
 
 def _recorders(folder: RunFolder, record: bool, live: str | None = None):
-    return (McapRecorder(folder.mcap_path), RerunRecorder(folder.rrd_path, live_url=live)) if record else ()
+    return tuple(make_recorders(folder, live)) if record else ()
 
 
 def finite_or_none(figures: dict[str, float]) -> dict[str, float | None]:
