@@ -14,6 +14,7 @@ import math
 from typing import Any
 
 from ..config.files import resolve
+from ..config.settings import ControllerSettings
 from ..config.scenario import Scenario, ScenarioError, _to_raw, load
 from .console import Console
 
@@ -36,7 +37,8 @@ def as_data(s: Scenario) -> dict[str, Any]:
     """The scenario resolved (scenario.json's content) plus, for closed loop, its design."""
     out = s.resolved()
     if s.kind == "closed-loop":
-        designs = sorted({(v.controller.T_P, v.controller.T_R) for _, v in s.variants()})
+        designs = sorted({(v.controller.T_P, v.controller.T_R) for _, v in s.variants()
+                          if isinstance(v.controller, ControllerSettings)})  # the paper's controller's design
         out["design"] = [design(*d) for d in designs]
     return out
 

@@ -64,9 +64,6 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Sequence
 
-from ..controllers import ControllerConfigError, VelocityController, check_rate, make_design
-from ..controllers.design import check_positive
-from ..controllers.reference import ConstantSpeed
 
 from ..metrics.verdict import (CLOSED_LOOP_VERDICTS, CONSTANT_SPEED_VERDICTS, LEGACY_EXPECTED, VerdictSettings,
                                VerdictSettingsError, expected_verdict, settings_from_table)
@@ -77,6 +74,7 @@ from ..model.numerics import Numerics, NumericsError
 from .settings import (CASES, DEFAULT_RECORD_RATE_HZ, PLANTS, REFERENCES, ControllerSettings, LoopSettings,
                        RunConfigError, record_every)
 from ..errors import did_you_mean
+from .controllers import ControllerTableError, controller_table, is_whole, parse_controller
 from .sweep_spec import Sweep
 
 KINDS = ("constant-speed", "closed-loop")
@@ -131,7 +129,7 @@ class Scenario:
                           "record_rate_hz": self.loop.record_rate_hz}
         else:
             out["run"] = asdict(self.loop)
-            out["controller"] = asdict(self.controller)
+            out["controller"] = controller_table(self.controller, keep_none=True)
         if self.sweep:
             out["sweep"] = self.sweep.spec
         if self.varied:
@@ -300,13 +298,16 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = 
                                        f"{', '.join(CASE_NAMES)}, each once")
         cycles = run_raw.get("cycles", 2)
         lo, hi = limits.CYCLES_RANGE
-        if not _is_int(cycles) or not lo <= cycles <= hi:
+        if not is_whole(cycles) or not lo <= cycles <= hi:
             raise _fail(source, "run", f"cycles = {cycles!r} is not allowed: must be an integer in [{lo}, {hi}] "
                                        "(limits.CYCLES_RANGE)")
         more = {"cases": tuple(cases), "cycles": cycles, "loop": LoopSettings(record_rate_hz=rate)}
     else:
         loop = _loop(run_raw, rate, numerics.timestep, source)
-        controller = _controller(_table(raw, "controller", source), numerics, source)
+        try:
+            controller = parse_controller(_table(raw, "controller", source), numerics, loop.plant)
+        except ControllerTableError as exc:
+            raise _fail(source, "controller", str(exc)) from None
         if loop.duration < 1.0 / controller.rate_hz:
             raise _fail(source, "run", f"duration = {loop.duration!r} is not allowed: must last at least one controller "
                                        f"period 1 / rate_hz = {1.0 / controller.rate_hz:g} s")
@@ -463,7 +464,7 @@ def _to_raw(s: Scenario) -> dict[str, Any]:
         loop = asdict(s.loop) | {"record_rate_hz": rate}
         loop["friction_start"] = loop["friction_start"] if loop["friction_start"] is not None else False
         out["run"] = loop
-        out["controller"] = {k: v for k, v in asdict(s.controller).items() if v is not None}
+        out["controller"] = controller_table(s.controller)
     out["params"] = {k: v for k, v in out["params"].items() if v is not None}
     return out
 
@@ -509,74 +510,3 @@ def _loop(run_raw: dict[str, Any], rate: float | None, timestep: float, source: 
                         ramp_time=ramp, record_rate_hz=rate, plant=plant)
 
 
-_CONTROLLER_TYPES: dict[str, tuple[str, Any]] = {
-    # field: (what is allowed, check)
-    "mode": ("a string", lambda v: isinstance(v, str)),
-    "T_P": ("a number [s]", lambda v: _is_number(v)),
-    "T_R": ("a number [s]", lambda v: _is_number(v)),
-    "rate_hz": ("a number [Hz]", lambda v: _is_number(v)),
-    "compensate_residual": ("true or false", lambda v: isinstance(v, bool)),
-    "encoder_counts": ("a whole number of counts per revolution, >= 1", lambda v: _is_int(v) and v >= 1),
-    "noise_std": ("a finite number >= 0 [rad]", lambda v: finite(v) and v >= 0),
-    "torque_limit": ("a finite number > 0 [N m]", lambda v: finite(v) and v > 0),
-    "seed": ("a whole number >= 0", lambda v: _is_int(v) and v >= 0),
-}
-"""Each field's type and range; T_P, T_R, mode and rate_hz are checked by the controllers package."""
-
-
-def _is_int(v: Any) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, float) or finite(v)  # inf and nan pass here, for the controllers' own message
-
-
-def _controller(table: dict[str, Any], numerics: Numerics, source: str) -> ControllerSettings:
-    allowed = tuple(f.name for f in fields(ControllerSettings))
-    _keys(table, allowed, source, "controller")
-    for key, value in table.items():
-        what, ok = _CONTROLLER_TYPES[key]
-        if not ok(value):
-            raise _fail(source, "controller", f"{key} = {value!r} is not allowed: must be {what}")
-    settings = ControllerSettings(**table)
-    if not settings.rate_hz >= limits.RATE_MIN_HZ:  # also NaN; the upper end is check_rate's
-        raise _fail(source, "controller", f"rate_hz = {settings.rate_hz!r} is not allowed: must be a number of at least "
-                                          f"{limits.RATE_MIN_HZ:g} Hz dividing the physics rate 1 / timestep "
-                                          f"= {1 / numerics.timestep:g} Hz")
-    lo, hi = limits.HORIZON_RANGE_S
-    for name in ("T_P", "T_R"):
-        value = getattr(settings, name)
-        try:
-            check_positive(name, value)
-        except ControllerConfigError as exc:
-            raise _fail(source, "controller", str(exc)) from None
-        if not lo <= value <= hi:
-            raise _fail(source, "controller", f"{name} = {value!r} is not allowed: must be in [{lo:g}, {hi:g}] s "
-                                              "(limits.HORIZON_RANGE_S, where the design is verified)")
-    problem = _controller_problem(settings.mode, settings.rate_hz, settings.compensate_residual, numerics.timestep)
-    if problem:
-        raise _fail(source, "controller", problem)
-    return settings
-
-
-@functools.lru_cache(maxsize=1)
-def _design_1s():
-    return make_design(1.0, 1.0)
-
-
-@functools.lru_cache(maxsize=1024)
-def _controller_problem(mode: str, rate_hz: float, compensate_residual: bool, timestep: float) -> str | None:
-    """What the controllers package says of a controller with these settings, or None.
-
-    Built once per distinct (mode, rate, timestep), with the design for T_P = T_R = 1 s (the
-    design scales with the horizons, see controllers.design) and the other fields, already
-    checked by _CONTROLLER_TYPES, at their defaults: a sweep over T_P, noise_std or seed does
-    not solve Riccati equations or take a matrix exponential per value."""
-    try:
-        check_rate(rate_hz, timestep)
-        VelocityController(_design_1s(), ConstantSpeed(1.0), mode=mode, rate_hz=rate_hz,
-                           residual=lambda phi, dphi: 0.0, compensate_residual=compensate_residual)
-    except (ControllerConfigError, TypeError, ValueError, ArithmeticError) as exc:
-        return str(exc)
-    return None

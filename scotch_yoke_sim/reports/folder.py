@@ -149,7 +149,8 @@ def load_scenario(sc_dir: Path) -> ScenarioView:
             sections.append(Section(r.label, [(x[0].removeprefix(f"{r.label}: "), *x[1:]) for x in rows],
                                     sorted(r.dir.glob("*.png"))))
             c = r.scenario["controller"]
-            designs.append((c["T_P"], c["T_R"]))
+            if "type" not in c:  # the paper's controller (another type has no such design)
+                designs.append((c["T_P"], c["T_R"]))
         designs = sorted(set(designs))
     return ScenarioView(sc_dir, resolved, runs, sections, designs)
 

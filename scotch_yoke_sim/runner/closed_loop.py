@@ -11,7 +11,7 @@ The friction is not given to it: the plant's load-dependent bearing friction swi
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -22,6 +22,7 @@ from ..metrics.closed_loop import ClosedLoopFigures
 from ..metrics.verdict import VerdictSettings, closed_loop_verdict
 from ..model.params import Params
 from ..model.plant import Numerics, Plant
+from ..config.controllers import controller_type
 from ..config.settings import REFERENCES, ControllerSettings, LoopSettings
 from ..sim.loop import Recorder, RunConfig, RunResult, run
 from ..model.trace import History, Trace, Window
@@ -37,12 +38,18 @@ def reference(params: Params, loop: LoopSettings) -> tuple[ConstantSpeed | Smoot
     return SmoothStart(w, loop.ramp_time), 0.0
 
 
-def build_controller(params: Params, physics_dt: float, c: ControllerSettings, loop: LoopSettings
-                     ) -> VelocityControllerBank:
+def build_controller(params: Params, physics_dt: float, c: Any, loop: LoopSettings) -> Any:
     """The controller for this mechanism, reference and physics timestep (rate checked): the
-    bank of one, in Python floats (build_controllers)."""
+    bank of one, in Python floats (build_bank)."""
     check_rate(c.rate_hz, physics_dt)
-    return build_controllers([params], [c], [loop], floats=True)
+    return build_bank([params], [c], [loop], floats=True)
+
+
+def build_bank(params: Sequence[Params], settings: Sequence[Any], loops: Sequence[LoopSettings],
+               floats: bool = False) -> Any:
+    """The controllers of N mechanisms as one bank, built by their registered type's builder
+    (config.controllers: the settings' type; the paper's controller: build_controllers)."""
+    return controller_type(settings[0]).builder()(params, settings, loops, floats)
 
 
 def build_controllers(params: Sequence[Params], settings: Sequence[ControllerSettings],

@@ -30,7 +30,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from ..sim.backends import BatchSim
-from .closed_loop import FIGURE_WINDOW, build_controllers, reference, run_ideal, t_event
+from .closed_loop import FIGURE_WINDOW, build_bank, reference, run_ideal, t_event
 from ..config.settings import CASES, Case
 from ..metrics.constant_speed import reductions
 from ..controllers import VelocityControllerBank, check_rate
@@ -98,7 +98,8 @@ class Sim:
         every = 1 if rate is None else record_every(rate, dt)  # run.py's chunk grid, so the figures match
         flush = every * max(1, int(round(chunk_seconds / (every * dt))))
         spc = 1 if self.case is not None else check_rate(s.controller.rate_hz, dt)
-        return (self.case is None, dt, n_steps, flush, spc)
+        kind = None if self.case is not None else type(s.controller)  # one controller type a bank
+        return (self.case is None, dt, n_steps, flush, spc, kind)
 
 
 def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int = 0,
@@ -143,7 +144,7 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
     jobs = []
     for key, group in groups.items():
         size = min(max_batch, -(-len(group) // workers), _fits(key[3], workers))  # >= `workers` batches
-        jobs += [(group[first:first + size], key[2:]) for first in range(0, len(group), size)]
+        jobs += [(group[first:first + size], key[2:5]) for first in range(0, len(group), size)]
     if workers == 1 or len(jobs) == 1:
         for batch, (n_steps, rows, spc) in jobs:
             run_group(batch, n_steps, rows, spc, nthread=nthread, advance=advance)
@@ -242,8 +243,8 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
     arr = lambda f: np.array([f(s) for s in group], dtype=float)  # noqa: E731
     drive = Drive(speed=None if closed else arr(lambda s: s.params.design_speed), phi0=np.zeros(len(group)),
                   friction_start=arr(lambda s: s.friction_start), max_speed=np.full(len(group), MAX_SPEED))
-    bank = (_Guarded(build_controllers([s.params for s in group], [s.scenario.controller for s in group],
-                                       [s.scenario.loop for s in group])) if closed else None)
+    bank = (_Guarded(build_bank([s.params for s in group], [s.scenario.controller for s in group],
+                                [s.scenario.loop for s in group])) if closed else None)
     kernel = StepKernel(sims, plants, drive, rows, bank, steps_per_control, native)
     if bank is not None:
         bank.diverged = kernel.diverged  # updated in place by kernel.scan
@@ -301,13 +302,14 @@ class _Guarded:
 
     def __init__(self, bank: VelocityControllerBank) -> None:
         self.bank, self.period = bank, bank.period
+        self.estimate_names = tuple(getattr(bank, "estimate_names", ESTIMATES))
         self.diverged = np.zeros(bank.n, dtype=bool)
         self._one = bank.n == 1
 
     @property
     def estimates(self) -> dict[str, np.ndarray | float]:
         est = self.bank.estimates
-        return {k: float(est[k][0]) for k in ESTIMATES} if self._one else est
+        return {k: float(est[k][0]) for k in self.estimate_names} if self._one else est
 
     def update(self, t: np.ndarray | float, phi: np.ndarray | float) -> np.ndarray | float:
         t0 = float(np.max(t))  # a simulation MuJoCo reset has an earlier time; the others share this one

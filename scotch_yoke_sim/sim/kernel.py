@@ -32,7 +32,9 @@ from ..model.friction import Friction, signed
 from ..model.plant import FRICTION_FIELDS, Plant
 
 ESTIMATES = ("phi_ref", "dphi_ref", "phi_hat", "dphi_hat", "d_hat", "D_hat", "u")
-"""Controller signals recorded at every update and held between updates."""
+"""Controller signals recorded at every update and held between updates (trace columns): those of
+the paper's controller; another controller names its own in `estimate_names` (a subset), and
+the others stay NaN."""
 
 
 class Sims(Protocol):
@@ -66,7 +68,8 @@ def steps_natively(plants: Sequence[Plant], closed_loop: bool) -> bool:
 
 class BankController(Protocol):
     """A controller of N variants: torques (N,) [N m] for times (N,) [s] and angles (N,) [rad];
-    `estimates` maps ESTIMATES to (N,) arrays after each update; `period` [s]."""
+    `estimates` maps its `estimate_names` (default ESTIMATES) to (N,) arrays after each update;
+    `period` [s]."""
 
     period: float
     estimates: dict[str, np.ndarray]
@@ -129,7 +132,12 @@ class StepKernel:
                       for j in range(rows + 1)]
         self._applied = cols(r.applied)
         self.n_est = rows // steps_per_control + 2  # update rows a chunk can span, as a ring
-        self.estimates = np.full((n, self.n_est, len(ESTIMATES)), np.nan)
+        self.estimate_names = tuple(getattr(controller, "estimate_names", ESTIMATES))
+        unknown = set(self.estimate_names) - set(ESTIMATES)
+        if unknown:
+            raise ValueError(f"controller estimates {sorted(unknown)} are not trace columns: must be among {ESTIMATES}")
+        self._not_estimated = [name for name in ESTIMATES if name not in self.estimate_names]
+        self.estimates = np.full((n, self.n_est, len(self.estimate_names)), np.nan)
         self.friction_on = np.zeros(n, dtype=bool)
         self.diverged = np.zeros(n, dtype=bool)
         self.why: list[str | None] = [None] * n
@@ -203,7 +211,7 @@ class StepKernel:
         torque is held until the next tick."""
         self._ctrl[0] = self.controller.update(now[0], now[1 + self.plant.qpos_O])
         est = self.controller.estimates
-        row = [est[k] for k in ESTIMATES]
+        row = [est[k] for k in self.estimate_names]
         self.estimates[:, (i // self.steps_per_control) % self.n_est] = row if self.n == 1 else np.stack(row, -1)
 
     def _apply_friction(self):
@@ -279,8 +287,10 @@ class StepKernel:
         buffers["fric_rail"][sl] = signed(lv.rail * on, v[:, plant.dof_rail])
         if self.controller is not None:
             ring = (np.arange(base, base + rows) // self.steps_per_control) % self.n_est
-            for c, name in enumerate(ESTIMATES):
+            for c, name in enumerate(self.estimate_names):
                 buffers[name][1:rows + 1] = self.estimates[k, ring, c]
+            for name in self._not_estimated:
+                buffers[name][1:rows + 1] = np.nan
 
     def end_chunk(self, rows: int) -> None:
         """The chunk's last step becomes row 0 of the next; the chunk's friction is cleared."""
