@@ -70,6 +70,7 @@ from ..metrics.verdict import (CLOSED_LOOP_VERDICTS, CONSTANT_SPEED_VERDICTS, LE
 from . import limits, sweep_spec
 from .limits import NAME_RULE, safe_name
 from ..model.params import ParameterError, Params, finite, from_mapping
+from ..model.friction import friction_model
 from ..model.numerics import Numerics, NumericsError
 from .settings import (CASES, DEFAULT_RECORD_RATE_HZ, PLANTS, REFERENCES, ControllerSettings, LoopSettings,
                        RunConfigError, record_every)
@@ -362,9 +363,13 @@ def _params(table: dict[str, Any], source: str) -> Params:
     except TypeError:  # a list or table as a value: not cached, refused below
         key = None
     try:
-        return _cached_params(key, source) if key is not None else from_mapping(table, source=f"{source}: [params]")
+        params = _cached_params(key, source) if key is not None else from_mapping(table, source=f"{source}: [params]")
+        friction_model(params.friction_model)  # registered (model.friction)
     except ParameterError as exc:
         raise ScenarioError(str(exc)) from None
+    except KeyError as exc:
+        raise ScenarioError(f"{source}: [params] {exc.args[0]}") from None
+    return params
 
 
 @functools.lru_cache(maxsize=1024)

@@ -6,6 +6,14 @@ constant dry-friction level, so the step kernel sets it every step from the reac
 in the step before (`levels`): the torque then follows the load over the cycle, and the
 solver's dry-friction constraint makes it oppose the motion without chattering at speed.
 
+This is the model named "wilson-sadler" ([params] friction_model, the default). Friction models
+are kept by name in a registry (`register_friction_model`): a new one is a class with the
+methods of `Friction` (`crank_level`, `levels`; its parameters are Params fields) and one
+registration line; the step kernel, the sweep and the trace's fric_* columns take it as it is.
+Only a model with `native = True` (this one) is applied by the compiled callback
+(scotch_yoke_sim.sim.native) that steps whole controller periods inside MuJoCo; another model is
+stepped step by step in Python, with the same results.
+
 Optional Coulomb friction at the prismatic joints, mu |N| (off in the paper's case):
 - slot: N is the block's load on the yoke across the slot, |(F23_y, F23_z)|;
 - rail: N is the yoke's load across the rail plus the rail moment carried by the two
@@ -15,7 +23,7 @@ Optional Coulomb friction at the prismatic joints, mu |N| (off in the paper's ca
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Sequence
+from typing import Any, NamedTuple, Protocol, Sequence
 
 import numpy as np
 
@@ -33,9 +41,24 @@ class FrictionLevels(NamedTuple):
     rail: np.ndarray | float
 
 
+class FrictionModel(Protocol):
+    """What the step kernel needs of a friction model, made from one mechanism's Params (numbers
+    out) or N variants' (a sequence of Params: (N,) arrays out)."""
+
+    native: bool  # True: the compiled callback implements it (only "wilson-sadler")
+
+    def crank_level(self, F01: Any, F21: Any) -> Any:
+        """The bearings' torque level at O [N m] from in-plane |F01| and |F21| [N]."""
+
+    def levels(self, F01: Any, F21: Any, N_slot: Any, N_rail: Any, M03: Any) -> "FrictionLevels":
+        """The friction levels of the four joints from one step's loads (Plant.loads)."""
+
+
 class Friction:
     """Turns measured loads into friction levels for one mechanism's parameters, or for N
     variants' (a sequence of Params: the coefficients become (N,) arrays)."""
+
+    native = True
 
     def __init__(self, params: Params | Sequence[Params]) -> None:
         single = isinstance(params, Params)
@@ -75,3 +98,43 @@ def signed(level, relative_speed):
     if isinstance(relative_speed, float):
         return -math.copysign(level, relative_speed) if relative_speed != 0 else 0.0
     return -level * np.sign(relative_speed)
+
+
+_MODELS: dict[str, type] = {}
+
+
+def register_friction_model(name: str, model: type) -> None:
+    """Make `model` (a class with FrictionModel's methods, made from Params or a sequence of
+    them) available as `[params] friction_model = "<name>"`; a name is registered once."""
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"friction model name = {name!r} is not allowed: must be a non-empty string")
+    if name in _MODELS:
+        raise ValueError(f"a friction model named {name!r} is registered already: {sorted(_MODELS)}")
+    _MODELS[name] = model
+
+
+def unregister_friction_model(name: str) -> None:
+    if name not in _MODELS or name == DEFAULT_MODEL:
+        raise KeyError(f"no friction model {name!r} to take out: registered are {sorted(_MODELS)}")
+    del _MODELS[name]
+
+
+def friction_model(name: str) -> type:
+    """The friction model registered as `name` (KeyError naming the registered ones)."""
+    try:
+        return _MODELS[name]
+    except (KeyError, TypeError):
+        raise KeyError(f"friction_model = {name!r} is not allowed: must be one of {', '.join(sorted(_MODELS))}") from None
+
+
+def friction_for(params: Params | Sequence[Params]) -> FrictionModel:
+    """The friction of one mechanism, or of N variants that share one friction model."""
+    names = {params.friction_model} if isinstance(params, Params) else {p.friction_model for p in params}
+    if len(names) != 1:
+        raise ValueError(f"variants stepped together share one friction model, not {sorted(names)}")
+    model: FrictionModel = friction_model(names.pop())(params)
+    return model
+
+
+DEFAULT_MODEL = "wilson-sadler"
+register_friction_model(DEFAULT_MODEL, Friction)

@@ -41,6 +41,8 @@ class Params:
             [0, 1); 0 (off) in the paper's case.
         rail_guide_spacing: distance between the two rail bushings that carry the yoke's
             moment as a couple of normal forces (for rail friction only) [m].
+        friction_model: the friction model's name (model.friction's registry; "wilson-sadler":
+            eq. 20-21 at the bearings, Coulomb at slot and rail).
         springs: True for the balanced mechanism, False for the unbalanced one.
         spring_stiffness: k, total stiffness of each spring pair [N/m]; None: eq. 14.
         spring_factor_upper_left, spring_factor_upper_right, spring_factor_lower_left,
@@ -67,6 +69,7 @@ class Params:
     friction_slot: float = 0.0
     friction_rail: float = 0.0
     rail_guide_spacing: float = 0.3
+    friction_model: str = "wilson-sadler"
     springs: bool = True
     spring_stiffness: float | None = None
     spring_factor_upper_left: float = 1.0
@@ -229,6 +232,8 @@ def _validate(p: Params) -> None:
         v = _number("spring_stiffness", p.spring_stiffness)
         _check("spring_stiffness", v, f"a finite number >= 0, at most {STIFFNESS_MAX_N_M:g} N/m, or omitted (eq. 14)",
                0 <= v <= STIFFNESS_MAX_N_M)
+    _check("friction_model", p.friction_model, "the name of a registered friction model (a string)",
+           isinstance(p.friction_model, str) and bool(p.friction_model))
     _check("springs", p.springs, "true or false", isinstance(p.springs, bool))
     lo, hi = SPRING_FACTOR_RANGE
     for name in SPRING_NAMES:

@@ -99,7 +99,7 @@ class Sim:
         flush = every * max(1, int(round(chunk_seconds / (every * dt))))
         spc = 1 if self.case is not None else check_rate(s.controller.rate_hz, dt)
         kind = None if self.case is not None else type(s.controller)  # one controller type a bank
-        return (self.case is None, dt, n_steps, flush, spc, kind)
+        return (self.case is None, dt, n_steps, flush, spc, kind, s.params.friction_model)
 
 
 def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int = 0,

@@ -28,7 +28,7 @@ from typing import Protocol, Sequence
 import numpy as np
 
 from .native import available as callback_available, why_not as callback_missing
-from ..model.friction import Friction, signed
+from ..model.friction import friction_for, friction_model, signed
 from ..model.plant import FRICTION_FIELDS, Plant
 
 ESTIMATES = ("phi_ref", "dphi_ref", "phi_hat", "dphi_hat", "d_hat", "D_hat", "u")
@@ -63,7 +63,8 @@ def steps_natively(plants: Sequence[Plant], closed_loop: bool) -> bool:
     a closed loop (a prescribed drive moves its target every step), no slot or rail friction
     (MuJoCo's frictionloss, set between steps), and the compiled callback in use here."""
     prismatic = any(p.params.friction_slot > 0 or p.params.friction_rail > 0 for p in plants)
-    return closed_loop and not prismatic and callback_available()
+    compiled = all(friction_model(p.params.friction_model).native for p in plants)  # the callback's model
+    return closed_loop and not prismatic and compiled and callback_available()
 
 
 class BankController(Protocol):
@@ -109,7 +110,7 @@ class StepKernel:
         self.dt = dt = float(p0.model.opt.timestep)
         self.steps_per_control = steps_per_control
         par = [p.params for p in plants]
-        self._friction = Friction(par[0] if n == 1 else par)
+        self._friction = friction_for(par[0] if n == 1 else par)
         self._block_mass = float(par[0].block_mass) if n == 1 else np.array([q.block_mass for q in par])
         self._prismatic = any(q.friction_slot > 0 or q.friction_rail > 0 for q in par)
         lead = np.array([p._drive_lead for p in plants])
@@ -148,7 +149,7 @@ class StepKernel:
         r.applied[:, 0] = sims.qfrc_applied[:, p0.dof_O]
         self.native = native  # blocks stepped inside MuJoCo, the friction by the compiled callback
         if native:
-            if drive.speed is not None or self._prismatic:
+            if drive.speed is not None or self._prismatic or not self._friction.native:
                 raise ValueError("native stepping is for closed loops without slot or rail friction (steps_natively)")
             if not callback_available():  # (installs it in MuJoCo): without it the friction would be missing
                 raise RuntimeError(f"native stepping needs the compiled friction callback: {callback_missing()}")
@@ -278,7 +279,7 @@ class StepKernel:
         raw = self.raw.variant(k)
         plant.decode(raw, buffers, 1, rows + 1)
         sl, before = slice(1, rows + 1), slice(0, rows)
-        lv = Friction(plant.params).levels(*plant.loads(raw.sensordata[before], raw.qacc[before]))
+        lv = friction_for(plant.params).levels(*plant.loads(raw.sensordata[before], raw.qacc[before]))
         on = raw.time[sl] >= self._t_on[k]
         v = raw.qvel[sl]
         buffers["fric_O"][sl] = signed(lv.O * on, v[:, plant.dof_O])
