@@ -60,3 +60,10 @@ def test_other_examples_run(tmp_path: Path) -> None:
     assert "paper_closed_loop.parquet" in printed, printed
     printed = _execute(closed_forms, tmp_path)
     assert "k = 4934.8 N/m" in printed and "g1 = 1.7321, g2 = 1.8612" in printed, printed
+
+
+def test_compile_model_example_runs(tmp_path: Path) -> None:
+    (block,) = [b for b in python_blocks() if "sy.compile_model(" in b]
+    printed = _execute(block, tmp_path)
+    assert printed.startswith("after 0.010 s: phi' = 31.41"), printed  # 10 pi rad/s, the run's start
+    assert list(tmp_path.iterdir()) == []
