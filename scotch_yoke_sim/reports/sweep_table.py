@@ -8,21 +8,11 @@ Columns, in this order:
     <extra> ...                 optional plain columns (e.g. worker, chunk, wall_seconds)
     <figure> ...                every figure, float64: NaN where not measured, inf never settled
 
-Units (SI) are in the Parquet schema: each field's metadata {"unit": ...} and the schema's
-metadata "units" (JSON, column -> unit). "" for names, flags and text, "1" for plain numbers.
-A figure's unit follows from its name (`figure_unit`, the first rule that matches):
-
-    *_rel, *_rel_error, *_vs_friction, *_vs_eq20_max_rel_error, *_crossings_last_s   1
-    pole_*   (the linearised loop's spectral radius, studies.controller)              1
-    speed_settle*, speed_t_*, t_*                                                     s
-    speed_*                                                                           rad/s
-    torque_*, friction_*, D_hat*, M03*                                                N m
-    F01*, F21*, F23*, F03*, spring_*force*                                            N
-    spring_x*                                                                         m
-    d_hat*, u_*   (the paper's unit-inertia disturbance and command)                  rad/s^2
-    joint_*, input_torque_*   (reductions between constant-speed cases)              %
-
-A name "<prefix>.<figure>" (e.g. a constant-speed case, "balanced.F01_max_sim") takes the unit of
+Units (SI) are in the Parquet schema: each field's metadata {"unit": ...} (a figure's also
+"description" and, for a time, "time_base") and the schema's metadata "units" (JSON, column ->
+unit). "" for names, flags and text, "1" for plain numbers. A figure's unit and description are
+its declaration in metrics.catalogue (`figure_unit`); a name "<prefix>.<figure>" (e.g. a
+constant-speed case, "balanced.F01_max_sim") takes those of
 <figure>. Both files are written atomically (recording.run_folder.atomic_write_bytes).
 """
 
@@ -42,6 +32,7 @@ import pyarrow.parquet as pq
 from ..config.limits import NAME_RULE, safe_name
 from ..rundir.run_folder import atomic_write_bytes
 from ..config.sweep_spec import unit as field_unit
+from ..metrics.catalogue import lookup
 
 
 @dataclass(frozen=True)
@@ -58,29 +49,19 @@ class Row:
 
 
 FIXED = ("verdict", "complete", "reason")
-_RULES: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
-    # (unit, name prefixes, name suffixes): the first rule matching either way wins
-    ("1", ("pole_",), ("_rel", "_rel_error", "_vs_friction", "_crossings_last_s")),
-    ("s", ("speed_settle", "speed_t_", "t_"), ()),
-    ("rad/s", ("speed_",), ()),
-    ("N m", ("torque_", "friction_", "D_hat", "M03"), ()),
-    ("N", ("F01", "F21", "F23", "F03"), ()),
-    ("m", ("spring_x",), ()),
-    ("rad/s^2", ("d_hat", "u_"), ()),
-    ("%", ("joint_", "input_torque_"), ()),
-)
 
 
 def figure_unit(name: str) -> str:
-    """The unit of a figure from its name (module docstring); "" when no rule knows it."""
-    if name.startswith("spring_") and "force" in name:
-        return "N"
-    for unit, prefixes, suffixes in _RULES:
-        if name.startswith(prefixes) or name.endswith(suffixes):
-            return unit
-    if "." in name:  # "<case>.<figure>"
-        return figure_unit(name.split(".", 1)[1])
-    return ""
+    """The unit of a figure (metrics.catalogue), "" when it is not declared."""
+    f = lookup(name)
+    return "" if f is None else f.unit
+
+
+def _figure_metadata(name: str) -> dict[str, str]:
+    f = lookup(name)
+    if f is None:
+        return {"unit": ""}
+    return {"unit": f.unit, "description": f.description} | ({"time_base": f.time_base} if f.time_base else {})
 
 
 def to_arrow(rows: Iterable[Row | Mapping[str, Any]]) -> pa.Table:
@@ -99,9 +80,10 @@ def to_arrow(rows: Iterable[Row | Mapping[str, Any]]) -> pa.Table:
                 ("complete", pa.array([bool(r.complete) for r in rows], pa.bool_()), ""),
                 ("reason", pa.array([None if r.reason is None else str(r.reason) for r in rows], pa.string()), "")]
     columns += [(k, _plain([r.extra.get(k) for r in rows]), "") for k in extra]
-    columns += [(k, pa.array([float(r.figures.get(k, math.nan)) for r in rows], pa.float64()), figure_unit(k))
+    meta = {n: {"unit": u} for n, _, u in columns} | {k: _figure_metadata(k) for k in figures}
+    columns += [(k, pa.array([float(r.figures.get(k, math.nan)) for r in rows], pa.float64()), meta[k]["unit"])
                 for k in figures]
-    schema = pa.schema([pa.field(n, a.type, metadata={"unit": u}) for n, a, u in columns],
+    schema = pa.schema([pa.field(n, a.type, metadata=meta[n]) for n, a, _ in columns],
                        metadata={"units": json.dumps({n: u for n, _, u in columns})})
     return pa.Table.from_arrays([a for _, a, _ in columns], schema=schema)
 

@@ -30,6 +30,7 @@ import numpy as np
 from ..model import analytic
 from ..model.params import Params
 from ..config.scenario import Scenario, from_dict
+from ..metrics.catalogue import Figure, declare
 from ..reports.sweep_table import Row
 from . import linear_loop
 
@@ -38,6 +39,12 @@ PARTS = ("performance", "rate", "paper")
 COMPUTED_TORQUE = ("torque-observer", "acceleration-observer")
 SIM_STABILITY = {"settled": "stable", "diverged": "unstable", "oscillating": "unstable"}
 """The simulation's verdict as a stability verdict; anything else is "undecided"."""
+
+
+declare(Figure("pole_radius", "1", "largest pole radius of the linearised sampled loop (< 1: stable)"),
+        Figure("speed_dip_rule", "rad/s", "README's rule of thumb for the speed dip, c T D / Delta_min"),
+        Figure("speed_dip_bracket", "rad/s", "the rule of thumb on the largest inertia, c T D / Delta_max"),
+        Figure("speed_dip_vs_rule_rel_error", "1", "speed_dip over speed_dip_rule, minus 1"))
 
 
 @dataclass(frozen=True)

@@ -131,7 +131,7 @@ def failures(comparisons: Sequence[Comparison], rel_tol: float = 1e-3, abs_tol: 
 def rows(study: OffDesignStudy, comparisons: Sequence[Comparison], rel_tol: float = 1e-3,
          abs_tol: float = 1e-3) -> list[Row]:
     """One table row per (spring set, speed): speed [rad/s] and ratio, pair stiffness [N/m], and
-    per figure <figure>_sim, <figure>_closed_form and <figure>_rel_error; verdict "ok" when every
+    per figure <figure>_sim, <figure>_closed_form and <figure>_vs_closed_form (relative error); verdict "ok" when every
     figure is within tolerance, else "off"."""
     by: dict[tuple[str, float], list[Comparison]] = {}
     for c in comparisons:
@@ -143,7 +143,7 @@ def rows(study: OffDesignStudy, comparisons: Sequence[Comparison], rel_tol: floa
         figures: dict[str, float] = {}
         for c in cs:
             figures |= {f"{c.figure}_sim": c.simulated, f"{c.figure}_closed_form": c.closed_form,
-                        f"{c.figure}_rel_error": c.rel_error}
+                        f"{c.figure}_vs_closed_form": c.rel_error}
         good = all(c.within(rel_tol, abs_tol) for c in cs)
         varied = {"springs": mech, "params.design_speed": w, "speed_ratio": ratio.get(w, w / study.w0),
                   "params.spring_stiffness": k[mech]}

@@ -29,6 +29,7 @@ import numpy as np
 
 from ..model import analytic
 from ..model.params import DESIGN_SPEED_RANGE_RAD_S, Params
+from ..metrics.catalogue import Figure, declare
 from ..model.plant import Numerics, Plant
 
 
@@ -166,7 +167,13 @@ FIGURES = (("torque_amplitude", "torque_amplitude_sim", "N m", False),
            ("F01_max", "F01_max_sim", "N", False), ("F21_max", "F21_max_sim", "N", False),
            ("friction_mean", "friction_mean_sim", "N m", True))
 """(closed-form key of analytic.constant_speed_loads, simulated CycleFigures key, unit, from the
-friction case)."""
+friction case). <key>_sim is the constant-speed figure (metrics.catalogue); the comparison's
+own are declared here."""
+
+declare(*(Figure(f"{key}_{kind}", "1" if kind == "vs_closed_form" else unit, f"{key.replace('_', ' ')}{text}")
+          for key, _, unit, _ in FIGURES
+          for kind, text in (("closed_form", ", closed form (analytic.constant_speed_loads)"),
+                             ("vs_closed_form", ", simulated against closed form, relative error"))))
 
 
 def verification_variants(d: Design, speeds: Sequence[float], numerics: Numerics = Numerics(),

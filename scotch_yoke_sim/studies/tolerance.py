@@ -30,6 +30,7 @@ import numpy as np
 
 from ..model.params import Params
 from ..model.plant import Numerics
+from ..metrics.catalogue import Figure, declare
 from ..reports.sweep_table import Row
 
 DEFAULT_TOLERANCES: dict[str, dict[str, Any]] = {
@@ -57,7 +58,14 @@ OUTPUTS: dict[str, tuple[str, str, str]] = {
     "M03_max": ("balanced", "rail moment, peak |M03|", "N m"),
     "friction_mean": ("balanced_friction", "bearing friction torque O + A (mean)", "N m"),
 }
-"""Output: (constant-speed case, label, unit); the case's figures <output>_sim and _analytic."""
+"""Output: (constant-speed case, label, unit); the case's figures <output>_sim and _analytic
+(metrics.catalogue's constant-speed figures); the sensitivity's own are declared here."""
+
+declare(*(Figure(f"{o}_{kind}", unit, f"{label}{text}")
+          for o, (_, label, unit) in OUTPUTS.items()
+          for kind, text in (("change_minus", ", change at -1 sigma of a tolerance"),
+                             ("change_plus", ", change at +1 sigma of a tolerance"),
+                             ("cost", ", largest |change| at +-1 sigma of a tolerance"))))
 PERCENTILES = (50, 95, 99)
 
 

@@ -39,7 +39,7 @@ def test_simulated_residual_amplitude_is_the_closed_form_at_every_speed():
     assert failures(got) == []  # reactions and friction too
     table = rows(st, got)
     assert len(table) == 10 and {r.verdict for r in table} == {"ok"}
-    assert set(table[0].figures) >= {"torque_amplitude_sim", "torque_amplitude_closed_form", "F01_max_rel_error",
+    assert set(table[0].figures) >= {"torque_amplitude_sim", "torque_amplitude_closed_form", "F01_max_vs_closed_form",
                                      "friction_mean_sim"}
 
 
