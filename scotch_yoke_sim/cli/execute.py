@@ -18,6 +18,7 @@ from ..reports import comparison as report
 from ..sim import interrupts as signals
 from .console import EXIT_PIPE, Console, PipeClosed, guard
 from ..rundir.preflight import default_out, preflight
+from ..rundir.summary import SUMMARY_NAME
 
 HEADLINE_CONSTANT_SPEED = {
     "unbalanced: input torque amplitude (Fig. 2)": "unbalanced: input torque amplitude",
@@ -85,10 +86,10 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
         code = EXIT_PIPE
     finally:
         progress.close()
-        if several and any((out / sc.name / "summary.json").is_file() for sc in scenarios):
+        if several and any((out / sc.name / SUMMARY_NAME).is_file() for sc in scenarios):
             from ..reports.folder import write_study_index, write_study_report
 
-            write_study_index(out, name, [sc.name for sc in scenarios if (out / sc.name / "summary.json").is_file()])
+            write_study_index(out, name, [sc.name for sc in scenarios if (out / sc.name / SUMMARY_NAME).is_file()])
             write_study_report(out)
     if code is not None:
         return code

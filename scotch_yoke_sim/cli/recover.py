@@ -9,6 +9,7 @@ from pathlib import Path
 from ..metrics.recorded import figures_from_recording
 from ..recording import RecordingError
 from ..recording.recover import NothingToRecover, recover
+from ..rundir.summary import read_summary
 from .console import Console
 from .options import err
 
@@ -35,7 +36,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
     except RecordingError as exc:
         err(f"recovery of {run_dir} failed: {exc}")
         return 1
-    summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    summary = read_summary(run_dir)
     rec = summary["recorded"]
     print(f"{run_dir}: {summary['reason']}")
     print(f"  recovered {rec['rows']} rows, t = {rec['t_start_s']} to {rec['t_end_s']} s; "

@@ -1,65 +1,131 @@
-"""Reading a run's `run.mcap` back into trace columns (for `scotch-yoke report`).
+"""Reading a run's `run.mcap` back into trace columns: the one MCAP reader (`scotch-yoke
+report`, `recover`, `Result.signals("recording")`).
 
-The recorder writes every column of `trace.COLUMNS` at the recording rate (see
-mcap_recorder's channel table); this decodes the messages with the same protobuf classes,
-so no schema compiler or `mcap-protobuf-support` is needed. Columns without a channel in the
-file (the controller's, in a constant-speed run) stay NaN.
+The recorder writes every column of `trace.COLUMNS` at the recording rate (see mcap_recorder's
+channel table); this decodes the messages with the protobuf classes of the schemas stored in
+the file itself, so no schema compiler or `mcap-protobuf-support` is needed. Columns without a
+channel in the file (the controller's, in a constant-speed run) stay NaN.
 """
 
 from __future__ import annotations
 
+from array import array
 from collections import defaultdict
 from pathlib import Path
+from typing import Any, Callable
 
-from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
+import numpy as np
+from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.reader import make_reader
+from mcap.records import Schema
 
-from ..model.trace import SPRING_NAMES, Trace
-from .mcap_recorder import PROTO
+from ..model.trace import COLUMNS, SPRING_NAMES, Trace
+from ..rundir.run_folder import recording_error
 
-_TOPICS = ("/joint_states", "/reactions", "/springs", "/friction", "/controller")
+
+def _message_classes(schema: Schema) -> type:
+    """The protobuf class of a schema stored in the file (a FileDescriptorSet)."""
+    fds = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
+    pool = descriptor_pool.DescriptorPool()
+    for fd in fds.file:
+        pool.Add(fd)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
+
+
+def _joint_states(m: Any) -> dict[str, float]:
+    j = {joint.name: joint for joint in m.joints}
+    return {"phi": j["O"].position, "dphi": j["O"].velocity, "ddphi": j["O"].acceleration,
+            "s": j["rail"].position, "ds": j["rail"].velocity, "block_x": j["slot"].position}
+
+
+def _reactions(m: Any) -> dict[str, Any]:
+    out: dict[str, Any] = {col: (r.fx, r.fy, r.fz) for col, r in
+                           (("F01", m.O), ("F21", m.A), ("F23", m.slot), ("F03", m.rail))}
+    out["M03"] = m.rail.moment_z
+    return out
+
+
+def _springs(m: Any) -> dict[str, Any]:
+    springs = [getattr(m, name) for name in SPRING_NAMES]
+    return {"spring_length": tuple(s.length for s in springs), "spring_force": tuple(s.force for s in springs)}
+
+
+def _friction(m: Any) -> dict[str, float]:
+    return {k: getattr(m, k) for k in ("fric_O", "fric_A", "fric_total", "fric_slot", "fric_rail")}
+
+
+def _controller(m: Any) -> dict[str, float]:
+    r, o, c = m.reference, m.observer, m.command
+    return {"phi_ref": r.phi_ref, "dphi_ref": r.dphi_ref, "phi_hat": o.phi_hat, "dphi_hat": o.dphi_hat,
+            "d_hat": o.d_hat, "D_hat": o.D_hat_torque, "u": c.u}
+
+
+_TOPICS: dict[str, Callable[[Any], dict[str, Any]]] = {
+    "/joint_states": _joint_states,
+    "/actuator": lambda m: {"tau": m.tau},
+    "/reactions": _reactions,
+    "/springs": _springs,
+    "/friction": _friction,
+    "/controller": _controller,
+}
+
+
+def read_columns(mcap_path: Path | str) -> dict[str, np.ndarray]:
+    """The trace columns (`trace.COLUMNS` names and shapes, SI units) held by a valid MCAP
+    written by McapRecorder, one row per recorded time stamp; `t` [s] is log_time / 1e9.
+
+    A row is kept only if every data channel of the file has a message at its time (so a row
+    cut in two by a truncation is dropped). Columns of a channel the file lacks (the
+    controller's, for a run without one) are NaN, as in a Trace."""
+    mcap_path = Path(mcap_path)
+    times: dict[str, array] = defaultdict(lambda: array("q"))  # topic -> log times [ns]
+    data: dict[str, dict[str, array]] = defaultdict(lambda: defaultdict(lambda: array("d")))  # topic -> key -> flat
+    try:
+        with open(mcap_path, "rb") as f:
+            reader = make_reader(f)
+            classes: dict[int, type] = {}
+            for schema, channel, message in reader.iter_messages(topics=list(_TOPICS)):
+                if schema is None:
+                    continue
+                cls = classes.get(schema.id) or classes.setdefault(schema.id, _message_classes(schema))
+                topic = channel.topic
+                times[topic].append(message.log_time)
+                for key, v in _TOPICS[topic](cls.FromString(message.data)).items():
+                    if isinstance(v, tuple):
+                        data[topic][key].extend(v)
+                    else:
+                        data[topic][key].append(v)
+    except OSError as exc:
+        raise recording_error("cannot read", mcap_path, exc) from exc
+    present = [t for t in _TOPICS if t in times]
+    common = None
+    for topic in present:
+        ts = np.unique(np.frombuffer(times[topic], dtype=np.int64))
+        common = ts if common is None else np.intersect1d(common, ts, assume_unique=True)
+    common = np.zeros(0, dtype=np.int64) if common is None else common
+    n = len(common)
+    cols = {c.name: np.full((n, *c.shape), np.nan) for c in COLUMNS}
+    cols["t"] = common.astype(np.float64) / 1e9
+    for topic in present:
+        ts = np.frombuffer(times[topic], dtype=np.int64)
+        uniq, first = np.unique(ts, return_index=True)  # the first message at each time
+        rows = first[np.searchsorted(uniq, common)]
+        for key, flat in data[topic].items():
+            per_row = np.frombuffer(flat, dtype=np.float64).reshape(len(ts), -1)
+            cols[key][:] = per_row[rows].reshape(cols[key].shape)
+    return cols
 
 
 def read_trace(path: Path | str) -> Trace:
-    """Every recorded row of `path` as a `Trace` (rows in time order, at the recording rate)."""
-    classes = {"/joint_states": JointStates, "/reactions": PROTO["Reactions"], "/springs": PROTO["Springs"],
-               "/friction": PROTO["Friction"], "/controller": PROTO["Controller"]}
-    by_topic: dict[str, list[tuple[int, object]]] = defaultdict(list)
-    with open(path, "rb") as f:
-        reader = make_reader(f)
-        for _, channel, message in reader.iter_messages(topics=list(_TOPICS), log_time_order=True):
-            msg = classes[channel.topic]()
-            msg.ParseFromString(message.data)
-            by_topic[channel.topic].append((message.log_time, msg))
-    rows = by_topic["/joint_states"]
-    tr = Trace(max(1, len(rows)))
-    tr.n = len(rows)
-    b = tr.buffers
-    n = len(rows)
-    if n == 0:
-        return tr
-    b["t"][:n] = [t * 1e-9 for t, _ in rows]
-    for i, (_, js) in enumerate(rows):
-        O, rail, slot = js.joints[0], js.joints[1], js.joints[2]
-        b["phi"][i], b["dphi"][i], b["ddphi"][i], b["tau"][i] = O.position, O.velocity, O.acceleration, O.effort
-        b["s"][i], b["ds"][i], b["block_x"][i] = rail.position, rail.velocity, slot.position
-    for i, (_, r) in enumerate(by_topic["/reactions"][:n]):
-        for col, m in (("F01", r.O), ("F21", r.A), ("F23", r.slot), ("F03", r.rail)):
-            b[col][i] = (m.fx, m.fy, m.fz)
-        b["M03"][i] = r.rail.moment_z
-    for i, (_, s) in enumerate(by_topic["/springs"][:n]):
-        springs = [getattr(s, name) for name in SPRING_NAMES]
-        b["spring_length"][i] = [m.length for m in springs]
-        b["spring_force"][i] = [m.force for m in springs]
-    for i, (_, fr) in enumerate(by_topic["/friction"][:n]):
-        b["fric_O"][i], b["fric_A"][i], b["fric_total"][i] = fr.fric_O, fr.fric_A, fr.fric_total
-        b["fric_slot"][i], b["fric_rail"][i] = fr.fric_slot, fr.fric_rail
-    for i, (_, c) in enumerate(by_topic["/controller"][:n]):
-        b["phi_ref"][i], b["dphi_ref"][i] = c.reference.phi_ref, c.reference.dphi_ref
-        o = c.observer
-        b["phi_hat"][i], b["dphi_hat"][i], b["d_hat"][i], b["D_hat"][i] = o.phi_hat, o.dphi_hat, o.d_hat, o.D_hat_torque
-        b["u"][i] = c.command.u
+    """Every complete recorded row of `path` as a `Trace` (rows in time order, at the recording
+    rate): `read_columns` in a Trace's buffers."""
+    columns = read_columns(path)
+    n = len(columns["t"])
+    tr = Trace(max(1, n))
+    tr.n = n
+    for name, values in columns.items():
+        tr.buffers[name][:n] = values
     return tr
 
 
-__all__ = ["read_trace"]
+__all__ = ["read_columns", "read_trace"]

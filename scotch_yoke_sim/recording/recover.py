@@ -25,25 +25,22 @@ run; RecordingError when a file cannot be read or written.
 from __future__ import annotations
 
 import json
-import math
 import os
-from array import array
 from collections import defaultdict
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 
 import numpy as np
-from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
 from mcap.records import Attachment, Channel, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from ..model.trace import COLUMNS, SPRING_NAMES
+from .mcap_reader import read_columns
+from ..rundir.summary import SUMMARY_NAME, run_summary, write_run_summary
 from ..rundir.run_folder import PART_SUFFIX, RecordingError, RunFolder, commit_part, part_path, recording_error
 
-SUMMARY_NAME = "summary.json"
 FiguresFromColumns = Callable[[dict[str, np.ndarray]], Mapping[str, float]]
 
 
@@ -157,102 +154,6 @@ def repair_mcap(source: Path, target: Path, status: Callable[[dict], dict[str, s
     return stats
 
 
-# --- decoding the MCAP back into trace columns -------------------------------------------------
-
-
-def _message_classes(schema: Schema) -> type:
-    """The protobuf class of a schema stored in the file (a FileDescriptorSet)."""
-    fds = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
-    pool = descriptor_pool.DescriptorPool()
-    for fd in fds.file:
-        pool.Add(fd)
-    return message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
-
-
-def _joint_states(m: Any) -> dict[str, float]:
-    j = {joint.name: joint for joint in m.joints}
-    return {"phi": j["O"].position, "dphi": j["O"].velocity, "ddphi": j["O"].acceleration,
-            "s": j["rail"].position, "ds": j["rail"].velocity, "block_x": j["slot"].position}
-
-
-def _reactions(m: Any) -> dict[str, Any]:
-    out: dict[str, Any] = {col: (r.fx, r.fy, r.fz) for col, r in
-                           (("F01", m.O), ("F21", m.A), ("F23", m.slot), ("F03", m.rail))}
-    out["M03"] = m.rail.moment_z
-    return out
-
-
-def _springs(m: Any) -> dict[str, Any]:
-    springs = [getattr(m, name) for name in SPRING_NAMES]
-    return {"spring_length": tuple(s.length for s in springs), "spring_force": tuple(s.force for s in springs)}
-
-
-def _friction(m: Any) -> dict[str, float]:
-    return {k: getattr(m, k) for k in ("fric_O", "fric_A", "fric_total", "fric_slot", "fric_rail")}
-
-
-def _controller(m: Any) -> dict[str, float]:
-    r, o, c = m.reference, m.observer, m.command
-    return {"phi_ref": r.phi_ref, "dphi_ref": r.dphi_ref, "phi_hat": o.phi_hat, "dphi_hat": o.dphi_hat,
-            "d_hat": o.d_hat, "D_hat": o.D_hat_torque, "u": c.u}
-
-
-_TOPICS: dict[str, Callable[[Any], dict[str, Any]]] = {
-    "/joint_states": _joint_states,
-    "/actuator": lambda m: {"tau": m.tau},
-    "/reactions": _reactions,
-    "/springs": _springs,
-    "/friction": _friction,
-    "/controller": _controller,
-}
-
-
-def read_columns(mcap_path: Path | str) -> dict[str, np.ndarray]:
-    """The trace columns (`trace.COLUMNS` names and shapes, SI units) held by a valid MCAP
-    written by McapRecorder, one row per recorded time stamp; `t` [s] is log_time / 1e9.
-
-    A row is kept only if every data channel of the file has a message at its time (so a row
-    cut in two by a truncation is dropped). Columns of a channel the file lacks (the
-    controller's, for a run without one) are NaN, as in a Trace."""
-    mcap_path = Path(mcap_path)
-    times: dict[str, array] = defaultdict(lambda: array("q"))  # topic -> log times [ns]
-    data: dict[str, dict[str, array]] = defaultdict(lambda: defaultdict(lambda: array("d")))  # topic -> key -> flat
-    try:
-        with open(mcap_path, "rb") as f:
-            reader = make_reader(f)
-            classes: dict[int, type] = {}
-            for schema, channel, message in reader.iter_messages(topics=list(_TOPICS)):
-                if schema is None:
-                    continue
-                cls = classes.get(schema.id) or classes.setdefault(schema.id, _message_classes(schema))
-                topic = channel.topic
-                times[topic].append(message.log_time)
-                for key, v in _TOPICS[topic](cls.FromString(message.data)).items():
-                    if isinstance(v, tuple):
-                        data[topic][key].extend(v)
-                    else:
-                        data[topic][key].append(v)
-    except OSError as exc:
-        raise recording_error("cannot read", mcap_path, exc) from exc
-    present = [t for t in _TOPICS if t in times]
-    common = None
-    for topic in present:
-        ts = np.unique(np.frombuffer(times[topic], dtype=np.int64))
-        common = ts if common is None else np.intersect1d(common, ts, assume_unique=True)
-    common = np.zeros(0, dtype=np.int64) if common is None else common
-    n = len(common)
-    cols = {c.name: np.full((n, *c.shape), np.nan) for c in COLUMNS}
-    cols["t"] = common.astype(np.float64) / 1e9
-    for topic in present:
-        ts = np.frombuffer(times[topic], dtype=np.int64)
-        uniq, first = np.unique(ts, return_index=True)  # the first message at each time
-        rows = first[np.searchsorted(uniq, common)]
-        for key, flat in data[topic].items():
-            per_row = np.frombuffer(flat, dtype=np.float64).reshape(len(ts), -1)
-            cols[key][:] = per_row[rows].reshape(cols[key].shape)
-    return cols
-
-
 def _file_info(mcap_path: Path) -> tuple[str, dict, dict, bool]:
     """(MJCF, scenario, geometry, has_controller) as recorded in the MCAP's attachments and metadata."""
     with open(mcap_path, "rb") as f:
@@ -310,21 +211,12 @@ def recover(run_dir: Path | str, figures_from_columns: FiguresFromColumns | None
         except Exception as exc:  # figure code on a partial run: say so, keep what was recovered
             figures_error = f"{type(exc).__name__}: {exc}"
     t = columns["t"]
-    summary = {
-        "scenario": scenario.get("name"), "run": run_dir.name, "complete": False, "reason": stats["reason"],
-        "verdict": "incomplete", "expected": scenario.get("expected"),
-        "as_expected": False,  # a killed run is never what was expected
-        "recovered": True,
-        "recorded": {
-            "t_start_s": float(t[0]) if len(t) else None, "t_end_s": float(t[-1]) if len(t) else None,
-            "rows": int(len(t)), "messages": stats["messages"],
-        },
-        "figures": {k: _finite_or_none(v) for k, v in figures.items()},
-        "not_finite": {k: str(v) for k, v in figures.items() if _finite_or_none(v) is None},
-    }
-    if figures_error:
-        summary["figures_error"] = figures_error
-    folder.write_json(SUMMARY_NAME, summary)
+    recorded = {"t_start_s": float(t[0]) if len(t) else None, "t_end_s": float(t[-1]) if len(t) else None,
+                "rows": int(len(t)), "messages": stats["messages"]}
+    write_run_summary(folder, run_summary(
+        scenario=scenario.get("name"), run=run_dir.name, complete=False, reason=stats["reason"], verdict="incomplete",
+        expected=scenario.get("expected"), as_expected=False,  # a killed run is never what was expected
+        figures=figures, recorded=recorded, figures_error=figures_error))
     for p in (mcap_part, part_path(folder.rrd_path)):
         _unlink(p)
     return folder.mcap_path
@@ -349,10 +241,6 @@ def _rebuild_rrd(folder: RunFolder, columns: dict[str, np.ndarray], mjcf: str, s
         raise
     commit_part(tmp, folder.rrd_path)
     return folder.rrd_path
-
-
-def _finite_or_none(v: Any) -> Any:
-    return v if isinstance(v, (int, float)) and math.isfinite(v) else None
 
 
 def _unlink(p: Path) -> None:

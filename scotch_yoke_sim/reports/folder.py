@@ -19,15 +19,15 @@ from __future__ import annotations
 import base64
 import html
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from . import comparison as report
 from ..model.params import Params
+from ..rundir.summary import SUMMARY_NAME, figures_of
 
-SCENARIO_INDEX = "summary.json"
+SCENARIO_INDEX = SUMMARY_NAME
 STUDY_INDEX = "study.json"
 Block = tuple  # ("h", level, text) | ("p", text) | ("table", head, rows, right_from) | ("img", path, alt)
 
@@ -43,14 +43,6 @@ def _read(path: Path) -> dict[str, Any]:
         raise ReportError(f"{path} is missing: not a finished scenario folder") from None
     except (OSError, ValueError) as exc:
         raise ReportError(f"{path} cannot be read: {exc}") from None
-
-
-def figures_of(summary: dict[str, Any]) -> dict[str, float]:
-    """A run's figures as the run computed them: nulls restored from `not_finite` (inf, nan)."""
-    figs = dict(summary.get("figures") or {})
-    for k, v in (summary.get("not_finite") or {}).items():
-        figs[k] = float(v)
-    return {k: (math.nan if v is None else v) for k, v in figs.items()}
 
 
 def params_of(resolved: dict[str, Any]) -> Params:
@@ -119,7 +111,7 @@ def load_scenario(sc_dir: Path) -> ScenarioView:
     runs = []
     for label, entry in index.get("runs", {}).items():
         rdir = sc_dir / entry["dir"]
-        runs.append(RunView(label, rdir, _read(rdir / "summary.json"), _read(rdir / "scenario.json"),
+        runs.append(RunView(label, rdir, _read(rdir / SUMMARY_NAME), _read(rdir / "scenario.json"),
                             entry.get("variant"), entry.get("case")))
     runs.sort(key=lambda r: index["runs"][r.label].get("order", 0))
     sections: list[Section] = []

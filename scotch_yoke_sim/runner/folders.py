@@ -29,6 +29,7 @@ from ..config.settings import CASES
 from ..recording import RecordingError, RunFolder, make_recorders
 from ..rundir.preflight import default_out
 from ..rundir.run_folder import to_json
+from ..rundir.summary import finite_or_none, run_summary, write_run_summary, write_scenario_index
 from ..config.scenario import Scenario, ScenarioError, load
 
 
@@ -83,20 +84,12 @@ def _recorders(folder: RunFolder, record: bool, live: str | None = None):
     return tuple(make_recorders(folder, live)) if record else ()
 
 
-def finite_or_none(figures: dict[str, float]) -> dict[str, float | None]:
-    """Figures for JSON: NaN (not measured, e.g. reactions of the ideal plant) and inf (never
-    settled) become null; `not_finite` in the summary lists which were which."""
-    return {k: (v if isinstance(v, (int, float)) and math.isfinite(v) else None) for k, v in figures.items()}
-
-
 def _summary(folder: RunFolder, scenario: Scenario, run_name: str, result, figures: dict, as_expected: bool) -> None:
-    folder.write_json("summary.json", {
-        "scenario": scenario.name, "run": run_name, "complete": result.complete, "reason": result.reason,
-        "verdict": result.verdict, "expected": scenario.expected, "as_expected": as_expected,
-        "verdict_settings": asdict(scenario.verdict), "t_end": result.t_end,
-        "samples_full_rate": result.steps, "wall_seconds": result.wall_seconds, "figures": finite_or_none(figures),
-        "not_finite": {k: str(v) for k, v in figures.items() if not math.isfinite(v)},
-    })
+    write_run_summary(folder, run_summary(
+        scenario=scenario.name, run=run_name, complete=result.complete, reason=result.reason, verdict=result.verdict,
+        expected=scenario.expected, as_expected=as_expected, figures=figures,
+        ended={"verdict_settings": asdict(scenario.verdict), "t_end": result.t_end,
+               "samples_full_rate": result.steps, "wall_seconds": result.wall_seconds}))
 
 
 def _finish_run(folder: RunFolder, scenario: Scenario, run_name: str, label: str, result, figures: dict,
@@ -214,8 +207,7 @@ def _write_index(outcome: ScenarioOutcome) -> None:
                      "case": r.case, "complete": r.complete, "reason": r.reason, "verdict": r.verdict,
                      "as_expected": r.as_expected, "figures": finite_or_none(r.figures)}
             for i, r in enumerate(outcome.runs)}
-    _write(outcome.dir / "summary.json", to_json({"scenario": outcome.scenario.name,
-                                                  "kind": outcome.scenario.kind, "runs": runs}) + "\n")
+    write_scenario_index(outcome.dir, outcome.scenario.name, outcome.scenario.kind, runs)
 
 
 def scenario_report(outcome: ScenarioOutcome) -> str:

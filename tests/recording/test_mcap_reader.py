@@ -1,4 +1,4 @@
-"""read_trace: a run's MCAP back into trace columns, equal to what was recorded."""
+"""read_trace (read_columns in a Trace): a run's MCAP back into trace columns, equal to what was recorded."""
 
 import numpy as np
 import pytest
@@ -20,5 +20,5 @@ def test_every_column_reads_back_as_recorded(tmp_path, controller):
         if c.name in ("phi_ref", "dphi_ref", "phi_hat", "dphi_hat", "d_hat", "D_hat", "u") and not controller:
             assert np.isnan(back[c.name]).all()
             continue
-        expected = np.round(tr["t"] * 1e9) * 1e-9 if c.name == "t" else tr[c.name]
+        expected = np.round(tr["t"] * 1e9) / 1e9 if c.name == "t" else tr[c.name]  # log_time [ns] / 1e9
         assert np.array_equal(back[c.name], expected), c.name

@@ -1,0 +1,77 @@
+"""summary.json, the one owner: a run's (finished or recovered) and a scenario folder's index.
+
+A run folder's summary.json says how the run ended and holds its figures:
+
+    scenario, run, complete, reason, verdict, expected, as_expected,
+    verdict_settings, t_end [s], samples_full_rate, wall_seconds [s]    a run that ended (runner)
+    recovered: true, recorded {t_start_s, t_end_s, rows, messages}      a killed run (recover)
+    figures {name: value or null}, not_finite {name: "inf" | "nan"}, figures_error (if any)
+
+JSON has no inf or NaN: a figure that is not finite is null in `figures` and named in
+`not_finite` (`figures_of` restores it). A scenario folder's summary.json lists its runs in order
+with their folders, verdicts and figures. Written atomically (run_folder.atomic_write_bytes).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+from .run_folder import RunFolder, atomic_write_bytes, to_json
+
+SUMMARY_NAME = "summary.json"
+
+
+def finite_or_none(figures: Mapping[str, Any]) -> dict[str, Any]:
+    """Figures for JSON: NaN (not measured, e.g. reactions of the ideal plant) and inf (never
+    settled) become null; `not_finite` in the summary lists which were which."""
+    return {k: (v if isinstance(v, (int, float)) and math.isfinite(v) else None) for k, v in figures.items()}
+
+
+def run_summary(*, scenario: str | None, run: str, complete: bool, reason: str | None, verdict: str | None,
+                expected: str | None, as_expected: bool, figures: Mapping[str, Any],
+                ended: Mapping[str, Any] | None = None, recorded: Mapping[str, Any] | None = None,
+                figures_error: str | None = None) -> dict[str, Any]:
+    """A run's summary: `ended` (verdict_settings, t_end, samples_full_rate, wall_seconds) for
+    a run that ended, `recorded` for a killed run's recovery (then "recovered": true)."""
+    out: dict[str, Any] = {"scenario": scenario, "run": run, "complete": complete, "reason": reason,
+                           "verdict": verdict, "expected": expected, "as_expected": as_expected}
+    out |= dict(ended or {})
+    if recorded is not None:
+        out |= {"recovered": True, "recorded": dict(recorded)}
+    shown = finite_or_none(figures)
+    out |= {"figures": shown, "not_finite": {k: str(v) for k, v in figures.items() if shown[k] is None}}
+    if figures_error:
+        out["figures_error"] = figures_error
+    return out
+
+
+def write_run_summary(folder: RunFolder, summary: Mapping[str, Any]) -> Path:
+    """The run folder's summary.json (a run_summary), atomically."""
+    return folder.write_json(SUMMARY_NAME, summary)
+
+
+def write_scenario_index(scenario_dir: Path, scenario: str, kind: str, runs: Mapping[str, Mapping[str, Any]]) -> Path:
+    """<scenario>/summary.json: the scenario's runs so far, in order ({name: entry})."""
+    text = to_json({"scenario": scenario, "kind": kind, "runs": dict(runs)}) + "\n"
+    return atomic_write_bytes(scenario_dir / SUMMARY_NAME, text.encode("utf-8"))
+
+
+def read_summary(folder: Path) -> dict[str, Any]:
+    """A run or scenario folder's summary.json (OSError, ValueError as json raises them)."""
+    summary: dict[str, Any] = json.loads((Path(folder) / SUMMARY_NAME).read_text(encoding="utf-8"))
+    return summary
+
+
+def figures_of(summary: Mapping[str, Any]) -> dict[str, float]:
+    """A run's figures as the run computed them: nulls restored from `not_finite` (inf, nan)."""
+    figs = dict(summary.get("figures") or {})
+    for k, v in (summary.get("not_finite") or {}).items():
+        figs[k] = float(v)
+    return {k: (math.nan if v is None else v) for k, v in figs.items()}
+
+
+__all__ = ["SUMMARY_NAME", "figures_of", "finite_or_none", "read_summary", "run_summary", "write_run_summary",
+           "write_scenario_index"]
