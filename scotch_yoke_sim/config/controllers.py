@@ -26,6 +26,7 @@ from ..controllers.reference import ConstantSpeed
 from ..errors import did_you_mean
 from ..model.numerics import Numerics
 from ..model.params import finite
+from ..registry import Registry
 from . import limits
 from .settings import ControllerSettings
 
@@ -53,31 +54,28 @@ class ControllerType:
         return getattr(importlib.import_module(module), name)
 
 
-_TYPES: dict[str, ControllerType] = {}
+CONTROLLERS: Registry[ControllerType] = Registry("controller")
 
 
 def register_controller(kind: ControllerType) -> None:
     """Make `kind` available as `[controller] type = "<name>"`; a name is registered once."""
     if not (dataclasses.is_dataclass(kind.settings) and "rate_hz" in {f.name for f in fields(kind.settings)}):
         raise ValueError(f"controller {kind.name!r}: settings must be a dataclass with a rate_hz field [Hz]")
-    if kind.name in _TYPES or any(k.settings is kind.settings for k in _TYPES.values()):
-        raise ValueError(f"a controller named {kind.name!r} or with these settings is registered already: "
-                         f"{sorted(_TYPES)}")
-    _TYPES[kind.name] = kind
+    if any(k.settings is kind.settings for k in CONTROLLERS):
+        raise ValueError(f"controller {kind.name!r}: its settings class is registered already")
+    CONTROLLERS.register(kind.name, kind, fixed=kind.name == DEFAULT)
 
 
 def unregister_controller(name: str) -> None:
-    if name not in _TYPES or name == DEFAULT:
-        raise KeyError(f"no controller {name!r} to take out: registered are {sorted(_TYPES)} ({DEFAULT!r} stays)")
-    del _TYPES[name]
+    CONTROLLERS.unregister(name)
 
 
 def controller_type(settings: Any) -> ControllerType:
     """The registered type whose settings `settings` are."""
-    for kind in _TYPES.values():
+    for kind in CONTROLLERS:
         if type(settings) is kind.settings:
             return kind
-    raise TypeError(f"{type(settings).__name__} is no registered controller's settings: {sorted(_TYPES)}")
+    raise TypeError(f"{type(settings).__name__} is no registered controller's settings: {CONTROLLERS.names()}")
 
 
 def parse_controller(table: dict[str, Any], numerics: Numerics, plant: str = "mujoco") -> Any:
@@ -85,10 +83,10 @@ def parse_controller(table: dict[str, Any], numerics: Numerics, plant: str = "mu
     fields, checked (ControllerTableError naming the field)."""
     table = dict(table)
     name = table.pop("type", DEFAULT)
-    if name not in _TYPES:
-        raise ControllerTableError(f"type = {name!r} is not allowed: must be one of {', '.join(sorted(_TYPES))}"
-                                   f"{did_you_mean(name, _TYPES)}")
-    kind = _TYPES[name]
+    try:
+        kind = CONTROLLERS.get(name)
+    except KeyError as exc:
+        raise ControllerTableError(f"type = {exc.args[0]}") from None
     if name != DEFAULT and plant != "mujoco":
         raise ControllerTableError(f"type = {name!r}: the ideal plant ([run] plant = {plant!r}) runs the paper's "
                                    f"controller only (type = {DEFAULT!r})")
@@ -199,5 +197,5 @@ def _controller_problem(mode: str, rate_hz: float, compensate_residual: bool, ti
 register_controller(ControllerType(DEFAULT, ControllerSettings, "scotch_yoke_sim.runner.closed_loop:build_controllers",
                                    _observer))
 
-__all__ = ["DEFAULT", "ControllerTableError", "ControllerType", "controller_table", "controller_type", "is_whole",
+__all__ = ["CONTROLLERS", "DEFAULT", "ControllerTableError", "ControllerType", "controller_table", "controller_type", "is_whole",
            "parse_controller", "register_controller", "unregister_controller"]

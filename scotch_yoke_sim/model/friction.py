@@ -27,6 +27,7 @@ from typing import Any, NamedTuple, Protocol, Sequence
 
 import numpy as np
 
+from ..registry import Registry
 from .analytic import friction_torque_factor
 from .params import Params
 
@@ -100,31 +101,25 @@ def signed(level, relative_speed):
     return -level * np.sign(relative_speed)
 
 
-_MODELS: dict[str, type] = {}
+FRICTION_MODELS: Registry[type] = Registry("friction model")
 
 
 def register_friction_model(name: str, model: type) -> None:
     """Make `model` (a class with FrictionModel's methods, made from Params or a sequence of
     them) available as `[params] friction_model = "<name>"`; a name is registered once."""
-    if not isinstance(name, str) or not name:
-        raise ValueError(f"friction model name = {name!r} is not allowed: must be a non-empty string")
-    if name in _MODELS:
-        raise ValueError(f"a friction model named {name!r} is registered already: {sorted(_MODELS)}")
-    _MODELS[name] = model
+    FRICTION_MODELS.register(name, model)
 
 
 def unregister_friction_model(name: str) -> None:
-    if name not in _MODELS or name == DEFAULT_MODEL:
-        raise KeyError(f"no friction model {name!r} to take out: registered are {sorted(_MODELS)}")
-    del _MODELS[name]
+    FRICTION_MODELS.unregister(name)
 
 
 def friction_model(name: str) -> type:
     """The friction model registered as `name` (KeyError naming the registered ones)."""
     try:
-        return _MODELS[name]
-    except (KeyError, TypeError):
-        raise KeyError(f"friction_model = {name!r} is not allowed: must be one of {', '.join(sorted(_MODELS))}") from None
+        return FRICTION_MODELS.get(name)
+    except KeyError as exc:
+        raise KeyError(f"friction_model = {exc.args[0]}") from None
 
 
 def friction_for(params: Params | Sequence[Params]) -> FrictionModel:
@@ -137,4 +132,4 @@ def friction_for(params: Params | Sequence[Params]) -> FrictionModel:
 
 
 DEFAULT_MODEL = "wilson-sadler"
-register_friction_model(DEFAULT_MODEL, Friction)
+FRICTION_MODELS.register(DEFAULT_MODEL, Friction, fixed=True)

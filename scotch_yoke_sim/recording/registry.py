@@ -10,38 +10,33 @@ from __future__ import annotations
 
 from typing import Callable
 
+from ..registry import Registry
 from ..rundir.run_folder import RunFolder
 from ..sim.loop import Recorder
 
 RecorderFactory = Callable[[RunFolder, "str | None"], Recorder]
 
-_RECORDERS: dict[str, RecorderFactory] = {}
+RECORDERS: Registry[RecorderFactory] = Registry("recorder")
 
 
 def register_recorder(name: str, factory: RecorderFactory) -> None:
     """Record every recorded run with `factory(folder, live_url)` too; recorders run in the order
     they were registered. A name already registered is refused (ValueError)."""
-    if not isinstance(name, str) or not name:
-        raise ValueError(f"recorder name = {name!r} is not allowed: must be a non-empty string")
-    if name in _RECORDERS:
-        raise ValueError(f"a recorder named {name!r} is registered already: {sorted(_RECORDERS)}")
-    _RECORDERS[name] = factory
+    RECORDERS.register(name, factory)
 
 
 def unregister_recorder(name: str) -> None:
     """Take a recorder out again (KeyError naming the registered ones if it is not there)."""
-    if name not in _RECORDERS:
-        raise KeyError(f"no recorder named {name!r}: registered are {sorted(_RECORDERS)}")
-    del _RECORDERS[name]
+    RECORDERS.unregister(name)
 
 
 def recorder_names() -> tuple[str, ...]:
-    return tuple(_RECORDERS)
+    return tuple(RECORDERS.names())
 
 
 def make_recorders(folder: RunFolder, live_url: str | None = None) -> list[Recorder]:
     """One recorder of each registered kind for this run's folder."""
-    return [factory(folder, live_url) for factory in _RECORDERS.values()]
+    return [factory(folder, live_url) for factory in RECORDERS]
 
 
-__all__ = ["RecorderFactory", "make_recorders", "recorder_names", "register_recorder", "unregister_recorder"]
+__all__ = ["RECORDERS", "RecorderFactory", "make_recorders", "recorder_names", "register_recorder", "unregister_recorder"]

@@ -65,5 +65,5 @@ def test_a_registered_recorder_gets_what_mcap_gets(tmp_path, npz_recorder) -> No
 def test_a_recorder_name_is_registered_once() -> None:
     with pytest.raises(ValueError, match="registered already"):
         register_recorder("mcap", lambda folder, live_url: None)
-    with pytest.raises(KeyError, match="no recorder named"):
+    with pytest.raises(KeyError, match="no recorder 'nope' to take out"):
         unregister_recorder("nope")
