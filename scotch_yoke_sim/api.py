@@ -27,7 +27,7 @@ from .model.plant import Plant, build_spec
 from .reports import sweep_table as tables
 from .rundir.preflight import preflight
 from .runner.closed_loop import reference
-from .runner.folders import run_scenario as run_into_folders
+from .runner.folders import run_into_folders
 from .runner.in_memory import run_in_memory
 from .sim import mujoco_log
 from .results import Result, RunResult, SweepResult

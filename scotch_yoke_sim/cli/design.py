@@ -166,7 +166,7 @@ def _at(where: str, work):
 
 def prepare(scenario: str | None, params: Sequence[str], speed: float | None, w_range: Sequence[float] | None,
             band: Sequence[float] | None, points: int, cycles: int, threads: int):
-    """(mechanism source, Design, verification speeds [rad/s]) from the command's input, every
+    """(mechanism source, SpringDesign, verification speeds [rad/s]) from the command's input, every
     value checked; raises ScenarioError, ParameterError or InputError (exit 2)."""
     from ..studies.spring_design import check_range, design, speed_grid
     from ..config.limits import CYCLES_RANGE

@@ -53,7 +53,7 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
     `live`: a recording.live.LiveRequest, started after the folder is checked and before
     anything runs (exit 2 if it cannot be used); every run's Rerun recording streams to it."""
     from ..recording import RecordingError
-    from ..runner.folders import planned_seconds, run_scenario
+    from ..runner.folders import planned_seconds, run_into_folders
 
     out = out or default_out(name)
     why = preflight(out, [sc.name for sc in scenarios])
@@ -73,7 +73,7 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
     code = None
     try:
         for sc in scenarios:
-            outcomes.append(run_scenario(sc, out, record=record, log=console.log, progress=progress, live=live_url))
+            outcomes.append(run_into_folders(sc, out, record=record, log=console.log, progress=progress, live=live_url))
     except RecordingError as exc:
         code = 2
         progress.close()

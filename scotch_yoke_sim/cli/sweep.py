@@ -70,7 +70,7 @@ def command(scenarios, out: Path, console: Console, *, workers: int | None, sche
     from ..reports import sweep_table as tables
     from ..runner.distributed import run_distributed
     from ..rundir.run_folder import check_path_name
-    from ..runner.folders import planned_seconds, run_scenario
+    from ..runner.folders import planned_seconds, run_into_folders
     from ..runner.sweep import run_batch
     from ..rundir.preflight import preflight
     from .execute import start_live
@@ -118,7 +118,7 @@ def command(scenarios, out: Path, console: Console, *, workers: int | None, sche
             console.info(f"{s.name}: recording {n} variant{'s' * (n != 1)} as single runs")
             progress = console.progress(s.name, None)
             try:
-                outcome = run_scenario(chosen, out, record=True, log=console.log, progress=progress, live=live_url)
+                outcome = run_into_folders(chosen, out, record=True, log=console.log, progress=progress, live=live_url)
             finally:
                 progress.close()
             for r in outcome.runs:

@@ -24,7 +24,7 @@ from ..model.params import Params
 from ..model.plant import Numerics, Plant
 from ..config.controllers import controller_type
 from ..config.settings import REFERENCES, ControllerSettings, LoopSettings
-from ..sim.loop import Recorder, RunConfig, RunResult, run
+from ..sim.loop import Recorder, RunConfig, LoopResult, run
 from ..model.trace import History, Trace, Window
 
 FIGURE_WINDOW = 1.0
@@ -87,7 +87,7 @@ def run_closed_loop(params: Params, controller: ControllerSettings = ControllerS
                     loop: LoopSettings = LoopSettings(), numerics: Numerics = Numerics(),
                     recorders: tuple[Recorder, ...] = (), scenario: dict | None = None,
                     on_step=None, verdict: VerdictSettings = VerdictSettings(),
-                    window_seconds: float = FIGURE_WINDOW, progress=None) -> tuple[RunResult, dict[str, float]]:
+                    window_seconds: float = FIGURE_WINDOW, progress=None) -> tuple[LoopResult, dict[str, float]]:
     """Run the closed loop; return the result and its figures (computed as the run went;
     empty if it did not complete). `window_seconds` of the run's end stay at full rate in
     `result.trace` (at least the figures' window)."""
@@ -116,7 +116,7 @@ def run_closed_loop(params: Params, controller: ControllerSettings = ControllerS
 
 def run_ideal(params: Params, controller: ControllerSettings, loop: LoopSettings, numerics: Numerics,
               recorders: tuple[Recorder, ...] = (), scenario: dict | None = None,
-              verdict: VerdictSettings = VerdictSettings()) -> tuple[RunResult, dict[str, float]]:
+              verdict: VerdictSettings = VerdictSettings()) -> tuple[LoopResult, dict[str, float]]:
     """The paper's own closed loop (Figures 8-9): phi'' = u + d on a unit inertia, no MuJoCo.
 
     d is the balanced mechanism's friction torque from eq. 21 (-0.4839 N m at the paper's
@@ -154,7 +154,7 @@ def run_ideal(params: Params, controller: ControllerSettings, loop: LoopSettings
     window.append(trace.buffers, n)
     history.append(trace.buffers, n)
     figures = stream.result(loop.friction_start is not None)
-    result = RunResult(window, history, n, True, None, time.perf_counter() - t0, t_end=float(ideal.t[-1]),
+    result = LoopResult(window, history, n, True, None, time.perf_counter() - t0, t_end=float(ideal.t[-1]),
                        verdict=closed_loop_verdict(figures, verdict, True, None, params.design_speed))
     rate = loop.record_rate_hz if loop.record_rate_hz is not None else controller.rate_hz
     every = max(1, int(round(controller.rate_hz / rate)))

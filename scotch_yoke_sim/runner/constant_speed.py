@@ -12,7 +12,7 @@ import math
 from ..model.params import Params
 from ..model.plant import Numerics, Plant
 from ..config.settings import DEFAULT_RECORD_RATE_HZ, Case
-from ..sim.loop import Recorder, RunConfig, RunResult, run
+from ..sim.loop import Recorder, RunConfig, LoopResult, run
 from ..metrics.constant_speed import CycleFigures
 from ..metrics.verdict import VerdictSettings, constant_speed_verdict
 
@@ -20,7 +20,7 @@ from ..metrics.verdict import VerdictSettings, constant_speed_verdict
 def run_case(case: Case, params: Params = Params(), numerics: Numerics = Numerics(), cycles: int = 2,
              recorders: tuple[Recorder, ...] = (), record_rate_hz: float | None = DEFAULT_RECORD_RATE_HZ,
              scenario: dict | None = None, on_step=None,
-             verdict: VerdictSettings = VerdictSettings(), progress=None) -> tuple[Params, RunResult, dict[str, float]]:
+             verdict: VerdictSettings = VerdictSettings(), progress=None) -> tuple[Params, LoopResult, dict[str, float]]:
     """Run one case at the design speed for `cycles` revolutions; return its figures too (computed
     as the run went, empty if it did not complete). The last revolution stays at full rate in
     `result.trace` (for the figures' plots)."""

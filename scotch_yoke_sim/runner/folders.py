@@ -132,7 +132,7 @@ def planned_seconds(scenario: Scenario) -> float:
 
 
 @signals.deferred_interrupts()  # see the docstring: files under way are finished first
-def run_scenario(scenario: Scenario, out: Path, record: bool = True, log=print, on_step=None,
+def run_into_folders(scenario: Scenario, out: Path, record: bool = True, log=print, on_step=None,
                  progress=None, live: str | None = None, keep_signals: bool = False) -> ScenarioOutcome:
     """Run every case or variant of a scenario under out/<scenario name>/; write its index,
     figures and report (report.md, report.html, through `folder_report`, from the files only).
@@ -294,5 +294,5 @@ def print_table(outcome: ScenarioOutcome, log=print) -> None:
         log(report.text_table(outcome.table))
 
 
-__all__ = ["RunOutcome", "ScenarioOutcome", "run_scenario", "load_study", "default_out", "print_table",
+__all__ = ["RunOutcome", "ScenarioOutcome", "run_into_folders", "load_study", "default_out", "print_table",
            "RecordingError"]

@@ -16,7 +16,7 @@ is decoded and streamed to the run's figures (computed as it goes), a full-rate 
 run's end, a coarsening history for plots and, decimated, the recorders. Memory therefore
 stays the same whatever the duration, and an interrupted or diverging run still leaves what it
 did on disk. Any exception
-(Ctrl-C included) ends the run early: `RunResult.complete` is False and `reason` says why.
+(Ctrl-C included) ends the run early: `LoopResult.complete` is False and `reason` says why.
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ class RunConfig:
         record_rate_hz: rate of the samples handed to recorders [Hz]; None: every step.
         chunk_seconds: simulated time between recorder writes [s].
         max_speed: |crank speed| [rad/s] beyond which the run is declared diverged.
-        window_seconds: how much of the run's end is kept at full rate in `RunResult.trace` [s].
+        window_seconds: how much of the run's end is kept at full rate in `LoopResult.trace` [s].
     """
 
     duration: float
@@ -104,7 +104,7 @@ class RunConfig:
 
 
 @dataclass
-class RunResult:
+class LoopResult:
     """How a run ended, with its samples in bounded memory.
 
     `trace` is the last `RunConfig.window_seconds` at full rate (a `Window`), `history` the whole
@@ -266,7 +266,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         recorders: Sequence[Recorder] = (), scenario: dict | None = None,
         on_step: Callable[[int], None] | None = None, figures: Sequence[Figures] = (),
         judge: Callable[[bool, str | None], str] | None = None,
-        progress: Callable[[float, float], None] | None = None, native: bool | None = None) -> RunResult:
+        progress: Callable[[float, float], None] | None = None, native: bool | None = None) -> LoopResult:
     """Simulate `config.duration` seconds; stream the samples to figures and recorders.
 
     With `controller` None the crank follows phi0 + speed t exactly (prescribed motion);
@@ -315,7 +315,7 @@ def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         except Exception as exc:
             complete, reason = False, reason or f"recording failed: {type(exc).__name__}: {exc}"
             verdict = _judge(judge, complete, reason)
-    return RunResult(window, history, loop.base, complete, reason, time.perf_counter() - t_wall, plant.xml,
+    return LoopResult(window, history, loop.base, complete, reason, time.perf_counter() - t_wall, plant.xml,
                      interrupted, loop.base * dt, verdict)
 
 

@@ -87,7 +87,7 @@ def spring_pair(p: Params, k: float) -> SpringPair:
 
 
 @dataclass(frozen=True)
-class Design:
+class SpringDesign:
     """A design for the speed range [w_min, w_max] [rad/s]: k* and eq. 14's k at w_mid [N/m],
     their pairs and worst residual torques [N m], and the closed-form loads
     (analytic.constant_speed_loads) at each end: {"unbalanced" | "k*" | "eq14": {w: loads}}."""
@@ -132,7 +132,7 @@ def mechanism(p: Params, k: float) -> Params:
     return p.replace(springs=False) if k == 0 else p.replace(springs=True, spring_stiffness=k)
 
 
-def design(p: Params, w_min: float, w_max: float) -> Design:
+def design(p: Params, w_min: float, w_max: float) -> SpringDesign:
     """The spring design of mechanism p (a perfect spring set) for [w_min, w_max] [rad/s]."""
     check_range(w_min, w_max)
     if not p.perfect_springs:
@@ -144,7 +144,7 @@ def design(p: Params, w_min: float, w_max: float) -> Design:
     ends = sorted({w_min, w_max})
     loads = {name: {w: analytic.constant_speed_loads(mechanism(p, k), w) for w in ends}
              for name, k in {"unbalanced": 0.0, "k*": k_opt, "eq14": k_14}.items()}
-    return Design(p, w_min, w_max, k_opt, k_14, spring_pair(p, k_opt), spring_pair(p, k_14),
+    return SpringDesign(p, w_min, w_max, k_opt, k_14, spring_pair(p, k_opt), spring_pair(p, k_14),
                   worst_residual(p, k_opt, w_min, w_max), worst_residual(p, k_14, w_min, w_max),
                   worst_residual(p, 0.0, w_min, w_max), loads)
 
@@ -176,7 +176,7 @@ declare(*(Figure(f"{key}_{kind}", "1" if kind == "vs_closed_form" else unit, f"{
                              ("vs_closed_form", ", simulated against closed form, relative error"))))
 
 
-def verification_variants(d: Design, speeds: Sequence[float], numerics: Numerics = Numerics(),
+def verification_variants(d: SpringDesign, speeds: Sequence[float], numerics: Numerics = Numerics(),
                           cycles: int = 2) -> list[tuple[str, tuple[str, float], Any]]:
     """(name, (mechanism, w), constant-speed Scenario) per mechanism and speed, for
     sweep.run_batch: the crank driven at w (Params.design_speed = w) with the mechanism's
@@ -232,7 +232,7 @@ class Comparison:
         return self.abs_error <= max(rel_tol * abs(self.closed_form), abs_tol)
 
 
-def simulate(d: Design, speeds: Sequence[float], numerics: Numerics = Numerics(), cycles: int = 2,
+def simulate(d: SpringDesign, speeds: Sequence[float], numerics: Numerics = Numerics(), cycles: int = 2,
              nthread: int = 0) -> list[Comparison]:
     """Run the verification variants batched (sweep.run_batch) and compare each figure of the
     last revolution (figures.constant_speed.CycleFigures) with analytic.constant_speed_loads."""
@@ -262,6 +262,6 @@ def compare(variants: Sequence[tuple[str, tuple[str, float], Any]],
     return out
 
 
-__all__ = ["Comparison", "Design", "DesignError", "SpringPair", "check_range", "compare", "design", "eq14_stiffness",
+__all__ = ["Comparison", "DesignError", "SpringDesign", "SpringPair", "check_range", "compare", "design", "eq14_stiffness",
            "mechanism", "optimal_stiffness", "simulate", "speed_grid", "speed_variants", "spring_pair",
            "verification_variants", "worst_residual"]

@@ -19,7 +19,7 @@ import pytest
 from scotch_yoke_sim.cli.main import main
 from scotch_yoke_sim.recording.live import LiveError, choose, listening, parse_address, rerun_binary, start_live
 from scotch_yoke_sim.config.scenario import from_dict
-from scotch_yoke_sim.runner.folders import run_scenario
+from scotch_yoke_sim.runner.folders import run_into_folders
 from support import Rrd
 
 DEADLINE_S = 120.0  # a loaded 2-core machine: Rerun's processes start in seconds, given that long
@@ -153,7 +153,7 @@ def test_served_run_is_received_by_a_client_connected_during_the_run(tmp_path: P
                     wait_for(lambda: receives(save, "/mechanism/crank/arm"), "the client to receive the mechanism")
 
             scenario = from_dict(__import__("tomllib").loads(SCENARIO), source="live.toml")
-            outcome = run_scenario(scenario, tmp_path / "out", record=True, log=lambda _: None,
+            outcome = run_into_folders(scenario, tmp_path / "out", record=True, log=lambda _: None,
                                    on_step=hold_until_received, live=target.url)
             assert held == [0] and outcome.runs[0].complete
             os.kill(target.pid, signal.SIGTERM)  # the server goes; the client saves what it got and ends

@@ -37,7 +37,7 @@ CHILD = textwrap.dedent(
     import sys
     from pathlib import Path
     from scotch_yoke_sim.config.scenario import load
-    from scotch_yoke_sim.runner.folders import run_scenario
+    from scotch_yoke_sim.runner.folders import run_into_folders
 
     scenario = load(Path(sys.argv[1]))
     dt = scenario.numerics.timestep
@@ -47,7 +47,7 @@ CHILD = textwrap.dedent(
         if (i + 1) % per_chunk == 0:  # the run loop writes this chunk right after on_step
             print(f"t={(i + 1) * dt:.6f}", flush=True)
 
-    run_scenario(scenario, Path(sys.argv[2]), record=True, log=lambda *a: None, on_step=on_step)
+    run_into_folders(scenario, Path(sys.argv[2]), record=True, log=lambda *a: None, on_step=on_step)
     print("finished", flush=True)
     """
 )

@@ -12,7 +12,7 @@ from scotch_yoke_sim.config.settings import CASES
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.recording import McapRecorder, RerunRecorder, RunFolder
 from scotch_yoke_sim.config.scenario import from_dict
-from scotch_yoke_sim.runner.folders import run_scenario
+from scotch_yoke_sim.runner.folders import run_into_folders
 from scotch_yoke_sim.model.trace import in_plane
 
 
@@ -69,7 +69,7 @@ def test_interrupted_run_leaves_readable_files_and_an_incomplete_summary(tmp_pat
         if i == 4321:
             raise RuntimeError("controller board reset")
 
-    outcome = run_scenario(from_dict(closed_loop_raw()), tmp_path, log=lambda *a: None, on_step=fault)
+    outcome = run_into_folders(from_dict(closed_loop_raw()), tmp_path, log=lambda *a: None, on_step=fault)
     run = outcome.runs[0]
     assert not run.complete and not outcome.complete
     summary = json.loads((run.dir / "summary.json").read_text())
@@ -87,7 +87,7 @@ def test_interrupted_run_leaves_readable_files_and_an_incomplete_summary(tmp_pat
 
 
 def test_closed_loop_run_folder_is_complete(tmp_path):
-    outcome = run_scenario(from_dict(closed_loop_raw(0.5)), tmp_path, log=lambda *a: None)
+    outcome = run_into_folders(from_dict(closed_loop_raw(0.5)), tmp_path, log=lambda *a: None)
     run = outcome.runs[0]
     assert run.complete
     names = {p.name for p in run.dir.iterdir()}
@@ -102,21 +102,21 @@ def test_closed_loop_run_folder_is_complete(tmp_path):
 def test_a_scenario_expected_to_diverge_is_as_expected_only_when_it_does(tmp_path):
     raw = {"scenario": {"name": "literal", "kind": "closed-loop", "expected": "diverges"},
            "run": {"duration": 8.0, "friction_start": 4.0}, "controller": {"mode": "paper", "T_P": 1.0, "T_R": 1.0}}
-    outcome = run_scenario(from_dict(raw), tmp_path, log=lambda *a: None)
+    outcome = run_into_folders(from_dict(raw), tmp_path, log=lambda *a: None)
     run = outcome.runs[0]
     assert not run.complete and run.reason.startswith("diverged") and run.as_expected
     summary = json.loads((run.dir / "summary.json").read_text())
     assert summary["expected"] == "diverged" and summary["verdict"] == "diverged" and summary["as_expected"] is True
     assert any("ended early" in row[0] for row in outcome.table)
     stable = {**raw, "controller": {"mode": "torque-observer", "T_P": 1.0, "T_R": 1.0}}
-    outcome = run_scenario(from_dict(stable), tmp_path / "stable", log=lambda *a: None)
+    outcome = run_into_folders(from_dict(stable), tmp_path / "stable", log=lambda *a: None)
     assert outcome.runs[0].complete and not outcome.as_expected
 
 
 def test_a_constant_speed_sweep_runs_every_value_against_its_own_closed_form(tmp_path):
     raw = {"scenario": {"name": "yokes", "kind": "constant-speed"}, "run": {"cases": list(c.name for c in CASES)},
            "sweep": {"field": "params.yoke_mass", "values": [3.0, 7.0]}}
-    outcome = run_scenario(from_dict(raw), tmp_path, record=False, log=lambda *a: None)
+    outcome = run_into_folders(from_dict(raw), tmp_path, record=False, log=lambda *a: None)
     assert outcome.as_expected and len(outcome.runs) == 8
     for m3 in (3.0, 7.0):
         summary = json.loads((tmp_path / "yokes" / f"yoke_mass={m3}" / "unbalanced" / "summary.json").read_text())
