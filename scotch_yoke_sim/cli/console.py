@@ -102,7 +102,7 @@ class Console:
         self._write(self.err, f"scotch-yoke: warning: {text}")
 
     def log(self, text: str) -> None:
-        """study.run_scenario's log lines, as status lines."""
+        """runner.folders.run_into_folders' log lines, as status lines."""
         self.info(text)
 
     # --- progress --------------------------------------------------------------------

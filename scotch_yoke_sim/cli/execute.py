@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import cast
 
 from ..reports import comparison as report
 from ..sim import interrupts as signals
@@ -103,7 +104,7 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
                 failed = True
                 ended = "" if r.complete else f", ended early: {str(r.reason).splitlines()[0]}"
                 console.error(f"{o.scenario.name}/{r.name}: verdict {r.verdict}, expected {o.scenario.expected}"
-                              f"{ended} (see {r.dir / 'summary.json'})")
+                              f"{ended} (see {cast(Path, r.dir) / SUMMARY_NAME})")
     except PipeClosed:
         return EXIT_PIPE
     return 1 if failed else 0

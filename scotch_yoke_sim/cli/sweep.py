@@ -121,6 +121,6 @@ def command(scenarios, out: Path, console: Console, *, workers: int | None, sche
                 outcome = run_into_folders(chosen, out, record=True, log=console.log, progress=progress, live=live_url)
             finally:
                 progress.close()
-            for r in outcome.runs:
-                console.result(f"{s.name}/{r.name}: recorded in {r.dir}, verdict {r.verdict}")
+            for run in outcome.runs:
+                console.result(f"{s.name}/{run.name}: recorded in {run.dir}, verdict {run.verdict}")
     return 1 if failed else 0

@@ -34,12 +34,18 @@ if TYPE_CHECKING:  # pragma: no cover
 class Scenario(Protocol):
     """What the estimates below read of a scenario (config.scenario.Scenario has it)."""
 
-    kind: str
-    cycles: int
-    params: "Params"
-    numerics: "Numerics"
-    loop: "LoopSettings"
-    controller: "ControllerSettings"
+    @property
+    def kind(self) -> str: ...
+    @property
+    def cycles(self) -> int: ...
+    @property
+    def params(self) -> "Params": ...
+    @property
+    def numerics(self) -> "Numerics": ...
+    @property
+    def loop(self) -> "LoopSettings": ...
+    @property
+    def controller(self) -> "ControllerSettings": ...
 
 # Names ---------------------------------------------------------------------------------------
 NAME_MAX_CHARS = 100

@@ -143,7 +143,7 @@ class Scenario:
             return [(self.name, self)]
         if self._variants is None:  # a copy (dataclasses.replace): build them again, as validation did
             object.__setattr__(self, "_variants", _build_variants(_to_raw(self), self.source, self.sweep))
-        return list(self._variants)
+        return list(self._variants or ())
 
     def only(self, names: Sequence[str]) -> "Scenario":
         """This sweep with only the named variants, in the sweep's order (to record chosen ones)."""
@@ -262,7 +262,7 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = 
     name, kind = head.get("name"), head.get("kind")
     expected = head.get("expected", "completes")
     problem = safe_name(name)
-    if problem:
+    if problem or not isinstance(name, str):  # safe_name refuses what is not a string
         raise _fail(source, "scenario", f"name = {name!r} is not allowed: it {problem}; {NAME_RULE}")
     if kind not in KINDS:
         raise _fail(source, "scenario", f"kind = {kind!r} is not allowed: must be one of {', '.join(KINDS)}")
@@ -357,8 +357,8 @@ def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep,
 
 
 def _params(table: dict[str, Any], source: str) -> Params:
-    key = tuple((k, type(v), v) for k, v in table.items())  # with the type: True == 1, but springs = 1 is refused
-    try:
+    key: tuple[tuple[str, type, Any], ...] | None = tuple((k, type(v), v) for k, v in table.items())  # True == 1,
+    try:  # but springs = 1 is refused: with the type in the key
         hash(key)
     except TypeError:  # a list or table as a value: not cached, refused below
         key = None

@@ -40,6 +40,6 @@ def figures_from_recording(columns: Mapping[str, np.ndarray], scenario: Mapping[
     params = from_mapping(raw).replace(springs=bool(case.get("springs", raw.get("springs", True))))
     from ..model.plant import Plant  # the springs' arms, for the rail moment of mismatched springs
 
-    stream = CycleFigures(params, len(t), dt, bool(case.get("friction", False)), Plant(params).spring_arms)
-    stream.update(columns, 0)
-    return stream.result()
+    cycle = CycleFigures(params, len(t), dt, bool(case.get("friction", False)), Plant(params).spring_arms)
+    cycle.update(columns, 0)
+    return cycle.result()

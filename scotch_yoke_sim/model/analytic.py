@@ -239,5 +239,5 @@ def constant_speed_loads(p: Params, speed: float | None = None) -> dict[str, flo
     mO, mA = ellipse_mean_radius(*ax["F01"]), ellipse_mean_radius(*ax["F21"])
     return {"torque_amplitude": float(residual_amplitude(p, w)),
             "F01_max": max(ax["F01"]), "F21_max": max(ax["F21"]),
-            "friction_mean": cO * mO + cA * mA, "friction_O_mean": cO * mO, "friction_A_mean": cA * mA,
-            "friction_O_max": cO * max(ax["F01"]), "friction_A_max": cA * max(ax["F21"])}
+            "friction_mean": float(cO * mO + cA * mA), "friction_O_mean": float(cO * mO), "friction_A_mean": float(cA * mA),
+            "friction_O_max": float(cO * max(ax["F01"])), "friction_A_max": float(cA * max(ax["F21"]))}

@@ -63,7 +63,7 @@ class Friction:
 
     def __init__(self, params: Params | Sequence[Params]) -> None:
         single = isinstance(params, Params)
-        ps = [params] if single else list(params)
+        ps = [params] if isinstance(params, Params) else list(params)
         coef = lambda f: float(f(ps[0])) if single else np.array([f(q) for q in ps])  # noqa: E731
         self._c_O = coef(lambda q: q.bearing_radius_O * friction_torque_factor(q.friction_O))
         self._c_A = coef(lambda q: q.bearing_radius_A * friction_torque_factor(q.friction_A))

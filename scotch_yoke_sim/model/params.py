@@ -113,18 +113,18 @@ class Params:
         return self.k if self.springs else 0.0
 
     @property
-    def spring_factors(self) -> tuple[float, float, float, float]:
+    def spring_factors(self) -> tuple[float, ...]:
         """Each spring's stiffness factor [-], in SPRING_NAMES order (upper/lower, left/right)."""
         return tuple(float(getattr(self, f"spring_factor_{n}")) for n in SPRING_NAMES)
 
     @property
-    def spring_stiffnesses(self) -> tuple[float, float, float, float]:
+    def spring_stiffnesses(self) -> tuple[float, ...]:
         """Each spring's stiffness acting in the model [N/m], SPRING_NAMES order: factor k_active / 2
         (two springs per pair, eq. 14's k per pair)."""
         return tuple(f * self.k_active / 2 for f in self.spring_factors)
 
     @property
-    def spring_gaps(self) -> tuple[float, float, float, float]:
+    def spring_gaps(self) -> tuple[float, ...]:
         """Each spring's seat gap delta [m], SPRING_NAMES order (its pair's)."""
         return tuple(float(self.seat_gap_upper if n.startswith("upper") else self.seat_gap_lower)
                      for n in SPRING_NAMES)

@@ -23,7 +23,7 @@ from ..model.trace import COLUMNS, SPRING_NAMES, Trace
 from ..rundir.run_folder import recording_error
 
 
-def _message_classes(schema: Schema) -> type:
+def _message_classes(schema: Schema) -> Any:
     """The protobuf class of a schema stored in the file (a FileDescriptorSet)."""
     fds = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
     pool = descriptor_pool.DescriptorPool()
@@ -83,7 +83,7 @@ def read_columns(mcap_path: Path | str) -> dict[str, np.ndarray]:
     try:
         with open(mcap_path, "rb") as f:
             reader = make_reader(f)
-            classes: dict[int, type] = {}
+            classes: dict[int, Any] = {}
             for schema, channel, message in reader.iter_messages(topics=list(_TOPICS)):
                 if schema is None:
                     continue

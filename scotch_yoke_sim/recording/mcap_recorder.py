@@ -310,6 +310,7 @@ class McapRecorder(PartFileRecorder):
     def _make_writer(self) -> ChunkedWriter:
         """The MCAP writer of the open file (a seam: the tests' reference recorder puts
         mcap's own Writer here, whose file ChunkedWriter reproduces byte for byte)."""
+        assert self._file is not None  # open() made it
         return ChunkedWriter(self._file, chunk_size=self._chunk_size, compression=self._compression)
 
     def _register_channels(self, w: Any) -> None:

@@ -73,7 +73,7 @@ class _Row:
 
     def __init__(self, keys: list[str]) -> None:
         self.template = bytearray()
-        self.always = []  # per column: kept in every row
+        self.always: list[bool] = []  # per column: kept in every row
         self.keys = keys  # value columns, in the order of the encoder's double matrix
         self.double_cols: list[int] = []  # first of 8 value bytes
         self.double_src: list[int] = []  # value column index

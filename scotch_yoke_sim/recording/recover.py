@@ -74,7 +74,8 @@ def complete_records(path: Path) -> Iterator[Any]:
     except OSError as exc:
         raise recording_error("cannot read", path, exc) from exc
     with f:
-        records = StreamReader(_ExactReader(f), validate_crcs=True, record_size_limit=1 << 32).records
+        records = StreamReader(_ExactReader(f), validate_crcs=True,  # type: ignore[arg-type]  # reads like a file
+                               record_size_limit=1 << 32).records
         while True:
             try:
                 record = next(records)

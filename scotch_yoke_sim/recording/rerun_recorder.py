@@ -258,7 +258,7 @@ class RerunRecorder(PartFileRecorder):
         # the properties (start time, name) are sent once the sinks are set, so a live sink gets them too
         rec = rr.RecordingStream(self.application_id, recording_id=self.recording_id, send_properties=False)
         self._rec = rec
-        self._stream = rec.binary_stream()
+        self._stream = rec.binary_stream()  # type: ignore[misc]  # rerun-sdk 0.41 declares it a function attribute
         if self.live_url:  # the live sink beside the file's: everything below goes to both
             rec.set_sinks(self._stream, rr.GrpcSink(self.live_url))
         rec.send_recording_start_time_nanos(time.time_ns())

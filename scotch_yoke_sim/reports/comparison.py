@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
 from ..model import analytic, paper
 from ..model.params import Params
-from ..model.trace import Trace, in_plane
+from ..model.trace import History, Trace, Window, in_plane
 
 Row = tuple[str, str, float, float | None, float | None]  # label, unit, simulated, analytic, paper
 
@@ -161,14 +161,14 @@ def _pyplot():
     return plt
 
 
-def _cycle(trace: Trace, speed: float) -> tuple[slice, np.ndarray]:
+def _cycle(trace: Trace | Window, speed: float) -> tuple[slice, np.ndarray]:
     from ..metrics.constant_speed import last_cycle
 
     sl = last_cycle(trace, speed)
     return sl, np.degrees(np.mod(trace["phi"][sl], 2 * math.pi))
 
 
-def constant_speed_figures(out_dir: Path, params: Params, traces: dict[str, Trace], title: str = "") -> list[Path]:
+def constant_speed_figures(out_dir: Path, params: Params, traces: Mapping[str, Trace | Window], title: str = "") -> list[Path]:
     """Redraw Figures 2/7 (input torque), 3 (spring displacement), 6 (reactions) and the
     prismatic reactions from whichever cases ran (`traces` by case name, each holding at least
     its last revolution); return the files. `title` (scenario and variant) heads every figure.
@@ -194,7 +194,7 @@ def constant_speed_figures(out_dir: Path, params: Params, traces: dict[str, Trac
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
 
-    torque_cases = [c for c in ("unbalanced", "unbalanced_friction", "balanced_friction") if c in traces]
+    torque_cases: list[str] = [c for c in ("unbalanced", "unbalanced_friction", "balanced_friction") if c in traces]
     if torque_cases:
         fig, axes = panels(len(torque_cases))
         for ax, name in zip(axes, torque_cases):
@@ -230,7 +230,7 @@ def constant_speed_figures(out_dir: Path, params: Params, traces: dict[str, Trac
         fig.suptitle(f"{head}spring displacement (Fig. 3), {spring_case.replace('_', ' + ')}")
         paths.append(_save(fig, out_dir / "fig3_spring_displacement.png", plt))
 
-    reaction_cases = [c for c in ("unbalanced", "balanced") if c in traces] or \
+    reaction_cases: list[str] = [c for c in ("unbalanced", "balanced") if c in traces] or \
         [c for c in ("unbalanced_friction", "balanced_friction") if c in traces]
     if reaction_cases:
         fig, axes = panels(2)
@@ -246,7 +246,7 @@ def constant_speed_figures(out_dir: Path, params: Params, traces: dict[str, Trac
         fig.suptitle(f"{head}reactions at the revolute joints (Fig. 6)")
         paths.append(_save(fig, out_dir / "fig6_reactions.png", plt))
 
-    prismatic = [c for c in ("unbalanced", "balanced") if c in traces]
+    prismatic: list[str] = [c for c in ("unbalanced", "balanced") if c in traces]
     if prismatic:
         fig, axes = panels(len(prismatic))
         for ax, name in zip(axes, prismatic):  # balanced: 1e-4 N against 493 N: its own panel
@@ -288,8 +288,8 @@ def closed_loop_rows(name: str, f: dict[str, float], params: Params, ideal: bool
     t_ev = f["t_event"]
     phi = np.linspace(0.0, 2 * math.pi, 3600, endpoint=False)
     mags = analytic.constant_speed_reaction_magnitudes(params, phi)
-    friction = float(np.mean(sum(analytic.bearing_friction(params, mags["F01"], mags["F21"]))))
-    friction = friction if math.isfinite(f["friction_mean_last_s"]) and f["friction_mean_last_s"] != 0 else None
+    closed_form = float(np.mean(sum(analytic.bearing_friction(params, mags["F01"], mags["F21"]))))
+    friction = closed_form if math.isfinite(f["friction_mean_last_s"]) and f["friction_mean_last_s"] != 0 else None
     rows: list[Row] = [
         (f"{name}: peak speed dip after t = {t_ev:g} s", "rad/s", f["speed_dip"], None, None),
         (f"{name}: peak speed dip, relative", "%", 100 * f["speed_dip_rel"], None, None),
@@ -333,7 +333,7 @@ def design_rows(T_P: float, T_R: float) -> list[Row]:
     return rows
 
 
-def closed_loop_figures(out_dir: Path, trace: Trace, title: str) -> list[Path]:
+def closed_loop_figures(out_dir: Path, trace: Trace | History, title: str) -> list[Path]:
     """Redraw Figures 8 (speed) and 9 (control and disturbance) for one run, plus the joint
     reactions during the run; return the files."""
     plt = _pyplot()

@@ -1,6 +1,6 @@
 """Reports made only from what a finished run folder holds: report.md and report.html.
 
-`run_scenario` writes a scenario's report through `write_scenario_report`, and
+`runner.folders.run_into_folders` writes a scenario's report through `write_scenario_report`, and
 `scotch-yoke report DIR` calls the same function on a finished folder, so the report of a run
 and its re-rendering are the same bytes. The inputs, all written by the run:
 
@@ -21,7 +21,7 @@ import html
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from . import comparison as report
 from ..model.params import Params
@@ -137,7 +137,7 @@ def load_scenario(sc_dir: Path) -> ScenarioView:
                 rows = report.closed_loop_rows(r.label, r.figures, params, ideal=r.scenario["run"]["plant"] == "ideal")
             else:
                 reason = str(s.get("reason")).splitlines()[0][:60]
-                rows = [(f"{r.label}: ended early ({reason}) at t", "s", s.get("t_end"), None, None)]
+                rows = [(f"{r.label}: ended early ({reason}) at t", "s", cast(float, s.get("t_end")), None, None)]
             sections.append(Section(r.label, [(x[0].removeprefix(f"{r.label}: "), *x[1:]) for x in rows],
                                     sorted(r.dir.glob("*.png"))))
             c = r.scenario["controller"]

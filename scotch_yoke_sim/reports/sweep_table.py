@@ -66,7 +66,7 @@ def _figure_metadata(name: str) -> dict[str, str]:
 
 def to_arrow(rows: Iterable[Row | Mapping[str, Any]]) -> pa.Table:
     """The rows as one table (columns and units as in the module docstring)."""
-    rows = [r if isinstance(r, Row) else Row(**r) for r in rows]
+    rows = _rows(rows)
     varied = _union(r.varied for r in rows)
     extra = _union(r.extra for r in rows)
     figures = _union(r.figures for r in rows)
@@ -125,6 +125,10 @@ def units(table: pa.Table) -> dict[str, str]:
     return {f.name: (f.metadata or {}).get(b"unit", b"").decode() for f in table.schema}
 
 
+def _rows(rows: Iterable[Row | Mapping[str, Any]]) -> list[Row]:
+    return [r if isinstance(r, Row) else Row(**r) for r in rows]
+
+
 def _union(mappings: Iterable[Mapping[str, Any]]) -> list[str]:
     """Every key of the mappings, in the order first seen."""
     return list(dict.fromkeys(k for m in mappings for k in m))
@@ -163,7 +167,7 @@ def write_plots(rows: Iterable[Row | Mapping[str, Any]], folder: Path | str, nam
     field (a grid: lines over the other fields' combinations, or points; Monte Carlo: points),
     incomplete variants as red crosses; for Monte Carlo also folder/<name>-histograms.png, one
     histogram per figure. `figures`: which ones (default: HEADLINE's that the rows have)."""
-    rows = [r if isinstance(r, Row) else Row(**r) for r in rows]
+    rows = _rows(rows)
     all_figures = _union(r.figures for r in rows)
     if figures is None:
         figures = [f for h in HEADLINE for f in all_figures if f == h or f.endswith("." + h)] or all_figures

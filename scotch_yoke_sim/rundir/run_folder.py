@@ -46,7 +46,7 @@ def os_error_reason(exc: OSError) -> str:
         errno.EFBIG: "the file size limit is exceeded",
         errno.EROFS: "the file system is read-only",
     }
-    hint = hints.get(exc.errno)
+    hint = hints.get(exc.errno) if exc.errno is not None else None
     return f"{reason} ({hint})" if hint and hint.lower() != reason.lower() else reason
 
 

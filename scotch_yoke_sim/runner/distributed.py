@@ -38,7 +38,7 @@ def _task(run_chunk: Callable[[list], list], chunk_id: int, chunk: list) -> list
     return [replace(row, extra={**row.extra, "chunk": chunk_id, "worker": where}) for row in rows]
 
 
-def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list] = None, *, chunk_size: int = 64,
+def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list] | None = None, *, chunk_size: int = 64,
                     workers: int | None = None, scheduler: str | None = None, retries: int = 2,
                     on_chunk: Callable[[int, int], None] | None = None) -> list:
     """Rows (tables.Row) of every variant, in order, computed on a Dask cluster; `run_chunk`

@@ -19,7 +19,7 @@ import math
 import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from ..sim import mujoco_log, interrupts as signals
 from ..reports import comparison as report
@@ -43,7 +43,7 @@ class RunOutcome:
     the scenario's `expected` one."""
 
     name: str
-    dir: Path
+    dir: Path | None  # None: a run made in memory (runner.in_memory)
     complete: bool
     reason: str | None
     figures: dict[str, float]
@@ -203,7 +203,7 @@ def _end(progress) -> None:
 
 def _write_index(outcome: ScenarioOutcome) -> None:
     """<scenario>/summary.json: the runs so far, in order, with their folders and figures."""
-    runs = {r.name: {"order": i, "dir": r.dir.relative_to(outcome.dir).as_posix(), "variant": r.variant,
+    runs = {r.name: {"order": i, "dir": cast(Path, r.dir).relative_to(outcome.dir).as_posix(), "variant": r.variant,
                      "case": r.case, "complete": r.complete, "reason": r.reason, "verdict": r.verdict,
                      "as_expected": r.as_expected, "figures": finite_or_none(r.figures)}
             for i, r in enumerate(outcome.runs)}

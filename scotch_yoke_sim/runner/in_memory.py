@@ -9,6 +9,7 @@ from ..config.settings import CASES
 from ..sim import interrupts
 from .closed_loop import run_closed_loop
 from .constant_speed import run_case
+from ..sim.loop import LoopResult
 from .folders import RunOutcome
 
 
@@ -23,7 +24,8 @@ def run_in_memory(scenario: Scenario) -> list[RunOutcome]:
         interrupts.check()
         if scenario.kind == "closed-loop":
             result, figures = run_closed_loop(v.params, v.controller, v.loop, v.numerics, verdict=v.verdict)
-            labelled = [(name, name, None, result, figures)]
+            labelled: list[tuple[str, str | None, str | None, LoopResult, dict[str, float]]] = [
+                (name, name, None, result, figures)]
         else:
             labelled = []
             for case in (c for c in CASES if c.name in v.cases):

@@ -25,7 +25,7 @@ import os
 import threading
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Sequence, cast
 
 import numpy as np
 
@@ -37,7 +37,7 @@ from ..controllers import VelocityControllerBank, check_rate
 from ..metrics.closed_loop import ClosedLoopFigures
 from ..metrics.constant_speed import CycleFigures
 from ..metrics.verdict import INCOMPLETE, closed_loop_verdict, constant_speed_verdict
-from ..sim.kernel import ESTIMATES, Drive, StepKernel, steps_natively
+from ..sim.kernel import ESTIMATES, BankController, Drive, StepKernel, steps_natively
 from ..sim.loop import ChunkLoop
 from ..model.plant import Plant
 from ..config.settings import record_every
@@ -245,13 +245,13 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
                   friction_start=arr(lambda s: s.friction_start), max_speed=np.full(len(group), MAX_SPEED))
     bank = (_Guarded(build_bank([s.params for s in group], [s.scenario.controller for s in group],
                                 [s.scenario.loop for s in group])) if closed else None)
-    kernel = StepKernel(sims, plants, drive, rows, bank, steps_per_control, native)
+    kernel = StepKernel(sims, plants, drive, rows, cast("BankController | None", bank), steps_per_control, native)
     if bank is not None:
         bank.diverged = kernel.diverged  # updated in place by kernel.scan
     dt = group[0].dt
     for s, plant in zip(group, plants):
         s.figures = (ClosedLoopFigures(n_steps, dt, t_event(s.scenario.loop), FIGURE_WINDOW, s.scenario.verdict.band)
-                     if closed else CycleFigures(s.params, n_steps, dt, s.case.friction, plant.spring_arms))
+                     if s.case is None else CycleFigures(s.params, n_steps, dt, s.case.friction, plant.spring_arms))
     reported = [0]  # steps of the group told to `advance`
 
     def chunk_done(done: int, new: int) -> None:
@@ -331,13 +331,14 @@ def _run_ideal(sim: Sim) -> Sim:
 
 def _constant_speed_row(name: str, s: Scenario, cases: list[Sim]) -> Row:
     """One row for a constant-speed variant's cases: the worst case's verdict, every case's figures."""
-    figures = {f"{c.case.name}.{k}": v for c in cases for k, v in c.result.items()}
-    results = {c.case.name: c.result for c in cases if c.complete}
+    case = {id(c): c.case.name for c in cases if c.case is not None}  # a constant-speed simulation has its case
+    figures = {f"{case[id(c)]}.{k}": v for c in cases for k, v in c.result.items()}
+    results = {case[id(c)]: c.result for c in cases if c.complete}
     if {"unbalanced", "balanced", "balanced_friction"} <= set(results):
         figures |= {f"reduction.{k}": v for k, v in reductions(results).items()}
-    verdict = max((c.verdict for c in cases), key=lambda v: _RANK.get(v, 2))
+    verdict = max((c.verdict for c in cases), key=lambda v: _RANK.get(v or "", 2))
     bad = [c for c in cases if not c.complete]
-    reason = "; ".join(f"{c.case.name}: {c.reason}" for c in bad) or None
+    reason = "; ".join(f"{case[id(c)]}: {c.reason}" for c in bad) or None
     return Row(name, dict(s.varied), verdict, not bad, reason, figures)
 
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 import contextlib
 import signal
 import threading
-from typing import Iterator
+from typing import Any, Iterator
 
 SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
 """The signals that stop the command."""
@@ -66,7 +66,7 @@ def _install(handler, wanted) -> dict[int, object]:
     return previous
 
 
-def _restore(previous: dict[int, object]) -> None:
+def _restore(previous: dict[int, Any]) -> None:
     for signum, handler in previous.items():
         signal.signal(signum, handler)
 
@@ -84,7 +84,7 @@ def handle_signals() -> Iterator[None]:
 
 class _Deferral:
     def __init__(self) -> None:
-        self.previous: dict[int, object] = {}
+        self.previous: dict[int, Any] = {}
         self.held: int | None = None
 
     def hold(self, signum: int, frame) -> None:
@@ -94,7 +94,8 @@ class _Deferral:
     def deliver(self) -> None:
         """Hand the held signal to the handler it was kept from (which raises, as a rule)."""
         signum, self.held = self.held, None
-        self.previous[signum](signum, None)
+        if signum is not None:
+            self.previous[signum](signum, None)
 
 
 _active: list[_Deferral] = []  # the deferred_interrupts() blocks under way, innermost last

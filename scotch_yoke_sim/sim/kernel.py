@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol, Sequence
+from typing import Protocol, Sequence, cast
 
 import numpy as np
 
@@ -58,12 +58,20 @@ class Sims(Protocol):
     def any_bad_acceleration(self) -> bool: ...
 
 
+class NativeSims(Sims, Protocol):
+    """A back end that steps blocks inside MuJoCo (backends.BatchSim, persistent)."""
+
+    numeric_data: np.ndarray
+
+    def advance(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+
 def steps_natively(plants: Sequence[Plant], closed_loop: bool) -> bool:
     """Whether a kernel over these plants can step blocks inside MuJoCo (`StepKernel.advance`):
     a closed loop (a prescribed drive moves its target every step), no slot or rail friction
     (MuJoCo's frictionloss, set between steps), and the compiled callback in use here."""
     prismatic = any(p.params.friction_slot > 0 or p.params.friction_rail > 0 for p in plants)
-    compiled = all(friction_model(p.params.friction_model).native for p in plants)  # the callback's model
+    compiled = all(getattr(friction_model(p.params.friction_model), "native", False) for p in plants)  # the callback's model
     return closed_loop and not prismatic and compiled and callback_available()
 
 
@@ -155,8 +163,9 @@ class StepKernel:
                 raise RuntimeError(f"native stepping needs the compiled friction callback: {callback_missing()}")
             adr = p0.friction_numeric
             self._armed = adr + FRICTION_FIELDS.index("armed")  # the numeric's column saying whether it acts
-            sims.numeric_data[:, adr + FRICTION_FIELDS.index("t_on")] = self._t_on
-            sims.numeric_data[:, self._armed] = np.isfinite(self._t_on)
+            numeric = cast(NativeSims, sims).numeric_data
+            numeric[:, adr + FRICTION_FIELDS.index("t_on")] = self._t_on
+            numeric[:, self._armed] = np.isfinite(self._t_on)
 
     # -- per step ---------------------------------------------------------------------------
     def step(self, i: int, j: int) -> None:
@@ -200,7 +209,7 @@ class StepKernel:
         self.sims.read_state(state)
         if self.controller is not None and i % self.steps_per_control == 0:
             self._tick(i, now)
-        after, sensordata, qacc = self.sims.advance(k)
+        after, sensordata, qacc = cast(NativeSims, self.sims).advance(k)
         r, width = self.raw, self._width
         r.state[:, j + 1:j + k] = after[:, :k - 1, :width]  # the last one: the next block's start, read then
         r.applied[:, j:j + k] = after[:, :, width + self.plant.dof_O]  # the step's qfrc_applied at O
@@ -210,8 +219,9 @@ class StepKernel:
     def _tick(self, i: int, now) -> None:
         """The controller's update at step i, on the angle at the step's start (`now`); its
         torque is held until the next tick."""
-        self._ctrl[0] = self.controller.update(now[0], now[1 + self.plant.qpos_O])
-        est = self.controller.estimates
+        controller = cast(BankController, self.controller)  # a tick: there is one
+        self._ctrl[0] = controller.update(now[0], now[1 + self.plant.qpos_O])
+        est = controller.estimates
         row = [est[k] for k in self.estimate_names]
         self.estimates[:, (i // self.steps_per_control) % self.n_est] = row if self.n == 1 else np.stack(row, -1)
 
@@ -265,7 +275,7 @@ class StepKernel:
         s.ctrl[which] = 0.0
         s.qfrc_applied[which] = 0.0
         if self.native:
-            s.numeric_data[which, self._armed] = 0.0
+            cast(NativeSims, s).numeric_data[which, self._armed] = 0.0
 
     def kept_steps(self, done: int) -> np.ndarray:
         """Steps each variant kept after `done` steps of the batch (a diverged step is not kept)."""

@@ -25,7 +25,7 @@ import math
 import time
 import traceback
 from dataclasses import dataclass
-from typing import Callable, Mapping, Protocol, Sequence
+from typing import Callable, Mapping, Protocol, Sequence, cast
 
 import numpy as np
 
@@ -33,7 +33,7 @@ from . import interrupts
 from ..errors import RecordingError
 from ..controllers import check_rate
 from .backends import BatchSim, SingleSim
-from .kernel import Drive, StepKernel, steps_natively
+from .kernel import BankController, Drive, StepKernel, steps_natively
 from ..model.plant import Plant
 from ..model.trace import History, Trace, Window
 from ..config.settings import DEFAULT_RECORD_RATE_HZ, RunConfigError, record_every
@@ -239,7 +239,9 @@ class ChunkLoop:
                 listener.update(cols, base)
         kernel.end_chunk(rows)  # the chunk is accounted for before any writer can fail
         self.base, self.rows, self.scanned = base + rows, 0, 0
-        for writer in self.writers if cols is not None else ():
+        if cols is None:  # every simulation diverged before this chunk: nothing to write
+            return
+        for writer in self.writers:
             if not final:
                 writer.update(cols, base)  # a failure ends the run
                 continue
@@ -339,7 +341,8 @@ def _kernel(plant: Plant, config: RunConfig, controller: Controller | None,
     if native is None or native:
         native = steps_natively([plant], controller is not None)  # a batch of one: MuJoCo steps each block
     sims = BatchSim([plant], nthread=1, persistent=True) if native else SingleSim(plant)
-    return StepKernel(sims, [plant], drive, flush_every, controller, steps_per_control, native), n_steps, every, flush_every
+    bank = cast("BankController | None", controller)  # one controller: the bank of one (floats)
+    return StepKernel(sims, [plant], drive, flush_every, bank, steps_per_control, native), n_steps, every, flush_every
 
 
 def _judge(judge: Callable[[bool, str | None], str] | None, complete: bool, reason: str | None) -> str | None:

@@ -152,7 +152,7 @@ def build_variants(s: StudySettings) -> list[Variant]:
     out: list[Variant] = []
 
     def add(part: str, *args) -> None:
-        out.append(make_variant(f"{part}-{sum(v.part == part for v in out):04d}", part, *args, s=s))
+        out.append(make_variant(f"{part}-{sum(v.part == part for v in out):04d}", part, *args, s=s))  # type: ignore[misc]
 
     for line in s.lines:
         for T in s.T:
@@ -255,7 +255,7 @@ def annotate(row: Row, v: Variant, fp: FirstPrinciples, s: StudySettings) -> Row
         rule = fp.dip_rule(v.T_P)
         figures |= {"speed_dip_rule": rule, "speed_dip_bracket": fp.dip_bracket(v.T_P),
                     "speed_dip_vs_rule_rel_error": row.figures["speed_dip"] / rule - 1}
-    extra = dict(row.extra) | {"part": v.part, "sim_stability": SIM_STABILITY.get(row.verdict, "undecided"),
+    extra = dict(row.extra) | {"part": v.part, "sim_stability": SIM_STABILITY.get(row.verdict or "", "undecided"),
                                "pole_stability": "stable" if radius < 1 else "unstable"}
     return replace(row, varied=v.varied, figures=figures, extra=extra)
 

@@ -111,7 +111,7 @@ def stability_chart(result: StudyResult, folder: Path, physics_dt: float = 1e-4)
         rows = [r for r in result.rows if r.extra.get("part") == part and r.varied["controller.mode"] == mode]
         xkey, ykey = ("controller.rate_hz", "controller.T_P") if part == "rate" else ("controller.T_P", "controller.T_R")
         for r in rows:
-            ax.plot(r.varied[xkey], r.varied[ykey], MARKERS.get(r.verdict, "d"), ms=8, mfc="none" if MARKERS.get(r.verdict) != "x" else None,
+            ax.plot(r.varied[xkey], r.varied[ykey], MARKERS.get(r.verdict or "", "d"), ms=8, mfc="none" if MARKERS.get(r.verdict or "") != "x" else None,
                     color=COLOURS[r.extra["pole_stability"]], mew=1.6)
         xs_all = [r.varied[xkey] for r in rows] or [1.0]
         ys_all = [r.varied[ykey] for r in rows] or [1.0]

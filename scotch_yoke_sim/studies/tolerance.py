@@ -148,6 +148,7 @@ def plan(params: Params = Params(), tolerances: Mapping[str, Mapping[str, Any]] 
     mc = from_dict(_raw(params, numerics, cycles, "tolerance") | {"sweep": sweep}, source="tolerance-study", batched=True)
     nominal = from_dict(_raw(params, numerics, cycles, "nominal"), source="tolerance-study")
     oat = []
+    assert mc.sweep is not None  # made with one just above
     for name, d in mc.sweep.spec["random"].items():
         mean, sigma = centre_and_sigma(d)
         if sigma == 0:
@@ -273,7 +274,7 @@ def sensitivity_rows(items: Sequence[Sensitivity]) -> list[Row]:
     """The sensitivity table: one row per tolerance, <output>_change_minus, _change_plus, _cost."""
     rows = []
     for s in items:
-        figures = {}
+        figures: dict[str, float] = {}
         for o in OUTPUTS:
             figures |= {f"{o}_change_minus": s.minus[o], f"{o}_change_plus": s.plus[o], f"{o}_cost": s.cost(o)}
         rows.append(Row(s.field, {}, None, True, None, figures, {"distribution": s.distribution, "sigma": s.sigma}))

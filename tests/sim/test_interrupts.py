@@ -258,7 +258,7 @@ def test_a_signal_during_a_run_ends_it_and_the_summary_names_it(tmp_path, own_ha
 
     sc = from_dict({"scenario": {"name": "cl", "kind": "closed-loop"}, "run": {"duration": 1.0, "friction_start": 0.2}})
     with handle_signals(), pytest.raises(Interrupted) as caught:
-        study.run_scenario(sc, tmp_path, log=lambda *a: None, on_step=term)
+        study.run_into_folders(sc, tmp_path, log=lambda *a: None, on_step=term)
     assert caught.value.signum == signal.SIGTERM
     run_dir = tmp_path / "cl" / "cl"
     summary = json.loads((run_dir / "summary.json").read_text())
@@ -280,7 +280,7 @@ def test_signals_while_a_runs_files_are_written_wait_for_them(tmp_path, monkeypa
     sc = from_dict({"scenario": {"name": "cl", "kind": "closed-loop"}, "run": {"duration": 0.5, "friction_start": 0.2},
                     "sweep": {"field": "run.duration", "values": [0.5, 0.6]}})
     with handle_signals(), pytest.raises(Interrupted) as caught:
-        study.run_scenario(sc, tmp_path, log=lambda *a: None)
+        study.run_into_folders(sc, tmp_path, log=lambda *a: None)
     assert caught.value.signum == signal.SIGINT
     run_dir = tmp_path / "cl" / "duration=0.5"
     assert json.loads((run_dir / "summary.json").read_text())["complete"] is True
