@@ -22,13 +22,20 @@ check runs (`paper_values` replaces them), never used as results.
 
 from __future__ import annotations
 
-import json
 import argparse
+import json
 import math
 from dataclasses import asdict, dataclass
 from typing import Any, Mapping
 
-from ..model import analytic, paper
+from ..config.scenario import load
+from ..config.settings import CASES
+from ..controllers import make_design
+from ..metrics.constant_speed import reductions
+from ..model import analytic, paper, resources
+from ..reports.comparison import grid_table
+from ..runner.closed_loop import run_closed_loop
+from ..runner.constant_speed import run_case
 from .console import Console
 
 SCENARIOS = ("paper_constant_speed", "paper_ideal_plant")
@@ -57,13 +64,6 @@ class Check:
 
 def measure() -> dict[str, Any]:
     """Run what the check needs (see the module docstring); return the figures by source."""
-    from ..model import resources
-    from ..runner.closed_loop import run_closed_loop
-    from ..runner.constant_speed import run_case
-    from ..config.settings import CASES
-    from ..metrics.constant_speed import reductions
-    from ..controllers import make_design
-    from ..config.scenario import load
 
     shipped = resources.shipped_scenarios()
     cs = load(shipped["paper_constant_speed"])
@@ -138,8 +138,6 @@ def _num(v: float) -> str:
 
 
 def table(rows: list[Check]) -> str:
-    from ..reports.comparison import grid_table
-
     body = [[r.label, r.unit, _num(r.measured), _num(r.reference), f"{r.tolerance:g}" + (" rel" if r.relative else ""),
              r.against, "ok" if r.passed else "FAIL"] for r in rows]
     return grid_table(["check", "unit", "measured", "reference", "+-", "against", "result"], body)

@@ -20,6 +20,8 @@ import sys
 import time
 from typing import IO
 
+from tqdm import tqdm
+
 PLAIN_EVERY = 10.0
 """Wall seconds between plain progress lines of one run (no terminal)."""
 LEVELS = ("quiet", "normal", "verbose", "json")
@@ -58,7 +60,6 @@ class Console:
             raise PipeClosed("standard output was closed")
         try:
             if self.bars_active:
-                from tqdm import tqdm
 
                 tqdm.write(text, file=stream)
             else:
@@ -145,7 +146,6 @@ class Progress:
         if self.bars:
             console.bars_active += 1
         if self.bars and total_seconds:
-            from tqdm import tqdm
 
             self.study_bar = tqdm(total=total_seconds, desc=title or "study", unit="s", position=0, leave=False,
                                   file=console.err, **_size(console.err),
@@ -156,7 +156,6 @@ class Progress:
         self.label, self.seconds, self.t = label, seconds, 0.0
         self.t_wall = self.last_plain = time.perf_counter()
         if self.bars:
-            from tqdm import tqdm
 
             self.run_bar = tqdm(total=seconds, desc=label, unit="s", position=1 if self.study_bar else 0,
                                 leave=False, delay=1.0, file=self.console.err, **_size(self.console.err),

@@ -13,6 +13,15 @@ import math
 from dataclasses import replace
 from pathlib import Path
 
+from ..config import limits
+from ..config.scenario import ScenarioError
+from ..controllers import ControllerConfigError, check_rate
+from ..reports import sweep_table as tables
+from ..rundir.preflight import default_out, preflight
+from ..rundir.run_folder import atomic_write_bytes
+from ..studies import controller as study
+from ..studies import controller_plots, controller_report
+from ..studies.controller import NAME, Line, full_settings, log_grid, quick_settings
 from .console import Console
 
 FILES = ("controller_study.parquet", "controller_study.csv", "controller_study-vs-T.png",
@@ -37,9 +46,6 @@ def _numbers(option: str, text: str, kind: type) -> list:
 
 def settings_from(args):
     """StudySettings from the command's options (OptionError when one is not allowed)."""
-    from ..config import limits
-    from ..controllers import ControllerConfigError, check_rate
-    from ..studies.controller import Line, full_settings, log_grid, quick_settings
 
     s = quick_settings() if args.quick else full_settings()
     lo, hi = limits.HORIZON_RANGE_S
@@ -77,7 +83,6 @@ def settings_from(args):
 
 def _problem(out: Path) -> str | None:
     """Why the study cannot write into `out`, or None (nothing is created)."""
-    from ..rundir.preflight import preflight
 
     held = [f for f in FILES if (out / f).exists()]
     if held:
@@ -87,15 +92,12 @@ def _problem(out: Path) -> str | None:
 
 def command(args, console: Console) -> int:
     """Run the study; 0 every check holds, 1 one fails, 2 bad input (nothing written)."""
-    from ..config.scenario import ScenarioError
-    from ..rundir.preflight import default_out
 
     if args.threads < 0 or (args.workers is not None and args.workers < 1):
         console.error("--threads must be at least 0 (0: all CPUs) and --workers at least 1")
         return 2
     try:
         settings = settings_from(args)
-        from ..studies import controller as study
 
         variants = study.build_variants(settings)
     except (OptionError, ScenarioError) as exc:
@@ -126,10 +128,6 @@ def command(args, console: Console) -> int:
 
 def _write(result, out: Path) -> None:
     """The table, the plots and report.md, each written atomically into `out`."""
-    from ..reports import sweep_table as tables
-    from ..rundir.run_folder import atomic_write_bytes
-    from ..studies import controller_plots, controller_report
-    from ..studies.controller import NAME
 
     out.mkdir(parents=True, exist_ok=True)
     tables.write_table(result.rows, out, NAME)

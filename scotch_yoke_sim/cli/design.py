@@ -11,13 +11,19 @@ max(REL_TOL |closed form|, ABS_TOL) of it, 1 when one is not, 2 for bad input (n
 
 from __future__ import annotations
 
-import json
 import argparse
+import json
 import math
 import tomllib
 from dataclasses import asdict
 from typing import Any, Sequence
 
+from ..config.files import resolve
+from ..config.limits import CYCLES_RANGE
+from ..config.scenario import ScenarioError, load
+from ..model.params import ParameterError, Params, from_mapping
+from ..reports.comparison import grid_table
+from ..studies.spring_design import DesignError, check_range, design, simulate, speed_grid
 from .console import Console
 
 REL_TOL = 1e-3
@@ -70,7 +76,6 @@ def _n(v: float) -> str:
 
 def design_tables(d) -> str:
     """The design (closed forms) as plain-text tables."""
-    from ..reports.comparison import grid_table
 
     p, w0 = d.params, d.params.design_speed
     head = (f"mechanism: l = {p.crank_length:g} m, m1 = {p.crank_mass:g} kg, m2 = {p.block_mass:g} kg, "
@@ -109,8 +114,6 @@ def ok(c) -> bool:
 
 
 def verification_table(comparisons) -> str:
-    from ..reports.comparison import grid_table
-
     body = [[_MECH[c.mechanism], f"{c.speed:.5g}", _LABELS[c.figure], c.unit, _n(c.simulated), _n(c.closed_form),
              f"{c.rel_error:.2e}" if not math.isnan(c.rel_error) else f"abs {c.abs_error:.1e}",
              "ok" if ok(c) else "FAIL"] for c in comparisons]
@@ -135,9 +138,6 @@ def _largest(comparisons) -> str:
 def load_params(scenario: str | None, params: Sequence[str]):
     """The mechanism: the scenario's [params] (or the paper's) with the --param changes applied.
     Raises ScenarioError, ParameterError or InputError naming the file, flag or field."""
-    from ..model.params import Params, from_mapping
-    from ..config.scenario import ScenarioError, load
-    from ..config.files import resolve
 
     if scenario is not None:
         s = load(resolve(scenario, "scenario"))
@@ -156,7 +156,6 @@ def load_params(scenario: str | None, params: Sequence[str]):
 
 def _at(where: str, work):
     """work(), a DesignError turned into an InputError naming `where` (a flag or the mechanism)."""
-    from ..studies.spring_design import DesignError
 
     try:
         return work()
@@ -168,8 +167,6 @@ def prepare(scenario: str | None, params: Sequence[str], speed: float | None, w_
             band: Sequence[float] | None, points: int, cycles: int, threads: int):
     """(mechanism source, SpringDesign, verification speeds [rad/s]) from the command's input, every
     value checked; raises ScenarioError, ParameterError or InputError (exit 2)."""
-    from ..studies.spring_design import check_range, design, speed_grid
-    from ..config.limits import CYCLES_RANGE
 
     p, source = load_params(scenario, params)
     w_min, w_max, flag = speed_range(speed, w_range, band, p.design_speed)
@@ -191,9 +188,6 @@ def command(console: Console, scenario: str | None, params: Sequence[str], speed
             w_range: Sequence[float] | None, band: Sequence[float] | None, points: int, cycles: int,
             verify: bool, as_json: bool, threads: int = 0) -> int:
     """The command (see the module docstring); returns its exit code."""
-    from ..studies.spring_design import simulate
-    from ..model.params import ParameterError
-    from ..config.scenario import ScenarioError
 
     if as_json and console.level in ("normal", "verbose"):  # status lines to stderr, the document alone on stdout
         console = Console("json", console.out, console.err)

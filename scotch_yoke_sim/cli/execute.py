@@ -15,11 +15,16 @@ import json
 from pathlib import Path
 from typing import cast
 
+from ..controllers import make_design, natural_frequencies, observer_poles, regulator_poles
+from ..recording import RecordingError
+from ..recording.live import LiveError
 from ..reports import comparison as report
-from ..sim import interrupts as signals
-from .console import EXIT_PIPE, Console, PipeClosed, guard
+from ..reports.folder import load_scenario, write_study_index, write_study_report
 from ..rundir.preflight import default_out, preflight
 from ..rundir.summary import SUMMARY_NAME
+from ..runner.folders import planned_seconds, run_into_folders
+from ..sim import interrupts as signals
+from .console import EXIT_PIPE, Console, PipeClosed, guard
 
 HEADLINE_CONSTANT_SPEED = {
     "unbalanced: input torque amplitude (Fig. 2)": "unbalanced: input torque amplitude",
@@ -37,7 +42,6 @@ def start_live(live, console: Console) -> tuple[str | None, bool]:
     returns (the address the runs stream to, or None; True if it could not be started, said)."""
     if live is None:
         return None, False
-    from ..recording.live import LiveError
 
     try:
         target = live.start()
@@ -53,8 +57,6 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
     """Run the scenarios into `out` (default logs/<date-time>-<name>); return the exit code.
     `live`: a recording.live.LiveRequest, started after the folder is checked and before
     anything runs (exit 2 if it cannot be used); every run's Rerun recording streams to it."""
-    from ..recording import RecordingError
-    from ..runner.folders import planned_seconds, run_into_folders
 
     out = out or default_out(name)
     why = preflight(out, [sc.name for sc in scenarios])
@@ -88,7 +90,6 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
     finally:
         progress.close()
         if several and any((out / sc.name / SUMMARY_NAME).is_file() for sc in scenarios):
-            from ..reports.folder import write_study_index, write_study_report
 
             write_study_index(out, name, [sc.name for sc in scenarios if (out / sc.name / SUMMARY_NAME).is_file()])
             write_study_report(out)
@@ -111,8 +112,6 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
 
 
 def _views(outcomes):
-    from ..reports.folder import load_scenario
-
     return [load_scenario(o.dir) for o in outcomes if o.runs]
 
 
@@ -204,7 +203,6 @@ def scenario_table(view) -> str:
 
 def design_line(T_P: float, T_R: float) -> str:
     """A controller design on three lines: gains and observer coefficients, then the poles."""
-    from ..controllers import make_design, natural_frequencies, observer_poles, regulator_poles
 
     d = make_design(T_P, T_R)
     reg = "; ".join(f"w_n {w:.4g} rad/s, zeta {z:.3f}" for w, z in natural_frequencies(regulator_poles(d)))

@@ -4,8 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from ..controllers import (ControllerConfigError, make_design, natural_frequencies, observer_poles,
-                           observer_polynomial, regulator_poles)
+from ..controllers import (
+    ControllerConfigError,
+    make_design,
+    natural_frequencies,
+    observer_poles,
+    observer_polynomial,
+    regulator_poles,
+)
 from .console import Console
 from .options import err
 

@@ -14,7 +14,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..reports import sweep_table as tables
+from ..studies import off_design, off_design_report
+from ..studies.off_design import DEFAULT_BAND, DEFAULT_POINTS, DEFAULT_SPEEDS, plan
+from ..studies.spring_design import DesignError
 from .console import Console
+from .design import InputError
+from .study_input import checked_base, checked_out, prepared, simulate_with_progress, write_report
 
 DEFAULT_SCENARIO = "off_design"
 REL_TOL = ABS_TOL = 1e-3
@@ -22,7 +28,6 @@ REL_TOL = ABS_TOL = 1e-3
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The subcommand's options."""
-    from ..studies.off_design import DEFAULT_BAND, DEFAULT_POINTS, DEFAULT_SPEEDS
 
     p.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO, metavar="SCENARIO",
                    help="constant-speed scenario (file or shipped name) whose [params] is the mechanism, tuned at its "
@@ -44,10 +49,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def prepare(args: argparse.Namespace):
     """(OffDesignStudy, mechanism source, out folder), every input checked; raises
     ScenarioError, ParameterError or InputError (exit 2) before anything is written."""
-    from ..studies.spring_design import DesignError
-    from ..studies.off_design import plan
-    from .design import InputError
-    from .study_input import checked_base, checked_out
 
     s, p, source, cycles = checked_base(args)
     flags = {"points": "--points", "speeds": "--speeds", "band": "--band"}
@@ -68,9 +69,6 @@ def canonical(args: argparse.Namespace, study) -> str:
 
 def command(console: Console, args: argparse.Namespace) -> int:
     """The command (module docstring); returns its exit code."""
-    from ..reports import sweep_table as tables
-    from ..studies import off_design, off_design_report
-    from .study_input import prepared, simulate_with_progress, write_report
 
     if (ready := prepared(console, prepare, args)) is None:
         return 2

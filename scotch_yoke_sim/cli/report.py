@@ -12,12 +12,21 @@ back byte for byte.
 
 from __future__ import annotations
 
-import json
 import argparse
+import json
 from pathlib import Path
 
-from ..reports.folder import (SCENARIO_INDEX, STUDY_INDEX, ReportError, load_scenario, params_of,
-                              write_scenario_report, write_study_report)
+from ..recording.mcap_reader import read_trace
+from ..reports import comparison as report
+from ..reports.folder import (
+    SCENARIO_INDEX,
+    STUDY_INDEX,
+    ReportError,
+    load_scenario,
+    params_of,
+    write_scenario_report,
+    write_study_report,
+)
 from .console import Console
 
 
@@ -42,8 +51,6 @@ def _json(p: Path) -> dict:
 
 def redraw_figures(sc_dir: Path) -> list[Path]:
     """Redraw a scenario folder's figures from its runs' MCAP files; return the files drawn."""
-    from ..reports import comparison as report
-    from ..recording.mcap_reader import read_trace
 
     view = load_scenario(sc_dir)
     drawn: list[Path] = []

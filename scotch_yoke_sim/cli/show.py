@@ -8,20 +8,20 @@ a file that set them too could contradict itself.
 
 from __future__ import annotations
 
-import json
 import argparse
+import json
 import math
 from typing import Any
 
 from ..config.files import resolve
-from ..config.settings import ControllerSettings
 from ..config.scenario import Scenario, ScenarioError, _to_raw, load
+from ..config.settings import ControllerSettings
+from ..controllers import make_design, natural_frequencies, observer_poles, observer_polynomial, regulator_poles
 from .console import Console
 
 
 def design(T_P: float, T_R: float) -> dict[str, Any]:
     """The controller design of horizons T_P, T_R as plain data."""
-    from ..controllers import make_design, natural_frequencies, observer_poles, observer_polynomial, regulator_poles
 
     d = make_design(T_P, T_R)
     return {"T_P": T_P, "T_R": T_R, "g1": float(d.g1), "g2": float(d.g2), "L": float(d.L),

@@ -4,10 +4,17 @@ scenario and --param, the output folder checked before anything is written, repo
 from __future__ import annotations
 
 import os
+import time
 from dataclasses import asdict
 from pathlib import Path
 from typing import Sequence
 
+from ..config.files import resolve
+from ..config.limits import CYCLES_RANGE
+from ..config.scenario import ScenarioError, load
+from ..model.params import ParameterError, from_mapping
+from ..rundir.preflight import default_out
+from ..rundir.run_folder import atomic_write_bytes
 from .design import InputError, parse_param
 
 
@@ -15,9 +22,6 @@ def load_base(scenario: str, params: Sequence[str]):
     """(Scenario, Params, description of the source): a constant-speed scenario without a
     [sweep] (a file, or a shipped one by name) and its [params] with the --param changes.
     Raises ScenarioError, ParameterError or InputError naming the file, flag or field."""
-    from ..model.params import from_mapping
-    from ..config.scenario import ScenarioError, load
-    from ..config.files import resolve
 
     s = load(resolve(scenario, "scenario"))
     if s.sweep:
@@ -46,7 +50,6 @@ def checked_base(args):
 
 def checked_out(args, name: str) -> Path:
     """The output folder: --out, or logs/<date-time>-<name>; checked (check_out), not created."""
-    from ..rundir.preflight import default_out
 
     out = getattr(args, "out", None) or default_out(name)
     check_out(out)
@@ -75,7 +78,6 @@ def check_threads(threads: int) -> None:
 
 def check_cycles(cycles: int) -> None:
     """Raise InputError unless --cycles lies in limits.CYCLES_RANGE."""
-    from ..config.limits import CYCLES_RANGE
 
     lo, hi = CYCLES_RANGE
     if not lo <= cycles <= hi:
@@ -87,8 +89,6 @@ def prepared(console, prepare, args):
     """`prepare(args)` (the study, its source, the output folder), or None once a bad input
     (ScenarioError, ParameterError, InputError: each names the file, flag or field) is printed;
     the command then exits 2, with nothing written."""
-    from ..model.params import ParameterError
-    from ..config.scenario import ScenarioError
 
     try:
         return prepare(args)
@@ -99,7 +99,6 @@ def prepared(console, prepare, args):
 
 def write_report(out: Path, section: str) -> Path:
     """out/report.md holding the study's section, written atomically."""
-    from ..rundir.run_folder import atomic_write_bytes
 
     return atomic_write_bytes(out / "report.md", section.encode("utf-8"))
 
@@ -108,7 +107,6 @@ def write_report(out: Path, section: str) -> Path:
 def simulate_with_progress(console, name: str, seconds: float, simulate):
     """`simulate(progress)` under a progress bar of `seconds` simulated [s] named `name`;
     returns (its result, the wall time it took [s])."""
-    import time
 
     progress = console.progress(name, None)
     progress.start(name, seconds)

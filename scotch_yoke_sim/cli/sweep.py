@@ -13,7 +13,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..config.limits import MAX_RUNS_PER_COMMAND
+from ..config.scenario import ScenarioError
+from ..reports import sweep_table as tables
+from ..rundir.preflight import preflight
+from ..rundir.run_folder import check_path_name
+from ..runner.distributed import run_distributed
+from ..runner.folders import planned_seconds, run_into_folders
+from ..runner.sweep import run_batch
 from .console import Console
+from .execute import start_live
 
 
 def chosen_variants(sweeps, spec: str | None) -> dict[str, list[str]]:
@@ -22,7 +31,6 @@ def chosen_variants(sweeps, spec: str | None) -> dict[str, list[str]]:
     SPEC: "all", or comma-separated variant names or 0-based indices into each sweep's variants
     (an index applies to every sweep; a name to the sweep that has it). Raises ScenarioError
     naming what is not a variant, and what is allowed."""
-    from ..config.scenario import ScenarioError
 
     if spec is None:
         return {}
@@ -50,7 +58,6 @@ def chosen_variants(sweeps, spec: str | None) -> dict[str, list[str]]:
                 raise ScenarioError(f"--record-variants: {x!r} is not a variant of {s.source} (its variants: {shown}; "
                                     "or give 0-based indices, or 'all')")
         chosen[s.name] = [n for n in names if n in pick]
-    from ..config.limits import MAX_RUNS_PER_COMMAND
 
     total = sum(len(v) for v in chosen.values())
     if total > MAX_RUNS_PER_COMMAND:  # each is a recorded single run (constant speed: its cases too)
@@ -67,13 +74,6 @@ def command(scenarios, out: Path, console: Console, *, workers: int | None, sche
     variant names} to run again as single runs with recordings, under out/<sweep>/<variant>/
     (the same step kernel: their figures equal their rows'), streamed to `live` (a
     recording.live target) too when given."""
-    from ..reports import sweep_table as tables
-    from ..runner.distributed import run_distributed
-    from ..rundir.run_folder import check_path_name
-    from ..runner.folders import planned_seconds, run_into_folders
-    from ..runner.sweep import run_batch
-    from ..rundir.preflight import preflight
-    from .execute import start_live
 
     why = preflight(out, [s.name for s in scenarios])
     if why:

@@ -13,10 +13,17 @@ when one is not, 2 for bad input (the option and what is allowed; nothing run, n
 from __future__ import annotations
 
 import argparse
+import shlex
 import tomllib
 from pathlib import Path
 
+from ..config.scenario import ScenarioError
+from ..reports import sweep_table as tables
+from ..studies import tolerance, tolerance_report
+from ..studies.tolerance import DEFAULT_SAMPLES, DEFAULT_SEED, DEFAULT_TOLERANCES, ToleranceError, plan, scaled
 from .console import Console
+from .design import InputError
+from .study_input import checked_base, checked_out, prepared, simulate_with_progress, write_report
 
 DEFAULT_SCENARIO = "tolerance"
 REL_TOL = ABS_TOL = 1e-3
@@ -25,7 +32,6 @@ OFF = "off"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The subcommand's options."""
-    from ..studies.tolerance import DEFAULT_SAMPLES, DEFAULT_SEED
 
     p.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO, metavar="SCENARIO",
                    help="constant-speed scenario (file or shipped name) whose [params] is the nominal mechanism and "
@@ -49,8 +55,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def tolerances(specs: list[str]) -> dict:
     """The default distributions with the --tolerance changes; InputError naming the one not allowed."""
-    from ..studies.tolerance import DEFAULT_TOLERANCES
-    from .design import InputError
 
     out = {k: dict(v) for k, v in DEFAULT_TOLERANCES.items()}
     for text in specs:
@@ -76,10 +80,6 @@ def tolerances(specs: list[str]) -> dict:
 def prepare(args: argparse.Namespace):
     """(ToleranceStudy, mechanism source, out folder), every input checked; raises
     ScenarioError, ParameterError or InputError (exit 2) before anything is written."""
-    from ..config.scenario import ScenarioError
-    from ..studies.tolerance import ToleranceError, plan, scaled
-    from .design import InputError
-    from .study_input import checked_base, checked_out
 
     s, p, source, cycles = checked_base(args)
     try:
@@ -96,7 +96,6 @@ def prepare(args: argparse.Namespace):
 
 def canonical(args: argparse.Namespace, study) -> str:
     """The command that reproduces this study."""
-    import shlex
 
     extra = "".join(f" --param {shlex.quote(t)}" for t in args.param)
     extra += "".join(f" --tolerance {shlex.quote(t)}" for t in args.tolerance)
@@ -107,9 +106,6 @@ def canonical(args: argparse.Namespace, study) -> str:
 
 def command(console: Console, args: argparse.Namespace) -> int:
     """The command (module docstring); returns its exit code."""
-    from ..reports import sweep_table as tables
-    from ..studies import tolerance, tolerance_report
-    from .study_input import prepared, simulate_with_progress, write_report
 
     if (ready := prepared(console, prepare, args)) is None:
         return 2

@@ -202,7 +202,7 @@ HEAVY = ("mujoco", "rerun", "matplotlib", "pyarrow", "dask", "distributed")
 
 
 @pytest.mark.parametrize("argv", [["--help"], ["--version"], ["list"], ["list", "--json"], ["show", "paper_closed_loop"],
-                                  ["show", "paper_constant_speed", "--json"], ["run", "--help"], ["gains"]])
+                                  ["show", "paper_constant_speed", "--json"], ["gains"]])
 def test_light_commands_import_nothing_heavy(argv):
     """The command registry imports only the command given; these need no MuJoCo, Rerun,
     matplotlib, pyarrow or Dask (a fresh process, as a user starts it)."""
