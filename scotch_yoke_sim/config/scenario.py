@@ -56,27 +56,30 @@ then checks what one command runs as a whole: distinct folders, the number of ru
 from __future__ import annotations
 
 import dataclasses
-
-import functools
 import math
 import tomllib
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
-
-from ..metrics.verdict import (CLOSED_LOOP_VERDICTS, CONSTANT_SPEED_VERDICTS, LEGACY_EXPECTED, VerdictSettings,
-                               VerdictSettingsError, expected_verdict, settings_from_table)
-from . import limits, sweep_spec
-from .limits import NAME_RULE, safe_name
-from ..model.params import ParameterError, Params, finite, from_mapping
-from ..model.friction import friction_model
-from ..model.numerics import Numerics, NumericsError
-from .settings import (CASES, DEFAULT_RECORD_RATE_HZ, PLANTS, REFERENCES, ControllerSettings, LoopSettings,
-                       RunConfigError, record_every)
 from ..errors import did_you_mean
+from ..metrics.verdict import (
+    CLOSED_LOOP_VERDICTS,
+    CONSTANT_SPEED_VERDICTS,
+    LEGACY_EXPECTED,
+    VerdictSettings,
+    VerdictSettingsError,
+    expected_verdict,
+    settings_from_table,
+)
+from ..model.numerics import Numerics
+from ..model.params import Params
+from . import limits, sweep_spec
 from .controllers import ControllerTableError, controller_table, is_whole, parse_controller
+from .limits import NAME_RULE, safe_name
+from .settings import CASES, ControllerSettings, LoopSettings, RunConfigError, record_every
 from .sweep_spec import Sweep
+from .tables import RUN_KEYS, ScenarioError, check_keys, fail, parse_loop, parse_numerics, parse_params, record_rate, table_of
 
 KINDS = ("constant-speed", "closed-loop")
 EXPECTED = CLOSED_LOOP_VERDICTS + CONSTANT_SPEED_VERDICTS[:2] + tuple(LEGACY_EXPECTED)
@@ -84,14 +87,6 @@ EXPECTED = CLOSED_LOOP_VERDICTS + CONSTANT_SPEED_VERDICTS[:2] + tuple(LEGACY_EXP
 "completes" (settled, or held) and "diverges" (a demonstration of instability)."""
 CASE_NAMES = tuple(c.name for c in CASES)
 _TABLES = ("scenario", "params", "numerics", "run", "controller", "verdict", "sweep")
-_RUN_KEYS = {
-    "constant-speed": ("cases", "cycles", "record_rate_hz"),
-    "closed-loop": ("duration", "friction_start", "reference", "ramp_time", "record_rate_hz", "plant"),
-}
-
-
-class ScenarioError(ValueError):
-    """A scenario file cannot be read or holds a value that is not allowed."""
 
 
 @dataclass(frozen=True)
@@ -186,7 +181,7 @@ def check_command(scenarios: Sequence[Scenario], record: bool = True, batched: b
         other = seen.get(s.name.casefold())  # casefold: "A" and "a" collide on macOS and Windows
         if other is not None:
             what = "is given twice" if other.source == s.source else f"has the name of {other.source} ({other.name!r})"
-            raise _fail(s.source, "scenario", f"name = {s.name!r}: the file {what}; its run folder would collide: "
+            raise fail(s.source, "scenario", f"name = {s.name!r}: the file {what}; its run folder would collide: "
                                               "give each scenario its own name, and each file once")
         seen[s.name.casefold()] = s
     if not batched:
@@ -199,7 +194,7 @@ def _check_run_count(scenarios: Sequence[Scenario]) -> None:
     runs = [len(s.sweep or (None,)) * (len(s.cases) if s.kind == "constant-speed" else 1) for s in scenarios]
     if sum(runs) > limits.MAX_RUNS_PER_COMMAND:
         n, s = max(zip(runs, scenarios), key=lambda x: x[0])
-        raise _fail(s.source, "sweep" if s.sweep else "scenario",
+        raise fail(s.source, "sweep" if s.sweep else "scenario",
                     f"this command would run {sum(runs)} runs one by one ({n} from this file), more than "
                     f"{limits.MAX_RUNS_PER_COMMAND} (limits.MAX_RUNS_PER_COMMAND): sweeps larger than that need "
                     f"the batched sweep path, or split the sweep into files of at most {limits.MAX_RUNS_PER_COMMAND} runs")
@@ -216,7 +211,7 @@ def _check_disk(scenarios: Sequence[Scenario]) -> None:
         rate = s.loop.record_rate_hz
         rate_text = f"record_rate_hz = {rate:g} Hz" if rate is not None else "record_rate_hz = false (every step)"
         length = (f"duration = {s.loop.duration:g} s" if s.kind == "closed-loop" else f"cycles = {s.cycles}")
-        raise _fail(s.source, "run", f"{length} at {rate_text} records about {limits.gb(n)} "
+        raise fail(s.source, "run", f"{length} at {rate_text} records about {limits.gb(n)} "
                                      f"({limits.RECORDING_BYTES_PER_SAMPLE} bytes a sample in run.mcap + run.rrd); "
                                      f"this command would record {limits.gb(total)}, more than "
                                      f"{limits.gb(limits.DISK_LIMIT_BYTES)} (limits.DISK_LIMIT_BYTES): lower "
@@ -233,90 +228,72 @@ def from_dict(raw: dict[str, Any], source: str = "<scenario>", batched: bool = F
     return scenario
 
 
-def _fail(source: str, table: str, message: str) -> ScenarioError:
-    return ScenarioError(f"{source}: [{table}] {message}")
-
-
-def _table(raw: dict[str, Any], name: str, source: str) -> dict[str, Any]:
-    value = raw.get(name, {})
-    if not isinstance(value, dict):
-        raise ScenarioError(f"{source}: [{name}] must be a table, got {value!r}")
-    return value
-
-
-def _keys(table: dict[str, Any], allowed: tuple[str, ...], source: str, name: str) -> None:
-    unknown = sorted(set(table) - set(allowed))
-    if unknown:
-        hint = "".join(did_you_mean(u, allowed) for u in unknown[:1])
-        raise _fail(source, name, f"unknown field(s) {', '.join(unknown)}{hint}; allowed: {', '.join(allowed)}")
-
-
 def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = False,
            check_model: bool = True) -> Scenario:
     unknown = sorted(set(raw) - set(_TABLES))
     if unknown:
         hint = "".join(did_you_mean(u, _TABLES) for u in unknown[:1])
         raise ScenarioError(f"{source}: unknown table(s) {', '.join(unknown)}{hint}; allowed: {', '.join(_TABLES)}")
-    head = _table(raw, "scenario", source)
-    _keys(head, ("name", "kind", "description", "expected"), source, "scenario")
+    head = table_of(raw, "scenario", source)
+    check_keys(head, ("name", "kind", "description", "expected"), source, "scenario")
     name, kind = head.get("name"), head.get("kind")
     expected = head.get("expected", "completes")
     problem = safe_name(name)
     if problem or not isinstance(name, str):  # safe_name refuses what is not a string
-        raise _fail(source, "scenario", f"name = {name!r} is not allowed: it {problem}; {NAME_RULE}")
+        raise fail(source, "scenario", f"name = {name!r} is not allowed: it {problem}; {NAME_RULE}")
     if kind not in KINDS:
-        raise _fail(source, "scenario", f"kind = {kind!r} is not allowed: must be one of {', '.join(KINDS)}")
+        raise fail(source, "scenario", f"kind = {kind!r} is not allowed: must be one of {', '.join(KINDS)}")
     try:
         expected = expected_verdict(expected, kind)
     except ValueError as exc:
-        raise _fail(source, "scenario", str(exc)) from None
+        raise fail(source, "scenario", str(exc)) from None
     try:
-        verdict = settings_from_table(_table(raw, "verdict", source))
+        verdict = settings_from_table(table_of(raw, "verdict", source))
     except (VerdictSettingsError, TypeError) as exc:
-        raise _fail(source, "verdict", str(exc)) from None
+        raise fail(source, "verdict", str(exc)) from None
     description = head.get("description", "")
     if not isinstance(description, str):
-        raise _fail(source, "scenario", f"description = {description!r} is not allowed: must be a string")
+        raise fail(source, "scenario", f"description = {description!r} is not allowed: must be a string")
 
-    params = _params(_table(raw, "params", source), source)
-    numerics = _numerics(_table(raw, "numerics", source), source)
-    run_raw = _table(raw, "run", source)
-    _keys(run_raw, _RUN_KEYS[kind], source, "run")
-    rate = _rate(run_raw, source)
+    params = parse_params(table_of(raw, "params", source), source)
+    numerics = parse_numerics(table_of(raw, "numerics", source), source)
+    run_raw = table_of(raw, "run", source)
+    check_keys(run_raw, RUN_KEYS[kind], source, "run")
+    rate = record_rate(run_raw, source)
     if rate is not None:
         try:
             record_every(run_raw.get("record_rate_hz", rate), numerics.timestep)  # the value as written
         except RunConfigError as exc:
-            raise _fail(source, "run", str(exc)) from None
+            raise fail(source, "run", str(exc)) from None
     more: dict[str, Any] = {}
     if kind == "constant-speed":
         if "controller" in raw:
-            raise _fail(source, "controller", "is not allowed in a constant-speed scenario (the crank motion is prescribed)")
+            raise fail(source, "controller", "is not allowed in a constant-speed scenario (the crank motion is prescribed)")
         cases = run_raw.get("cases", list(CASE_NAMES))
         if not (isinstance(cases, list) and cases and all(c in CASE_NAMES for c in cases)
                 and len(set(cases)) == len(cases)):
-            raise _fail(source, "run", f"cases = {cases!r} is not allowed: must be a non-empty list of "
+            raise fail(source, "run", f"cases = {cases!r} is not allowed: must be a non-empty list of "
                                        f"{', '.join(CASE_NAMES)}, each once")
         cycles = run_raw.get("cycles", 2)
         lo, hi = limits.CYCLES_RANGE
         if not is_whole(cycles) or not lo <= cycles <= hi:
-            raise _fail(source, "run", f"cycles = {cycles!r} is not allowed: must be an integer in [{lo}, {hi}] "
+            raise fail(source, "run", f"cycles = {cycles!r} is not allowed: must be an integer in [{lo}, {hi}] "
                                        "(limits.CYCLES_RANGE)")
         more = {"cases": tuple(cases), "cycles": cycles, "loop": LoopSettings(record_rate_hz=rate)}
     else:
-        loop = _loop(run_raw, rate, numerics.timestep, source)
+        loop = parse_loop(run_raw, rate, numerics.timestep, source)
         try:
-            controller = parse_controller(_table(raw, "controller", source), numerics, loop.plant)
+            controller = parse_controller(table_of(raw, "controller", source), numerics, loop.plant)
         except ControllerTableError as exc:
-            raise _fail(source, "controller", str(exc)) from None
+            raise fail(source, "controller", str(exc)) from None
         if loop.duration < 1.0 / controller.rate_hz:
-            raise _fail(source, "run", f"duration = {loop.duration!r} is not allowed: must last at least one controller "
+            raise fail(source, "run", f"duration = {loop.duration!r} is not allowed: must last at least one controller "
                                        f"period 1 / rate_hz = {1.0 / controller.rate_hz:g} s")
         more = {"loop": loop, "controller": controller}
 
-    sweep_table = _table(raw, "sweep", source)
+    sweep_table = table_of(raw, "sweep", source)
     if sweep_table and not allow_sweep:
-        raise _fail(source, "sweep", "a sweep cannot sweep itself")
+        raise fail(source, "sweep", "a sweep cannot sweep itself")
     scenario = Scenario(name=name, kind=kind, description=str(description), params=params, numerics=numerics,
                         source=source, expected=expected, verdict=verdict, **more)
     if not sweep_table:
@@ -356,35 +333,13 @@ def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep,
     return tuple(out)
 
 
-def _params(table: dict[str, Any], source: str) -> Params:
-    key: tuple[tuple[str, type, Any], ...] | None = tuple((k, type(v), v) for k, v in table.items())  # True == 1,
-    try:  # but springs = 1 is refused: with the type in the key
-        hash(key)
-    except TypeError:  # a list or table as a value: not cached, refused below
-        key = None
-    try:
-        params = _cached_params(key, source) if key is not None else from_mapping(table, source=f"{source}: [params]")
-        friction_model(params.friction_model)  # registered (model.friction)
-    except ParameterError as exc:
-        raise ScenarioError(str(exc)) from None
-    except KeyError as exc:
-        raise ScenarioError(f"{source}: [params] {exc.args[0]}") from None
-    return params
-
-
-@functools.lru_cache(maxsize=1024)
-def _cached_params(items: tuple[tuple[str, type, Any], ...], source: str) -> Params:
-    """Params of a [params] table, once per distinct table (a sweep over another table repeats it)."""
-    return from_mapping({k: v for k, _, v in items}, source=f"{source}: [params]")
-
-
 def _sweep(table: dict[str, Any], scenario: Scenario, source: str) -> Sweep:
     """The [sweep] table's variants (sweep_spec), the form checked, the variants not yet built."""
-    _keys(table, sweep_spec.KEYS, source, "sweep")
+    check_keys(table, sweep_spec.KEYS, source, "sweep")
     try:
         return sweep_spec.parse(table, scenario.kind, lambda target: _own_value(scenario, target))
     except sweep_spec.SweepError as exc:
-        raise _fail(source, "sweep", str(exc)) from None
+        raise fail(source, "sweep", str(exc)) from None
 
 
 def _own_value(s: Scenario, target: str) -> Any:
@@ -410,16 +365,16 @@ def _check_runnable(s: Scenario, raw: dict[str, Any], source: str, check_model: 
         if problem:
             given = [f"{k} = {v!r}" for k, v in raw.get("params", {}).items()]
             given += [f"[numerics] {k} = {v!r}" for k, v in raw.get("numerics", {}).items()]
-            raise _fail(source, "params", f"the MuJoCo model does not compile with {', '.join(given) or 'the paper values'}: "
+            raise fail(source, "params", f"the MuJoCo model does not compile with {', '.join(given) or 'the paper values'}: "
                                           f"{problem}; allowed: values for which MuJoCo compiles the model")
     duration = limits.run_duration_s(s)
     if s.kind == "constant-speed" and duration > limits.DURATION_MAX_S:
-        raise _fail(source, "run", f"cycles = {s.cycles} at design_speed = {s.params.design_speed:g} rad/s last "
+        raise fail(source, "run", f"cycles = {s.cycles} at design_speed = {s.params.design_speed:g} rad/s last "
                                    f"{duration:.4g} s, more than {limits.DURATION_MAX_S:g} s (limits.DURATION_MAX_S): "
                                    "use fewer cycles or a higher [params] design_speed")
     need = limits.estimate_run_memory_bytes(s)
     if need > limits.MEMORY_LIMIT_BYTES:
-        raise _fail(source, "run", _memory_message(s, need, duration))
+        raise fail(source, "run", _memory_message(s, need, duration))
 
 
 def _memory_message(s: Scenario, need: int, duration: float) -> str:
@@ -436,22 +391,6 @@ def _memory_message(s: Scenario, need: int, duration: float) -> str:
                    f"and {limits.CHUNK_S:g} s of samples at {rate_text} per recorder chunk, "
                    f"{limits.ROW_FLOATS} float64 a row; raise timestep or design_speed, lower record_rate_hz, "
                    "or shorten the run")
-
-
-def _numerics(table: dict[str, Any], source: str) -> Numerics:
-    _keys(table, tuple(f.name for f in fields(Numerics)), source, "numerics")
-    for key, value in table.items():
-        if not finite(value):
-            raise _fail(source, "numerics", f"{key} = {value!r} is not allowed: must be a finite number")
-    lo, hi = limits.TIMESTEP_RANGE_S
-    dt = table.get("timestep", Numerics.timestep)
-    if not lo <= dt <= hi:
-        raise _fail(source, "numerics", f"timestep = {dt!r} is not allowed: must be in [{lo:g}, {hi:g}] s "
-                                        "(limits.TIMESTEP_RANGE_S)")
-    try:
-        return Numerics(**table)
-    except (NumericsError, TypeError) as exc:
-        raise _fail(source, "numerics", str(exc)) from None
 
 
 def _to_raw(s: Scenario) -> dict[str, Any]:
@@ -472,46 +411,5 @@ def _to_raw(s: Scenario) -> dict[str, Any]:
         out["controller"] = controller_table(s.controller)
     out["params"] = {k: v for k, v in out["params"].items() if v is not None}
     return out
-
-
-def _rate(run_raw: dict[str, Any], source: str) -> float | None:
-    rate = run_raw.get("record_rate_hz", DEFAULT_RECORD_RATE_HZ)
-    if rate is False:
-        return None
-    if not finite(rate) or rate < limits.RATE_MIN_HZ:
-        raise _fail(source, "run", f"record_rate_hz = {rate!r} is not allowed: must be a number > 0 [Hz], at least "
-                                   f"{limits.RATE_MIN_HZ:g} Hz and dividing the physics rate 1 / timestep, "
-                                   "or false for every physics step")
-    return float(rate)
-
-
-def _loop(run_raw: dict[str, Any], rate: float | None, timestep: float, source: str) -> LoopSettings:
-    def number(key: str, default: float, low: float, allowed: str) -> float:
-        v = run_raw.get(key, default)
-        if not finite(v) or v < low or v > limits.DURATION_MAX_S or (low == 0 and key != "friction_start" and v == 0):
-            raise _fail(source, "run", f"{key} = {v!r} is not allowed: must be {allowed}, at most "
-                                       f"{limits.DURATION_MAX_S:g} s (limits.DURATION_MAX_S)")
-        return float(v)
-
-    duration = number("duration", 20.0, 0.0, "a number > 0 [s]")
-    if duration <= timestep:
-        raise _fail(source, "run", f"duration = {duration!r} is not allowed: must be longer than one [numerics] "
-                                   f"timestep = {timestep:g} s, at most {limits.DURATION_MAX_S:g} s")
-    fs = run_raw.get("friction_start", 4.0)
-    friction_start = None if fs is False else number("friction_start", 4.0, 0.0, "a number >= 0 [s], or false for no friction")
-    reference = run_raw.get("reference", "constant")
-    if reference not in REFERENCES:
-        raise _fail(source, "run", f"reference = {reference!r} is not allowed: must be one of {', '.join(REFERENCES)}")
-    ramp = number("ramp_time", 2.0, 0.0, "a number > 0 [s]")
-    plant = run_raw.get("plant", "mujoco")
-    if plant not in PLANTS:
-        raise _fail(source, "run", f"plant = {plant!r} is not allowed: must be one of {', '.join(PLANTS)}")
-    if plant == "ideal" and reference != "constant":
-        raise _fail(source, "run", "plant = 'ideal' runs the paper's constant reference only: set reference = 'constant'")
-    if friction_start is not None and friction_start >= duration:
-        raise _fail(source, "run", f"friction_start = {friction_start!r} is not allowed: must be before the end of "
-                                   f"the run (duration = {duration!r} s), or false for no friction")
-    return LoopSettings(duration=duration, friction_start=friction_start, reference=reference,
-                        ramp_time=ramp, record_rate_hz=rate, plant=plant)
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from scotch_yoke_sim.cli import main as cli
-from scotch_yoke_sim.config import limits, scenario, sweep_spec
+from scotch_yoke_sim.config import limits, scenario, sweep_spec, tables
 from scotch_yoke_sim.config.settings import ControllerSettings
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.model.plant import Numerics
@@ -136,7 +136,7 @@ def test_variants_expand_again_equal_after_a_copy(tmp_path):
 def test_the_catalogue_of_sweep_fields_is_every_field_but_cases_and_plant():
     expected = ({f"params.{f.name}" for f in fields(Params)} | {f"numerics.{f.name}" for f in fields(Numerics)}
                 | {f"controller.{f.name}" for f in fields(ControllerSettings)}
-                | {f"run.{k}" for keys in scenario._RUN_KEYS.values() for k in keys} - {"run.cases", "run.plant"})
+                | {f"run.{k}" for keys in tables.RUN_KEYS.values() for k in keys} - {"run.cases", "run.plant"})
     assert set(sweep_spec.FIELDS) == expected
     assert "controller.T_P" not in sweep_spec.allowed_fields("constant-speed")
     assert "run.cycles" not in sweep_spec.allowed_fields("closed-loop")
