@@ -24,7 +24,7 @@ def closed_loop_figures(trace, t_event: float, dt: float, friction_on: bool, win
     out = {
         "speed_dip": dip, "speed_dip_rel": dip_rel, "speed_t_dip": t_dip,
         "speed_settle_1pct": settling_time(t, dphi, ref, t_event, 0.01),
-        "speed_settle_01pct": settling_time(t, dphi, ref, t_event, 0.001),
+        "speed_settle_0.1pct": settling_time(t, dphi, ref, t_event, 0.001),
         "speed_settle_0.01pct": settling_time(t, dphi, ref, t_event, 1e-4),
         "speed_steady_state_error": float(e[last].mean()),
         "speed_ripple_rms": float(np.sqrt(np.mean((e[last] - e[last].mean()) ** 2))),

@@ -69,7 +69,7 @@ CLOSED_LOOP = (
     _speed("speed_dip_rel", "speed_dip over the reference speed at that instant", "1"),
     _speed("speed_t_dip", "when the speed dip is deepest", "s", "event"),
     _speed("speed_settle_1pct", "when the speed is back within 1 % of its reference for good", "s", "event"),
-    _speed("speed_settle_01pct", "when the speed is back within 0.1 % of its reference for good", "s", "event"),
+    _speed("speed_settle_0.1pct", "when the speed is back within 0.1 % of its reference for good", "s", "event"),
     _speed("speed_settle_0.01pct", "when the speed is back within 0.01 % of its reference for good", "s", "event"),
     _speed("speed_settle_verdict_band", "when the speed is back within the verdict's band for good", "s", "event"),
     _speed("speed_steady_state_error", "mean speed error (speed - reference), last second"),

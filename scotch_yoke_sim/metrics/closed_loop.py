@@ -22,7 +22,7 @@ import numpy as np
 from ..model.trace import in_plane
 from .streaming import BandExit, Crossings, Extrema, Moments
 
-BANDS = {"speed_settle_1pct": 0.01, "speed_settle_01pct": 0.001, "speed_settle_0.01pct": 1e-4}
+BANDS = {"speed_settle_1pct": 0.01, "speed_settle_0.1pct": 0.001, "speed_settle_0.01pct": 1e-4}
 """Settling bands reported for every closed-loop run, relative to |phi_R'|."""
 _MEANS = ("dphi", "tau", "fric_total", "D_hat", "d_hat", "u")
 
@@ -97,7 +97,7 @@ class ClosedLoopFigures:
             "speed_dip_rel": dip / abs(ref_at) if ref_at else math.nan,
             "speed_t_dip": f(self.dip.t_max) - self.t_event,
             "speed_settle_1pct": f(self.bands["speed_settle_1pct"].settle(self.t_event)),
-            "speed_settle_01pct": f(self.bands["speed_settle_01pct"].settle(self.t_event)),
+            "speed_settle_0.1pct": f(self.bands["speed_settle_0.1pct"].settle(self.t_event)),
             "speed_steady_state_error": f(self.error_last.average()),
             "speed_ripple_rms": f(self.error_last.std()),
             "speed_settle_0.01pct": f(self.bands["speed_settle_0.01pct"].settle(self.t_event)),

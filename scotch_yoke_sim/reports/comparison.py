@@ -294,7 +294,7 @@ def closed_loop_rows(name: str, f: dict[str, float], params: Params, ideal: bool
         (f"{name}: peak speed dip after t = {t_ev:g} s", "rad/s", f["speed_dip"], None, None),
         (f"{name}: peak speed dip, relative", "%", 100 * f["speed_dip_rel"], None, None),
         (f"{name}: back within 1 % of {speed_label(params.design_speed)} at t", "s", t_ev + f["speed_settle_1pct"], None, None),
-        (f"{name}: back within 0.1 % at t", "s", t_ev + f["speed_settle_01pct"], None, P["speed_recovered_at"] if ideal else None),
+        (f"{name}: back within 0.1 % at t", "s", t_ev + f["speed_settle_0.1pct"], None, P["speed_recovered_at"] if ideal else None),
         (f"{name}: back within 0.01 % at t", "s", t_ev + f["speed_settle_0.01pct"], None, None),
         (f"{name}: mean speed error, last second", "rad/s", f["speed_error_mean_last_s"], 0.0, 0.0 if ideal else None),
         (f"{name}: RMS speed ripple, last second", "rad/s", f["speed_ripple_rms"], None, None),

@@ -22,6 +22,8 @@ from typing import Any, Mapping
 from .run_folder import RunFolder, atomic_write_bytes, to_json
 
 SUMMARY_NAME = "summary.json"
+RENAMED = {"speed_settle_01pct": "speed_settle_0.1pct"}
+"""Figures renamed since older summaries were written (old -> new): `figures_of` reads both."""
 
 
 def finite_or_none(figures: Mapping[str, Any]) -> dict[str, Any]:
@@ -70,8 +72,8 @@ def figures_of(summary: Mapping[str, Any]) -> dict[str, float]:
     figs = dict(summary.get("figures") or {})
     for k, v in (summary.get("not_finite") or {}).items():
         figs[k] = float(v)
-    return {k: (math.nan if v is None else v) for k, v in figs.items()}
+    return {RENAMED.get(k, k): (math.nan if v is None else v) for k, v in figs.items()}
 
 
-__all__ = ["SUMMARY_NAME", "figures_of", "finite_or_none", "read_summary", "run_summary", "write_run_summary",
+__all__ = ["RENAMED", "SUMMARY_NAME", "figures_of", "finite_or_none", "read_summary", "run_summary", "write_run_summary",
            "write_scenario_index"]

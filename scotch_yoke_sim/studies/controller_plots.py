@@ -44,7 +44,7 @@ def figures_vs_T(result: StudyResult, folder: Path) -> Path:
 
     plt = _pyplot()
     panels = (("speed_dip", "speed dip [rad/s]"), ("speed_settle_1pct", "back within 1 % [s]"),
-              ("speed_settle_01pct", "back within 0.1 % [s]"), ("speed_ripple_rms", "RMS speed ripple, last s [rad/s]"),
+              ("speed_settle_0.1pct", "back within 0.1 % [s]"), ("speed_ripple_rms", "RMS speed ripple, last s [rad/s]"),
               ("torque_peak_abs", "peak |torque| [N m]"))
     fig, axes = plt.subplots(2, 3, figsize=(13.5, 7.5))
     axes = list(axes.flat)

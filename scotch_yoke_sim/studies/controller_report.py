@@ -31,7 +31,7 @@ def performance_table(rows: Sequence[Row]) -> str:
             f = r.figures
             e = f.get("speed_dip_vs_rule_rel_error")
             out.append(f"| {r.varied['controller.T_P']:g} | {r.verdict} | {_g(f.get('speed_dip'))} | {_g(f.get('speed_dip_rule'))} "
-                       f"| {'-' if e is None else f'{e:+.1%}'} | {_g(f.get('speed_settle_1pct'))} | {_g(f.get('speed_settle_01pct'))} "
+                       f"| {'-' if e is None else f'{e:+.1%}'} | {_g(f.get('speed_settle_1pct'))} | {_g(f.get('speed_settle_0.1pct'))} "
                        f"| {_g(f.get('speed_ripple_rms'), 3)} | {_g(f.get('torque_peak_abs'))} |")
         out.append("")
     return "\n".join(out)

@@ -16,7 +16,7 @@ def test_a_table_without_paper_values_has_no_paper_column():
 
 
 def test_labels_name_the_design_speed_that_ran():
-    f = {k: 0.1 for k in ("t_event", "speed_dip", "speed_dip_rel", "speed_settle_1pct", "speed_settle_01pct",
+    f = {k: 0.1 for k in ("t_event", "speed_dip", "speed_dip_rel", "speed_settle_1pct", "speed_settle_0.1pct",
                           "speed_settle_0.01pct", "speed_error_mean_last_s", "speed_ripple_rms", "torque_mean_last_s",
                           "torque_rms_last_s", "friction_mean_last_s", "D_hat_mean_last_s", "F01_max_last_s",
                           "F01_min_last_s", "F21_max_last_s", "F21_min_last_s")}
