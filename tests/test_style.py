@@ -30,7 +30,6 @@ LONG_FUNCTIONS = {  # debts carried from before the redesign (issue 16): split t
     "controllers/velocity.py:__init__": 84,
 }
 LONG_MODULES = {
-    "scotch_yoke_sim/config/scenario.py": 415,
     "scotch_yoke_sim/recording/mcap_recorder.py": 566,
     "scotch_yoke_sim/recording/rerun_recorder.py": 569,
     "controllers/velocity.py": 415,

@@ -158,6 +158,23 @@ def model_key(params: "Params") -> tuple[float, ...]:
             params.yoke_mass, params.k_active, *params.spring_stiffnesses, *params.spring_gaps)
 
 
+def memory_message(s: Scenario, need: int, duration: float) -> str:
+    """Why a run that needs `need` bytes is refused, and what to change (config.scenario's check)."""
+    dt, rate = s.numerics.timestep, s.loop.record_rate_hz
+    rate_text = f"record_rate_hz = {rate:g} Hz" if rate is not None else "record_rate_hz = false (every step)"
+    head = f"a run needs about {gib(need)} of memory, more than {gib(MEMORY_LIMIT_BYTES)} " \
+           "(MEMORY_LIMIT_BYTES): "
+    if s.kind == "closed-loop" and s.loop.plant == "ideal":
+        return head + (f"the ideal plant keeps every controller sample of duration = {duration:g} s at [controller] "
+                       f"rate_hz = {s.controller.rate_hz:g} Hz; shorten the run or lower rate_hz")
+    window = max(WINDOW_MIN_S, 2 * math.pi / s.params.design_speed)
+    return head + (f"the run loop keeps max({WINDOW_MIN_S:g} s, one revolution 2 pi / [params] design_speed = "
+                   f"{s.params.design_speed:g} rad/s) = {window:.4g} s of full-rate rows at [numerics] timestep = {dt:g} s, "
+                   f"and {CHUNK_S:g} s of samples at {rate_text} per recorder chunk, "
+                   f"{ROW_FLOATS} float64 a row; raise timestep or design_speed, lower record_rate_hz, "
+                   "or shorten the run")
+
+
 _COMPILED: dict[tuple, str | None] = {}
 _COMPILED_MAX = 1 << 16
 

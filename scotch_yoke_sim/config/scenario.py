@@ -56,7 +56,6 @@ then checks what one command runs as a whole: distinct folders, the number of ru
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -374,23 +373,7 @@ def _check_runnable(s: Scenario, raw: dict[str, Any], source: str, check_model: 
                                    "use fewer cycles or a higher [params] design_speed")
     need = limits.estimate_run_memory_bytes(s)
     if need > limits.MEMORY_LIMIT_BYTES:
-        raise fail(source, "run", _memory_message(s, need, duration))
-
-
-def _memory_message(s: Scenario, need: int, duration: float) -> str:
-    dt, rate = s.numerics.timestep, s.loop.record_rate_hz
-    rate_text = f"record_rate_hz = {rate:g} Hz" if rate is not None else "record_rate_hz = false (every step)"
-    head = f"a run needs about {limits.gib(need)} of memory, more than {limits.gib(limits.MEMORY_LIMIT_BYTES)} " \
-           "(limits.MEMORY_LIMIT_BYTES): "
-    if s.kind == "closed-loop" and s.loop.plant == "ideal":
-        return head + (f"the ideal plant keeps every controller sample of duration = {duration:g} s at [controller] "
-                       f"rate_hz = {s.controller.rate_hz:g} Hz; shorten the run or lower rate_hz")
-    window = max(limits.WINDOW_MIN_S, 2 * math.pi / s.params.design_speed)
-    return head + (f"the run loop keeps max({limits.WINDOW_MIN_S:g} s, one revolution 2 pi / [params] design_speed = "
-                   f"{s.params.design_speed:g} rad/s) = {window:.4g} s of full-rate rows at [numerics] timestep = {dt:g} s, "
-                   f"and {limits.CHUNK_S:g} s of samples at {rate_text} per recorder chunk, "
-                   f"{limits.ROW_FLOATS} float64 a row; raise timestep or design_speed, lower record_rate_hz, "
-                   "or shorten the run")
+        raise fail(source, "run", limits.memory_message(s, need, duration))
 
 
 def _to_raw(s: Scenario) -> dict[str, Any]:

@@ -22,7 +22,7 @@ from typing import Any, Mapping
 from .run_folder import RunFolder, atomic_write_bytes, to_json
 
 SUMMARY_NAME = "summary.json"
-RENAMED = {"speed_settle_01pct": "speed_settle_0.1pct"}
+RENAMED: dict[str, str] = {"speed_settle_01pct": "speed_settle_0.1pct"}
 """Figures renamed since older summaries were written (old -> new): `figures_of` reads both."""
 
 
