@@ -69,7 +69,7 @@ def read_summary(folder: Path) -> dict[str, Any]:
 
 def figures_of(summary: Mapping[str, Any]) -> dict[str, float]:
     """A run's figures as the run computed them: nulls restored from `not_finite` (inf, nan)."""
-    figs = dict(summary.get("figures") or {})
+    figs: dict[str, Any] = dict(summary.get("figures") or {})
     for k, v in (summary.get("not_finite") or {}).items():
         figs[k] = float(v)
     return {RENAMED.get(k, k): (math.nan if v is None else v) for k, v in figs.items()}
