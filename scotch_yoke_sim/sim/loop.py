@@ -169,7 +169,7 @@ class ChunkLoop:
     def run(self) -> None:
         """Step to the end, or until every simulation diverged; exceptions (an interruption, a
         failing writer) propagate with the loop's state kept."""
-        kernel, n_steps = self.kernel, self.n_steps
+        kernel, n_steps, check = self.kernel, self.n_steps, self.check
         most = n_steps if kernel.controller is not None else self.scan_every
         i = self.base + self.rows
         while i < n_steps:
@@ -178,7 +178,10 @@ class ChunkLoop:
             self.rows, i = self.rows + k, i + k
             if self._scan():
                 return
-            self._after_block(i - k, k)
+            if self.on_step is not None:
+                self._after_block(i - k, k)
+            elif check is not None:
+                check()
             if self.rows == self.chunk_rows:
                 new = self.rows
                 self.flush()
@@ -186,12 +189,9 @@ class ChunkLoop:
                     self.progress(self.base, new)
 
     def _after_block(self, i: int, k: int) -> None:
-        """`check()` after the block, or `on_step(q)` and `check()` after each of its steps; the
-        block's steps after the one that raised are not kept."""
-        if self.on_step is None:
-            if self.check is not None:
-                self.check()
-            return
+        """`on_step(q)` and `check()` after each of the block's steps (tests); the block's steps
+        after the one that raised are not kept. (Without on_step, `run` calls `check()` once.)"""
+        assert self.on_step is not None
         for q in range(i, i + k):
             try:
                 self.on_step(q)
@@ -208,7 +208,10 @@ class ChunkLoop:
         if self.rows > self.scanned:
             kernel.scan(self.base + self.scanned, self.scanned + 1, self.rows)
             self.scanned = self.rows
-        new = kernel.diverged & ~self.parked
+        diverged = kernel.diverged
+        if not (diverged[0] if kernel.n == 1 else diverged.any()):  # the common case, checked cheaply
+            return False
+        new = diverged & ~self.parked
         if not new.any():
             return False
         kernel.park(new)
