@@ -25,7 +25,6 @@ LONG_FUNCTIONS = {  # debts carried from before the redesign (issue 16): split t
     "scotch_yoke_sim/recording/recover.py:repair_mcap": 63,
     "scotch_yoke_sim/recording/rerun_recorder.py:_log_static": 90,
     "scotch_yoke_sim/recording/viewer.py:view": 76,
-    "scotch_yoke_sim/runner/sweep.py:run_batch": 63,
     "controllers/velocity.py:__init__": 84,
 }
 LONG_MODULES = {

@@ -137,20 +137,33 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
             advance(s.loop.duration)
         else:
             sims.append(Sim(i, s))
-    groups: dict[tuple, list[Sim]] = {}
-    for sim in sims:
-        groups.setdefault(sim.key(chunk_seconds), []).append(sim)
     workers = nthread if nthread > 0 else (os.cpu_count() or 1)
-    jobs = []
-    for key, group in groups.items():
-        size = min(max_batch, -(-len(group) // workers), _fits(key[3], workers))  # >= `workers` batches
-        jobs += [(group[first:first + size], key[2:5]) for first in range(0, len(group), size)]
+    jobs = _jobs(sims, chunk_seconds, max_batch, workers)
     if workers == 1 or len(jobs) == 1:
         for batch, (n_steps, rows, spc) in jobs:
             run_group(batch, n_steps, rows, spc, nthread=nthread, advance=advance)
             _release_memory()  # the batch's plants, Batch and raw log go before the next batch's come
     else:
         _side_by_side(jobs, workers, advance)
+    return _rows(named, sims, ideal)
+
+
+def _jobs(sims: list[Sim], chunk_seconds: float, max_batch: int, workers: int) -> list[tuple[list[Sim], tuple]]:
+    """The batches to step: the simulations grouped by what lets them step in lockstep (Sim.key),
+    each group split into at least `workers` batches of at most `max_batch` that fit the memory
+    budget; with each, its (steps, chunk rows, steps per controller tick)."""
+    groups: dict[tuple, list[Sim]] = {}
+    for sim in sims:
+        groups.setdefault(sim.key(chunk_seconds), []).append(sim)
+    jobs = []
+    for key, group in groups.items():
+        size = min(max_batch, -(-len(group) // workers), _fits(key[3], workers))  # >= `workers` batches
+        jobs += [(group[first:first + size], key[2:5]) for first in range(0, len(group), size)]
+    return jobs
+
+
+def _rows(named: list[tuple[str, Scenario]], sims: list[Sim], ideal: dict[int, Sim]) -> list[Row]:
+    """One Row per variant, in order, from its simulations (a constant-speed variant's cases in one row)."""
     by_variant: dict[int, list[Sim]] = {}
     for sim in sims:
         by_variant.setdefault(sim.index, []).append(sim)
