@@ -56,7 +56,6 @@ then checks what one command runs as a whole: distinct folders, the number of ru
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -78,7 +77,18 @@ from .controllers import ControllerTableError, controller_table, is_whole, parse
 from .limits import NAME_RULE, safe_name
 from .settings import CASES, ControllerSettings, LoopSettings, RunConfigError, record_every
 from .sweep_spec import Sweep
-from .tables import RUN_KEYS, ScenarioError, check_keys, fail, parse_loop, parse_numerics, parse_params, record_rate, table_of
+from .tables import (
+    RUN_KEYS,
+    ScenarioError,
+    check_keys,
+    fail,
+    parse_loop,
+    parse_numerics,
+    parse_params,
+    read_toml,
+    record_rate,
+    table_of,
+)
 
 KINDS = ("constant-speed", "closed-loop")
 EXPECTED = CLOSED_LOOP_VERDICTS + CONSTANT_SPEED_VERDICTS[:2] + tuple(LEGACY_EXPECTED)
@@ -157,17 +167,7 @@ def load(path: Path | str, batched: bool = False, check_model: bool = True) -> S
     `batched`: its sweep runs on the batched path, so the one-by-one limit of
     limits.MAX_RUNS_PER_COMMAND runs does not apply (limits.SWEEP_VALUES_MAX variants does)."""
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such scenario file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}: cannot be read: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
-    except RecursionError:
-        raise ScenarioError(f"{path}: not valid TOML here: arrays or tables nested too deeply") from None
-    return from_dict(raw, source=str(path), batched=batched, check_model=check_model)
+    return from_dict(read_toml(path, "scenario"), source=str(path), batched=batched, check_model=check_model)
 
 
 def check_command(scenarios: Sequence[Scenario], record: bool = True, batched: bool = False) -> None:

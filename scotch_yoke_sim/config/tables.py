@@ -6,7 +6,9 @@ config.scenario puts them together into a Scenario."""
 from __future__ import annotations
 
 import functools
+import tomllib
 from dataclasses import fields
+from pathlib import Path
 from typing import Any
 
 from ..errors import did_you_mean
@@ -24,6 +26,21 @@ RUN_KEYS = {
 
 class ScenarioError(ValueError):
     """A scenario file cannot be read or holds a value that is not allowed."""
+
+
+def read_toml(path: Path, what: str) -> dict[str, Any]:
+    """The tables of a scenario or study file (`what`); ScenarioError naming the file when it is
+    missing, unreadable or not TOML (nested too deeply for the parser included)."""
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such {what} file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot be read: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{path}: not valid TOML here: arrays or tables nested too deeply") from None
 
 
 def fail(source: str, table: str, message: str) -> ScenarioError:
@@ -123,5 +140,5 @@ def parse_loop(run_raw: dict[str, Any], rate: float | None, timestep: float, sou
                         ramp_time=ramp, record_rate_hz=rate, plant=plant)
 
 
-__all__ = ["RUN_KEYS", "ScenarioError", "check_keys", "fail", "parse_loop", "parse_numerics", "parse_params",
+__all__ = ["RUN_KEYS", "read_toml", "ScenarioError", "check_keys", "fail", "parse_loop", "parse_numerics", "parse_params",
            "record_rate", "table_of"]

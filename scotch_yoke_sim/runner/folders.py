@@ -16,7 +16,6 @@ Reports are written from these files only (`folder_report`), as `scotch-yoke rep
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, cast
@@ -31,6 +30,7 @@ from ..rundir.preflight import default_out
 from ..rundir.run_folder import to_json
 from ..rundir.summary import finite_or_none, run_summary, write_run_summary, write_scenario_index
 from ..config.scenario import Scenario, ScenarioError, load
+from ..config.tables import read_toml
 
 
 MUJOCO_LOG = "mujoco.log"
@@ -265,14 +265,7 @@ def load_study(path: Path) -> tuple[str, list[Scenario]]:
     The name (default: the file's stem) names the output folder, so it must be a safe folder name."""
     from ..config.limits import NAME_RULE, safe_name
 
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such study file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}: cannot be read: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    raw = read_toml(path, "study")
     study = raw.get("study")
     if not isinstance(study, dict) or set(study) - {"name", "scenarios"}:
         raise ScenarioError(f"{path}: [study] must hold name and scenarios, got {study!r}")

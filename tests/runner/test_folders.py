@@ -125,3 +125,16 @@ def test_a_constant_speed_sweep_runs_every_value_against_its_own_closed_form(tmp
     rows = {r[0]: r for r in outcome.table}
     assert rows["yoke_mass=7.0: unbalanced: input torque amplitude (Fig. 2)"][4] is None  # not the paper's mechanism
     assert (tmp_path / "yokes" / "report.md").is_file()
+
+
+def test_a_study_file_nested_too_deeply_is_refused_naming_it(tmp_path):
+    """The study's reader is the scenario's (config.tables.read_toml): no RecursionError escapes."""
+    from scotch_yoke_sim.config.scenario import ScenarioError
+    from scotch_yoke_sim.runner.folders import load_study
+
+    path = tmp_path / "deep.toml"
+    path.write_text("[study]\nscenarios = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    with pytest.raises(ScenarioError, match="deep.toml: not valid TOML here: arrays or tables nested too deeply"):
+        load_study(path)
+    with pytest.raises(ScenarioError, match="no such study file"):
+        load_study(tmp_path / "missing.toml")
