@@ -122,13 +122,6 @@ class LoopResult:
     verdict: str | None = None  # what the run's figures say (scotch_yoke_sim.metrics.verdict)
 
 
-class Figures(Protocol):
-    """Figures computed as the run goes (see scotch_yoke_sim.metrics): `update` gets every
-    chunk of full-rate samples with the index of its first row in the run."""
-
-    def update(self, chunk: Mapping[str, np.ndarray], start: int) -> None: ...
-
-
 class Listener(Protocol):
     """Gets every chunk of one simulation's full-rate samples (trace columns), with the index of
     its first row in the run: streamed figures (scotch_yoke_sim.metrics), the run's Window and
@@ -269,7 +262,7 @@ class Decimated:
 
 def run(plant: Plant, config: RunConfig, controller: Controller | None = None,
         recorders: Sequence[Recorder] = (), scenario: dict | None = None,
-        on_step: Callable[[int], None] | None = None, figures: Sequence[Figures] = (),
+        on_step: Callable[[int], None] | None = None, figures: Sequence[Listener] = (),
         judge: Callable[[bool, str | None], str] | None = None,
         progress: Callable[[float, float], None] | None = None, native: bool | None = None) -> LoopResult:
     """Simulate `config.duration` seconds; stream the samples to figures and recorders.
