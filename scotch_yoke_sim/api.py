@@ -32,6 +32,7 @@ from .runner.in_memory import run_in_memory
 from .sim import mujoco_log
 from .results import Result, RunResult, SweepResult
 from .config.scenario import Scenario, ScenarioError, check_command, from_dict, load
+from .runner.preflight import check_runnable
 
 LiveOption = bool | str | None
 """`live=`: False/None off; True: a viewer spawned here (a display) or a server with the web
@@ -63,10 +64,8 @@ def with_values(scenario: Scenario | str | Path | Mapping[str, Any], changes: Ma
     "controller.T_P": 0.2} (SI units, as in a scenario file); a value None removes the field
     (back to its default, e.g. spring_stiffness to eq. 14's k). A key without a dot replaces or,
     with None, removes a whole table ({"sweep": None}: no sweep)."""
-    from .config.scenario import _to_raw
-
     scenario = load_scenario(scenario)
-    raw = copy.deepcopy(scenario._raw) if scenario._raw is not None else _to_raw(scenario)
+    raw = scenario.tables()
     for target, value in changes.items():
         if not isinstance(target, str) or not target or target.startswith(".") or target.endswith("."):
             raise ScenarioError(f"{scenario.source}: change {target!r} is not allowed: must be 'table.key' or 'table'")
@@ -139,10 +138,12 @@ def run_scenario(scenario: Scenario | str | Path | Mapping[str, Any], *, out: st
         if live:
             raise ValueError("live streams the runs' Rerun recordings, which out=None does not write: give out=")
         check_command([sc], record=False)
+        check_runnable([sc])
         with mujoco_log.nowhere_but_console():
             runs = run_in_memory(sc)
         return Result(sc.name, sc.kind, None, tuple(_run_result(r, sc.expected) for r in runs))
     check_command([sc], record=record)
+    check_runnable([sc])
     folder = _out(out, sc.name)
     live_url = _live_url(live, record, log)
     with mujoco_log.nowhere_but_console():
@@ -177,6 +178,7 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
     if out is None and record_variants:
         raise ValueError("record_variants writes a run folder per variant: give out= with it")
     check_command([sc], record=record_variants, batched=not record_variants)
+    check_runnable([sc])
     if out is None:
         return SweepResult(sc.name, sc.expected, None, tables.to_arrow(
             _sweep_rows(sc, threads, workers, scheduler, chunk_size, log or _silent)))

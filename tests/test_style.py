@@ -19,7 +19,6 @@ SOURCES = (ROOT / "scotch_yoke_sim", ROOT / "controllers")
 FUNCTION_MAX, MODULE_MAX = 60, 400
 
 LONG_FUNCTIONS = {  # debts carried from before the redesign (issue 16): split them when touched
-    "scotch_yoke_sim/config/scenario.py:_build": 81,
     "scotch_yoke_sim/recording/mcap_recorder.py:_register_channels": 80,
     "scotch_yoke_sim/recording/mcap_recorder.py:_write_scene": 72,
     "scotch_yoke_sim/recording/recover.py:repair_mcap": 63,

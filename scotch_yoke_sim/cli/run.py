@@ -7,6 +7,7 @@ import argparse
 
 from ..config.files import resolve
 from ..config.scenario import ScenarioError, check_command, load
+from ..runner.preflight import check_runnable
 from ..rundir.preflight import default_out
 from . import sweep
 from .console import Console
@@ -50,6 +51,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
     try:
         scenarios = [load(resolve(f, "scenario")) for f in args.files]  # every file is checked before anything runs
         check_command(scenarios, record=not no_record)  # folders, run count, disk: before anything runs
+        check_runnable(scenarios)  # the models compile, the memory fits
     except ScenarioError as exc:
         console.error(str(exc))
         return 2
@@ -67,6 +69,7 @@ def _run_batched(args, console, live=None) -> int:
     try:
         scenarios = [load(resolve(f, "scenario"), batched=True) for f in args.files]
         check_command(scenarios, record=False, batched=True)  # distinct names across all of them
+        check_runnable(scenarios)  # the models compile, the memory fits
         singles = [s for s in scenarios if s.sweep is None]
         sweeps = [s for s in scenarios if s.sweep is not None]
         if singles and (args.batched or args.workers is not None or args.scheduler is not None):

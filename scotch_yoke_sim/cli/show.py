@@ -14,7 +14,7 @@ import math
 from typing import Any
 
 from ..config.files import resolve
-from ..config.scenario import Scenario, ScenarioError, _to_raw, load
+from ..config.scenario import Scenario, ScenarioError, as_tables, load
 from ..config.settings import ControllerSettings
 from ..controllers import make_design, natural_frequencies, observer_poles, observer_polynomial, regulator_poles
 from .console import Console
@@ -63,7 +63,7 @@ def _toml_value(v: Any) -> str:
 
 def as_toml(s: Scenario) -> str:
     """The scenario as a TOML file that `scenario.load` reads back to the same scenario."""
-    raw = _to_raw(s)
+    raw = as_tables(s)
     if s.sweep_field:
         raw["sweep"] = {"field": s.sweep_field, "values": list(s.sweep_values)}
     lines = [f"# {s.name}, resolved from {s.source} by `scotch-yoke show`: every field, defaults included"]
@@ -98,7 +98,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace, console: Console) -> int:
     try:
-        scenario = load(resolve(args.scenario, "scenario"), check_model=False)  # printed, not run: no MuJoCo
+        scenario = load(resolve(args.scenario, "scenario"))  # printed, not run: no MuJoCo
     except ScenarioError as exc:
         console.error(str(exc))
         return 2

@@ -6,6 +6,7 @@ import argparse
 
 from ..config.files import resolve
 from ..config.scenario import ScenarioError, check_command
+from ..runner.preflight import check_runnable
 from ..runner.folders import load_study
 from .console import Console
 from .execute import execute
@@ -27,6 +28,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
     try:
         name, scenarios = load_study(resolve(getattr(args, "file", "paper_study"), "study"))
         check_command(scenarios, record=not no_record)  # folders, run count, disk: before anything runs
+        check_runnable(scenarios)  # the models compile, the memory fits
     except ScenarioError as exc:
         console.error(str(exc))
         return 2

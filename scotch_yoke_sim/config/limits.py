@@ -150,14 +150,6 @@ def estimate_recording_bytes(scenario: "Scenario") -> int:
     return int(run_duration_s(scenario) * _sample_rate_hz(scenario) * RECORDING_BYTES_PER_SAMPLE)
 
 
-def model_key(params: "Params") -> tuple[float, ...]:
-    """The values of `params` that plant.build_spec writes into the MuJoCo model: two Params with
-    the same key compile alike (friction coefficients, bearing radii and the rail guide spacing
-    act in the run loop, not in the model; tests/test_scenario.py checks the model XML)."""
-    return (params.crank_length, params.crank_mass, params.r_S1, params.I_S1, params.block_mass,
-            params.yoke_mass, params.k_active, *params.spring_stiffnesses, *params.spring_gaps)
-
-
 def memory_message(s: Scenario, need: int, duration: float) -> str:
     """Why a run that needs `need` bytes is refused, and what to change (config.scenario's check)."""
     dt, rate = s.numerics.timestep, s.loop.record_rate_hz
@@ -173,30 +165,3 @@ def memory_message(s: Scenario, need: int, duration: float) -> str:
                    f"and {CHUNK_S:g} s of samples at {rate_text} per recorder chunk, "
                    f"{ROW_FLOATS} float64 a row; raise timestep or design_speed, lower record_rate_hz, "
                    "or shorten the run")
-
-
-_COMPILED: dict[tuple, str | None] = {}
-_COMPILED_MAX = 1 << 16
-
-
-def compile_problem(params: "Params", numerics: "Numerics") -> str | None:
-    """MuJoCo's error compiling the model with these parameters, or None when it compiles.
-
-    Cached by (model_key(params), numerics): a sweep over a field the model does not hold (a
-    friction coefficient, the controller, the run) compiles once."""
-    key = (model_key(params), numerics)
-    if key not in _COMPILED:
-        if len(_COMPILED) >= _COMPILED_MAX:
-            _COMPILED.clear()
-        _COMPILED[key] = _compile(params, numerics)
-    return _COMPILED[key]
-
-
-def _compile(params: "Params", numerics: "Numerics") -> str | None:
-    from ..model.plant import build_spec
-
-    try:
-        build_spec(params, numerics).compile()
-    except Exception as exc:  # MuJoCo raises ValueError (compile) or mujoco.FatalError
-        return " ".join(str(exc).split())
-    return None

@@ -47,14 +47,16 @@ as a scenario of its own; `Scenario.sweep_table()` gives each variant's varied v
 limits.MAX_RUNS_PER_COMMAND runs is refused before its variants are built.
 
 Every error names the file, the table and field, the value and what is allowed. Everything
-knowable before running is checked here, for every sweep variant: names are safe folder names,
-durations, timesteps and rates are within the bounds of `limits`, the MuJoCo model compiles with
-the parameters, and a run's memory fits (`limits.estimate_run_memory_bytes`). `check_command`
-then checks what one command runs as a whole: distinct folders, the number of runs, the disk.
+knowable from the settings alone is checked here, for every sweep variant: names are safe folder
+names, durations, timesteps and rates are within the bounds of `limits`. `check_command` then
+checks what one command runs as a whole: distinct folders, the number of runs, the disk. What
+needs the model (it compiles with the parameters, a run's memory fits) is the runner's preflight
+(`runner.preflight.check_runnable`), run before anything is simulated; the loader loads no MuJoCo.
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -71,7 +73,7 @@ from ..metrics.verdict import (
     settings_from_table,
 )
 from ..model.numerics import Numerics
-from ..model.params import Params
+from ..model.params import FIELD_NAMES, Params
 from . import limits, sweep_spec
 from .controllers import ControllerTableError, controller_table, is_whole, parse_controller
 from .limits import NAME_RULE, safe_name
@@ -100,8 +102,9 @@ _TABLES = ("scenario", "params", "numerics", "run", "controller", "verdict", "sw
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated scenario. `variants()` expands its sweep, if any; a variant's `varied` holds
-    the values its sweep gave it ({"params.yoke_mass": 5.0, ...}; empty when not a variant)."""
+    """A validated scenario, made by `load` / `from_dict` (and `api.with_values`), never changed
+    after. `variants()` expands its sweep, if any; a variant's `varied` holds the values its sweep
+    gave it ({"params.yoke_mass": 5.0, ...}; empty when not a variant)."""
 
     name: str
     kind: str
@@ -112,17 +115,26 @@ class Scenario:
     cycles: int = 2
     controller: ControllerSettings = field(default_factory=ControllerSettings)
     loop: LoopSettings = field(default_factory=LoopSettings)
-    sweep_field: str | None = None  # the one-field form's field and values (None and () otherwise)
-    sweep_values: tuple[Any, ...] = ()
-    sweep: Sweep | None = None  # any form: names and values of the variants
+    sweep: Sweep | None = None  # the variants' names and values (any form)
     varied: dict[str, Any] = field(default_factory=dict, compare=False)
     source: str = "<scenario>"
     expected: str = "settled"
     verdict: VerdictSettings = field(default_factory=VerdictSettings)
-    # the variants built while validating; a copy made with dataclasses.replace builds them again
-    _variants: tuple[tuple[str, "Scenario"], ...] | None = field(default=None, init=False, repr=False, compare=False)
+    # the sweep's variants as validated with it (a Scenario built by hand with a sweep has none:
+    # variants() validates them then, each call)
+    sweep_variants: tuple[tuple[str, "Scenario"], ...] | None = field(default=None, repr=False, compare=False)
     # the tables it was validated from (from_dict), for a copy with some fields changed (api.with_values)
-    _raw: dict[str, Any] | None = field(default=None, init=False, repr=False, compare=False)
+    given: dict[str, Any] | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def sweep_field(self) -> str | None:
+        """The one-field sweep's field ("table.key"); None for a grid, a Monte Carlo sample or no sweep."""
+        return self.sweep.fields[0] if self.sweep and self.sweep.form == "values" else None
+
+    @property
+    def sweep_values(self) -> tuple[Any, ...]:
+        """The one-field sweep's values, as written; () otherwise."""
+        return tuple(r[0] for r in self.sweep.rows) if self.sweep and self.sweep_field else ()
 
     def resolved(self) -> dict[str, Any]:
         """Every setting, derived values included, as plain data (for scenario.json)."""
@@ -141,33 +153,36 @@ class Scenario:
             out["varied"] = dict(self.varied)
         return out
 
+    def tables(self) -> dict[str, Any]:
+        """The scenario as the nested tables of a scenario file (a new copy): as given to
+        `from_dict`, or, for a scenario made otherwise, every field written out (the sweep left out)."""
+        return copy.deepcopy(self.given) if self.given is not None else as_tables(self)
+
     def variants(self) -> list[tuple[str, "Scenario"]]:
         """(variant name, scenario) per sweep variant; the scenario itself when there is no sweep."""
         if not self.sweep:
             return [(self.name, self)]
-        if self._variants is None:  # a copy (dataclasses.replace): build them again, as validation did
-            object.__setattr__(self, "_variants", _build_variants(_to_raw(self), self.source, self.sweep))
-        return list(self._variants or ())
+        if self.sweep_variants is None:
+            return list(_build_variants(as_tables(self), self.source, self.sweep))
+        return list(self.sweep_variants)
 
     def only(self, names: Sequence[str]) -> "Scenario":
         """This sweep with only the named variants, in the sweep's order (to record chosen ones)."""
         keep = set(names)
-        out = dataclasses.replace(self)
-        object.__setattr__(out, "_variants", tuple((n, v) for n, v in self.variants() if n in keep))
-        return out
+        return dataclasses.replace(self, sweep_variants=tuple((n, v) for n, v in self.variants() if n in keep))
 
     def sweep_table(self) -> list[dict[str, Any]]:
         """Each variant's varied values {"table.key": value}, in the order of `variants()`."""
         return [varied for _, varied in self.sweep.points()] if self.sweep else [{}]
 
 
-def load(path: Path | str, batched: bool = False, check_model: bool = True) -> Scenario:
+def load(path: Path | str, batched: bool = False) -> Scenario:
     """Read and validate a scenario file; raise ScenarioError naming the file and field.
 
     `batched`: its sweep runs on the batched path, so the one-by-one limit of
     limits.MAX_RUNS_PER_COMMAND runs does not apply (limits.SWEEP_VALUES_MAX variants does)."""
     path = Path(path)
-    return from_dict(read_toml(path, "scenario"), source=str(path), batched=batched, check_model=check_model)
+    return from_dict(read_toml(path, "scenario"), source=str(path), batched=batched)
 
 
 def check_command(scenarios: Sequence[Scenario], record: bool = True, batched: bool = False) -> None:
@@ -217,33 +232,48 @@ def _check_disk(scenarios: Sequence[Scenario]) -> None:
                                      "record_rate_hz, shorten the run, or run with --no-record")
 
 
-def from_dict(raw: dict[str, Any], source: str = "<scenario>", batched: bool = False,
-              check_model: bool = True) -> Scenario:
+def from_dict(raw: dict[str, Any], source: str = "<scenario>", batched: bool = False) -> Scenario:
     """Validate a scenario given as nested tables (what a TOML file parses to); `batched` as in `load`."""
-    import copy
-
-    scenario = _build(raw, source, allow_sweep=True, batched=batched, check_model=check_model)
-    object.__setattr__(scenario, "_raw", copy.deepcopy(raw))
-    return scenario
+    return _build(raw, source, allow_sweep=True, batched=batched, given=copy.deepcopy(raw))
 
 
 def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = False,
-           check_model: bool = True) -> Scenario:
+           varied: dict[str, Any] | None = None, given: dict[str, Any] | None = None) -> Scenario:
     unknown = sorted(set(raw) - set(_TABLES))
     if unknown:
         hint = "".join(did_you_mean(u, _TABLES) for u in unknown[:1])
         raise ScenarioError(f"{source}: unknown table(s) {', '.join(unknown)}{hint}; allowed: {', '.join(_TABLES)}")
+    head = _head(raw, source)
+    numerics = parse_numerics(table_of(raw, "numerics", source), source)
+    scenario = Scenario(**head, params=parse_params(table_of(raw, "params", source), source), numerics=numerics,
+                        source=source, varied=varied or {}, given=given,
+                        **_run_tables(raw, head["kind"], numerics, source))
+    sweep_table = table_of(raw, "sweep", source)
+    if not sweep_table:
+        _check_duration(scenario)
+        return scenario
+    if not allow_sweep:
+        raise fail(source, "sweep", "a sweep cannot sweep itself")
+    sweep = _sweep(sweep_table, scenario, source)
+    scenario = dataclasses.replace(scenario, sweep=sweep)
+    if not batched:  # a sweep too large to run one by one is refused before its variants are built
+        _check_run_count([scenario])
+    # every variant must be valid before anything runs; keep them for variants()
+    return dataclasses.replace(scenario, sweep_variants=_build_variants(raw, source, sweep))
+
+
+def _head(raw: dict[str, Any], source: str) -> dict[str, Any]:
+    """The [scenario] and [verdict] tables: name, kind, description, expected, verdict."""
     head = table_of(raw, "scenario", source)
     check_keys(head, ("name", "kind", "description", "expected"), source, "scenario")
     name, kind = head.get("name"), head.get("kind")
-    expected = head.get("expected", "completes")
     problem = safe_name(name)
     if problem or not isinstance(name, str):  # safe_name refuses what is not a string
         raise fail(source, "scenario", f"name = {name!r} is not allowed: it {problem}; {NAME_RULE}")
     if kind not in KINDS:
         raise fail(source, "scenario", f"kind = {kind!r} is not allowed: must be one of {', '.join(KINDS)}")
     try:
-        expected = expected_verdict(expected, kind)
+        expected = expected_verdict(head.get("expected", "completes"), kind)
     except ValueError as exc:
         raise fail(source, "scenario", str(exc)) from None
     try:
@@ -253,9 +283,11 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = 
     description = head.get("description", "")
     if not isinstance(description, str):
         raise fail(source, "scenario", f"description = {description!r} is not allowed: must be a string")
+    return {"name": name, "kind": kind, "description": description, "expected": expected, "verdict": verdict}
 
-    params = parse_params(table_of(raw, "params", source), source)
-    numerics = parse_numerics(table_of(raw, "numerics", source), source)
+
+def _run_tables(raw: dict[str, Any], kind: str, numerics: Numerics, source: str) -> dict[str, Any]:
+    """The [run] table, and [controller] for a closed loop: the Scenario fields they give."""
     run_raw = table_of(raw, "run", source)
     check_keys(run_raw, RUN_KEYS[kind], source, "run")
     rate = record_rate(run_raw, source)
@@ -264,22 +296,7 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = 
             record_every(run_raw.get("record_rate_hz", rate), numerics.timestep)  # the value as written
         except RunConfigError as exc:
             raise fail(source, "run", str(exc)) from None
-    more: dict[str, Any] = {}
-    if kind == "constant-speed":
-        if "controller" in raw:
-            raise fail(source, "controller", "is not allowed in a constant-speed scenario (the crank motion is prescribed)")
-        cases = run_raw.get("cases", list(CASE_NAMES))
-        if not (isinstance(cases, list) and cases and all(c in CASE_NAMES for c in cases)
-                and len(set(cases)) == len(cases)):
-            raise fail(source, "run", f"cases = {cases!r} is not allowed: must be a non-empty list of "
-                                       f"{', '.join(CASE_NAMES)}, each once")
-        cycles = run_raw.get("cycles", 2)
-        lo, hi = limits.CYCLES_RANGE
-        if not is_whole(cycles) or not lo <= cycles <= hi:
-            raise fail(source, "run", f"cycles = {cycles!r} is not allowed: must be an integer in [{lo}, {hi}] "
-                                       "(limits.CYCLES_RANGE)")
-        more = {"cases": tuple(cases), "cycles": cycles, "loop": LoopSettings(record_rate_hz=rate)}
-    else:
+    if kind == "closed-loop":
         loop = parse_loop(run_raw, rate, numerics.timestep, source)
         try:
             controller = parse_controller(table_of(raw, "controller", source), numerics, loop.plant)
@@ -288,30 +305,23 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = 
         if loop.duration < 1.0 / controller.rate_hz:
             raise fail(source, "run", f"duration = {loop.duration!r} is not allowed: must last at least one controller "
                                        f"period 1 / rate_hz = {1.0 / controller.rate_hz:g} s")
-        more = {"loop": loop, "controller": controller}
-
-    sweep_table = table_of(raw, "sweep", source)
-    if sweep_table and not allow_sweep:
-        raise fail(source, "sweep", "a sweep cannot sweep itself")
-    scenario = Scenario(name=name, kind=kind, description=str(description), params=params, numerics=numerics,
-                        source=source, expected=expected, verdict=verdict, **more)
-    if not sweep_table:
-        _check_runnable(scenario, raw, source, check_model)
-        return scenario
-    sweep = _sweep(sweep_table, scenario, source)
-    one = sweep.form == "values"
-    object.__setattr__(scenario, "sweep", sweep)
-    object.__setattr__(scenario, "sweep_field", sweep.fields[0] if one else None)
-    object.__setattr__(scenario, "sweep_values", tuple(r[0] for r in sweep.rows) if one else ())
-    if not batched:  # a sweep too large to run one by one is refused before its variants are built
-        _check_run_count([scenario])
-    # every variant must be valid before anything runs; keep them for variants()
-    object.__setattr__(scenario, "_variants", _build_variants(raw, source, sweep, check_model))
-    return scenario
+        return {"loop": loop, "controller": controller}
+    if "controller" in raw:
+        raise fail(source, "controller", "is not allowed in a constant-speed scenario (the crank motion is prescribed)")
+    cases = run_raw.get("cases", list(CASE_NAMES))
+    if not (isinstance(cases, list) and cases and all(c in CASE_NAMES for c in cases)
+            and len(set(cases)) == len(cases)):
+        raise fail(source, "run", f"cases = {cases!r} is not allowed: must be a non-empty list of "
+                                   f"{', '.join(CASE_NAMES)}, each once")
+    cycles = run_raw.get("cycles", 2)
+    lo, hi = limits.CYCLES_RANGE
+    if not is_whole(cycles) or not lo <= cycles <= hi:
+        raise fail(source, "run", f"cycles = {cycles!r} is not allowed: must be an integer in [{lo}, {hi}] "
+                                   "(limits.CYCLES_RANGE)")
+    return {"cases": tuple(cases), "cycles": cycles, "loop": LoopSettings(record_rate_hz=rate)}
 
 
-def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep,
-                    check_model: bool = True) -> tuple[tuple[str, Scenario], ...]:
+def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep) -> tuple[tuple[str, Scenario], ...]:
     """Each variant of `sweep` validated as a scenario of its own (tables `raw` with its values)."""
     base = {k: v for k, v in raw.items() if k != "sweep"}
     out = []
@@ -321,13 +331,12 @@ def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep,
             table, key = target.split(".", 1)
             variant[table] = {**variant.get(table, {}), key: value}
         try:
-            scenario = _build(variant, source, allow_sweep=False, check_model=check_model)
+            scenario = _build(variant, source, allow_sweep=False, varied=varied, given=variant)
         except ScenarioError as exc:
             given = ", ".join(f"{k} = {v!r}" for k, v in varied.items())
             hint = (" (a drawn value can leave the field's allowed range: narrow the normal's std, or keep a "
                     "uniform's low and high within the range)" if sweep.form == "monte-carlo" else "")
             raise ScenarioError(f"{exc}; in sweep variant {name}: {given}{hint}") from None
-        object.__setattr__(scenario, "varied", varied)
         out.append((name, scenario))
     return tuple(out)
 
@@ -353,36 +362,23 @@ def _own_value(s: Scenario, target: str) -> Any:
     return getattr({"numerics": s.numerics, "run": s.loop, "controller": s.controller}[table], key, None)
 
 
-def _check_runnable(s: Scenario, raw: dict[str, Any], source: str, check_model: bool = True) -> None:
-    """The checks that need a whole run's settings: the model compiles (unless not `check_model`:
-    `scotch-yoke show` prints a scenario without loading MuJoCo), the memory fits."""
-    # every kind compiles the model (the ideal plant too, for the recorders' geometry); the
-    # constant-speed cases switch the springs on and off
-    springs = {c.springs for c in CASES if c.name in s.cases} if s.kind == "constant-speed" else {s.params.springs}
-    for on in sorted(springs) if check_model else ():
-        problem = limits.compile_problem(s.params if s.params.springs == on else s.params.replace(springs=on), s.numerics)
-        if problem:
-            given = [f"{k} = {v!r}" for k, v in raw.get("params", {}).items()]
-            given += [f"[numerics] {k} = {v!r}" for k, v in raw.get("numerics", {}).items()]
-            raise fail(source, "params", f"the MuJoCo model does not compile with {', '.join(given) or 'the paper values'}: "
-                                          f"{problem}; allowed: values for which MuJoCo compiles the model")
+def _check_duration(s: Scenario) -> None:
+    """A constant-speed run's simulated time within limits.DURATION_MAX_S (the closed loop's
+    duration is checked with the [run] table). The checks that need the model (it compiles, a run's
+    memory fits) are the runner's preflight (runner.preflight), not the loader's."""
     duration = limits.run_duration_s(s)
     if s.kind == "constant-speed" and duration > limits.DURATION_MAX_S:
-        raise fail(source, "run", f"cycles = {s.cycles} at design_speed = {s.params.design_speed:g} rad/s last "
-                                   f"{duration:.4g} s, more than {limits.DURATION_MAX_S:g} s (limits.DURATION_MAX_S): "
-                                   "use fewer cycles or a higher [params] design_speed")
-    need = limits.estimate_run_memory_bytes(s)
-    if need > limits.MEMORY_LIMIT_BYTES:
-        raise fail(source, "run", limits.memory_message(s, need, duration))
+        raise fail(s.source, "run", f"cycles = {s.cycles} at design_speed = {s.params.design_speed:g} rad/s last "
+                                     f"{duration:.4g} s, more than {limits.DURATION_MAX_S:g} s (limits.DURATION_MAX_S): "
+                                     "use fewer cycles or a higher [params] design_speed")
 
 
-def _to_raw(s: Scenario) -> dict[str, Any]:
-    from ..model.params import _FIELD_NAMES
-
+def as_tables(s: Scenario) -> dict[str, Any]:
+    """Every field of `s` written out as a scenario file's tables, defaults included (its sweep left out)."""
     out: dict[str, Any] = {"scenario": {"name": s.name, "kind": s.kind, "description": s.description,
                                         "expected": s.expected},
                            "verdict": asdict(s.verdict),
-                           "params": {k: getattr(s.params, k) for k in _FIELD_NAMES},
+                           "params": {k: getattr(s.params, k) for k in FIELD_NAMES},
                            "numerics": asdict(s.numerics)}
     rate = s.loop.record_rate_hz if s.loop.record_rate_hz is not None else False
     if s.kind == "constant-speed":

@@ -147,7 +147,7 @@ class Params:
         }
 
 
-_FIELD_NAMES = tuple(f.name for f in fields(Params))
+FIELD_NAMES = tuple(f.name for f in fields(Params))
 
 
 def from_mapping(values: Mapping[str, Any], source: str = "parameters") -> Params:
@@ -155,11 +155,11 @@ def from_mapping(values: Mapping[str, Any], source: str = "parameters") -> Param
 
     `source` names where the values came from (a file and table) for error messages.
     """
-    unknown = sorted(set(values) - set(_FIELD_NAMES))
+    unknown = sorted(set(values) - set(FIELD_NAMES))
     if unknown:
         raise ParameterError(
             f"{source}: unknown parameter(s) {', '.join(unknown)}"
-            f"{''.join(did_you_mean(u, _FIELD_NAMES) for u in unknown)}; allowed: {', '.join(_FIELD_NAMES)}"
+            f"{''.join(did_you_mean(u, FIELD_NAMES) for u in unknown)}; allowed: {', '.join(FIELD_NAMES)}"
         )
     try:
         return Params(**dict(values))

@@ -107,6 +107,14 @@ _spec_lock = threading.Lock()
 
 
 @functools.lru_cache(maxsize=4)
+def model_key(params: Params) -> tuple[float, ...]:
+    """The values of `params` that `build_spec` writes into the MuJoCo model: two Params with the
+    same key compile alike (friction coefficients, bearing radii and the rail guide spacing act in
+    the run loop, not in the model; tests/model/test_plant.py checks the model XML)."""
+    return (params.crank_length, params.crank_mass, params.r_S1, params.I_S1, params.block_mass,
+            params.yoke_mass, params.k_active, *params.spring_stiffnesses, *params.spring_gaps)
+
+
 def _parsed_once(xml: str) -> mujoco.MjSpec:
     return mujoco.MjSpec.from_string(xml)
 

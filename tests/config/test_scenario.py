@@ -173,59 +173,15 @@ def test_values_beyond_the_stated_bounds_are_refused(tmp_path, body, message):
     assert str(err.value).startswith(str(path))
 
 
-def test_a_model_that_does_not_compile_is_refused_naming_the_fields_set(tmp_path):
-    # within the bounds, but the crank's inertia m l^2 / 12 falls below MuJoCo's mjMINVAL
-    path = write(tmp_path, CL + "[params]\ncrank_length = 1e-6\nyoke_mass = 2.0\n")
-    with pytest.raises(ScenarioError) as err:
-        load(path)
-    msg = str(err.value)
-    assert msg.startswith(f"{path}: [params] the MuJoCo model does not compile with crank_length = 1e-06, yoke_mass = 2.0")
-    assert "mass and inertia of moving bodies must be larger than mjMINVAL" in msg
 
 
-def test_every_sweep_variant_is_compile_checked(tmp_path):
-    path = write(tmp_path, CS + '[sweep]\nfield = "params.crank_length"\nvalues = [0.1, 1e-6]\n')
-    with pytest.raises(ScenarioError, match=r"does not compile with crank_length = 1e-06"):
-        load(path)
-
-
-@pytest.mark.parametrize("field, values", [
-    ("controller.T_P", [0.1 + i * 1e-3 for i in range(50)]),
-    ("params.friction_O", [i * 1e-2 for i in range(50)]),  # acts in the run loop, not in the model
-    ("params.rail_guide_spacing", [0.1 + i * 1e-2 for i in range(50)]),
-])
-def test_compile_checks_are_cached_so_a_sweep_over_what_the_model_does_not_hold_compiles_once(monkeypatch, field, values):
-    compiled = []
-    monkeypatch.setattr(limits, "_COMPILED", {})
-    monkeypatch.setattr(limits, "_compile", lambda p, n: compiled.append(p) or None)
-    raw = {"scenario": {"name": "x", "kind": "closed-loop"}, "params": {"yoke_mass": 4.321},
-           "sweep": {"field": field, "values": values}}
-    assert len(from_dict(raw).variants()) == 50
-    assert len(compiled) == 1
-
-
-def test_the_compile_cache_key_holds_everything_the_model_is_built_from():
-    from scotch_yoke_sim.model.params import Params
-    from scotch_yoke_sim.model.plant import Numerics, build_spec
-
-    base = build_spec(Params(), Numerics()).to_xml()
-    same_key = Params(friction_O=0.5, friction_A=0.1, friction_slot=0.3, friction_rail=0.2, bearing_radius_O=0.02,
-                      bearing_radius_A=0.03, rail_guide_spacing=0.5)
-    assert limits.model_key(same_key) == limits.model_key(Params())
-    assert build_spec(same_key, Numerics()).to_xml() == base
-    for changed in (Params(crank_length=0.2), Params(crank_mass=2.0), Params(crank_com=0.02), Params(crank_inertia=1e-3),
-                    Params(block_mass=1.0), Params(yoke_mass=6.0), Params(design_speed=20.0), Params(springs=False),
-                    Params(spring_factor_lower_right=0.9), Params(seat_gap_upper=0.001), Params(seat_gap_lower=-0.001)):
-        assert limits.model_key(changed) != limits.model_key(Params())
-        assert build_spec(changed, Numerics()).to_xml() != base
 
 
 def test_variants_built_at_validation_equal_a_fresh_expansion():
     raw = {"scenario": {"name": "x", "kind": "closed-loop"},
            "sweep": {"field": "params.yoke_mass", "values": [4.0, 6.0]}}
     s = from_dict(raw)
-    fresh = replace(s)  # a copy does not carry the built variants: it expands again
-    assert fresh._variants is None
+    fresh = replace(s, sweep_variants=None)  # a scenario without its built variants expands them again
     assert fresh.variants() == s.variants()
     assert [(n, v.params.yoke_mass) for n, v in s.variants()] == [("yoke_mass=4.0", 4.0), ("yoke_mass=6.0", 6.0)]
 
@@ -249,14 +205,6 @@ def test_memory_estimate_follows_the_documented_formula():
     ideal = from_dict({"scenario": {"name": "x", "kind": "closed-loop"}, "run": {"plant": "ideal", "duration": 10.0}})
     assert estimate_run_memory_bytes(ideal) == int((10.0 * 1000 + 10.0 * 200) * row + limits.FIXED_BYTES)
 
-
-def test_a_run_whose_memory_cannot_fit_is_refused_naming_the_fields(tmp_path):
-    path = write(tmp_path, CS + "[params]\ndesign_speed = 1e-3\n")  # one revolution lasts 6283 s
-    with pytest.raises(ScenarioError) as err:
-        load(path)
-    msg = str(err.value)
-    assert msg.startswith(f"{path}: [run] a run needs about") and "more than 2 GiB" in msg
-    assert "design_speed = 0.001 rad/s" in msg and "timestep = 0.0001 s" in msg
 
 
 def test_a_long_run_is_legitimate_when_its_memory_fits_and_refused_only_for_its_recording(tmp_path):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from scotch_yoke_sim.cli import main as cli
-from scotch_yoke_sim.config import limits, scenario, sweep_spec, tables
+from scotch_yoke_sim.config import scenario, sweep_spec, tables
 from scotch_yoke_sim.config.settings import ControllerSettings
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.model.plant import Numerics
@@ -128,8 +128,8 @@ seed = 3
 def test_variants_expand_again_equal_after_a_copy(tmp_path):
     for text in (GRID, MC.format(seed=1)):
         s = load(write(tmp_path, text))
-        fresh = replace(s)
-        assert fresh._variants is None and fresh.variants() == s.variants()
+        fresh = replace(s, sweep_variants=None)  # without its built variants it expands them again
+        assert fresh.variants() == s.variants()
         assert [v.varied for _, v in fresh.variants()] == s.sweep_table()
 
 
@@ -226,22 +226,6 @@ def test_a_grid_above_the_sweep_limit_is_refused_before_it_is_expanded(tmp_path)
     with pytest.raises(ScenarioError, match=r"\[sweep\] product: 160000 variants are not allowed: at most 100000"):
         load(path, batched=True)
 
-
-def test_identical_models_are_compiled_once(monkeypatch):
-    compiled = []
-    monkeypatch.setattr(limits, "_COMPILED", {})
-    monkeypatch.setattr(limits, "_compile", lambda p, n: compiled.append(limits.model_key(p)) or None)
-    raw = {"scenario": {"name": "x", "kind": "closed-loop"},
-           "sweep": {"product": {"params.yoke_mass": [4.0, 5.0, 6.0], "controller.T_P": [0.1, 0.2, 0.3],
-                                 "params.friction_O": [0.1, 0.2]}}}
-    assert len(scenario.from_dict(raw).variants()) == 18
-    assert len(compiled) == 3 == len(set(compiled))  # one per yoke mass: T_P and friction_O are not in the model
-    compiled.clear()
-    mc = {"scenario": {"name": "y", "kind": "closed-loop"}, "params": {"yoke_mass": 4.321},
-          "sweep": {"samples": 500, "random": {"params.friction_O": {"distribution": "uniform", "low": 0.1, "high": 0.3},
-                                               "controller.T_R": {"distribution": "normal", "rel_std": 0.1}}}}
-    assert len(scenario.from_dict(mc).variants()) == 500
-    assert len(compiled) == 1
 
 
 from hypothesis import HealthCheck, given, seed, settings  # noqa: E402
