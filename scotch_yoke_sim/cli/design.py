@@ -14,15 +14,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import tomllib
 from dataclasses import asdict
 from typing import Any, Sequence
 
 from ..config.files import resolve
-from ..config.limits import CYCLES_RANGE
 from ..config.scenario import ScenarioError, load
 from ..model.params import ParameterError, Params, from_mapping
 from ..reports.comparison import grid_table
+from ..studies.inputs import InputError, check_cycles, check_threads, parse_param
 from ..studies.spring_design import DesignError, check_range, design, simulate, speed_grid
 from .console import Console
 
@@ -36,22 +35,6 @@ POINTS_MAX = 1000
 _LABELS = {"torque_amplitude": "residual input torque amplitude", "F01_max": "peak |F01|, joint O",
            "F21_max": "peak |F21|, joint A", "friction_mean": "bearing friction torque O + A (mean)"}
 _MECH = {"unbalanced": "unbalanced", "k*": "k* (range)", "eq14": "eq. 14 k (middle)"}
-
-
-class InputError(ValueError):
-    """A flag the command cannot take; the message names it and what is allowed."""
-
-
-def parse_param(text: str) -> tuple[str, Any]:
-    """KEY=VALUE with VALUE a TOML value (0.12, true, ...), for `--param`."""
-    key, sep, value = text.partition("=")
-    if not sep or not key.strip():
-        raise InputError(f"--param {text!r} is not allowed: must be KEY=VALUE with KEY a [params] field, "
-                         "e.g. --param yoke_mass=6.0")
-    try:
-        return key.strip(), tomllib.loads(f"v = {value.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        raise InputError(f"--param {text!r}: {value.strip()!r} is not allowed: must be a number, true or false") from None
 
 
 def speed_range(args_speed: float | None, args_range: Sequence[float] | None, args_band: Sequence[float] | None,
@@ -173,14 +156,10 @@ def prepare(scenario: str | None, params: Sequence[str], speed: float | None, w_
     _at(flag, lambda: check_range(w_min, w_max))
     d = _at(source, lambda: design(p, w_min, w_max))
     speeds = _at("--points", lambda: speed_grid(w_min, w_max, points))
-    lo, hi = CYCLES_RANGE
-    if not lo <= cycles <= hi:
-        raise InputError(f"--cycles {cycles!r} is not allowed: must be a whole number in [{lo}, {hi}] "
-                         "(limits.CYCLES_RANGE; the last revolution is analysed)")
+    check_cycles(cycles)
     if len(speeds) > POINTS_MAX:
         raise InputError(f"--points {points!r} is not allowed: must be at most {POINTS_MAX}")
-    if threads < 0:
-        raise InputError(f"--threads {threads!r} is not allowed: must be >= 0 (0: all CPUs)")
+    check_threads(threads)
     return source, d, speeds
 
 

@@ -31,6 +31,7 @@ summarised (scotch_yoke_sim.sim.interrupts says what each signal does); 141 the 
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 import sys
 from dataclasses import dataclass
@@ -38,6 +39,7 @@ from dataclasses import dataclass
 from .._version import __version__
 from ..model import resources
 from ..sim import interrupts
+from ..studies.registry import STUDIES, StudyType
 from .console import Console, guard
 from .options import EXIT_CODES, EXIT_CODES_STUDY, Formatter, output_options
 
@@ -57,6 +59,7 @@ class Command:
     help: str
     epilog: str | None = None
     simulates: bool = False
+    study: StudyType | None = None  # a registered study, run by cli.study_command
 
 
 COMMANDS: tuple[Command, ...] = (
@@ -71,21 +74,28 @@ COMMANDS: tuple[Command, ...] = (
             simulates=True),
     Command("design", "design", "size the springs for a speed range and check the design by simulation",
             EXIT_CODES, True),
-    Command("off-design-study", "off_design", "springs tuned for one speed, driven across a range of speeds "
-            "(batched, against the closed forms)", EXIT_CODES_STUDY, True),
-    Command("tolerance-study", "tolerance", "manufacturing tolerances: Monte Carlo (batched), percentiles and "
-            "which tolerance costs the most", EXIT_CODES_STUDY, True),
     Command("gains", "gains", "print the controller design for T_P and T_R"),
-    Command("controller-study", "controller_study", "controller study: T_P = T_R, controller rate and encoder on "
-            "the MuJoCo plant, stability by simulation and by the linearised loop's poles", EXIT_CODES, True),
 )
-"""The command registry: a new command is a module in this folder and one line here."""
+"""The command registry: a new command is a module in this folder and one line here. The studies
+(studies.registry) are commands too, after these, each run by cli.study_command."""
 
-BY_NAME = {c.name: c for c in COMMANDS}
+
+def _commands() -> tuple[Command, ...]:
+    studies = tuple(Command(s.name, "study_command", s.help, EXIT_CODES_STUDY if s.exit_codes == "closed-form"
+                            else EXIT_CODES, True, study=s) for s in STUDIES)
+    return COMMANDS + studies
+
 
 
 def _module(command: Command):
     return importlib.import_module(f".{command.module}", __package__)
+
+
+def _add_arguments(command: Command, parser: argparse.ArgumentParser) -> None:
+    if command.study is not None:
+        _module(command).add_arguments(command.study, parser)
+    else:
+        _module(command).add_arguments(parser)
 
 
 class _ProbeError(Exception):
@@ -121,10 +131,10 @@ def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     ap.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     output_options(ap)  # for the bare command, which runs the paper's study
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
-    for command in COMMANDS:
+    for command in _commands():
         p = sub.add_parser(command.name, help=command.help, formatter_class=Formatter, epilog=command.epilog)
         if command.name == chosen:
-            _module(command).add_arguments(p)
+            _add_arguments(command, p)
     return ap
 
 
@@ -143,8 +153,10 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     args = _parser(argv).parse_args(argv)
     console = Console(getattr(args, "level", "normal"))
-    command = BY_NAME[args.command or "study"]
+    command = {c.name: c for c in _commands()}[args.command or "study"]
     run = _module(command).run
+    if command.study is not None:
+        run = functools.partial(run, command.study)
     if not command.simulates:
         return guard(run, args, console)
     from ..sim import mujoco_log  # MuJoCo: loaded here, for the commands that step it

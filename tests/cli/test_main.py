@@ -216,9 +216,15 @@ def test_light_commands_import_nothing_heavy(argv):
 
 
 def test_a_command_runs_only_after_the_registry_imports_its_module():
-    from scotch_yoke_sim.cli.main import BY_NAME, COMMANDS, _module
+    import importlib
 
-    assert len(BY_NAME) == len(COMMANDS)
-    for c in COMMANDS:  # every registered module has the two functions the registry calls
+    from scotch_yoke_sim.cli.main import _commands, _module
+
+    commands = _commands()
+    assert len({c.name for c in commands}) == len(commands)
+    for c in commands:  # every registered module has the two functions the registry calls
         m = _module(c)
         assert callable(m.add_arguments) and callable(m.run), c.name
+        if c.study is not None:  # and a study's module the two the study command calls
+            study = importlib.import_module(c.study.module)
+            assert callable(study.add_arguments) and callable(study.plan), c.name

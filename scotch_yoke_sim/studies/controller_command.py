@@ -1,4 +1,4 @@
-"""`scotch-yoke controller-study`: the controller study (scotch_yoke_sim.studies.controller) into --out.
+"""`scotch-yoke controller-study`: the controller study (studies.controller) into --out.
 
 Every option is checked and every variant validated before anything is written; bad input exits 2
 naming the option and what is allowed. Writes, in the output folder only: controller_study.parquet
@@ -10,19 +10,20 @@ from __future__ import annotations
 
 import argparse
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any, Callable
 
 from ..config import limits
-from ..config.scenario import ScenarioError
 from ..controllers import ControllerConfigError, check_rate
 from ..reports import sweep_table as tables
 from ..rundir.preflight import default_out, preflight
 from ..rundir.run_folder import atomic_write_bytes
-from ..studies import controller as study
-from ..studies import controller_plots, controller_report
-from ..studies.controller import NAME, Line, full_settings, log_grid, quick_settings
-from .console import Console
+from . import controller as study
+from . import controller_plots, controller_report
+from .controller import NAME, Line, StudySettings, full_settings, log_grid, quick_settings
+from .inputs import InputError
+from .registry import Outcome
 
 FILES = ("controller_study.parquet", "controller_study.csv", "controller_study-vs-T.png",
          "controller_study-stability.png", "report.md")
@@ -30,9 +31,7 @@ PHYSICS_DT = 1e-4
 """The default physics timestep [s] (plant.Numerics), which a controller rate must divide into."""
 
 
-class OptionError(ValueError):
-    """An option's value that is not allowed; the message names the option and what is."""
-
+OptionError = InputError  # an option's value that is not allowed; the message names the option and what is
 
 def _numbers(option: str, text: str, kind: type) -> list:
     try:
@@ -90,40 +89,51 @@ def _problem(out: Path) -> str | None:
     return preflight(out, [])
 
 
-def command(args, console: Console) -> int:
-    """Run the study; 0 every check holds, 1 one fails, 2 bad input (nothing written)."""
+@dataclass(frozen=True)
+class ControllerPlan:
+    """The study with its options checked (studies.registry.Plan)."""
+
+    settings: StudySettings
+    variants: list
+    out: Path
+    threads: int
+    workers: int | None
+    name: str = NAME
+
+    @property
+    def seconds(self) -> float:
+        return study.simulated_seconds(self.variants)
+
+    def describe(self) -> str:
+        where = f"{self.workers} Dask worker processes" if self.workers else "batched here"
+        return f"{NAME}: {len(self.variants)} runs, {self.seconds:.1f} s simulated, {where}; writing to {self.out}"
+
+    def simulate(self, progress: Callable[[float], None]) -> Any:
+        return study.run(self.settings, self.variants, threads=self.threads, workers=self.workers, progress=progress)
+
+    def write(self, result: Any, wall: float) -> Outcome:
+        _write(result, self.out)
+        lines: list = [("result" if ok else "warning", f"{'pass' if ok else 'FAIL'}: {name} ({detail})")
+                       for name, ok, detail in result.checks]
+        lines.append(("result", f"{NAME}: {len(result.rows)} runs in {result.wall_seconds:.0f} s; "
+                                f"{sum(ok for _, ok, _ in result.checks)} of {len(result.checks)} checks hold; "
+                                f"report {self.out / 'report.md'}"))
+        return Outcome(result.ok, lines)
+
+
+def plan(args: argparse.Namespace) -> ControllerPlan:
+    """The study of the options, every option checked and every variant validated; raises
+    InputError or ScenarioError (exit 2) before anything is written."""
 
     if args.threads < 0 or (args.workers is not None and args.workers < 1):
-        console.error("--threads must be at least 0 (0: all CPUs) and --workers at least 1")
-        return 2
-    try:
-        settings = settings_from(args)
-
-        variants = study.build_variants(settings)
-    except (OptionError, ScenarioError) as exc:
-        console.error(str(exc))
-        return 2
+        raise InputError("--threads must be at least 0 (0: all CPUs) and --workers at least 1")
+    settings = settings_from(args)
+    variants = study.build_variants(settings)
     out = getattr(args, "out", None) or default_out(study.NAME)
     why = _problem(out)
     if why:
-        console.error(why)
-        return 2
-    seconds = study.simulated_seconds(variants)
-    where = f"{args.workers} Dask worker processes" if args.workers else "batched here"
-    console.info(f"{study.NAME}: {len(variants)} runs, {seconds:.1f} s simulated, {where}; writing to {out}")
-    progress = console.progress(study.NAME, None)
-    progress.start(f"{study.NAME}: {len(variants)} runs", seconds)
-    try:
-        result = study.run(settings, variants, threads=args.threads, workers=args.workers,
-                           progress=lambda t: progress.update(t, seconds))
-    finally:
-        progress.close()
-    _write(result, out)
-    for name, ok, detail in result.checks:
-        (console.result if ok else console.warning)(f"{'pass' if ok else 'FAIL'}: {name} ({detail})")
-    console.result(f"{study.NAME}: {len(result.rows)} runs in {result.wall_seconds:.0f} s; "
-                   f"{sum(ok for _, ok, _ in result.checks)} of {len(result.checks)} checks hold; report {out / 'report.md'}")
-    return 0 if result.ok else 1
+        raise InputError(why)
+    return ControllerPlan(settings, variants, out, args.threads, args.workers)
 
 
 def _write(result, out: Path) -> None:
@@ -161,6 +171,4 @@ def add_arguments(cs: argparse.ArgumentParser) -> None:
                     help="print errors only")
 
 
-def run(args: argparse.Namespace, console: Console) -> int:
-    return command(args, console)
-
+__all__ = ["ControllerPlan", "add_arguments", "plan", "settings_from"]

@@ -1,21 +1,37 @@
-"""What the design-study commands (off-design-study, tolerance-study) share: the mechanism from a
-scenario and --param, the output folder checked before anything is written, report.md."""
+"""What the studies' options share: the mechanism from a scenario and --param, the output folder
+checked before anything is written, report.md. Every problem is an InputError (or the loader's
+ScenarioError / ParameterError) naming the option and what is allowed: the study command exits 2."""
 
 from __future__ import annotations
 
 import os
-import time
+import tomllib
 from dataclasses import asdict
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 from ..config.files import resolve
 from ..config.limits import CYCLES_RANGE
 from ..config.scenario import ScenarioError, load
-from ..model.params import ParameterError, from_mapping
+from ..model.params import from_mapping
 from ..rundir.preflight import default_out
 from ..rundir.run_folder import atomic_write_bytes
-from .design import InputError, parse_param
+
+
+class InputError(ValueError):
+    """An option the command cannot take; the message names it and what is allowed."""
+
+
+def parse_param(text: str) -> tuple[str, Any]:
+    """KEY=VALUE with VALUE a TOML value (0.12, true, ...), for `--param`."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise InputError(f"--param {text!r} is not allowed: must be KEY=VALUE with KEY a [params] field, "
+                         "e.g. --param yoke_mass=6.0")
+    try:
+        return key.strip(), tomllib.loads(f"v = {value.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        raise InputError(f"--param {text!r}: {value.strip()!r} is not allowed: must be a number, true or false") from None
 
 
 def load_base(scenario: str, params: Sequence[str]):
@@ -85,34 +101,11 @@ def check_cycles(cycles: int) -> None:
                          "(limits.CYCLES_RANGE; the last revolution is analysed)")
 
 
-def prepared(console, prepare, args):
-    """`prepare(args)` (the study, its source, the output folder), or None once a bad input
-    (ScenarioError, ParameterError, InputError: each names the file, flag or field) is printed;
-    the command then exits 2, with nothing written."""
-
-    try:
-        return prepare(args)
-    except (ScenarioError, ParameterError, InputError) as exc:
-        console.error(str(exc))
-        return None
-
-
 def write_report(out: Path, section: str) -> Path:
     """out/report.md holding the study's section, written atomically."""
 
     return atomic_write_bytes(out / "report.md", section.encode("utf-8"))
 
 
-
-def simulate_with_progress(console, name: str, seconds: float, simulate):
-    """`simulate(progress)` under a progress bar of `seconds` simulated [s] named `name`;
-    returns (its result, the wall time it took [s])."""
-
-    progress = console.progress(name, None)
-    progress.start(name, seconds)
-    start = time.monotonic()
-    try:
-        result = simulate(lambda t: progress.update(t, seconds))
-    finally:
-        progress.close()
-    return result, time.monotonic() - start
+__all__ = ["InputError", "check_cycles", "check_out", "check_threads", "checked_base", "checked_out", "load_base",
+           "parse_param", "write_report"]

@@ -17,13 +17,15 @@ import shlex
 import tomllib
 from pathlib import Path
 
+from dataclasses import dataclass
+from typing import Callable
+
 from ..config.scenario import ScenarioError
 from ..reports import sweep_table as tables
-from ..studies import tolerance, tolerance_report
-from ..studies.tolerance import DEFAULT_SAMPLES, DEFAULT_SEED, DEFAULT_TOLERANCES, ToleranceError, plan, scaled
-from .console import Console
-from .design import InputError
-from .study_input import checked_base, checked_out, prepared, simulate_with_progress, write_report
+from . import tolerance, tolerance_report
+from .inputs import InputError, checked_base, checked_out, write_report
+from .registry import Outcome
+from .tolerance import DEFAULT_SAMPLES, DEFAULT_SEED, DEFAULT_TOLERANCES, ToleranceError, ToleranceResult, ToleranceStudy, scaled
 
 DEFAULT_SCENARIO = "tolerance"
 REL_TOL = ABS_TOL = 1e-3
@@ -77,24 +79,76 @@ def tolerances(specs: list[str]) -> dict:
     return out
 
 
-def prepare(args: argparse.Namespace):
-    """(ToleranceStudy, mechanism source, out folder), every input checked; raises
-    ScenarioError, ParameterError or InputError (exit 2) before anything is written."""
+@dataclass(frozen=True)
+class TolerancePlan:
+    """The study with its options checked (studies.registry.Plan)."""
+
+    study: ToleranceStudy
+    source: str  # where the nominal mechanism comes from (a file, with --param changes)
+    out: Path
+    threads: int
+    command: str  # the command that reproduces it
+    name: str = "tolerance"
+
+    @property
+    def seconds(self) -> float:
+        return tolerance.planned_seconds(self.study)
+
+    def describe(self) -> str:
+        study = self.study
+        return (f"tolerance study of {self.source}: {study.samples} samples, {len(study.distributions)} tolerances, "
+                f"{len(study.one_at_a_time)} one-at-a-time runs, {self.seconds:.4g} s simulated, batched; "
+                f"writing to {self.out}")
+
+    def simulate(self, progress: Callable[[float], None]) -> ToleranceResult:
+        return tolerance.simulate(self.study, self.threads, progress)
+
+    def write(self, result: ToleranceResult, wall: float) -> Outcome:
+        study, out = self.study, self.out
+        bad = tolerance.failures(result, REL_TOL, ABS_TOL)
+        items = tolerance.sensitivity(result)
+        out.mkdir(parents=True, exist_ok=True)
+        parquet, csv = tables.write_table(tolerance.with_verdicts(result, REL_TOL, ABS_TOL), out, tolerance_report.NAME)
+        tables.write_table(tolerance.sensitivity_rows(items), out, tolerance_report.SENSITIVITY)
+        plots = tolerance_report.write_plots(result, items, out)
+        report = write_report(out, tolerance_report.section(result, items, plots, wall, self.command, len(bad),
+                                                             REL_TOL, ABS_TOL))
+        pct = tolerance.percentiles(result)
+        lines: list = []
+        for o, (_, label, unit) in tolerance.OUTPUTS.items():
+            v = pct[o]
+            lines.append(("result", f"{label}: nominal {v['nominal']:.5g}, P50 {v['P50']:.5g}, P95 {v['P95']:.5g}, "
+                                    f"P99 {v['P99']:.5g} {unit}"))
+        top = items[0]
+        lines.append(("result", f"costliest tolerance (residual torque, one at a time at -+ sigma): {top.field}, "
+                                f"{top.cost('torque_amplitude'):.4g} N m"))
+        total = (1 + study.samples + len(study.one_at_a_time)) * len(tolerance.OUTPUTS)
+        lines.append(("result", f"{total - len(bad)} of {total} figures within max({REL_TOL:g} relative, {ABS_TOL:g} "
+                                f"absolute) of their closed forms ({wall:.1f} s); table {parquet} and {csv.name}, "
+                                f"report {report}"))
+        lines += [("error", f"tolerance-study: {run}: {o} simulated {s:.6g}, closed form {a:.6g}")
+                  for run, o, s, a in bad[:20]]
+        return Outcome(not bad, lines)
+
+
+def plan(args: argparse.Namespace) -> TolerancePlan:
+    """The study of the options, every input checked; raises ScenarioError, ParameterError or
+    InputError (exit 2) before anything is written."""
 
     s, p, source, cycles = checked_base(args)
     try:
         dists = scaled(tolerances(args.tolerance), args.scale)
-        study = plan(p, dists, args.samples, args.seed, s.numerics, cycles)
+        study = tolerance.plan(p, dists, args.samples, args.seed, s.numerics, cycles)
     except ToleranceError as exc:
         raise InputError(f"{'--scale' if 'scale' in str(exc) else '--tolerance'}: {exc}") from None
     except ScenarioError as exc:
         text = str(exc)
         flag = "--samples" if "samples =" in text else "--seed" if "seed =" in text else "--tolerance"
         raise InputError(f"{flag}: {text}") from None
-    return study, source, checked_out(args, "tolerance")
+    return TolerancePlan(study, source, checked_out(args, "tolerance"), args.threads, canonical(args, study))
 
 
-def canonical(args: argparse.Namespace, study) -> str:
+def canonical(args: argparse.Namespace, study: ToleranceStudy) -> str:
     """The command that reproduces this study."""
 
     extra = "".join(f" --param {shlex.quote(t)}" for t in args.param)
@@ -104,41 +158,4 @@ def canonical(args: argparse.Namespace, study) -> str:
             f"--cycles {study.nominal.cycles}")
 
 
-def command(console: Console, args: argparse.Namespace) -> int:
-    """The command (module docstring); returns its exit code."""
-
-    if (ready := prepared(console, prepare, args)) is None:
-        return 2
-    study, source, out = ready
-    seconds = tolerance.planned_seconds(study)
-    console.info(f"tolerance study of {source}: {study.samples} samples, {len(study.distributions)} tolerances, "
-                 f"{len(study.one_at_a_time)} one-at-a-time runs, {seconds:.4g} s simulated, batched; writing to {out}")
-    result, wall = simulate_with_progress(console, "tolerance", seconds,
-                                         lambda progress: tolerance.simulate(study, args.threads, progress))
-    bad = tolerance.failures(result, REL_TOL, ABS_TOL)
-    items = tolerance.sensitivity(result)
-    out.mkdir(parents=True, exist_ok=True)
-    parquet, csv = tables.write_table(tolerance.with_verdicts(result, REL_TOL, ABS_TOL), out, tolerance_report.NAME)
-    tables.write_table(tolerance.sensitivity_rows(items), out, tolerance_report.SENSITIVITY)
-    plots = tolerance_report.write_plots(result, items, out)
-    report = write_report(out, tolerance_report.section(result, items, plots, wall, canonical(args, study), len(bad),
-                                                         REL_TOL, ABS_TOL))
-    pct = tolerance.percentiles(result)
-    for o, (_, label, unit) in tolerance.OUTPUTS.items():
-        v = pct[o]
-        console.result(f"{label}: nominal {v['nominal']:.5g}, P50 {v['P50']:.5g}, P95 {v['P95']:.5g}, "
-                       f"P99 {v['P99']:.5g} {unit}")
-    top = items[0]
-    console.result(f"costliest tolerance (residual torque, one at a time at -+ sigma): {top.field}, "
-                   f"{top.cost('torque_amplitude'):.4g} N m")
-    total = (1 + study.samples + len(study.one_at_a_time)) * len(tolerance.OUTPUTS)
-    console.result(f"{total - len(bad)} of {total} figures within max({REL_TOL:g} relative, {ABS_TOL:g} absolute) of "
-                   f"their closed forms ({wall:.1f} s); table {parquet} and {csv.name}, report {report}")
-    for run, o, s, a in bad[:20]:
-        console.error(f"tolerance-study: {run}: {o} simulated {s:.6g}, closed form {a:.6g}")
-    return 1 if bad else 0
-
-
-def run(args: argparse.Namespace, console: Console) -> int:
-    return command(console, args)
-
+__all__ = ["TolerancePlan", "add_arguments", "canonical", "plan", "tolerances"]

@@ -1,0 +1,47 @@
+"""`scotch-yoke <study>`: any registered study (studies.registry) as a command.
+
+Its plan is made from the options first (every option checked, nothing written: bad input exits
+2 naming the option); then its runs are simulated under a progress bar, its files written, its
+lines printed, and the exit code is 0 when every check holds, 1 when one does not."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import time
+
+from ..config.scenario import ScenarioError
+from ..model.params import ParameterError
+from ..studies.inputs import InputError
+from ..studies.registry import StudyType
+from .console import Console
+
+
+def add_arguments(study: StudyType, parser: argparse.ArgumentParser) -> None:
+    """The study's own options."""
+    importlib.import_module(study.module).add_arguments(parser)
+
+
+def run(study: StudyType, args: argparse.Namespace, console: Console) -> int:
+    """Plan, simulate and write the study; its exit code."""
+    try:
+        plan = importlib.import_module(study.module).plan(args)
+    except (ScenarioError, ParameterError, InputError) as exc:
+        console.error(str(exc))
+        return 2
+    console.info(plan.describe())
+    seconds = plan.seconds
+    progress = console.progress(plan.name, None)
+    progress.start(plan.name, seconds)
+    start = time.monotonic()
+    try:
+        result = plan.simulate(lambda t: progress.update(t, seconds))
+    finally:
+        progress.close()
+    outcome = plan.write(result, time.monotonic() - start)
+    for level, text in outcome.lines:
+        {"result": console.result, "warning": console.warning, "error": console.error}[level](text)
+    return 0 if outcome.ok else 1
+
+
+__all__ = ["add_arguments", "run"]

@@ -1,0 +1,89 @@
+"""The study registry: a study is a module in this folder and one `register_study` line.
+
+A study runs many simulations for one question (springs off their design speed, manufacturing
+tolerances, controller horizons) and writes a table, plots and report.md into one output folder.
+Its module (`StudyType.module`) defines
+
+    add_arguments(parser)   its options (argparse)
+    plan(args) -> Plan      every option checked, nothing written yet; raises InputError
+                            (studies.inputs), ScenarioError or ParameterError naming the option
+
+and `Plan` (below) says what it will simulate, runs it and writes its files. The command line
+(cli.study_command) turns each registered study into a `scotch-yoke NAME` command: the same
+progress bar, the same console lines, and the exit code from `Outcome.ok` (0 every check holds,
+1 one does not, 2 bad input). Studies import nothing of the command line.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Literal, Protocol
+
+from ..registry import Registry
+
+Level = Literal["result", "warning", "error"]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What a finished study says: console lines (level, text) in order, and whether every check
+    held (the exit code: 0 when ok, 1 when not)."""
+
+    ok: bool
+    lines: list[tuple[Level, str]] = field(default_factory=list)
+
+
+class Plan(Protocol):
+    """A study with its options checked (from `plan(args)`), nothing simulated or written."""
+
+    name: str  # the progress bar's name
+    out: Path  # the output folder, checked and not yet created
+    seconds: float  # simulated time of all its runs [s], for the progress bar
+
+    def describe(self) -> str:
+        """One line: what will run and where it is written."""
+        ...
+
+    def simulate(self, progress: Callable[[float], None]) -> Any:
+        """Run every simulation; `progress(t)` with the simulated seconds done so far."""
+        ...
+
+    def write(self, result: Any, wall_seconds: float) -> Outcome:
+        """Write the table, plots and report.md into `out`; the console lines and the verdict."""
+        ...
+
+
+@dataclass(frozen=True)
+class StudyType:
+    """A study's command: its name (`scotch-yoke NAME`), the module that defines `add_arguments`
+    and `plan` (an importable name, imported only when the command runs), one line of help, and
+    what its exit codes mean ("closed-form": every figure against its closed form; "checks")."""
+
+    name: str
+    module: str
+    help: str
+    exit_codes: Literal["closed-form", "checks"] = "closed-form"
+
+
+STUDIES: Registry[StudyType] = Registry("study")
+
+
+def register_study(study: StudyType) -> None:
+    """Add a study: `scotch-yoke <study.name>` then runs it (ValueError for a name taken already)."""
+    STUDIES.register(study.name, study)
+
+
+for _study in (
+    StudyType("off-design-study", "scotch_yoke_sim.studies.off_design_command", "springs tuned for one speed, "
+              "driven across a range of speeds (batched, against the closed forms)"),
+    StudyType("tolerance-study", "scotch_yoke_sim.studies.tolerance_command", "manufacturing tolerances: Monte "
+              "Carlo (batched), percentiles and which tolerance costs the most"),
+    StudyType("controller-study", "scotch_yoke_sim.studies.controller_command", "controller study: T_P = T_R, "
+              "controller rate and encoder on the MuJoCo plant, stability by simulation and by the linearised "
+              "loop's poles", exit_codes="checks"),
+):
+    STUDIES.register(_study.name, _study, fixed=True)
+
+
+__all__ = ["STUDIES", "Outcome", "Plan", "StudyType", "register_study"]
