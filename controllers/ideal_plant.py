@@ -67,9 +67,9 @@ def simulate_paper(design: Design | Sequence[Design], t_end: float = 20.0, d: An
                     torque_limit=torque_limit, seed=seed, measurement_hold=measurement_hold)
     one = not any(is_sequence(v) for v in settings.values())
     N = count_variants(None, settings)
-    J = np.array(per_variant("inertia", inertia, N, check_positive))
-    dist_on = np.array(per_variant("d", d, N, lambda label, v: float(v)))
-    w = np.array(per_variant("omega", omega, N, lambda label, v: float(v)))
+    J: Any = np.array(per_variant("inertia", inertia, N, check_positive))  # (N,), or a float for one run
+    dist_on: Any = np.array(per_variant("d", d, N, lambda label, v: float(v)))
+    w: Any = np.array(per_variant("omega", omega, N, lambda label, v: float(v)))
     if one:  # a single run: floats throughout (the N = 1 case of the same loop)
         J, dist_on, w = J.item(), dist_on.item(), w.item()
     ref = ConstantSpeed(w) if one else SpeedReferences(w)

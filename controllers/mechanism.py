@@ -63,9 +63,9 @@ class YokeModel:
     def from_params(cls, params: Sequence[Any]) -> "YokeModel":
         """From N parameter sets with the attributes of scotch_yoke_sim.model.params.Params
         (crank_length, crank_mass, r_S1, I_S1, block_mass, yoke_mass, k_active)."""
-        return cls.from_arrays(*([getattr(p, a) for p in params] for a in (
-            "crank_length", "crank_mass", "r_S1", "I_S1", "block_mass", "yoke_mass",
-            "k_active")), n=len(params))
+        l, m1, r_S1, I_S1, m2, m3, k = ([getattr(p, a) for p in params] for a in (
+            "crank_length", "crank_mass", "r_S1", "I_S1", "block_mass", "yoke_mass", "k_active"))
+        return cls.from_arrays(l, m1, r_S1, I_S1, m2, m3, k, n=len(params))
 
     @property
     def n(self) -> int:

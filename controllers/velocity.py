@@ -56,12 +56,12 @@ kernels may fuse or reorder them), so a bank row equals the single run bit for b
 from __future__ import annotations
 
 import math
-import numbers
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 import scipy.linalg as sla
 
+from . import checks
 from .design import B_E, ControllerConfigError, Design, check_positive
 from .reference import Reference
 from .variants import ARRAYS, FLOATS, Choice, NoiseStreams, count_variants, per_variant
@@ -95,7 +95,8 @@ def discretise_observers(designs: Sequence[Design], period: float
     """discretise_observer for N designs, stacked: Phi (N, 3, 3), Gamma_a, Gamma_y, Gamma_dy
     (N, 3) each; computed once per distinct gain K (i.e. per distinct (T_P, T_R)) and gathered."""
     index: dict[bytes, int] = {}
-    mats, rows = [], []
+    mats: list[tuple[np.ndarray, ...]] = []
+    rows: list[int] = []
     for d in designs:
         key = d.K.tobytes()
         if key not in index:
@@ -117,64 +118,6 @@ def check_rate(rate_hz: float, physics_dt: float) -> int:
             f"rate_hz={rate_hz!r}: with physics_dt={physics_dt!r} s the controller period must "
             f"be an integer number >= 1 of physics steps (got {ratio:.6g})")
     return int(n)
-
-
-# -- checks of one setting (label: "name" or "name[k]") -------------------------------------
-def _design(label: str, design: Any) -> Design:
-    if not isinstance(design, Design):
-        raise ControllerConfigError(f"{label}={design!r}: must be a controllers.Design")
-    prefix = "" if label == "design" else f"{label}."
-    check_positive(prefix + "T_P", design.T_P)
-    check_positive(prefix + "T_R", design.T_R)
-    return design
-
-
-def _one_of(allowed: tuple[str, ...]) -> Callable[[str, Any], str]:
-    def check(label: str, value: Any) -> str:
-        if value not in allowed:
-            raise ControllerConfigError(f"{label}={value!r}: must be one of {', '.join(allowed)}")
-        return value
-    return check
-
-
-def _encoder(label: str, counts: Any) -> Optional[int]:
-    if counts is None:
-        return None
-    ok = isinstance(counts, numbers.Integral) or (isinstance(counts, float) and counts.is_integer())
-    if isinstance(counts, bool) or not ok or counts < 1:
-        raise ControllerConfigError(f"{label}={counts!r}: must be an integer >= 1 or None")
-    return int(counts)
-
-
-def _noise(label: str, std: Any) -> float:
-    if not (isinstance(std, numbers.Real) and math.isfinite(std) and std >= 0):
-        raise ControllerConfigError(f"{label}={std!r}: must be a finite number >= 0 [rad]")
-    return float(std)
-
-
-def _limit(label: str, limit: Any) -> float:
-    if limit is None:
-        return math.inf
-    try:
-        return check_positive(label, limit)
-    except ControllerConfigError:
-        raise ControllerConfigError(
-            f"{label}={limit!r}: must be a finite number > 0 [N m] or None") from None
-
-
-def _real(label: str, value: Any) -> float:
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise ControllerConfigError(f"{label}={value!r}: must be a number") from None
-
-
-def _optional_real(label: str, value: Any) -> float:
-    return math.nan if value is None else _real(label, value)  # NaN: not given
-
-
-def _as_is(label: str, value: Any) -> Any:
-    return value
 
 
 class VelocityControllerBank:
@@ -218,10 +161,11 @@ class VelocityControllerBank:
         if floats and n != 1:
             raise ControllerConfigError(f"floats=True: for one variant only (n = {n})")
         self.floats = bool(floats)
-        self._rep = rep = FLOATS if floats else ARRAYS
-        self.designs = per_variant("design", design, n, _design)
-        self.modes = per_variant("mode", mode, n, _one_of(MODES))
-        self.holds = per_variant("measurement_hold", measurement_hold, n, _one_of(HOLDS))
+        self._rep: Any = FLOATS if floats else ARRAYS  # the one representation of every quantity
+        rep = self._rep
+        self.designs = per_variant("design", design, n, checks.check_design)
+        self.modes = per_variant("mode", mode, n, checks.one_of(MODES))
+        self.holds = per_variant("measurement_hold", measurement_hold, n, checks.one_of(HOLDS))
         if not callable(reference):
             raise ControllerConfigError(f"reference={reference!r}: must be callable ref(t)")
         if callable(inertia):
@@ -237,16 +181,22 @@ class VelocityControllerBank:
         if comp.any() and residual is None:
             raise ControllerConfigError(f"compensate_residual={compensate_residual!r}: residual "
                                         "must be given (r(phi, dphi) [N m]), got None")
-        self.encoder_counts = per_variant("encoder_counts", encoder_counts, n, _encoder)
-        self.noise_std = np.array(per_variant("noise_std", noise_std, n, _noise))
-        self.torque_limit = np.array(per_variant("torque_limit", torque_limit, n, _limit))
-        seeds = per_variant("seed", seed, n, _as_is)
+        self.encoder_counts = per_variant("encoder_counts", encoder_counts, n, checks.encoder)
+        self.noise_std = np.array(per_variant("noise_std", noise_std, n, checks.noise))
+        self.torque_limit = np.array(per_variant("torque_limit", torque_limit, n, checks.limit))
+        seeds = per_variant("seed", seed, n, checks.as_is)
         self.rate_hz = check_positive("rate_hz", rate_hz)
         self.period = 1.0 / self.rate_hz
         self.reference = reference
         self.residual = residual
         self.compensate_residual = comp
-        # constants: observer matrices (eq. 34), gains (eq. 31), per-variant choices
+        self._constants(seeds, phi0, dphi0)
+        self._reset_state()
+
+    def _constants(self, seeds: list, phi0: Any, dphi0: Any) -> None:
+        """Observer matrices (eq. 34), gains (eq. 31) and the per-variant choices, in the
+        representation of `self._rep` (floats for one variant, (N,) arrays for a bank)."""
+        n, rep, comp = self.n, self._rep, self.compensate_residual
         Phi, Ga, Gy, Gdy = discretise_observers(self.designs, self.period)
         foh = np.array([h == "foh" for h in self.holds])
         Gdy[~foh] = 0.0  # ZOH: y held, no ramp term
@@ -270,9 +220,11 @@ class VelocityControllerBank:
         self._std = rep.take(self.noise_std)
         self._limited = bool(np.isfinite(self.torque_limit).any())
         self._lo, self._hi = rep.take(-self.torque_limit), rep.take(self.torque_limit)
-        self._phi0 = rep.take(np.array(per_variant("phi0", phi0, n, _real)))
-        dphi0_ = np.array(per_variant("dphi0", dphi0, n, _optional_real))
+        self._phi0 = rep.take(np.array(per_variant("phi0", phi0, n, checks.real)))
+        dphi0_ = np.array(per_variant("dphi0", dphi0, n, checks.optional_real))
         self._dphi0, self._dphi0_from_ref = rep.take(dphi0_), Choice(np.isnan(dphi0_))
+
+    def _reset_state(self) -> None:
         # state: x = [phi_hat, phi_hat', bias] as three columns, bias d_hat [rad/s^2] or D_hat
         # [N m] (torque-observer); w3 = bias / scale; last t, y, a
         self._x = [self._zero, self._zero, self._zero]
@@ -295,6 +247,7 @@ class VelocityControllerBank:
         """One exact observer step (eq. 34) over the period ending at t: a and y[k] held,
         plus the ramp to y[k+1] (FOH)."""
         t_prev = self._t
+        assert t_prev is not None  # update() propagates from the second sample on
         if not abs(t - t_prev - self.period) <= 1e-6 * self.period:
             raise ValueError(f"update(t={t!r}): expected t = {t_prev + self.period!r} "
                              f"(one period {self.period!r} s after the last update)")
@@ -329,8 +282,10 @@ class VelocityControllerBank:
         u_fb = ddphi_r - self._g1 * (phi_h - phi_r) - self._g2 * (dphi_h - dphi_r)  # eq. 29
         u = u_fb - d_hat
         j_cmd = self._paper(self._one, delta)  # inertia used for the computed torque
-        r_hat = (self._comp(self.residual(phi_h, dphi_h), self._zero) if self._comp.any
-                 else self._zero)
+        r_hat = self._zero
+        if self._comp.any:
+            assert self.residual is not None  # __init__ refuses compensate_residual without one
+            r_hat = self._comp(self.residual(phi_h, dphi_h), self._zero)
         tau = j_cmd * u + r_hat  # torque-observer: = Delta u_fb - D_hat + r_hat
         if self._limited:
             tau = self._rep.clip(tau, self._lo, self._hi)

@@ -18,7 +18,8 @@ from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
 from mcap.writer import Writer
 
-from scotch_yoke_sim.recording.mcap_recorder import PROTO, WORLD_FRAME, McapRecorder
+from scotch_yoke_sim.recording.mcap_recorder import McapRecorder
+from scotch_yoke_sim.recording.mcap_schema import PROTO, WORLD_FRAME
 from scotch_yoke_sim.model.trace import SPRING_NAMES, in_plane
 
 

@@ -1,8 +1,7 @@
 """Habits that keep the code readable, checked on every test run: ruff's pyflakes and pycodestyle
 rules and mypy (both configured in pyproject.toml) pass, the public API is a literal list, the package says it
 is typed, and functions and modules stay short (README, Layout: at most 60 lines a function,
-400 a module). The few that are longer today are listed with their length; a listed one may
-only shrink, and a new one may not appear."""
+400 a module)."""
 
 from __future__ import annotations
 
@@ -17,20 +16,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SOURCES = (ROOT / "scotch_yoke_sim", ROOT / "controllers")
 FUNCTION_MAX, MODULE_MAX = 60, 400
-
-LONG_FUNCTIONS = {  # debts carried from before the redesign (issue 16): split them when touched
-    "scotch_yoke_sim/recording/mcap_recorder.py:_register_channels": 80,
-    "scotch_yoke_sim/recording/mcap_recorder.py:_write_scene": 72,
-    "scotch_yoke_sim/recording/recover.py:repair_mcap": 63,
-    "scotch_yoke_sim/recording/rerun_recorder.py:_log_static": 90,
-    "scotch_yoke_sim/recording/viewer.py:view": 76,
-    "controllers/velocity.py:__init__": 84,
-}
-LONG_MODULES = {
-    "scotch_yoke_sim/recording/mcap_recorder.py": 566,
-    "scotch_yoke_sim/recording/rerun_recorder.py": 569,
-    "controllers/velocity.py": 415,
-}
 
 
 def _files():
@@ -80,11 +65,5 @@ def test_functions_and_modules_stay_short() -> None:
     functions, modules = _lengths()
     long_f = {k: v for k, v in functions.items() if v > FUNCTION_MAX}
     long_m = {k: v for k, v in modules.items() if v > MODULE_MAX}
-    new = {k: v for k, v in long_f.items() if k not in LONG_FUNCTIONS}
-    grown = {k: (v, LONG_FUNCTIONS[k]) for k, v in long_f.items() if k in LONG_FUNCTIONS and v > LONG_FUNCTIONS[k]}
-    assert not new, f"functions over {FUNCTION_MAX} lines: {new}"
-    assert not grown, f"listed long functions that grew (now, listed): {grown}"
-    new = {k: v for k, v in long_m.items() if k not in LONG_MODULES}
-    grown = {k: (v, LONG_MODULES[k]) for k, v in long_m.items() if k in LONG_MODULES and v > LONG_MODULES[k]}
-    assert not new, f"modules over {MODULE_MAX} lines: {new}"
-    assert not grown, f"listed long modules that grew (now, listed): {grown}"
+    assert not long_f, f"functions over {FUNCTION_MAX} lines: {long_f}"
+    assert not long_m, f"modules over {MODULE_MAX} lines: {long_m}"

@@ -28,7 +28,7 @@ import json
 import os
 from collections import defaultdict
 from pathlib import Path
-from typing import Any, Callable, Iterator, Mapping
+from typing import Any, BinaryIO, Callable, Iterator, Mapping
 
 import numpy as np
 from mcap.exceptions import EndOfFile
@@ -105,36 +105,7 @@ def repair_mcap(source: Path, target: Path, status: Callable[[dict], dict[str, s
     except OSError as exc:
         raise recording_error("cannot create", tmp, exc) from exc
     try:
-        writer: Writer | None = None
-        schema_ids: dict[int, int] = {}
-        channel_ids: dict[int, int] = {}
-        topics: dict[int, str] = {}
-        for rec in complete_records(source):
-            if isinstance(rec, Header):
-                writer = Writer(out, compression=CompressionType.ZSTD)
-                writer.start(profile=rec.profile, library=rec.library)
-                stats["header"] = True
-                continue
-            if writer is None:
-                break  # not an MCAP (no header first)
-            if isinstance(rec, Schema) and rec.id not in schema_ids:
-                schema_ids[rec.id] = writer.register_schema(rec.name, rec.encoding, rec.data)
-            elif isinstance(rec, Channel) and rec.id not in channel_ids:
-                channel_ids[rec.id] = writer.register_channel(
-                    rec.topic, rec.message_encoding, schema_ids.get(rec.schema_id, 0), dict(rec.metadata))
-                topics[rec.id] = rec.topic
-            elif isinstance(rec, Message) and rec.channel_id in channel_ids:
-                writer.add_message(channel_ids[rec.channel_id], rec.log_time, rec.data, rec.publish_time, rec.sequence)
-                topic = topics[rec.channel_id]
-                stats["messages"][topic] += 1
-                if topic != "/scene":
-                    t0, t1 = stats["t_first_ns"], stats["t_last_ns"]
-                    stats["t_first_ns"] = rec.log_time if t0 is None else min(t0, rec.log_time)
-                    stats["t_last_ns"] = rec.log_time if t1 is None else max(t1, rec.log_time)
-            elif isinstance(rec, Attachment):
-                writer.add_attachment(rec.create_time, rec.log_time, rec.name, rec.media_type, rec.data)
-            elif isinstance(rec, Metadata) and rec.name != "run_status":
-                writer.add_metadata(rec.name, dict(rec.metadata))
+        writer = _copy_records(source, out, stats)
         if writer is None:
             raise NothingToRecover(f"{source} is not an MCAP file (no MCAP header in it)", source)
         stats["messages"] = dict(stats["messages"])
@@ -153,6 +124,46 @@ def repair_mcap(source: Path, target: Path, status: Callable[[dict], dict[str, s
         raise
     commit_part(tmp, target)
     return stats
+
+
+def _copy_records(source: Path, out: BinaryIO, stats: dict[str, Any]) -> Writer | None:
+    """Every complete record of `source` (but its run_status) added to a new MCAP writer on
+    `out`, counting the messages into `stats`; the writer, or None when `source` has no header."""
+    writer: Writer | None = None
+    schema_ids: dict[int, int] = {}
+    channel_ids: dict[int, int] = {}
+    topics: dict[int, str] = {}
+    for rec in complete_records(source):
+        if isinstance(rec, Header):
+            writer = Writer(out, compression=CompressionType.ZSTD)
+            writer.start(profile=rec.profile, library=rec.library)
+            stats["header"] = True
+            continue
+        if writer is None:
+            break  # not an MCAP (no header first)
+        if isinstance(rec, Schema) and rec.id not in schema_ids:
+            schema_ids[rec.id] = writer.register_schema(rec.name, rec.encoding, rec.data)
+        elif isinstance(rec, Channel) and rec.id not in channel_ids:
+            channel_ids[rec.id] = writer.register_channel(
+                rec.topic, rec.message_encoding, schema_ids.get(rec.schema_id, 0), dict(rec.metadata))
+            topics[rec.id] = rec.topic
+        elif isinstance(rec, Message) and rec.channel_id in channel_ids:
+            writer.add_message(channel_ids[rec.channel_id], rec.log_time, rec.data, rec.publish_time, rec.sequence)
+            _count(stats, topics[rec.channel_id], rec.log_time)
+        elif isinstance(rec, Attachment):
+            writer.add_attachment(rec.create_time, rec.log_time, rec.name, rec.media_type, rec.data)
+        elif isinstance(rec, Metadata) and rec.name != "run_status":
+            writer.add_metadata(rec.name, dict(rec.metadata))
+    return writer
+
+
+def _count(stats: dict[str, Any], topic: str, log_time: int) -> None:
+    """One message more on `topic`; the first and last log times [ns] but those of /scene."""
+    stats["messages"][topic] += 1
+    if topic != "/scene":
+        t0, t1 = stats["t_first_ns"], stats["t_last_ns"]
+        stats["t_first_ns"] = log_time if t0 is None else min(t0, log_time)
+        stats["t_last_ns"] = log_time if t1 is None else max(t1, log_time)
 
 
 def _file_info(mcap_path: Path) -> tuple[str, dict, dict, bool]:

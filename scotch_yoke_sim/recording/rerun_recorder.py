@@ -1,30 +1,5 @@
-"""Rerun recorder: a `.rrd` with the animated mechanism, the time series and a blueprint.
-
-Everything sits on one timeline, `sim_time` (a duration: simulation time,
-exactly round(t * 1e9) ns, the same stamps as the MCAP). Entities:
-
-- `mechanism/...` (3D; x-y is the plane of motion, y up, z out of the plane):
-  static `frame/rails`, `frame/O`, `frame/spring_anchors`; `crank` (Transform3D:
-  rotation phi about z) with static `crank/arm` and `crank/pin` (A);
-  `block` (translation (block_x, s, 0)) with `block/body`; `yoke` (translation
-  (0, s, 0)) with `yoke/frame` (the outer frame around the slot) and
-  `yoke/spring_anchors`; `springs` (4 line strips, frame anchor to yoke anchor,
-  grey at no force to red at the largest force, see `spring_force_scale`);
-  `forces/F01|F21|F23|F03` (arrows at O, A, the block and the yoke, in-plane
-  part, `force_arrow_scale` m per N, by default a crank length per 400 N,
-  drawn in front of the parts). Poses are decimated to at most
-  `pose_rate_hz` (default 100 Hz; the first row of each 1/pose_rate_hz bin of
-  simulation time, so the choice does not depend on chunk boundaries).
-- `plots/...` (Scalars, every recorded row): `torque/tau`; `speed/dphi`;
-  `reactions/F01|F21|F23|F03` (in-plane magnitudes); `rail_moment/M03`;
-  `springs/force/<name>`, `springs/length/<name>`; `friction/fric_O|fric_A`;
-  `stroke/s|block_x`, `stroke_speed/ds`, `acceleration/ddphi`; with a
-  controller also `speed/dphi_ref|dphi_hat`, `control/u|d_hat`,
-  `friction/D_hat`, `tracking/phi_error` (phi - phi_ref) and
-  `tracking/observer_error` (phi_hat - phi). The unwrapped angles themselves
-  (phi, phi_ref, phi_hat: straight ramps) are left to the MCAP.
-- `events`: a TextLog at close (INFO "run complete", or WARN with the reason).
-- `run/scenario` (JSON) and `run/model` (MJCF) as static TextDocuments.
+"""Rerun recorder: a `.rrd` with the animated mechanism, the time series and a blueprint
+(what it holds: `recording.rerun_layout`).
 
 Which series exist is fixed at `open()` by `has_controller`. Time series go
 out with `send_columns`, batched to at least `batch_rows` rows per call
@@ -32,11 +7,6 @@ out with `send_columns`, batched to at least `batch_rows` rows per call
 makes the file 1.6 times larger). Queued rows are the recorder's only
 growing memory, so it stays bounded; the file on disk lags the MCAP by at
 most that batch (`recover` rebuilds a killed run's RRD from the MCAP).
-
-The blueprint (sent with the recording) lays out the 3D view and the paper's
-figures: input torque (Fig. 2, 7), reactions (Fig. 6), crank speed (Fig. 8),
-control and disturbance estimate (Fig. 9, with a controller), and tabs for
-springs, friction, stroke and rail moment.
 
 How the file is written: the SDK encodes into a binary stream in memory, and
 every batch sent (as well as `open()` and `close()`) drains what it has
@@ -57,7 +27,6 @@ server (`recording.live`), beside the binary stream that feeds the file; both ge
 (recording name, blueprint, static entities, each batch, the status). The viewer therefore sees
 a batch as it is drained, every `batch_rows` rows (2 s of simulated time by default).
 """
-
 from __future__ import annotations
 
 import time
@@ -67,135 +36,10 @@ from typing import Any, Mapping
 
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
-from ..model.trace import SPRING_NAMES, in_plane
-from .rrd_stream import RrdAppender, RrdFormatError
 from ..rundir.run_folder import PartFileRecorder, RecordingError, recording_error, seal_part, to_json
-
-TIMELINE = "sim_time"
-
-GREY = np.array([150, 150, 150], dtype=np.float64)
-RED = np.array([225, 30, 30], dtype=np.float64)
-
-# Series colours (RGB).
-_C = {
-    "tau": (31, 119, 180),
-    "dphi": (31, 119, 180), "dphi_ref": (127, 127, 127), "dphi_hat": (255, 127, 14),
-    "F01": (214, 39, 40), "F21": (31, 119, 180), "F23": (44, 160, 44), "F03": (148, 103, 189),
-    "M03": (148, 103, 189),
-    "fric_O": (214, 39, 40), "fric_A": (31, 119, 180), "D_hat": (255, 127, 14), "fric_total": (44, 160, 44),
-    "fric_slot": (214, 39, 40), "fric_rail": (31, 119, 180),
-    "u": (31, 119, 180), "d_hat": (255, 127, 14),
-    "s": (31, 119, 180), "block_x": (44, 160, 44), "ds": (31, 119, 180),
-    "phi": (31, 119, 180), "phi_ref": (127, 127, 127), "phi_hat": (255, 127, 14), "ddphi": (31, 119, 180),
-    "phi_error": (31, 119, 180), "observer_error": (255, 127, 14),
-}
-_SPRING_COLOURS = ((214, 39, 40), (255, 127, 14), (31, 119, 180), (44, 160, 44))
-
-
-def _series() -> list[tuple[str, str, str]]:
-    """(entity path, column or derived name, legend) of the series logged without a controller."""
-    out = [
-        ("plots/torque/tau", "tau", "τ input torque [N m]"),
-        ("plots/speed/dphi", "dphi", "φ' crank speed [rad/s]"),
-        ("plots/reactions/F01", "F01", "|F01| joint O [N]"),
-        ("plots/reactions/F21", "F21", "|F21| joint A [N]"),
-        ("plots/reactions/F23", "F23", "|F23| slot [N]"),
-        ("plots/reactions/F03", "F03", "|F03| rail [N]"),
-        ("plots/rail_moment/M03", "M03", "M03 rail moment [N m]"),
-        ("plots/friction/fric_O", "fric_O", "friction torque at O [N m]"),
-        ("plots/friction/fric_A", "fric_A", "friction torque at A [N m]"),
-        ("plots/friction/fric_total", "fric_total", "friction torque MuJoCo applied [N m]"),
-        ("plots/prismatic_friction/fric_slot", "fric_slot", "Coulomb friction in the slot [N]"),
-        ("plots/prismatic_friction/fric_rail", "fric_rail", "Coulomb friction on the rail [N]"),
-        ("plots/stroke/s", "s", "s yoke displacement [m]"),
-        ("plots/stroke/block_x", "block_x", "block position in the slot [m]"),
-        ("plots/stroke_speed/ds", "ds", "s' yoke speed [m/s]"),
-        ("plots/acceleration/ddphi", "ddphi", "φ'' crank acceleration [rad/s²]"),
-    ]
-    for name in SPRING_NAMES:
-        out.append((f"plots/springs/force/{name}", f"spring_force:{name}", f"{name} force [N]"))
-        out.append((f"plots/springs/length/{name}", f"spring_length:{name}", f"{name} length [m]"))
-    return out
-
-
-def _controller_series() -> list[tuple[str, str, str]]:
-    return [
-        ("plots/speed/dphi_ref", "dphi_ref", "φ_R' reference speed [rad/s]"),
-        ("plots/speed/dphi_hat", "dphi_hat", "observer φ̂' [rad/s]"),
-        ("plots/control/u", "u", "u command [rad/s²]"),
-        ("plots/control/d_hat", "d_hat", "d̂ disturbance estimate [rad/s²]"),
-        ("plots/friction/D_hat", "D_hat", "D̂ disturbance estimate [N m]"),
-        ("plots/tracking/phi_error", "phi_error", "φ − φ_R tracking error [rad]"),
-        ("plots/tracking/observer_error", "observer_error", "φ̂ − φ observer error [rad]"),
-    ]
-
-
-def _series_values(cols: Mapping[str, np.ndarray], key: str) -> np.ndarray:
-    """Values of a series key: a scalar column, an in-plane magnitude, a spring, or derived."""
-    if key in ("F01", "F21", "F23", "F03"):
-        return in_plane(cols[key])
-    if key.startswith("spring_force:") or key.startswith("spring_length:"):
-        col, name = key.split(":")
-        return cols[col][:, SPRING_NAMES.index(name)]
-    if key == "phi_error":
-        return cols["phi"] - cols["phi_ref"]
-    if key == "observer_error":
-        return cols["phi_hat"] - cols["phi"]
-    return cols[key]
-
-
-def _colour(key: str) -> tuple[int, int, int]:
-    if ":" in key:
-        return _SPRING_COLOURS[SPRING_NAMES.index(key.split(":")[1])]
-    return _C.get(key, (31, 119, 180))
-
-
-def build_blueprint(has_controller: bool, *, view_distance: float = 0.8) -> rrb.Blueprint:
-    """The layout: 3D mechanism and run events left, the paper's figures right, more in tabs."""
-    figures: list[Any] = [
-        rrb.TimeSeriesView(origin="plots/torque", name="Input torque τ (Fig. 2, 7)"),
-        rrb.TimeSeriesView(origin="plots/reactions", name="Reactions, in-plane |F| (Fig. 6)"),
-        rrb.TimeSeriesView(origin="plots/speed", name="Crank speed φ' (Fig. 8)"),
-    ]
-    if has_controller:
-        figures.append(
-            rrb.TimeSeriesView(origin="plots/control", name="Control u and disturbance d̂ (Fig. 9)")
-        )
-    else:
-        figures.append(rrb.TimeSeriesView(origin="plots/friction", name="Friction torques"))
-    more: list[Any] = [
-        rrb.TimeSeriesView(origin="plots/springs/force", name="Spring forces"),
-        rrb.TimeSeriesView(origin="plots/springs/length", name="Spring lengths"),
-        rrb.TimeSeriesView(origin="plots/stroke", name="Stroke"),
-        rrb.TimeSeriesView(origin="plots/rail_moment", name="Rail moment"),
-        rrb.TimeSeriesView(origin="plots/prismatic_friction", name="Slot and rail friction"),
-    ]
-    if has_controller:
-        more.insert(1, rrb.TimeSeriesView(origin="plots/friction", name="Friction and its estimate"))
-        more.append(rrb.TimeSeriesView(origin="plots/tracking", name="Tracking and observer errors"))
-    view3d = rrb.Spatial3DView(
-        origin="mechanism",
-        name="Mechanism",
-        eye_controls=rrb.EyeControls3D(
-            position=[0.0, 0.0, view_distance], look_target=[0.0, 0.0, 0.0], eye_up=[0.0, 1.0, 0.0]
-        ),
-    )
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(view3d, rrb.TextLogView(origin="events", name="Run events"), row_shares=[5, 1]),
-            rrb.Vertical(rrb.Grid(*figures, grid_columns=2), rrb.Tabs(*more), row_shares=[2, 1]),
-            column_shares=[2, 3],
-        ),
-        rrb.TimePanel(timeline=TIMELINE),
-    )
-
-
-def _half_thickness(geometry: Mapping[str, Any]) -> float:
-    """Half-thickness along z of the drawn parts (the plant is planar) [m]."""
-    return max(float(geometry["pin_radius"]), 0.005)
-
+from .rerun_layout import GREY, RED, TIMELINE, build_blueprint, half_thickness, series, series_values, static_entities
+from .rrd_stream import RrdAppender, RrdFormatError
 
 class RerunRecorder(PartFileRecorder):
     """Records a run to a Rerun `.rrd` at `path` (own RecordingStream, not the global one).
@@ -264,7 +108,7 @@ class RerunRecorder(PartFileRecorder):
         rec.send_recording_start_time_nanos(time.time_ns())
         rec.send_recording_name(self.path.parent.name or self.path.stem)
         rec.send_blueprint(build_blueprint(self._has_controller), make_active=True, make_default=True)
-        self._series = _series() + (_controller_series() if self._has_controller else [])
+        self._series = series(self._has_controller)
         self._log_static(mjcf_xml, scenario_json)
         try:
             self._drain()
@@ -359,91 +203,8 @@ class RerunRecorder(PartFileRecorder):
     def _log_static(self, mjcf_xml: str, scenario_json: str) -> None:
         rec = self._rec
         assert rec is not None
-        g = self._geometry
-        l = float(g["crank_length"])
-        r = float(g["pin_radius"])
-        bhx, bhy = (float(v) for v in g["block_half_size"])
-        yhx, yhy = (float(v) for v in g["yoke_half_size"])
-        slot = float(g["slot_half_length"])
-        rail = float(g["rail_half_length"])
-        hz = _half_thickness(g)
-
-        rec.log("mechanism", rr.ViewCoordinates.RIGHT_HAND_Y_UP, static=True)
-        rec.log(
-            "mechanism/frame/rails",
-            rr.Boxes3D(
-                centers=[[-yhx - hz / 2, 0, 0], [yhx + hz / 2, 0, 0]],
-                half_sizes=[[hz / 2, rail, hz / 2]] * 2,
-                colors=[(120, 120, 120)],
-                fill_mode="solid",
-            ),
-            static=True,
-        )
-        rec.log(
-            "mechanism/frame/O",
-            rr.Points3D([[0, 0, 0]], radii=[1.2 * r], colors=[(90, 90, 90)], labels=["O"]),
-            static=True,
-        )
-        rec.log(
-            "mechanism/frame/spring_anchors",
-            rr.Points3D(g["spring_frame_anchors"], radii=[0.6 * r], colors=[(90, 90, 90)]),
-            static=True,
-        )
-        rec.log(
-            "mechanism/crank/arm",
-            rr.Boxes3D(
-                centers=[[l / 2, 0, 2 * hz]],
-                half_sizes=[[l / 2 + r, r, hz / 2]],
-                colors=[(245, 140, 25)],
-                fill_mode="solid",
-            ),
-            static=True,
-        )
-        rec.log(
-            "mechanism/crank/pin",
-            rr.Points3D([[l, 0, 0]], radii=[r], colors=[(245, 140, 25)], labels=["A"]),
-            static=True,
-        )
-        rec.log(
-            "mechanism/block/body",
-            rr.Boxes3D(half_sizes=[[bhx, bhy, hz]], colors=[(50, 115, 215)], fill_mode="solid"),
-            static=True,
-        )
-        slot_hw = bhy  # the slot is as wide as the block
-        bar = max(yhy - slot_hw, 1e-3)
-        centers = [[0, slot_hw + bar / 2, 0], [0, -(slot_hw + bar / 2), 0]]
-        halves = [[yhx, bar / 2, hz], [yhx, bar / 2, hz]]
-        end = yhx - slot
-        if end > 1e-6:
-            for sgn in (-1, 1):
-                centers.append([sgn * (slot + end / 2), 0, 0])
-                halves.append([end / 2, slot_hw, hz])
-        rec.log(
-            "mechanism/yoke/frame",
-            rr.Boxes3D(centers=centers, half_sizes=halves, colors=[(115, 128, 140)], fill_mode="solid"),
-            static=True,
-        )
-        rec.log(
-            "mechanism/yoke/spring_anchors",
-            rr.Points3D(g["spring_yoke_anchors"], radii=[0.6 * r], colors=[(115, 128, 140)]),
-            static=True,
-        )
-        rec.log(
-            "mechanism/springs",
-            rr.LineStrips3D.from_fields(
-                radii=[0.35 * r], labels=list(g.get("spring_names", SPRING_NAMES)), show_labels=False
-            ),
-            static=True,
-        )
-        arrow_colours = {"F01": _C["F01"], "F21": _C["F21"], "F23": _C["F23"], "F03": _C["F03"]}
-        for key, colour in arrow_colours.items():
-            rec.log(
-                f"mechanism/forces/{key}",
-                rr.Arrows3D.from_fields(colors=[colour], radii=[0.25 * r], labels=[key], show_labels=False),
-                static=True,
-            )
-        for path, key, legend in self._series:
-            rec.log(path, rr.SeriesLines(names=legend, colors=[_colour(key)]), static=True)
+        for path, archetype in static_entities(self._geometry, self._series):
+            rec.log(path, archetype, static=True)
         rec.log("run/scenario", rr.TextDocument(scenario_json, media_type="text/plain"), static=True)
         rec.log("run/model", rr.TextDocument(mjcf_xml, media_type="text/plain"), static=True)
 
@@ -457,7 +218,7 @@ class RerunRecorder(PartFileRecorder):
         ns = cols["_ns"]
         times = [rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))]
         for path, key, _legend in self._series:
-            rec.send_columns(path, indexes=times, columns=rr.Scalars.columns(scalars=_series_values(cols, key)))
+            rec.send_columns(path, indexes=times, columns=rr.Scalars.columns(scalars=series_values(cols, key)))
         self._send_poses(cols)
 
     def _pose_mask(self, t: np.ndarray) -> np.ndarray:
@@ -512,7 +273,7 @@ class RerunRecorder(PartFileRecorder):
         # Reaction arrows (in-plane part), at the point where each acts, drawn in front of the parts.
         scale = self._arrow_scale()
         l = float(g["crank_length"])
-        front = np.full(n, 4.0 * _half_thickness(g))
+        front = np.full(n, 4.0 * half_thickness(g))
         origins = {
             "F01": np.stack([zeros, zeros, front], axis=1),
             "F21": np.stack([l * np.cos(phi), l * np.sin(phi), front], axis=1),

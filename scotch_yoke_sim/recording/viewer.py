@@ -93,26 +93,36 @@ def view(
         return EXIT_MISSING
     rrd = run_dir / RRD_NAME
     if not rrd.is_file():
-        part = rrd.with_name(rrd.name + PART_SUFFIX)
-        if part.exists():
-            print(
-                f"{run_dir} has no {RRD_NAME}, only {part.name}: the run's Rerun recording was never "
-                f"finished (the run was killed, or writing it failed). `scotch-yoke recover {run_dir}` "
-                f"rebuilds {RRD_NAME} from the MCAP of a killed run; the {part.name} itself opens with "
-                f"`rerun {part}` up to where it was written.",
-                file=out,
-            )
-        else:
-            print(f"{run_dir} has no {RRD_NAME} (was the run recorded with Rerun?).", file=out)
-        mcap = run_dir / MCAP_NAME
-        if mcap.is_file():
-            print(f"The MCAP {mcap} is there: open it in Foxglove or with `rerun {mcap}`.", file=out)
+        _say_missing(run_dir, rrd, out)
         return EXIT_MISSING
     if not has_display(env):
         print(NO_DISPLAY, file=out)
         print(elsewhere_message(run_dir), file=out)
         return EXIT_HEADLESS
 
+    return _launch(run_dir, rrd, env, startup_wait_s, out)
+
+
+def _say_missing(run_dir: Path, rrd: Path, out: TextIO) -> None:
+    """Why there is no run.rrd to open, and what there is instead."""
+    part = rrd.with_name(rrd.name + PART_SUFFIX)
+    if part.exists():
+        print(
+            f"{run_dir} has no {RRD_NAME}, only {part.name}: the run's Rerun recording was never "
+            f"finished (the run was killed, or writing it failed). `scotch-yoke recover {run_dir}` "
+            f"rebuilds {RRD_NAME} from the MCAP of a killed run; the {part.name} itself opens with "
+            f"`rerun {part}` up to where it was written.",
+            file=out,
+        )
+    else:
+        print(f"{run_dir} has no {RRD_NAME} (was the run recorded with Rerun?).", file=out)
+    mcap = run_dir / MCAP_NAME
+    if mcap.is_file():
+        print(f"The MCAP {mcap} is there: open it in Foxglove or with `rerun {mcap}`.", file=out)
+
+
+def _launch(run_dir: Path, rrd: Path, env: dict[str, str], startup_wait_s: float, out: TextIO) -> int:
+    """Start the viewer on `rrd`, detached; wait up to `startup_wait_s` for a failure at start-up."""
     with tempfile.TemporaryFile(mode="w+b") as log:
         try:
             proc = subprocess.Popen(

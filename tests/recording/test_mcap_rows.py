@@ -18,7 +18,7 @@ from hypothesis.extra.numpy import arrays
 from mcap_reference import reference_messages
 from support import constant_speed_trace
 
-from scotch_yoke_sim.recording.mcap_recorder import PROTO, ROW_MESSAGES, row_encoder, row_values
+from scotch_yoke_sim.recording.mcap_schema import PROTO, ROW_MESSAGES, row_encoder, row_values
 from scotch_yoke_sim.recording.mcap_rows import TIME, RecordEncoder
 from scotch_yoke_sim.model.trace import COLUMNS
 

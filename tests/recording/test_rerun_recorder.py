@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from scotch_yoke_sim.recording import DEFAULT_RECORD_RATE_HZ, McapRecorder, RerunRecorder, RunFolder
-from scotch_yoke_sim.recording.rerun_recorder import GREY, RED
+from scotch_yoke_sim.recording.rerun_layout import GREY, RED
 from scotch_yoke_sim.model.trace import SPRING_NAMES, Trace, in_plane
 from support import GEOMETRY, MJCF, SCENARIO, L, Rrd, constant_speed_trace
 from support import record as support_record
