@@ -13,11 +13,29 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from ..metrics.catalogue import lookup
 from ..model import analytic, paper
 from ..model.params import Params
 from ..model.trace import History, Trace, Window, in_plane
 
 Row = tuple[str, str, float, float | None, float | None]  # label, unit, simulated, analytic, paper
+
+
+def _unit(figure: str) -> str:
+    """A figure's unit, as the figure catalogue declares it (metrics.catalogue)."""
+    declared = lookup(figure)
+    if declared is None:
+        raise KeyError(f"figure {figure!r} is not declared in metrics.catalogue")
+    return declared.unit
+
+
+def _at(figures: Mapping[str, float], figure: str) -> float:
+    """A time figure [s] as a time since the run's start, by its declared time base: a time
+    relative to the event (t_event, the friction's start or the ramp's end) plus t_event."""
+    declared = lookup(figure)
+    if declared is None or declared.unit != "s" or not declared.time_base:
+        raise KeyError(f"figure {figure!r} is not a time with a time base in metrics.catalogue")
+    return figures["t_event"] + figures[figure] if declared.time_base == "event" else figures[figure]
 
 
 def speed_label(w: float) -> str:
@@ -35,46 +53,46 @@ def constant_speed_rows(figures: dict[str, dict[str, float]], reductions: dict[s
     if "unbalanced" in figures:
         u = figures["unbalanced"]
         rows += [
-            ("unbalanced: input torque amplitude (Fig. 2)", "N m", u["torque_amplitude_sim"], u["torque_amplitude_analytic"], P["torque_amplitude_unbalanced"]),
-            ("unbalanced: peak |F01| joint O (Fig. 6)", "N", u["F01_max_sim"], u["F01_max_analytic"], None),
-            ("unbalanced: peak |F21| joint A (Fig. 6)", "N", u["F21_max_sim"], u["F21_max_analytic"], None),
-            ("unbalanced: peak |F23| slot", "N", u["F23_max_sim"], u["F23_max_analytic"], None),
-            ("unbalanced: peak rail moment M03", "N m", u["M03_max_sim"], u["M03_max_analytic"], None),
+            ("unbalanced: input torque amplitude (Fig. 2)", _unit("torque_amplitude_sim"), u["torque_amplitude_sim"], u["torque_amplitude_analytic"], P["torque_amplitude_unbalanced"]),
+            ("unbalanced: peak |F01| joint O (Fig. 6)", _unit("F01_max_sim"), u["F01_max_sim"], u["F01_max_analytic"], None),
+            ("unbalanced: peak |F21| joint A (Fig. 6)", _unit("F21_max_sim"), u["F21_max_sim"], u["F21_max_analytic"], None),
+            ("unbalanced: peak |F23| slot", _unit("F23_max_sim"), u["F23_max_sim"], u["F23_max_analytic"], None),
+            ("unbalanced: peak rail moment M03", _unit("M03_max_sim"), u["M03_max_sim"], u["M03_max_analytic"], None),
         ]
     if "unbalanced_friction" in figures:
         uf = figures["unbalanced_friction"]
         rows += [
-            ("unbalanced+friction: mean friction torque", "N m", uf["friction_mean_sim"], uf["friction_mean_analytic"], None),
-            ("unbalanced+friction: peak input torque", "N m", uf["torque_peak_sim"], uf["torque_peak_analytic"], None),
+            ("unbalanced+friction: mean friction torque", _unit("friction_mean_sim"), uf["friction_mean_sim"], uf["friction_mean_analytic"], None),
+            ("unbalanced+friction: peak input torque", _unit("torque_peak_sim"), uf["torque_peak_sim"], uf["torque_peak_analytic"], None),
         ]
     if "balanced" in figures:
         b = figures["balanced"]
         rows += [
-            ("balanced: |F01| joint O, min", "N", b["F01_min_sim"], b["F01_min_analytic"], P["F01_balanced"]),
-            ("balanced: |F01| joint O, max", "N", b["F01_max_sim"], b["F01_max_analytic"], P["F01_balanced"]),
-            ("balanced: |F21| joint A, min", "N", b["F21_min_sim"], b["F21_min_analytic"], P["F21_balanced"]),
-            ("balanced: |F21| joint A, max", "N", b["F21_max_sim"], b["F21_max_analytic"], P["F21_balanced"]),
-            ("balanced: peak |F23| slot", "N", b["F23_max_sim"], 0.0, 0.0 if with_paper else None),
-            ("balanced: peak |F03| rail", "N", b["F03_max_sim"], 0.0, 0.0 if with_paper else None),
-            ("balanced: peak input torque, no friction", "N m", b["torque_peak_sim"], 0.0, None),
+            ("balanced: |F01| joint O, min", _unit("F01_min_sim"), b["F01_min_sim"], b["F01_min_analytic"], P["F01_balanced"]),
+            ("balanced: |F01| joint O, max", _unit("F01_max_sim"), b["F01_max_sim"], b["F01_max_analytic"], P["F01_balanced"]),
+            ("balanced: |F21| joint A, min", _unit("F21_min_sim"), b["F21_min_sim"], b["F21_min_analytic"], P["F21_balanced"]),
+            ("balanced: |F21| joint A, max", _unit("F21_max_sim"), b["F21_max_sim"], b["F21_max_analytic"], P["F21_balanced"]),
+            ("balanced: peak |F23| slot", _unit("F23_max_sim"), b["F23_max_sim"], 0.0, 0.0 if with_paper else None),
+            ("balanced: peak |F03| rail", _unit("F03_max_sim"), b["F03_max_sim"], 0.0, 0.0 if with_paper else None),
+            ("balanced: peak input torque, no friction", _unit("torque_peak_sim"), b["torque_peak_sim"], 0.0, None),
         ]
     if "balanced_friction" in figures:
         bf = figures["balanced_friction"]
         rows += [
-            ("balanced+friction: input torque, mean (Fig. 7)", "N m", bf["torque_mean_sim"], bf["torque_mean_analytic"], P["torque_balanced_friction"]),
-            ("balanced+friction: input torque, max - min", "N m", 2 * bf["torque_amplitude_sim"], 0.0, None),
+            ("balanced+friction: input torque, mean (Fig. 7)", _unit("torque_mean_sim"), bf["torque_mean_sim"], bf["torque_mean_analytic"], P["torque_balanced_friction"]),
+            ("balanced+friction: input torque, max - min", _unit("torque_amplitude_sim"), 2 * bf["torque_amplitude_sim"], 0.0, None),
         ]
     if "balanced" in figures:
         b = figures["balanced"]
         rows += [
-            ("balanced: spring pair peak force", "N", b["spring_pair_force_max"], b["spring_pair_force_max_analytic"], None),
-            ("balanced: max |x - l sin(phi)| (Fig. 3)", "m", b["spring_x_max_error"], 0.0, None),
+            ("balanced: spring pair peak force", _unit("spring_pair_force_max"), b["spring_pair_force_max"], b["spring_pair_force_max_analytic"], None),
+            ("balanced: max |x - l sin(phi)| (Fig. 3)", _unit("spring_x_max_error"), b["spring_x_max_error"], 0.0, None),
         ]
     if reductions is not None:
         rows += [
-            ("reduction of peak |F21|, joint A", "%", reductions["joint_A_sim"], reductions["joint_A_analytic"], P["reduction_joint_A"]),
-            ("reduction of peak |F01|, joint O", "%", reductions["joint_O_sim"], reductions["joint_O_analytic"], P["reduction_joint_O"]),
-            ("reduction of peak input torque", "%", reductions["input_torque_sim"], reductions["input_torque_analytic"], P["reduction_input_torque"]),
+            ("reduction of peak |F21|, joint A", _unit("joint_A_sim"), reductions["joint_A_sim"], reductions["joint_A_analytic"], P["reduction_joint_A"]),
+            ("reduction of peak |F01|, joint O", _unit("joint_O_sim"), reductions["joint_O_sim"], reductions["joint_O_analytic"], P["reduction_joint_O"]),
+            ("reduction of peak input torque", _unit("input_torque_sim"), reductions["input_torque_sim"], reductions["input_torque_analytic"], P["reduction_input_torque"]),
         ]
     return rows
 
@@ -323,23 +341,23 @@ def closed_loop_rows(name: str, f: dict[str, float], params: Params, ideal: bool
     closed_form = float(np.mean(sum(analytic.bearing_friction(params, mags["F01"], mags["F21"]))))
     friction = closed_form if math.isfinite(f["friction_mean_last_s"]) and f["friction_mean_last_s"] != 0 else None
     rows: list[Row] = [
-        (f"{name}: peak speed dip after t = {t_ev:g} s", "rad/s", f["speed_dip"], None, None),
+        (f"{name}: peak speed dip after t = {t_ev:g} s", _unit("speed_dip"), f["speed_dip"], None, None),
         (f"{name}: peak speed dip, relative", "%", 100 * f["speed_dip_rel"], None, None),
-        (f"{name}: back within 1 % of {speed_label(params.design_speed)} at t", "s", t_ev + f["speed_settle_1pct"], None, None),
-        (f"{name}: back within 0.1 % at t", "s", t_ev + f["speed_settle_0.1pct"], None, P["speed_recovered_at"] if ideal else None),
-        (f"{name}: back within 0.01 % at t", "s", t_ev + f["speed_settle_0.01pct"], None, None),
-        (f"{name}: mean speed error, last second", "rad/s", f["speed_error_mean_last_s"], 0.0, 0.0 if ideal else None),
-        (f"{name}: RMS speed ripple, last second", "rad/s", f["speed_ripple_rms"], None, None),
-        (f"{name}: mean control torque, last second", "N m", f["torque_mean_last_s"], friction, P["u_final"] if ideal else None),
-        (f"{name}: RMS control torque, last second", "N m", f["torque_rms_last_s"], None, None),
-        (f"{name}: plant's friction torque, last second", "N m", -f["friction_mean_last_s"], friction, None),
-        (f"{name}: D_hat, last second", "N m", f["D_hat_mean_last_s"], None if friction is None else -friction,
+        (f"{name}: back within 1 % of {speed_label(params.design_speed)} at t", "s", _at(f, "speed_settle_1pct"), None, None),
+        (f"{name}: back within 0.1 % at t", "s", _at(f, "speed_settle_0.1pct"), None, P["speed_recovered_at"] if ideal else None),
+        (f"{name}: back within 0.01 % at t", "s", _at(f, "speed_settle_0.01pct"), None, None),
+        (f"{name}: mean speed error, last second", _unit("speed_error_mean_last_s"), f["speed_error_mean_last_s"], 0.0, 0.0 if ideal else None),
+        (f"{name}: RMS speed ripple, last second", _unit("speed_ripple_rms"), f["speed_ripple_rms"], None, None),
+        (f"{name}: mean control torque, last second", _unit("torque_mean_last_s"), f["torque_mean_last_s"], friction, P["u_final"] if ideal else None),
+        (f"{name}: RMS control torque, last second", _unit("torque_rms_last_s"), f["torque_rms_last_s"], None, None),
+        (f"{name}: plant's friction torque, last second", _unit("friction_mean_last_s"), -f["friction_mean_last_s"], friction, None),
+        (f"{name}: D_hat, last second", _unit("D_hat_mean_last_s"), f["D_hat_mean_last_s"], None if friction is None else -friction,
          P["disturbance"] if ideal else None),
     ]
     if not ideal:
         rows += [
-            (f"{name}: |F01| range, last second", "N", f["F01_max_last_s"] - f["F01_min_last_s"], None, None),
-            (f"{name}: |F21| range, last second", "N", f["F21_max_last_s"] - f["F21_min_last_s"], None, None),
+            (f"{name}: |F01| range, last second", _unit("F01_max_last_s"), f["F01_max_last_s"] - f["F01_min_last_s"], None, None),
+            (f"{name}: |F21| range, last second", _unit("F21_max_last_s"), f["F21_max_last_s"] - f["F21_min_last_s"], None, None),
         ]
     return rows
 

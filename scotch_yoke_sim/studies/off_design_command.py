@@ -19,7 +19,7 @@ from typing import Callable
 
 from ..reports import sweep_table as tables
 from . import off_design, off_design_report
-from .inputs import InputError, checked_base, checked_out, write_report
+from .inputs import InputError, add_mechanism_arguments, add_run_arguments, checked_base, checked_out, write_report
 from .off_design import DEFAULT_BAND, DEFAULT_POINTS, DEFAULT_SPEEDS, OffDesignStudy
 from .registry import Outcome
 from .spring_design import Comparison, DesignError
@@ -31,21 +31,13 @@ REL_TOL = ABS_TOL = 1e-3
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The subcommand's options."""
 
-    p.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO, metavar="SCENARIO",
-                   help="constant-speed scenario (file or shipped name) whose [params] is the mechanism, tuned at its "
-                        "design_speed, and whose [numerics] and [run] cycles set the runs")
-    p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
-                   help="change a [params] field of the mechanism (repeatable)")
+    add_mechanism_arguments(p, DEFAULT_SCENARIO, "the mechanism", ", tuned at its design_speed,")
     p.add_argument("--speeds", type=float, nargs=2, default=list(DEFAULT_SPEEDS), metavar=("LOW", "HIGH"),
                    help="crank speeds as fractions of design_speed")
     p.add_argument("--points", type=int, default=DEFAULT_POINTS, help="speeds from LOW to HIGH, ends included")
     p.add_argument("--band", type=float, nargs=2, default=list(DEFAULT_BAND), metavar=("LOW", "HIGH"),
                    help="the band k* is designed for, as fractions of design_speed")
-    p.add_argument("--cycles", type=int, default=argparse.SUPPRESS,
-                   help="revolutions per run, the last analysed (default: the scenario's [run] cycles)")
-    p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of the batched runs (0: all CPUs)")
-    p.add_argument("--out", type=Path, default=argparse.SUPPRESS,
-                   help="output folder, new or empty (default: logs/<date-time>-off_design)")
+    add_run_arguments(p, "off_design")
 
 
 @dataclass(frozen=True)

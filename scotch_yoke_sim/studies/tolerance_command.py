@@ -23,7 +23,7 @@ from typing import Callable
 from ..config.scenario import ScenarioError
 from ..reports import sweep_table as tables
 from . import tolerance, tolerance_report
-from .inputs import InputError, checked_base, checked_out, write_report
+from .inputs import InputError, add_mechanism_arguments, add_run_arguments, checked_base, checked_out, write_report
 from .registry import Outcome
 from .tolerance import DEFAULT_SAMPLES, DEFAULT_SEED, DEFAULT_TOLERANCES, ToleranceError, ToleranceResult, ToleranceStudy, scaled
 
@@ -35,11 +35,7 @@ OFF = "off"
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The subcommand's options."""
 
-    p.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO, metavar="SCENARIO",
-                   help="constant-speed scenario (file or shipped name) whose [params] is the nominal mechanism and "
-                        "whose [numerics] and [run] cycles set the runs")
-    p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
-                   help="change a [params] field of the nominal mechanism (repeatable)")
+    add_mechanism_arguments(p, DEFAULT_SCENARIO, "the nominal mechanism")
     p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, help="Monte Carlo samples")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of numpy's default_rng")
     p.add_argument("--tolerance", action="append", default=[], metavar="FIELD=DIST",
@@ -48,11 +44,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "'seat_gap_upper={distribution=\"uniform\", low=-0.001, high=0.001}' [the field's unit]; "
                         f"FIELD={OFF} leaves a field at its nominal value (repeatable)")
     p.add_argument("--scale", type=float, default=1.0, help="every spread times this (0: no tolerances at all)")
-    p.add_argument("--cycles", type=int, default=argparse.SUPPRESS,
-                   help="revolutions per run, the last analysed (default: the scenario's [run] cycles)")
-    p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of the batched runs (0: all CPUs)")
-    p.add_argument("--out", type=Path, default=argparse.SUPPRESS,
-                   help="output folder, new or empty (default: logs/<date-time>-tolerance)")
+    add_run_arguments(p, "tolerance")
 
 
 def tolerances(specs: list[str]) -> dict:
