@@ -20,6 +20,8 @@ from .design import Design, check_positive
 from .reference import ConstantSpeed, SpeedReferences
 from .variants import count_variants, is_sequence, per_variant
 from .velocity import VelocityControllerBank
+from .design import make_design
+from .metrics import settling_time, speed_loop_metrics
 
 __all__ = ["IdealRun", "simulate_paper", "report"]
 
@@ -106,8 +108,6 @@ def simulate_paper(design: Design | Sequence[Design], t_end: float = 20.0, d: An
 
 def report() -> None:
     """Print the Figure 8-9 figures for T_P = T_R = 1 s and 0.1 s (d = -0.48 from t = 4 s)."""
-    from .design import make_design
-    from .metrics import settling_time, speed_loop_metrics
 
     for T in (1.0, 0.1):
         run = simulate_paper(make_design(T, T))

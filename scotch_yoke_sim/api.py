@@ -33,6 +33,11 @@ from .sim import mujoco_log
 from .results import Result, RunResult, SweepResult
 from .config.scenario import Scenario, ScenarioError, check_command, from_dict, load
 from .runner.preflight import check_runnable
+from .config.files import resolve
+from .runner.distributed import run_distributed
+from .runner.sweep import run_batch
+from .reports.sweep_table import Row
+from .recording.live import LiveRequest
 
 LiveOption = bool | str | None
 """`live=`: False/None off; True: a viewer spawned here (a display) or a server with the web
@@ -52,7 +57,6 @@ def load_scenario(source: str | Path | Mapping[str, Any] | Scenario) -> Scenario
         return source
     if isinstance(source, Mapping):
         return from_dict(copy.deepcopy(dict(source)), source="<dict>", batched=True)
-    from .config.files import resolve
 
     return load(resolve(source, "scenario"), batched=True)
 
@@ -202,10 +206,8 @@ def _sweep_rows(sc: Scenario, threads: int, workers: int | None, scheduler: str 
     commands.sweep does: one tables.Row per variant, in order."""
     variants = sc.variants()
     if workers is None and scheduler is None:
-        from .runner.sweep import run_batch
 
         return run_batch(variants, nthread=threads)
-    from .runner.distributed import run_distributed
 
     return run_distributed(variants, chunk_size=chunk_size, workers=workers, scheduler=scheduler,
                            on_chunk=lambda done, total: log(f"{sc.name}: chunk {done} of {total} back"))
@@ -214,7 +216,6 @@ def _sweep_rows(sc: Scenario, threads: int, workers: int | None, scheduler: str 
 def _rows(sc: Scenario, runs) -> list:
     """Table rows of a sweep run one by one: a variant's runs (constant speed: its cases, their
     figures as "<case>.<figure>"), its folder, the first unexpected verdict (else the expected)."""
-    from .reports.sweep_table import Row
 
     varied = dict(zip([n for n, _ in sc.variants()], sc.sweep_table()))
     by_variant: dict[str, list] = {}
@@ -250,7 +251,6 @@ def _live_url(live: LiveOption, record: bool, log) -> str | None:
         return None
     if not record:
         raise ValueError("live streams the run's Rerun recording: it needs record=True")
-    from .recording.live import LiveRequest
 
     target = LiveRequest(connect=None if live is True else str(live)).start()
     (log or print)(target.describe())

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any, Literal, Mapping
 
 import numpy as np
+from .recording import read_columns
 
 Source = Literal["window", "recording"]
 
@@ -85,7 +86,6 @@ class RunResult:
             mcap = self.folder / "run.mcap" if self.folder is not None else None
             if mcap is None or not mcap.is_file():
                 raise FileNotFoundError(f"run {self.name}: no recording at {mcap} (was it run with record=False?)")
-            from .recording import read_columns
 
             return read_columns(mcap)
         raise ValueError(f"source = {source!r} is not allowed: must be 'window' or 'recording'")

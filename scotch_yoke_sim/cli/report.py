@@ -17,7 +17,7 @@ import json
 from pathlib import Path
 
 from ..recording.mcap_reader import read_trace
-from ..reports import comparison as report
+from ..reports import plots
 from ..reports.folder import (
     SCENARIO_INDEX,
     STUDY_INDEX,
@@ -62,14 +62,14 @@ def redraw_figures(sc_dir: Path) -> list[Path]:
         for vdir, runs in groups.items():
             first = next(iter(runs.values()))[0]
             title = view.name + (f" {first.variant}" if first.variant else "")
-            drawn += report.constant_speed_figures(vdir, params_of(first.scenario), {k: v[1] for k, v in runs.items()}, title)
+            drawn += plots.constant_speed_figures(vdir, params_of(first.scenario), {k: v[1] for k, v in runs.items()}, title)
     else:
         for r in view.runs:
             if (r.dir / "run.mcap").is_file():
                 trace = read_trace(r.dir / "run.mcap")
                 if trace.n > 1:
                     title = view.name if r.label == view.name else f"{view.name} {r.label}"
-                    drawn += report.closed_loop_figures(r.dir, trace, title)
+                    drawn += plots.closed_loop_figures(r.dir, trace, title)
     return drawn
 
 

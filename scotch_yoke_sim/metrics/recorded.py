@@ -15,6 +15,7 @@ import numpy as np
 from ..model.params import from_mapping
 from .closed_loop import ClosedLoopFigures
 from .constant_speed import CycleFigures
+from ..model.plant import Plant  # the springs' arms, for the rail moment of mismatched springs
 
 
 def figures_from_recording(columns: Mapping[str, np.ndarray], scenario: Mapping[str, Any]) -> dict[str, float]:
@@ -38,7 +39,6 @@ def figures_from_recording(columns: Mapping[str, np.ndarray], scenario: Mapping[
     raw = {k: v for k, v in scenario.get("params", {}).items() if k != "derived" and v is not None}
     case = scenario.get("case", {})
     params = from_mapping(raw).replace(springs=bool(case.get("springs", raw.get("springs", True))))
-    from ..model.plant import Plant  # the springs' arms, for the rail moment of mismatched springs
 
     cycle = CycleFigures(params, len(t), dt, bool(case.get("friction", False)), Plant(params).spring_arms)
     cycle.update(columns, 0)

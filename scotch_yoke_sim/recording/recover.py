@@ -40,6 +40,7 @@ from mcap.writer import CompressionType, Writer
 from .mcap_reader import read_columns
 from ..rundir.summary import SUMMARY_NAME, run_summary, write_run_summary
 from ..rundir.run_folder import PART_SUFFIX, RecordingError, RunFolder, commit_part, part_path, recording_error
+from .rerun_recorder import RerunRecorder
 
 FiguresFromColumns = Callable[[dict[str, np.ndarray]], Mapping[str, float]]
 
@@ -237,7 +238,6 @@ def recover(run_dir: Path | str, figures_from_columns: FiguresFromColumns | None
 def _rebuild_rrd(folder: RunFolder, columns: dict[str, np.ndarray], mjcf: str, scenario: dict, geometry: dict,
                  has_controller: bool, reason: str, rows_per_write: int = 1000) -> Path:
     """run.rrd from the recovered columns, written as run.recovered.rrd(.part) and renamed."""
-    from .rerun_recorder import RerunRecorder
 
     tmp = folder.dir / "run.recovered.rrd"
     rec = RerunRecorder(tmp)

@@ -26,6 +26,10 @@ from typing import Any, cast
 from . import comparison as report
 from ..model.params import Params
 from ..rundir.summary import SUMMARY_NAME, figures_of
+from ..config.settings import CASES
+from ..metrics.constant_speed import reductions
+from ..rundir.run_folder import atomic_write_bytes
+from ..rundir.run_folder import to_json
 
 SCENARIO_INDEX = SUMMARY_NAME
 STUDY_INDEX = "study.json"
@@ -102,8 +106,6 @@ class ScenarioView:
 
 def load_scenario(sc_dir: Path) -> ScenarioView:
     """Read a finished scenario folder and rebuild its tables from the saved figures."""
-    from ..config.settings import CASES
-    from ..metrics.constant_speed import reductions
 
     sc_dir = Path(sc_dir)
     resolved = _read(sc_dir / "scenario.json")
@@ -269,8 +271,6 @@ def to_html(blocks: list[Block], title: str, base: Path) -> str:
 
 
 def _write(path: Path, text: str) -> None:
-    from ..rundir.run_folder import atomic_write_bytes
-
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
@@ -285,7 +285,6 @@ def write_scenario_report(sc_dir: Path) -> ScenarioView:
 
 def write_study_index(out: Path, name: str, scenario_names: list[str]) -> None:
     """<study>/study.json: the study's name and scenario folders, in order."""
-    from ..rundir.run_folder import to_json
 
     _write(Path(out) / STUDY_INDEX, to_json({"name": name, "scenarios": scenario_names}) + "\n")
 

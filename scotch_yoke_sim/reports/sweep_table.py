@@ -33,6 +33,7 @@ from ..config.limits import NAME_RULE, safe_name
 from ..rundir.run_folder import atomic_write_bytes
 from ..config.sweep_spec import unit as field_unit
 from ..metrics.catalogue import lookup
+from .plots import pyplot, save_png  # matplotlib's Agg backend, PNG via BytesIO + atomic rename
 
 
 @dataclass(frozen=True)
@@ -175,14 +176,13 @@ def write_plots(rows: Iterable[Row | Mapping[str, Any]], folder: Path | str, nam
     fields = _union(r.varied for r in rows)[:MAX_PLOT_FIELDS]
     if not rows or not figures:
         return []
-    from .comparison import _pyplot, _save  # matplotlib's Agg backend, PNG via BytesIO + atomic rename
 
-    plt, folder = _pyplot(), Path(folder)
+    plt, folder = pyplot(), Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    paths = [_save(_against(plt, rows, x, fields, figures, monte_carlo, name), folder / f"{name}-{x}.png", plt)
+    paths = [save_png(_against(plt, rows, x, fields, figures, monte_carlo, name), folder / f"{name}-{x}.png", plt)
              for x in fields]
     if monte_carlo:
-        paths.append(_save(_histograms(plt, rows, figures, name), folder / f"{name}-histograms.png", plt))
+        paths.append(save_png(_histograms(plt, rows, figures, name), folder / f"{name}-histograms.png", plt))
     return paths
 
 

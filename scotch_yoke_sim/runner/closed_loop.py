@@ -26,6 +26,7 @@ from ..config.controllers import controller_type
 from ..config.settings import REFERENCES, ControllerSettings, LoopSettings
 from ..sim.loop import Recorder, RunConfig, LoopResult, run
 from ..model.trace import History, Trace, Window
+import time
 
 FIGURE_WINDOW = 1.0
 """Steady-state window of the closed-loop figures: the last second of a run [s]."""
@@ -126,7 +127,6 @@ def run_ideal(params: Params, controller: ControllerSettings, loop: LoopSettings
     """
     if loop.reference != "constant":
         raise ValueError("the ideal plant runs the paper's constant-speed reference only")
-    import time
 
     F01, F21 = analytic.balanced_reactions(params)
     d = -float(sum(analytic.bearing_friction(params, F01, F21)))

@@ -20,6 +20,7 @@ import os
 import socket
 from dataclasses import replace
 from typing import Any, Callable, Sequence
+from .sweep import run_batch
 
 
 def chunks(items: Sequence[Any], size: int) -> list[list[Any]]:
@@ -79,6 +80,5 @@ def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list] |
 def batch_task(variants: Sequence[tuple[str, Any]]) -> list[Any]:
     """The task body: a chunk of variants through the batched runner (scotch_yoke_sim.runner.sweep),
     on one thread (a worker process is one thread; the cluster gives the parallelism)."""
-    from .sweep import run_batch
 
     return run_batch(variants, nthread=1)

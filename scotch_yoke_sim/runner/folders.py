@@ -22,6 +22,7 @@ from typing import Any, cast
 
 from ..sim import mujoco_log, interrupts as signals
 from ..reports import comparison as report
+from ..reports import plots
 from .closed_loop import run_closed_loop
 from .constant_speed import run_case
 from ..config.settings import CASES
@@ -31,6 +32,9 @@ from ..rundir.run_folder import to_json
 from ..rundir.summary import finite_or_none, run_summary, write_run_summary, write_scenario_index
 from ..config.scenario import Scenario, ScenarioError, load
 from ..config.tables import read_toml
+from ..rundir.run_folder import atomic_write_bytes
+from ..reports.folder import write_scenario_report
+from ..config.limits import NAME_RULE, safe_name
 
 
 MUJOCO_LOG = "mujoco.log"
@@ -145,7 +149,6 @@ def run_into_folders(scenario: Scenario, out: Path, record: bool = True, log=pri
     `end()`, called around each run. `live`: a Rerun gRPC proxy URL (recording.live) every run's
     Rerun recording also streams to while it runs. `keep_signals`: each RunOutcome keeps its
     run's full-rate window (`signals`, bounded: the last second or revolution)."""
-    from ..rundir.run_folder import atomic_write_bytes
 
     base = out / scenario.name
     outcome = ScenarioOutcome(scenario, base)
@@ -175,12 +178,11 @@ def run_into_folders(scenario: Scenario, out: Path, record: bool = True, log=pri
                 finally:
                     _end(progress)
                 if result.history.n > 1:
-                    report.closed_loop_figures(folder.dir, result.history, scenario.name if name == scenario.name else f"{scenario.name} {name}")
+                    plots.closed_loop_figures(folder.dir, result.history, scenario.name if name == scenario.name else f"{scenario.name} {name}")
                 _finish_run(folder, variant, name, name, result, figures, outcome, log, name,
                             keep_signals=keep_signals)
     finally:
         if outcome.runs:
-            from ..reports.folder import write_scenario_report
 
             view = write_scenario_report(base)
             outcome.table = view.rows()
@@ -220,7 +222,6 @@ def _constant_speed_variant(scenario: Scenario, vdir: Path, prefix: str, outcome
                             keep_signals: bool = False) -> None:
     """The cases of one constant-speed variant under vdir; its figures there, for whichever
     cases completed."""
-    from ..rundir.run_folder import atomic_write_bytes
 
     resolved = scenario.resolved()
     traces = {}
@@ -250,12 +251,10 @@ def _constant_speed_variant(scenario: Scenario, vdir: Path, prefix: str, outcome
     finally:
         if traces:  # the figures of whichever cases completed, also when a later one was interrupted
             title = outcome.scenario.name + (f" {variant}" if variant else "")
-            report.constant_speed_figures(vdir, scenario.params, traces, title)
+            plots.constant_speed_figures(vdir, scenario.params, traces, title)
 
 
 def _write(path: Path, text: str) -> None:
-    from ..rundir.run_folder import atomic_write_bytes
-
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
@@ -263,7 +262,6 @@ def load_study(path: Path) -> tuple[str, list[Scenario]]:
     """A study file's name and its scenarios, all validated before anything runs.
 
     The name (default: the file's stem) names the output folder, so it must be a safe folder name."""
-    from ..config.limits import NAME_RULE, safe_name
 
     raw = read_toml(path, "study")
     study = raw.get("study")

@@ -33,6 +33,9 @@ from ..config.scenario import Scenario, from_dict
 from ..metrics.catalogue import Figure, declare
 from ..reports.sweep_table import Row
 from . import linear_loop
+from .controller_checks import checks
+from ..runner.sweep import run_batch
+from ..runner.distributed import run_distributed
 
 NAME = "controller_study"
 PARTS = ("performance", "rate", "paper")
@@ -228,18 +231,15 @@ def run(s: StudySettings, variants: Sequence[Variant] | None = None, threads: in
     start = time.perf_counter()
     pairs = [(v.name, v.scenario) for v in variants]
     if workers is None:
-        from ..runner.sweep import run_batch
 
         rows = run_batch(pairs, nthread=threads, progress=progress)
     else:
-        from ..runner.distributed import run_distributed
 
         total = simulated_seconds(variants)
         rows = run_distributed(pairs, workers=workers, chunk_size=16,
                                on_chunk=None if progress is None else lambda d, n: progress(total * d / n))
     fp = first_principles(variants[0].scenario.params, s.inertias)
     rows = [annotate(r, v, fp, s) for r, v in zip(rows, variants)]
-    from .controller_checks import checks
 
     speed = variants[0].scenario.params.design_speed
     return StudyResult(s, rows, fp, checks(rows, fp, speed), time.perf_counter() - start, simulated_seconds(variants))

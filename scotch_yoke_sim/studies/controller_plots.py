@@ -18,6 +18,7 @@ import numpy as np
 from ..reports.sweep_table import Row
 from . import linear_loop
 from .controller import COMPUTED_TORQUE, NAME, StudyResult
+from ..reports.plots import pyplot, save_png
 
 MARKERS = {"settled": "o", "diverged": "x", "oscillating": "^", "not settled": "s"}
 COLOURS = {"stable": "tab:green", "unstable": "tab:red"}
@@ -40,9 +41,8 @@ def _label(key: tuple) -> str:
 
 def figures_vs_T(result: StudyResult, folder: Path) -> Path:
     """folder/controller_study-vs-T.png: the performance part's figures against T [s]."""
-    from ..reports.comparison import _pyplot, _save
 
-    plt = _pyplot()
+    plt = pyplot()
     panels = (("speed_dip", "speed dip [rad/s]"), ("speed_settle_1pct", "back within 1 % [s]"),
               ("speed_settle_0.1pct", "back within 0.1 % [s]"), ("speed_ripple_rms", "RMS speed ripple, last s [rad/s]"),
               ("torque_peak_abs", "peak |torque| [N m]"))
@@ -66,7 +66,7 @@ def figures_vs_T(result: StudyResult, folder: Path) -> Path:
     axes[-1].set_visible(False)
     fig.suptitle(f"{NAME}: figures against T (friction step at t = {result.settings.friction_start:g} s; "
                  f"c = {fp.c:.4f}, D = {fp.D:.4f} N m)")
-    return _save(fig, folder / f"{NAME}-vs-T.png", plt)
+    return save_png(fig, folder / f"{NAME}-vs-T.png", plt)
 
 
 def boundary(mode: str, xs: Sequence[float], y_lo: float, y_hi: float, fp, physics_dt: float,
@@ -101,9 +101,8 @@ def _allowed_rates(lo: float, hi: float, physics_dt: float, n: int = 14) -> list
 
 def stability_chart(result: StudyResult, folder: Path, physics_dt: float = 1e-4) -> Path:
     """folder/controller_study-stability.png: where each mode is stable, by simulation and by poles."""
-    from ..reports.comparison import _pyplot, _save
 
-    plt = _pyplot()
+    plt = pyplot()
     s, fp = result.settings, result.principles
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.8))
     for ax, mode in zip(axes, (*COMPUTED_TORQUE, "paper")):
@@ -135,7 +134,7 @@ def stability_chart(result: StudyResult, folder: Path, physics_dt: float = 1e-4)
     handles += [plt.Line2D([], [], color="k", label="poles: boundary")]
     axes[0].legend(handles=handles, fontsize=7, loc="upper right")
     fig.suptitle(f"{NAME}: stability by simulation (marker) and by the linearised sampled loop's poles (colour, line)")
-    return _save(fig, folder / f"{NAME}-stability.png", plt)
+    return save_png(fig, folder / f"{NAME}-stability.png", plt)
 
 
 __all__ = ["figures_vs_T", "stability_chart", "boundary", "MARKERS", "COLOURS"]

@@ -8,6 +8,10 @@ from typing import Sequence
 
 from .spring_design import Comparison
 from .off_design import FIGURES, LABELS, OffDesignStudy, band_worst, failures
+import numpy as np
+from ..model import analytic
+from .spring_design import mechanism
+from ..reports.plots import pyplot, save_png  # Agg backend; PNG written atomically
 
 NAME = "off_design"
 
@@ -21,10 +25,7 @@ def _series(comparisons: Sequence[Comparison], mech: str, figure: str) -> tuple[
 def closed_curve(study: OffDesignStudy, mech: str, figure: str, n: int = 401) -> tuple[list[float], list[float]]:
     """(w / w0, closed form) of one spring set's figure on n speeds across the study's range
     (analytic.constant_speed_loads), to draw the closed form between the simulated speeds."""
-    import numpy as np
 
-    from ..model import analytic
-    from .spring_design import mechanism
 
     p = mechanism(study.params, study.mechanisms()[mech])
     ratios = np.linspace(study.ratios[0], study.ratios[-1], n)
@@ -34,9 +35,8 @@ def closed_curve(study: OffDesignStudy, mech: str, figure: str, n: int = 401) ->
 def write_plots(study: OffDesignStudy, comparisons: Sequence[Comparison], folder: Path) -> list[Path]:
     """folder/off_design-<figure>.png per figure: simulated (markers) and closed form (line)
     against w / w0 for both spring sets, the band shaded; below, simulated minus closed form."""
-    from ..reports.comparison import _pyplot, _save  # Agg backend; PNG written atomically
 
-    plt = _pyplot()
+    plt = pyplot()
     paths = []
     for figure, (label, unit) in FIGURES.items():
         fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 5.6), sharex=True, height_ratios=(3, 1))
@@ -52,7 +52,7 @@ def write_plots(study: OffDesignStudy, comparisons: Sequence[Comparison], folder
         top.legend(fontsize=7)
         for ax in (top, bottom):
             ax.grid(alpha=0.3)
-        paths.append(_save(fig, folder / f"{NAME}-{figure}.png", plt))
+        paths.append(save_png(fig, folder / f"{NAME}-{figure}.png", plt))
     return paths
 
 

@@ -31,6 +31,8 @@ from ..model import analytic
 from ..model.params import DESIGN_SPEED_RANGE_RAD_S, Params
 from ..metrics.catalogue import Figure, declare
 from ..model.plant import Numerics, Plant
+from ..config.scenario import from_dict
+from ..runner.sweep import run_batch
 
 
 class DesignError(ValueError):
@@ -192,7 +194,6 @@ def speed_variants(p: Params, mechanisms: Mapping[str, float], speeds: Sequence[
     [N/m], 0: unbalanced} and crank speed w [rad/s] of mechanism p, for sweep.run_batch; each
     runs the constant-speed cases cases[name] (without friction, with friction or None) for
     `cycles` revolutions, validated as a scenario file's would be (scenario.from_dict)."""
-    from ..config.scenario import from_dict
 
     out = []
     for name, k in mechanisms.items():
@@ -245,7 +246,6 @@ def compare(variants: Sequence[tuple[str, tuple[str, float], Any]],
     """Run `speed_variants` batched (sweep.run_batch; `progress` as its) and compare each
     FIGURES entry of the last revolution with analytic.constant_speed_loads at that speed, the
     friction figure only for mechanisms with a friction case in `cases`."""
-    from ..runner.sweep import run_batch
 
     rows = run_batch([(name, s) for name, _, s in variants], nthread=nthread, progress=progress)
     out = []

@@ -32,6 +32,8 @@ from ..model.params import Params
 from ..model.plant import Numerics
 from ..metrics.catalogue import Figure, declare
 from ..reports.sweep_table import Row
+from ..config.scenario import from_dict
+from ..runner.sweep import run_batch
 
 DEFAULT_TOLERANCES: dict[str, dict[str, Any]] = {
     "params.yoke_mass": {"distribution": "normal", "rel_std": 0.01},
@@ -139,7 +141,6 @@ def plan(params: Params = Params(), tolerances: Mapping[str, Mapping[str, Any]] 
     """The study of nominal mechanism `params`: every sample and one-at-a-time run validated as a
     scenario (scenario.from_dict). Raises ScenarioError naming the [sweep] field and what is
     allowed (a distribution, a drawn value outside the field's range), ToleranceError for none."""
-    from ..config.scenario import from_dict
 
     if not tolerances:
         raise ToleranceError("tolerances = {} is not allowed: draw at least one field")
@@ -188,7 +189,6 @@ def _outputs(row: Row) -> dict[str, tuple[float, float]]:
 
 def simulate(study: ToleranceStudy, nthread: int = 0, progress: Callable[[float], None] | None = None) -> ToleranceResult:
     """Run the nominal mechanism, every sample and every one-at-a-time run in one batched call."""
-    from ..runner.sweep import run_batch
 
     mc = study.monte_carlo.variants()
     runs = [("nominal", study.nominal), *mc, *[(s.name, s) for _, _, s in study.one_at_a_time]]

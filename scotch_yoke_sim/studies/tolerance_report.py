@@ -7,6 +7,8 @@ from typing import Sequence
 
 from ..reports import sweep_table as tables
 from .tolerance import OUTPUTS, PERCENTILES, Sensitivity, ToleranceResult, centre_and_sigma, percentiles
+from ..config import sweep_spec
+from ..reports.plots import pyplot, save_png  # Agg backend; PNG written atomically
 
 NAME = "tolerance"
 SENSITIVITY = "tolerance_sensitivity"
@@ -18,9 +20,7 @@ def _cell(text: str) -> str:
 
 
 def _unit(field: str) -> str:
-    from ..config.sweep_spec import unit
-
-    u = unit(field)
+    u = sweep_spec.unit(field)
     return "" if u == "1" else f" {u}"
 
 
@@ -28,13 +28,12 @@ def write_plots(result: ToleranceResult, items: Sequence[Sensitivity], folder: P
     """tables.write_plots of the samples (each output against each drawn field, the costliest
     tolerances first, and the histograms, tolerance-histograms.png) and
     tolerance-sensitivity.png: each tolerance's one-at-a-time cost per output, as bars."""
-    from ..reports.comparison import _pyplot, _save  # Agg backend; PNG written atomically
 
     order = [s.field for s in items]
     rows = [tables.Row(r.name, {f: r.varied[f] for f in order if f in r.varied}, r.verdict, r.complete, r.reason,
                        r.figures) for r in result.samples]
     paths = tables.write_plots(rows, folder, NAME, monte_carlo=True, figures=[f"{o}_sim" for o in OUTPUTS])
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(OUTPUTS), figsize=(3.3 * len(OUTPUTS), 0.45 * len(items) + 1.8), sharey=True)
     names = [s.field.split(".", 1)[1] for s in items]
     for ax, (o, (_, label, unit)) in zip(axes, OUTPUTS.items()):
@@ -44,7 +43,7 @@ def write_plots(result: ToleranceResult, items: Sequence[Sensitivity], folder: P
     axes[0].set_yticks(range(len(items)), names, fontsize=8)
     axes[0].invert_yaxis()
     fig.suptitle("one tolerance at a time: the larger change from the nominal run at mean - sigma and mean + sigma")
-    paths.append(_save(fig, folder / f"{NAME}-sensitivity.png", plt))
+    paths.append(save_png(fig, folder / f"{NAME}-sensitivity.png", plt))
     return paths
 
 

@@ -22,7 +22,7 @@ import pytest
 import rerun as rr
 from mcap.reader import make_reader
 
-from scotch_yoke_sim.reports import comparison as report
+from scotch_yoke_sim.reports import plots
 from scotch_yoke_sim.recording import RecordingError
 from scotch_yoke_sim.model.trace import Trace
 from support import closed_loop_toml, constant_speed_trace
@@ -119,9 +119,9 @@ def test_a_figure_that_cannot_be_written_leaves_no_png(tmp_path: Path) -> None:
     tr: Trace = constant_speed_trace(1.0, 200.0, controller=True)
     (tmp_path / "fig8_speed.png.part").symlink_to("/dev/full")
     with pytest.raises(RecordingError, match="fig8_speed.png: No space left on device"):
-        report.closed_loop_figures(tmp_path, tr, "test")
+        plots.closed_loop_figures(tmp_path, tr, "test")
     assert sorted(p.name for p in tmp_path.iterdir()) == []
-    paths = report.closed_loop_figures(tmp_path, tr, "test")  # with space: whole PNGs, no .part left
+    paths = plots.closed_loop_figures(tmp_path, tr, "test")  # with space: whole PNGs, no .part left
     assert [p.name for p in paths] == ["fig8_speed.png", "reactions_during_run.png", "fig9_control.png"]
     assert check_final_files(tmp_path) == sorted(p.name for p in paths)
     assert np.all([p.read_bytes().endswith(PNG_END) for p in paths])

@@ -269,14 +269,14 @@ def test_a_signal_during_a_run_ends_it_and_the_summary_names_it(tmp_path, own_ha
 def test_signals_while_a_runs_files_are_written_wait_for_them(tmp_path, monkeypatch, own_handlers):
     """Ctrl-C twice and a SIGTERM while the figures are drawn: the figures, model.xml and
     summary.json are all written, then the first signal stops the scenario before its next run."""
-    draw = study.report.closed_loop_figures
+    draw = study.plots.closed_loop_figures
 
     def interrupted_drawing(*args, **kwargs):
         for sig in (signal.SIGINT, signal.SIGINT, signal.SIGTERM):
             os.kill(os.getpid(), sig)
         return draw(*args, **kwargs)
 
-    monkeypatch.setattr(study.report, "closed_loop_figures", interrupted_drawing)
+    monkeypatch.setattr(study.plots, "closed_loop_figures", interrupted_drawing)
     sc = from_dict({"scenario": {"name": "cl", "kind": "closed-loop"}, "run": {"duration": 0.5, "friction_start": 0.2},
                     "sweep": {"field": "run.duration", "values": [0.5, 0.6]}})
     with handle_signals(), pytest.raises(Interrupted) as caught:
