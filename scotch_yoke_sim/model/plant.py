@@ -106,7 +106,6 @@ def build_spec(params: Params, numerics: Numerics, model_xml: str | None = None)
 _spec_lock = threading.Lock()
 
 
-@functools.lru_cache(maxsize=4)
 def model_key(params: Params) -> tuple[float, ...]:
     """The values of `params` that `build_spec` writes into the MuJoCo model: two Params with the
     same key compile alike (friction coefficients, bearing radii and the rail guide spacing act in
@@ -115,6 +114,7 @@ def model_key(params: Params) -> tuple[float, ...]:
             params.yoke_mass, params.k_active, *params.spring_stiffnesses, *params.spring_gaps)
 
 
+@functools.lru_cache(maxsize=4)
 def _parsed_once(xml: str) -> mujoco.MjSpec:
     return mujoco.MjSpec.from_string(xml)
 
