@@ -1,10 +1,13 @@
-"""The one compiled piece: the crank bearing friction as a MuJoCo callback (scotch_yoke_sim/sim/_bearing_friction.c).
+"""The one compiled piece: the crank bearing friction as a MuJoCo engine plugin
+(scotch_yoke_sim/model/_crank_friction_plugin.c), a plain shared library (no Python API: it is
+loaded by mujoco.mj_loadPluginLibrary, never imported) linked against the libmujoco of the mujoco
+wheel in the build environment (a build requirement in pyproject.toml), by its soname
+(libmujoco.so.<version>): the plugin then loads only beside that MuJoCo release.
 
-Built against the MuJoCo headers that ship in the mujoco wheel (a build requirement in
-pyproject.toml). Optional: where it cannot be compiled (no C compiler, no mujoco in the build
-environment) the package still installs, and runs take the per-step Python path for the
-friction (scotch_yoke_sim.sim.native says which one is in use and why). Everything else is
-configured in pyproject.toml."""
+Optional: where it cannot be compiled (no C compiler, no mujoco in the build environment) the
+package still installs, and runs take the per-step Python path for the friction
+(scotch_yoke_sim.model.plugin says which one is in use and why). Everything else is configured
+in pyproject.toml."""
 
 import sys
 from pathlib import Path
@@ -14,16 +17,23 @@ from setuptools import Extension, setup
 try:
     import mujoco
 except ImportError as exc:  # e.g. --no-build-isolation in an environment without mujoco
-    print(f"scotch-yoke-sim: not building the friction callback ({exc}); runs will use the Python path",
+    print(f"scotch-yoke-sim: not building the friction plugin ({exc}); runs will use the Python path",
           file=sys.stderr)
     extensions = []
 else:
+    here = Path(mujoco.__file__).parent
+    libraries = sorted(here.glob("libmujoco.so.*")) or sorted(here.glob("libmujoco.*.dylib"))
     extensions = [Extension(
-        "scotch_yoke_sim.sim._bearing_friction",
-        sources=["scotch_yoke_sim/sim/_bearing_friction.c"],
-        include_dirs=[str(Path(mujoco.__file__).parent / "include")],
+        "scotch_yoke_sim.model._crank_friction_plugin",
+        sources=["scotch_yoke_sim/model/_crank_friction_plugin.c"],
+        include_dirs=[str(here / "include")],
+        library_dirs=[str(here)],
+        extra_link_args=[f"-l:{libraries[0].name}"] if libraries else [],
+        libraries=["m"],
+        runtime_library_dirs=["$ORIGIN/../../mujoco"],  # site-packages/scotch_yoke_sim/model -> site-packages/mujoco
         # no fused multiply-add: the same IEEE operations as the Python path, bit for bit
-        extra_compile_args=["-ffp-contract=off", "-fno-fast-math"],
+        extra_compile_args=["-std=c11", "-ffp-contract=off", "-fno-fast-math"],
+        py_limited_api=True,  # no Python API at all: one wheel for every CPython 3
         optional=True,
     )]
 

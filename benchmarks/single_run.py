@@ -2,8 +2,8 @@
 
 The paper's closed loop (scenarios/paper_closed_loop.toml: 20 s, friction from t = 4 s, 1 kHz
 controller) runs through the single-run path (closed_loop.run_closed_loop: the step kernel at
-N = 1, each controller period stepped inside MuJoCo with the compiled bearing friction,
-scotch_yoke_sim.sim.native) without recording and with the default recording (MCAP + Rerun at
+N = 1, each controller period stepped inside MuJoCo with the bearing friction as the model's
+engine plugin, scotch_yoke_sim.model.plugin) without recording and with the default recording (MCAP + Rerun at
 200 Hz); a bare loop calls `mujoco.mj_step` the same number of times on the same compiled
 model with nothing in between; a floor loop does per step only what any per-step loop in Python
 must (the bearing friction from the previous step's sensors, inlined, and the raw rows copied

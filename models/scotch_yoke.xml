@@ -133,4 +133,24 @@
     <tendonpos name="length_lower_left" tendon="spring_lower_left"/>
     <tendonpos name="length_lower_right" tendon="spring_lower_right"/>
   </sensor>
+
+  <!-- The crank's bearing friction at O and A (eq. 20-21), from the reactions of the step before:
+       the engine plugin scotch_yoke.crank_friction (scotch_yoke_sim/model/_crank_friction_plugin.c),
+       which `import mujoco` loads where scotch-yoke-sim is installed (or mujoco.mj_loadPluginLibrary).
+       Its numeric: c_O, c_A = mu r / sqrt(1 + mu^2) [m] (eq. 21, mu = 0.2, r = 0.01 m), the block's
+       mass [kg], t_on [s] (the friction acts from then) and armed (0: off). Where the plugin is not
+       available, scotch_yoke_sim.model.plant parses this file without the block below, and a run
+       applies the friction itself, step by step. -->
+  <!-- friction-plugin: begin -->
+  <extension>
+    <plugin plugin="scotch_yoke.crank_friction">
+      <instance name="crank_friction">
+        <config key="numeric" value="scotch_yoke_crank_friction"/>
+      </instance>
+    </plugin>
+  </extension>
+  <!-- friction-plugin: end -->
+  <custom>
+    <numeric name="scotch_yoke_crank_friction" data="0.0019611613513818406 0.0019611613513818406 0.5 0 1"/>
+  </custom>
 </mujoco>

@@ -23,7 +23,8 @@ from typing import Any, Callable, Mapping
 import mujoco
 
 from .config.settings import CASES
-from .model.plant import Plant, build_spec
+from .model.friction import friction_model
+from .model.plant import FRICTION_FIELDS, FRICTION_NUMERIC, Plant, build_spec
 from .reports import sweep_table as tables
 from .rundir.preflight import preflight
 from .runner.closed_loop import reference
@@ -101,15 +102,20 @@ def compile_model(scenario: Scenario | str | Path | Mapping[str, Any], case: str
     applied); its drive equality is inactive. A constant-speed scenario has one model per case
     (`case`: one of its [run] cases, default the first): its crank is held by the drive equality,
     whose target `model.eq_data[drive, 0]` the run advances every step (phi0 + w t, led by the
-    constraint's lag). The bearing friction is not in the model: a run applies it in
-    `data.qfrc_applied` at joint O (its `fric_O` + `fric_A` columns) from the reactions."""
+    constraint's lag). The crank's bearing friction (eq. 20-21) is in the model, as the engine
+    plugin scotch_yoke.crank_friction (scotch_yoke_sim.model.plugin), armed from the run's
+    friction start (its custom numeric `scotch_yoke_crank_friction`: c_O, c_A, block_mass, t_on,
+    armed), so a plain `mj_step` loop has it as the run had it. Where the plugin is not available
+    (model.plugin.why_not()), or for a friction model other than the built-in "wilson-sadler", the
+    model has none: add the run's `fric_O` + `fric_A` in `data.qfrc_applied` at joint O."""
     sc = load_scenario(scenario)
-    params, speed = sc.params, None
+    params, speed, friction_start = sc.params, None, sc.loop.friction_start
     if sc.kind == "constant-speed":
         name = sc.cases[0] if case is None else case
         if name not in sc.cases:
             raise ScenarioError(f"{sc.source}: case = {name!r} is not allowed: must be one of {list(sc.cases)}")
-        params = params.replace(springs=next(c.springs for c in CASES if c.name == name))
+        chosen = next(c for c in CASES if c.name == name)
+        params, friction_start = params.replace(springs=chosen.springs), 0.0 if chosen.friction else None
         speed = params.design_speed
     elif case is not None:
         raise ScenarioError(f"{sc.source}: case = {case!r}: a closed-loop scenario has no cases")
@@ -121,6 +127,12 @@ def compile_model(scenario: Scenario | str | Path | Mapping[str, Any], case: str
     drive.active = bool(plant.data.eq_active[plant.eq_drive])
     drive.data = plant.model.eq_data[plant.eq_drive].copy()
     model: mujoco.MjModel = spec.compile()
+    adr = int(model.numeric_adr[model.numeric(FRICTION_NUMERIC).id])
+    numeric = plant.model.numeric_data[plant.friction_numeric:plant.friction_numeric + len(FRICTION_FIELDS)].copy()
+    if friction_start is not None and plant.has_plugin and getattr(friction_model(params.friction_model), "native", False):
+        numeric[FRICTION_FIELDS.index("t_on")] = friction_start - 0.5 * model.opt.timestep  # as the step kernel arms it
+        numeric[FRICTION_FIELDS.index("armed")] = 1.0
+    model.numeric_data[adr:adr + len(FRICTION_FIELDS)] = numeric
     return model
 
 

@@ -147,26 +147,33 @@ def test_notebook_use_leaves_no_global_state(tmp_path: Path) -> None:
 
 
 def test_compile_model_stepped_by_plain_mj_step_reproduces_a_runs_trace(tmp_path) -> None:
-    """The model of a closed-loop run, reset to its "start" keyframe and stepped by
-    mujoco.mj_step with the run's recorded motor torque (tau) and bearing friction at O
-    (fric_O + fric_A) as inputs, follows the run's crank angle and speed to round-off."""
+    """The model of a closed-loop run, reset to its "start" keyframe and stepped by plain
+    mujoco.mj_step with the run's recorded motor torque (tau) as its only input, follows the run
+    to round-off: the bearing friction is in the model (the engine plugin), from the run's
+    friction start. (Not bit for bit: the keyframe leaves the solver's warm start at zero, where
+    the run's start left the initial state's solution.)"""
     import mujoco
 
+    from scotch_yoke_sim.model import plugin
+
+    assert plugin.available(), plugin.why_not()
     sc = sy.with_values("paper_closed_loop", {"run.duration": 0.3, "run.friction_start": 0.1,
                                               "run.record_rate_hz": None})
     w = sy.run_scenario(sc, out=tmp_path / "out", record=False).runs[0].signals("window")
     model = sy.compile_model(sc)
-    assert isinstance(model, mujoco.MjModel) and model.nkey == 1
+    assert isinstance(model, mujoco.MjModel) and model.nkey == 1 and model.nplugin == 1
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
     O = model.joint("O")
-    phi, dphi = np.empty(len(w["t"])), np.empty(len(w["t"]))
+    phi, dphi, friction = (np.empty(len(w["t"])) for _ in range(3))
     for i in range(len(w["t"])):
         phi[i], dphi[i] = data.qpos[O.qposadr[0]], data.qvel[O.dofadr[0]]
         data.ctrl[0] = w["tau"][i]
-        data.qfrc_applied[O.dofadr[0]] = w["fric_O"][i] + w["fric_A"][i]
         mujoco.mj_step(model, data)
-    assert np.all(w["fric_O"][w["t"] > 0.11] != 0)  # the friction did act, and is replayed
+        friction[i] = data.plugin_state[0]  # the torque the plugin applied at O in the step [N m]
+    assert np.all(w["fric_O"][w["t"] > 0.11] != 0)  # the friction did act, from the model itself
+    assert not friction[w["t"] < 0.1 - 1e-9].any()
+    np.testing.assert_allclose(friction, w["fric_O"] + w["fric_A"], rtol=0, atol=1e-9)
     np.testing.assert_allclose(phi, w["phi"], rtol=0, atol=1e-11)
     np.testing.assert_allclose(dphi, w["dphi"], rtol=0, atol=1e-9)
 

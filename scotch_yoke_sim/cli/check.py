@@ -31,6 +31,7 @@ from typing import Any, Mapping
 from ..config.scenario import load
 from ..config.settings import CASES
 from ..controllers import make_design
+from ..model import plugin
 from ..metrics.constant_speed import reductions
 from ..model import analytic, paper, resources
 from ..reports.comparison import grid_table
@@ -151,6 +152,7 @@ def command(console: Console, as_json: bool = False, paper_values: Mapping[str, 
     if as_json:
         console.document(json.dumps({"scenarios": list(SCENARIOS), "verdicts": m["verdicts"],
                                      "checks": [asdict(r) | {"passed": r.passed} for r in rows],
+                                     "friction_plugin": {"in_use": plugin.available(), "why_not": plugin.why_not()},
                                      "passed": not failed and not bad_verdicts}, indent=2))
     else:
         console.document(f"the paper's numbers and the closed forms against scenarios {', '.join(SCENARIOS)}\n"
@@ -158,6 +160,7 @@ def command(console: Console, as_json: bool = False, paper_values: Mapping[str, 
         console.document(table(rows))
         verdicts = ", ".join(f"{k} {v}" for k, v in m["verdicts"].items())
         console.document(f"\nruns: {verdicts}")
+        console.document(plugin.status())
         console.document(f"{len(rows) - len(failed)} of {len(rows)} checks hold" + ("" if not failed else
                          ": FAILED " + "; ".join(f"{r.label} ({r.against})" for r in failed)))
     for k, v in bad_verdicts.items():

@@ -159,8 +159,11 @@ def _main(argv: list[str] | None) -> int:
         run = functools.partial(run, command.study)
     if not command.simulates:
         return guard(run, args, console)
-    from ..sim import mujoco_log  # MuJoCo: loaded here, for the commands that step it
+    from ..model import plugin  # MuJoCo: loaded here, for the commands that step it
+    from ..sim import mujoco_log
 
+    if not plugin.available():  # said first: every run of this command steps its friction in Python
+        console.warning(plugin.status())
     with mujoco_log.nowhere_but_console():  # no MUJOCO_LOG.TXT in the user's folder; runs log to theirs
         return guard(run, args, console)
 

@@ -10,9 +10,9 @@ This is the model named "wilson-sadler" ([params] friction_model, the default). 
 are kept by name in a registry (`register_friction_model`): a new one is a class with the
 methods of `Friction` (`crank_level`, `levels`; its parameters are Params fields) and one
 registration line; the step kernel, the sweep and the trace's fric_* columns take it as it is.
-Only a model with `native = True` (this one) is applied by the compiled callback
-(scotch_yoke_sim.sim.native) that steps whole controller periods inside MuJoCo; another model is
-stepped step by step in Python, with the same results.
+Only a model with `native = True` (this one) is also the model's engine plugin
+(scotch_yoke_sim.model.plugin), with which whole controller periods step inside MuJoCo; another
+model is stepped step by step in Python, with the same results.
 
 Optional Coulomb friction at the prismatic joints, mu |N| (off in the paper's case):
 - slot: N is the block's load on the yoke across the slot, |(F23_y, F23_z)|;

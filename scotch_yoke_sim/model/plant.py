@@ -28,6 +28,7 @@ mujoco.batch.Batch, which does not expose them.
 from __future__ import annotations
 
 import functools
+import re
 import math
 import threading
 from typing import Callable
@@ -35,21 +36,20 @@ from typing import Callable
 import mujoco
 import numpy as np
 
-from . import resources
+from . import plugin, resources
 from .friction import Friction, signed
 from .numerics import Numerics
 from .params import Params
 from .trace import SPRING_NAMES
 
 FRICTION_NUMERIC = "scotch_yoke_crank_friction"
-"""The custom numeric through which the compiled friction callback (scotch_yoke_sim.sim.native)
-reads a model's crank bearing friction; its fields, in order, are FRICTION_FIELDS."""
-FRICTION_FIELDS = ("c_O", "c_A", "block_mass", "t_on", "armed", "dof_O", "force_O", "force_slot",
-                   "dof_slot", "dof_rail")
+"""The custom numeric from which the friction plugin (model.plugin) reads a model's crank bearing
+friction at every step; its fields, in order, are FRICTION_FIELDS."""
+FRICTION_FIELDS = ("c_O", "c_A", "block_mass", "t_on", "armed")
 """c_O, c_A: the bearings' torque per newton of load [m] (eq. 21, Friction); block_mass [kg];
-t_on: friction acts from this time [s]; armed: 1 when the callback applies it (the step kernel
-arms it), 0 otherwise; then the indices of joint O's dof, the force sensors at O and at the
-block, and the slot's and rail's dofs."""
+t_on: friction acts from this time [s]; armed: 1 when the plugin applies it (a Plant's model is
+unarmed: the step kernel arms it for the runs it steps inside MuJoCo), 0 otherwise."""
+_PLUGIN_BLOCK = re.compile(r"<extension>(?:(?!</extension>).)*" + re.escape(plugin.NAME) + r".*?</extension>", re.S)
 
 _FRICTION_DOF = mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF
 
@@ -122,9 +122,18 @@ def _parsed_once(xml: str) -> mujoco.MjSpec:
 def _parsed(xml: str) -> mujoco.MjSpec:
     """A fresh MjSpec of the MJCF text: a copy of the one parsed the first time (parsing takes
     0.8 ms, a copy 0.07 ms: a 1024-variant sweep compiles 1024 plants). Copied under a lock, as
-    sweeps build plants on several threads."""
+    sweeps build plants on several threads. The friction plugin's declaration is kept where the
+    plugin is registered (MjSpec.copy leaves plugin instances out: it is added again) and left
+    out where it is not (the runs then apply the friction step by step)."""
+    declared = plugin.NAME in xml
+    here = declared and plugin.available()
     with _spec_lock:
-        return _parsed_once(xml).copy()
+        spec = _parsed_once(xml if here or not declared else _PLUGIN_BLOCK.sub("", xml)).copy()
+    if here:
+        spec.activate_plugin(plugin.NAME)
+        instance = spec.add_plugin(name=plugin.INSTANCE, plugin_name=plugin.NAME, active=True)
+        instance.config = {"numeric": FRICTION_NUMERIC}
+    return spec
 
 
 class Plant:
@@ -161,9 +170,10 @@ class Plant:
                             int(adr["torque_rail"]), int(self.dof_slot), int(self.dof_rail))
         f = Friction(params)
         self.friction_numeric = adr_f = int(m.numeric_adr[m.numeric(FRICTION_NUMERIC).id])
-        m.numeric_data[adr_f:adr_f + len(FRICTION_FIELDS)] = [
-            f.c_O, f.c_A, params.block_mass, math.inf, 0.0, self.dof_O, adr["force_O"], adr["force_slot"],
-            self.dof_slot, self.dof_rail]
+        m.numeric_data[adr_f:adr_f + len(FRICTION_FIELDS)] = [f.c_O, f.c_A, params.block_mass, math.inf, 0.0]
+        instance = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, plugin.INSTANCE)
+        self.has_plugin = instance >= 0  # the friction plugin: its state holds the torque it applied
+        self.plugin_state_adr = int(m.plugin_stateadr[instance]) if self.has_plugin else -1
 
     @property
     def xml(self) -> str:

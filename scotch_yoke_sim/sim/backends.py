@@ -14,9 +14,9 @@ Arrays: inputs `eq_data` (N, neq, mjNEQDATA), `frictionloss` (N, nv), `qfrc_appl
 the state at its start (as mj_step), `sensordata`, `qacc`.
 
 A BatchSim made `persistent` keeps one MjData per simulation (the outputs of a simulation's
-last step are still there when its next call starts), which the compiled friction callback
-needs (scotch_yoke_sim.sim.native reads the step before's reactions from them); `advance` then
-steps n substeps in one call and records every step's rows (Batch.rollout).
+last step are still there when its next call starts), which the friction plugin needs
+(scotch_yoke_sim.model.plugin reads the step before's reactions from them); `advance` then steps
+n substeps in one call and records every step's rows (Batch.rollout, MuJoCo's public call).
 """
 
 from __future__ import annotations
@@ -32,8 +32,7 @@ from ..model.plant import Plant
 _BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
 _STATE = int(mujoco.mjtState.mjSTATE_TIME | mujoco.mjtState.mjSTATE_QPOS | mujoco.mjtState.mjSTATE_QVEL)
 _INPUT_FIELDS = ("eq_data", "dof_frictionloss", "numeric_data")  # written by the kernel, so always per simulation
-_CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
-_RECORD = (_STATE | int(mujoco.mjtState.mjSTATE_QFRC_APPLIED), "sensordata", "qacc")  # `advance`'s records
+_RECORD = (_STATE | int(mujoco.mjtState.mjSTATE_PLUGIN), "sensordata", "qacc")  # `advance`'s records
 
 
 class SingleSim:
@@ -68,7 +67,7 @@ class SingleSim:
 
 class BatchSim:
     """N plants on a mujoco.batch.Batch with `nthread` threads (0: all CPUs); `persistent`: one
-    MjData per simulation (for `advance` with the compiled friction)."""
+    MjData per simulation (for `advance` with the friction plugin)."""
 
     def __init__(self, plants: Sequence[Plant], nthread: int = 0, persistent: bool = False) -> None:
         base = plants[0].model
@@ -94,9 +93,7 @@ class BatchSim:
         b.forward()
         w = b.warning  # a live view: (N, mjNWARNING, 2), lastinfo and number
         self._bad_qacc = w[:, _BADQACC, 1] if w.ndim == 3 else w[:, _BADQACC]
-        # Batch.rollout's binding, called directly by `advance` (mujoco 4.0's Batch; None: the public call)
-        self._binding = getattr(b, "_b", None)
-        self._records: dict[int, tuple[list, tuple]] = {}  # advance's binding records and (N, nstep, ...) buffers, by nstep
+        self._records: dict[int, dict] = {}  # advance's (N, nstep, ...) record buffers, by nstep
 
     def read_state(self, out: np.ndarray) -> None:
         """(time, qpos, qvel) of every simulation into out (N, 1 + nq + nv)."""
@@ -108,27 +105,15 @@ class BatchSim:
 
     def advance(self, nstep: int) -> tuple[np.ndarray, ...]:
         """Step every simulation nstep substeps in one call (a persistent batch, the inputs held
-        or set by the compiled callback); returns each substep's records, (N, nstep, ...):
-        the state after it with the qfrc_applied it had (time, qpos, qvel, qfrc_applied), its
+        or set by the friction plugin); returns each substep's records, (N, nstep, ...): the state
+        after it with the plugin's state (time, qpos, qvel, the torque it applied at O), its
         sensordata and qacc (for the state at its start, as `step`). A simulation that MuJoCo reset
         (bad acceleration) stops, and its remaining records repeat its last ones."""
         if not self.persistent:
-            raise RuntimeError("BatchSim.advance needs a persistent batch (the callback reads the step before)")
-        known, binding = self._records.get(nstep), self._binding
-        if known is None or binding is None:  # the public call checks the arguments, makes the buffers
-            out = self.batch.rollout(nstep, record=_RECORD, out=None if known is None else dict(zip(_RECORD, known[1])))
-            bufs = tuple(out[item] for item in _RECORD)
-            self._records[nstep] = ([(None, item, buf) if isinstance(item, int) else (item, 0, buf)
-                                     for item, buf in zip(_RECORD, bufs)], bufs)
-            return bufs
-        # Later calls with the same buffers go straight to the binding Batch.rollout wraps: its
-        # checks of the same arguments cost 18 us a call, a sixth of a 10-step block at N = 1
-        # (without it every call takes the public path above)
-        records, bufs = known
-        failed = binding.rollout(None, nstep, None, _CTRL, records)
-        if failed:
-            self.batch._check(None, failed)  # raises SimulationError naming the simulations
-        return bufs
+            raise RuntimeError("BatchSim.advance needs a persistent batch (the plugin reads the step before)")
+        out = self.batch.rollout(nstep, record=_RECORD, out=self._records.get(nstep))
+        self._records[nstep] = out  # the same buffers again next time
+        return tuple(out[item] for item in _RECORD)
 
     def any_bad_acceleration(self) -> bool:
         """MuJoCo reported a bad acceleration (and reset the state) in any simulation."""

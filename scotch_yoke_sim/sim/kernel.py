@@ -15,8 +15,8 @@ step through this kernel, vectorised over the leading variant axis; a step (`Ste
 `advance` steps a block of steps: one by one through `step`, or, where nothing but the crank's
 bearing friction needs to happen between two steps (a closed loop without slot or rail
 friction), in one call into MuJoCo (`Sims.advance`, a persistent Batch's rollout) with the
-friction applied by the compiled callback (scotch_yoke_sim.sim.native), which does step 2 with the
-same IEEE operations as `_apply_friction`: the two ways give bit-identical runs.
+friction applied by the model's friction plugin (scotch_yoke_sim.model.plugin), which does step 2
+with the same IEEE operations as `_apply_friction`: the two ways give bit-identical runs.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from typing import Protocol, Sequence, cast
 
 import numpy as np
 
-from .native import available as callback_available, why_not as callback_missing
+from ..model import plugin
 from ..model.friction import friction_for, friction_model, signed
 from ..model.plant import FRICTION_FIELDS, Plant
 
@@ -71,8 +71,8 @@ def steps_natively(plants: Sequence[Plant], closed_loop: bool) -> bool:
     a closed loop (a prescribed drive moves its target every step), no slot or rail friction
     (MuJoCo's frictionloss, set between steps), and the compiled callback in use here."""
     prismatic = any(p.params.friction_slot > 0 or p.params.friction_rail > 0 for p in plants)
-    compiled = all(getattr(friction_model(p.params.friction_model), "native", False) for p in plants)  # the callback's model
-    return closed_loop and not prismatic and compiled and callback_available()
+    compiled = all(getattr(friction_model(p.params.friction_model), "native", False) for p in plants)  # the plugin's model
+    return closed_loop and not prismatic and compiled and all(p.has_plugin for p in plants)
 
 
 class BankController(Protocol):
@@ -130,7 +130,7 @@ class StepKernel:
         self._i_first_on = int(first_on / dt) - 2 if math.isfinite(first_on) else None
         self._any_on = self._all_on = False
         self.raw = r = p0.raw_log(rows + 1, nsim=n)
-        self._width = r.state.shape[-1]  # (time, qpos, qvel) of a row; `advance`'s records carry qfrc_applied after it
+        self._width = r.state.shape[-1]  # (time, qpos, qvel) of a row; `advance`'s records carry the plugin's state after it
         # per-step access by entry, bound once: entry i of a simulation's array is a number at N = 1
         # and a (N,) column of a batch's (views of the live arrays, so reading them costs no copy)
         cols = (lambda x: x[0]) if n == 1 else (lambda x: x.T if x.ndim == 2 else np.moveaxis(x, 0, -1))  # noqa: E731
@@ -155,12 +155,12 @@ class StepKernel:
         sims.read_state(r.state[:, 0])
         r.sensordata[:, 0], r.qacc[:, 0] = sims.sensordata, sims.qacc
         r.applied[:, 0] = sims.qfrc_applied[:, p0.dof_O]
-        self.native = native  # blocks stepped inside MuJoCo, the friction by the compiled callback
+        self.native = native  # blocks stepped inside MuJoCo, the friction by the model's plugin
         if native:
             if drive.speed is not None or self._prismatic or not self._friction.native:
                 raise ValueError("native stepping is for closed loops without slot or rail friction (steps_natively)")
-            if not callback_available():  # (installs it in MuJoCo): without it the friction would be missing
-                raise RuntimeError(f"native stepping needs the compiled friction callback: {callback_missing()}")
+            if not all(p.has_plugin for p in plants):  # without it the friction would be missing
+                raise RuntimeError(f"native stepping needs models with the friction plugin: {plugin.why_not()}")
             adr = p0.friction_numeric
             self._armed = adr + FRICTION_FIELDS.index("armed")  # the numeric's column saying whether it acts
             numeric = cast(NativeSims, sims).numeric_data
@@ -212,7 +212,7 @@ class StepKernel:
         after, sensordata, qacc = cast(NativeSims, self.sims).advance(k)
         r, width = self.raw, self._width
         r.state[:, j + 1:j + k] = after[:, :k - 1, :width]  # the last one: the next block's start, read then
-        r.applied[:, j:j + k] = after[:, :, width + self.plant.dof_O]  # the step's qfrc_applied at O
+        r.applied[:, j:j + k] = after[:, :, width + self.plant.plugin_state_adr]  # the torque the plugin applied at O
         r.sensordata[:, j:j + k] = sensordata
         r.qacc[:, j:j + k] = qacc
 

@@ -4,7 +4,7 @@ Blocks of physics steps (up to the next controller tick, or SCAN_EVERY steps at 
 through the step kernel (scotch_yoke_sim.sim.kernel), the N = 1 case of a batched sweep, the same
 lines of physics and control: on one MjData (backends.SingleSim) step by step, or, for a closed
 loop whose only friction is the crank's bearings, on a persistent batch of one whose blocks
-MuJoCo steps in one call with the friction applied by the compiled callback (scotch_yoke_sim.sim.native).
+MuJoCo steps in one call with the friction applied by the model's plugin (scotch_yoke_sim.model.plugin).
 Per step:
   1. the input for this step: the prescribed crank angle phi_R(t) (constant-speed runs), or the
      controller's torque, updated at the controller's own rate and held in between;

@@ -1,0 +1,105 @@
+"""The crank bearing friction (eq. 20-21) in the model: the MuJoCo engine plugin.
+
+The load-dependent friction needs the reactions of the step before at every physics step.
+`scotch_yoke_sim/model/_crank_friction_plugin.c` computes it inside MuJoCo's step, as a
+passive-force plugin ("scotch_yoke.crank_friction") that the shipped MJCF declares with its
+coefficients (models/scotch_yoke.xml, `<extension>` and the custom numeric FRICTION_NUMERIC), so
+the model carries its friction wherever it is stepped: the package's runs (a whole controller
+period in one call, Batch.rollout), `mujoco.mj_step` in a script, `python -m mujoco.viewer`. It
+uses the same IEEE operations as the Python path (Plant.loads_reader, Friction.crank_level,
+friction.signed): the two give bit-identical runs (tests/model/test_plugin.py). Nothing
+process-global is set: the plugin acts on the models that declare it, and only while their
+numeric is armed.
+
+`load()` loads the library into MuJoCo once per process, with its checks; `import mujoco`
+loads it too, through the package's "mujoco.plugins" entry point (model.plugin_entry). `available()` says whether the
+plugin is registered here and `why_not()` why not: the library was not built (no C compiler
+when installed), it was built against other MuJoCo headers or another libmujoco than the one
+loaded now (its soname names the release), or loading it failed. Then models are built without
+the plugin and runs apply the friction step by step in Python (slower, the same figures). Set
+SCOTCH_YOKE_PLUGIN=0 to leave it out (every run then takes the Python path).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import importlib.util
+import os
+import threading
+
+import mujoco
+
+from .plugin_entry import LIBRARY
+
+NAME = "scotch_yoke.crank_friction"
+"""The plugin's name, as models declare it (<plugin plugin="...">)."""
+INSTANCE = "crank_friction"
+"""The name of its instance in the package's models."""
+
+_lock = threading.Lock()
+_state: dict[str, str | None] = {}
+
+
+def _registered() -> bool:
+    """Whether MuJoCo knows the plugin (the bindings have no mjp_getPlugin: a model naming it compiles)."""
+    try:
+        mujoco.MjModel.from_xml_string(f'<mujoco><extension><plugin plugin="{NAME}"/></extension></mujoco>')
+    except ValueError:  # "plugin ... not found"
+        return False
+    return True
+
+
+def _load() -> str | None:
+    """Load the library; None when the plugin is registered, else why it is not."""
+    if os.environ.get("SCOTCH_YOKE_PLUGIN", "1") == "0":
+        return "turned off by SCOTCH_YOKE_PLUGIN=0"
+    spec = importlib.util.find_spec(LIBRARY)
+    if spec is None or spec.origin is None:
+        return f"the friction plugin {LIBRARY} was not built (no C compiler at install)"
+    try:
+        lib = ctypes.CDLL(spec.origin)  # resolves libmujoco by its soname: the release it was linked against
+    except OSError as exc:
+        return f"the friction plugin cannot be loaded beside MuJoCo {mujoco.__version__}: {exc} (reinstall the package)"
+    lib.scotch_yoke_plugin_header_version.restype = ctypes.c_int
+    built, loaded = lib.scotch_yoke_plugin_header_version(), mujoco.mj_version()
+    if built != loaded:
+        return f"the friction plugin was built against MuJoCo headers {built}, but MuJoCo {loaded} is loaded (reinstall the package)"
+    try:
+        mujoco.mj_loadPluginLibrary(spec.origin)  # (registered by the library's constructor; again: a no-op)
+    except Exception as exc:  # mujoco.FatalError
+        return f"MuJoCo could not load the friction plugin: {' '.join(str(exc).split())}"
+    return None if _registered() else "the friction plugin library loaded but did not register the plugin"
+
+
+def load() -> None:
+    """Load the plugin into MuJoCo once (what `import mujoco` calls through the entry point);
+    never raises: `why_not()` keeps what went wrong."""
+    with _lock:
+        if "why" not in _state:
+            try:
+                _state["why"] = _load()
+            except Exception as exc:  # (the entry point must not break `import mujoco`)
+                _state["why"] = f"loading the friction plugin failed: {exc!r}"
+
+
+def available() -> bool:
+    """Whether the friction plugin is registered in MuJoCo here (loads it on first call)."""
+    load()
+    return _state["why"] is None
+
+
+def why_not() -> str | None:
+    """Why the plugin is not in use (None when it is)."""
+    load()
+    return _state["why"]
+
+
+def status() -> str:
+    """One line for the commands' output: which path the crank friction takes here."""
+    why = why_not()
+    if why is None:
+        return f"crank bearing friction: the compiled MuJoCo plugin {NAME}"
+    return f"crank bearing friction: stepped in Python (slower, the same figures): {why}"
+
+
+__all__ = ["INSTANCE", "NAME", "available", "load", "status", "why_not"]
