@@ -16,11 +16,13 @@ the state at its start (as mj_step), `sensordata`, `qacc`.
 A BatchSim made `persistent` keeps one MjData per simulation (the outputs of a simulation's
 last step are still there when its next call starts), which the friction plugin needs
 (scotch_yoke_sim.model.plugin reads the step before's reactions from them); `advance` then steps
-n substeps in one call and records every step's rows (Batch.rollout, MuJoCo's public call).
+n substeps in one call and records every step's rows (Batch.rollout; its repeated calls skip the
+public call's argument checks where MuJoCo's binding has the shape `_fast_rollout` checks).
 """
 
 from __future__ import annotations
 
+import warnings
 from typing import Sequence
 
 import mujoco
@@ -93,7 +95,8 @@ class BatchSim:
         b.forward()
         w = b.warning  # a live view: (N, mjNWARNING, 2), lastinfo and number
         self._bad_qacc = w[:, _BADQACC, 1] if w.ndim == 3 else w[:, _BADQACC]
-        self._records: dict[int, dict] = {}  # advance's (N, nstep, ...) record buffers, by nstep
+        self._records: dict[int, tuple[dict, tuple, list]] = {}  # advance's record buffers and the binding's records, by nstep
+        self._fast = _fast_rollout(b)  # Batch.rollout without its checks, where its binding has the known shape
 
     def read_state(self, out: np.ndarray) -> None:
         """(time, qpos, qvel) of every simulation into out (N, 1 + nq + nv)."""
@@ -111,13 +114,49 @@ class BatchSim:
         (bad acceleration) stops, and its remaining records repeat its last ones."""
         if not self.persistent:
             raise RuntimeError("BatchSim.advance needs a persistent batch (the plugin reads the step before)")
-        out = self.batch.rollout(nstep, record=_RECORD, out=self._records.get(nstep))
-        self._records[nstep] = out  # the same buffers again next time
-        return tuple(out[item] for item in _RECORD)
+        known = self._records.get(nstep)
+        if known is None or self._fast is None:  # the public call: it checks the arguments, makes the buffers
+            out = self.batch.rollout(nstep, record=_RECORD, out=None if known is None else known[0])
+            bufs = tuple(out[item] for item in _RECORD)
+            self._records[nstep] = (out, bufs, [(None, item, buf) if isinstance(item, int) else (item, 0, buf)
+                                                for item, buf in zip(_RECORD, bufs)])
+            return bufs
+        # Later calls with the same buffers: what the public call does after its checks of the same
+        # arguments, which cost about 25 us a call, a quarter of the paper's closed loop (README,
+        # "Inside MuJoCo's step"). Guarded by _fast_rollout: another binding takes the public path.
+        _, bufs, records = known
+        rollout, check = self._fast
+        failed = rollout(None, nstep, None, 0, records)
+        if failed:
+            check(None, failed)  # raises SimulationError naming the simulations
+        return bufs
 
     def any_bad_acceleration(self) -> bool:
         """MuJoCo reported a bad acceleration (and reset the state) in any simulation."""
         return self._bad_qacc[0] > 0 if self.n == 1 else bool(self._bad_qacc.any())  # (.any() costs 2.6 us)
+
+
+_FAST_SIGNATURE = ("rollout(self: mujoco._batch.Batch, ids: ", "nstep: ", "control: ", "control_spec: ", "records: ")
+
+
+def _fast_rollout(batch: mujoco.batch.Batch) -> tuple | None:
+    """(rollout, check): the binding mujoco.batch.Batch.rollout calls after checking its arguments
+    and the check of its result (MuJoCo 4.0 and 4.1: `_b.rollout`, `_check`), used for the repeated
+    calls of one run with the same buffers; None, said once as a RuntimeWarning, when their
+    shape is not the one this code was written for (then every call takes the public one)."""
+    binding, check = getattr(batch, "_b", None), getattr(batch, "_check", None)
+    doc = (getattr(getattr(binding, "rollout", None), "__doc__", None) or "").split("\n")[0]
+    if callable(check) and all(part in doc for part in _FAST_SIGNATURE) and doc.index("records") > doc.index("nstep"):
+        return binding.rollout, check  # type: ignore[union-attr]
+    if not _warned:
+        _warned.append(True)
+        warnings.warn(f"mujoco {mujoco.__version__}: Batch.rollout's binding is not the one scotch_yoke_sim knows; "
+                      "every block takes the public Batch.rollout (correct, slower: about 25 us more a call)",
+                      RuntimeWarning, stacklevel=2)
+    return None
+
+
+_warned: list[bool] = []
 
 
 def _varying_fields(plants: Sequence[Plant]) -> list[str]:
