@@ -34,7 +34,7 @@ from .results import Result, RunResult, SweepResult
 from .config.scenario import Scenario, ScenarioError, check_command, from_dict, load
 from .runner.preflight import check_runnable
 from .config.files import resolve
-from .runner.distributed import run_distributed
+from .runner.distributed import require_dask, run_distributed
 from .runner.sweep import run_batch
 from .reports.sweep_table import Row
 from .recording.live import LiveRequest
@@ -167,7 +167,9 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
         most 1000), instead of batched with nothing recorded; `live` needs it (and `out`).
     threads: threads of the batched runner here (0: every CPU).
     workers / scheduler: run on Dask instead, a LocalCluster of `workers` processes here or the
-        cluster of the scheduler at that address (tcp://host:8786), in chunks of `chunk_size`.
+        cluster of the scheduler at that address (tcp://host:8786), in chunks of `chunk_size`;
+        Dask is the `dask` extra (pip install 'scotch-yoke-sim[dask]'): without it, an ImportError
+        (runner.distributed.DaskMissing) saying so, before anything runs.
     """
     sc = load_scenario(scenario)
     if sc.sweep is None:
@@ -181,6 +183,8 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
         raise ValueError("live streams recorded runs: give record_variants=True with it")
     if out is None and record_variants:
         raise ValueError("record_variants writes a run folder per variant: give out= with it")
+    if workers is not None or scheduler is not None:
+        require_dask()  # DaskMissing (an ImportError) naming the extra, before anything is checked or written
     check_command([sc], record=record_variants, batched=not record_variants)
     check_runnable([sc])
     if out is None:

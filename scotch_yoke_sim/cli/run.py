@@ -7,6 +7,7 @@ import argparse
 
 from ..config.files import resolve
 from ..config.scenario import ScenarioError, check_command, load
+from ..runner.distributed import DASK_EXTRA, DaskMissing, require_dask
 from ..runner.preflight import check_runnable
 from ..rundir.preflight import default_out
 from . import sweep
@@ -26,9 +27,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                       help="run each sweep variant as a run of its own (folder, recordings, report), at most "
                            "1000 runs a command")
     dask.add_argument("--workers", type=int, metavar="N", default=None,
-                      help="run the sweeps on a Dask LocalCluster of N worker processes here, into one table each")
+                      help="run the sweeps on a Dask LocalCluster of N worker processes here, into one table each "
+                           f"(needs Dask: {DASK_EXTRA})")
     dask.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                      help="run the sweeps on the Dask cluster of that scheduler (tcp://host:8786), into one table each")
+                      help="run the sweeps on the Dask cluster of that scheduler (tcp://host:8786), into one table each "
+                           f"(needs Dask: {DASK_EXTRA})")
     p.add_argument("--record-variants", metavar="LIST", default=None,
                    help="sweep variants to run again as single runs with recordings (MCAP, Rerun) beside the table: "
                         "comma-separated variant names or 0-based indices, or 'all'")
@@ -65,6 +68,12 @@ def _run_batched(args, console, live=None) -> int:
     if args.workers is not None and args.workers < 1 or args.chunk_size < 1 or args.threads < 0:
         console.error("--workers and --chunk-size must be at least 1, --threads at least 0")
         return 2
+    if args.workers is not None or args.scheduler is not None:
+        try:
+            require_dask()  # Dask is optional: refused here, before anything is loaded or written
+        except DaskMissing as exc:
+            console.error(f"--{'workers' if args.workers is not None else 'scheduler'}: {exc}")
+            return 2
     no_record = getattr(args, "no_record", False)
     try:
         scenarios = [load(resolve(f, "scenario"), batched=True) for f in args.files]

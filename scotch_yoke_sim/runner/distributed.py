@@ -12,6 +12,9 @@ worker it ran, so the table shows that no variant was lost or counted twice.
 Pointing it at a cluster: start `dask scheduler` on one machine and `dask worker tcp://host:8786`
 on each of the others (the same scotch-yoke-sim installed on all of them), then pass the
 scheduler's address.
+
+Dask is optional (the `dask` extra): it is imported only when a run on Dask is asked for, and
+where it is not installed that run is refused with DaskMissing (an ImportError) naming the extra.
 """
 
 from __future__ import annotations
@@ -20,7 +23,26 @@ import os
 import socket
 from dataclasses import replace
 from typing import Any, Callable, Sequence
+
 from .sweep import run_batch
+
+DASK_EXTRA = "pip install 'scotch-yoke-sim[dask]'"
+"""How to install what a run on Dask needs (dask and distributed)."""
+
+
+class DaskMissing(ImportError):
+    """A run on Dask (workers or a scheduler) was asked for, and Dask is not installed."""
+
+
+def require_dask() -> Any:
+    """The dask.distributed module, imported now; DaskMissing, naming the extra to install, when
+    Dask (dask or distributed) is not installed."""
+    try:
+        import dask.distributed
+    except ImportError as exc:
+        raise DaskMissing(f"running on Dask (workers or a scheduler) needs dask and distributed, which are not "
+                          f"installed ({exc}): install them with {DASK_EXTRA}", name=exc.name) from exc
+    return dask.distributed
 
 
 def chunks(items: Sequence[Any], size: int) -> list[list[Any]]:
@@ -49,25 +71,24 @@ def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list] |
     LocalCluster of that many worker processes (one thread each) on this machine for the call;
     one of the two is required (neither runs in this process). `on_chunk(done, total)` is called
     as chunks come back (progress). A chunk's task is retried `retries` times on failure (a dead
-    worker included) before the call fails.
+    worker included) before the call fails. DaskMissing (an ImportError) when Dask is not installed.
     """
-    from dask.distributed import Client, LocalCluster, as_completed
-
     if (workers is None) == (scheduler is None):
         raise ValueError("give either workers (a LocalCluster on this machine) or scheduler (an address), not both")
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers = {workers!r} is not allowed: must be at least 1")
+    dd = require_dask()
     run_chunk = run_chunk or batch_task
     parts = chunks(variants, chunk_size)
     cluster = None
     if workers is not None:
-        if workers < 1:
-            raise ValueError(f"workers = {workers!r} is not allowed: must be at least 1")
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = dd.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
     try:
-        with Client(cluster if cluster is not None else scheduler) as client:
+        with dd.Client(cluster if cluster is not None else scheduler) as client:
             futures = [client.submit(_task, run_chunk, k, part, retries=retries, pure=False, key=f"chunk-{k}")
                        for k, part in enumerate(parts)]
             results: dict[int, list] = {}
-            for done, future in enumerate(as_completed(futures), start=1):
+            for done, future in enumerate(dd.as_completed(futures), start=1):
                 results[futures.index(future)] = future.result()
                 if on_chunk is not None:
                     on_chunk(done, len(parts))

@@ -19,6 +19,7 @@ from ..controllers import ControllerConfigError, check_rate
 from ..reports import sweep_table as tables
 from ..rundir.preflight import default_out, preflight
 from ..rundir.run_folder import atomic_write_bytes
+from ..runner.distributed import DASK_EXTRA, DaskMissing, require_dask
 from . import controller as study
 from . import controller_plots, controller_report
 from .controller import NAME, Line, StudySettings, full_settings, log_grid, quick_settings
@@ -127,6 +128,11 @@ def plan(args: argparse.Namespace) -> ControllerPlan:
 
     if args.threads < 0 or (args.workers is not None and args.workers < 1):
         raise InputError("--threads must be at least 0 (0: all CPUs) and --workers at least 1")
+    if args.workers is not None:
+        try:
+            require_dask()  # Dask is optional: refused here, before anything is written
+        except DaskMissing as exc:
+            raise InputError(f"--workers: {exc}") from exc
     settings = settings_from(args)
     variants = study.build_variants(settings)
     out = getattr(args, "out", None) or default_out(study.NAME)
@@ -166,7 +172,8 @@ def add_arguments(cs: argparse.ArgumentParser) -> None:
                     help="encoder counts per revolution of the performance lines, comma-separated (default 4096,1024)")
     cs.add_argument("--threads", type=int, default=0, metavar="N", help="threads of the batched runs (0: all CPUs)")
     cs.add_argument("--workers", type=int, default=None, metavar="N",
-                    help="run on a Dask LocalCluster of N worker processes instead (distributed.run_distributed)")
+                    help="run on a Dask LocalCluster of N worker processes instead (distributed.run_distributed; "
+                         f"needs Dask: {DASK_EXTRA})")
     cs.add_argument("-q", "--quiet", dest="level", action="store_const", const="quiet", default=argparse.SUPPRESS,
                     help="print errors only")
 
