@@ -31,3 +31,19 @@ def test_the_citation_and_the_changelog_name_the_package_version() -> None:
     assert re.search(r"^license: (\S+)$", cff, re.M).group(1) == _pyproject()["project"]["license"]
     changelog = (ROOT / "CHANGELOG.md").read_text(encoding="utf-8")
     assert "## [Unreleased]" in changelog and f"## [{__version__}]" in changelog
+
+
+def test_every_folder_of_the_package_is_listed_in_packages() -> None:
+    """setuptools installs only the packages listed: a folder of modules or data left out of
+    `packages` (as scenarios/studies/ once was) is missing from a wheel, or installed only by luck."""
+    setuptools = _pyproject()["tool"]["setuptools"]
+    found = set()
+    for package, folder in setuptools["package-dir"].items():
+        root = ROOT / folder
+        for d in [root, *sorted(p for p in root.rglob("*") if p.is_dir())]:
+            parts = d.relative_to(root).parts
+            if any(p.startswith((".", "__pycache__")) or p.endswith(".egg-info") for p in parts):
+                continue
+            if any(f.is_file() and not f.name.endswith((".so", ".pyc")) for f in d.iterdir()):
+                found.add(".".join([package, *parts]))
+    assert found == set(setuptools["packages"])
