@@ -17,7 +17,7 @@ run's length, a run killed outright leaves a `.part` readable up to its last
 batch, and a write error (full disk, EACCES, file size limit) is an
 OSError in this process, raised as RecordingError at once. `close()` syncs the
 file and renames it to `run.rrd` (also for an interrupted run, whose `events`
-log says so). Not Rerun's own file sink: in rerun-sdk 0.41 a write error there
+log says so). Not Rerun's own file sink: in rerun-sdk 0.41 and 0.46.1 a write error there
 is only printed by its writer thread, after which `flush()` and `disconnect()`
 block forever (seen with a 64 kB tmpfs). The file has no RRD footer (see
 `rrd_stream`); `rerun.chunk.RrdReader` and the viewer read it by scanning.
@@ -102,7 +102,7 @@ class RerunRecorder(PartFileRecorder):
         # the properties (start time, name) are sent once the sinks are set, so a live sink gets them too
         rec = rr.RecordingStream(self.application_id, recording_id=self.recording_id, send_properties=False)
         self._rec = rec
-        self._stream = rec.binary_stream()  # type: ignore[misc]  # rerun-sdk 0.41 declares it a function attribute
+        self._stream = rec.binary_stream()  # type: ignore[misc]  # rerun-sdk declares it a function attribute
         if self.live_url:  # the live sink beside the file's: everything below goes to both
             rec.set_sinks(self._stream, rr.GrpcSink(self.live_url))
         rec.send_recording_start_time_nanos(time.time_ns())

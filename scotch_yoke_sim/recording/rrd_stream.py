@@ -1,6 +1,6 @@
 """Append the output of a Rerun binary stream to one `.rrd` file, read after read.
 
-rerun-sdk 0.41's `BinaryStream.read()` returns, at every call, a complete RRD
+rerun-sdk's `BinaryStream.read()` (0.41 and 0.46) returns, at every call, a complete RRD
 stream: the 12-byte stream header (`RRF2`, version, options), the messages
 encoded since the last read, an `End` message whose payload is a manifest of
 those messages only, and a 32-byte stream footer. Concatenating reads as they
@@ -13,7 +13,7 @@ for long streams (a footer's manifest grows with the run) and that
 `rerun.chunk.RrdReader` and the viewer read by scanning it; `rerun rrd optimize`
 adds a footer if one is wanted.
 
-Framing, as rerun-sdk 0.41 writes it: each message is a 16-byte header
+Framing, as rerun-sdk 0.41 and 0.46 write it: each message is a 16-byte header
 (kind, little-endian u64; payload length in bytes, little-endian u64) and its
 payload; kind 0 is `End`.
 """
