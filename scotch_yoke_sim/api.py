@@ -169,7 +169,7 @@ def run_scenario(scenario: Scenario | str | Path | Mapping[str, Any], *, out: st
 
 def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str | Path | None = None,
               record_variants: bool = False, threads: int = 0, workers: int | None = None,
-              scheduler: str | None = None, chunk_size: int = 16, live: LiveOption = False,
+              scheduler: str | None = None, client: Any = None, chunk_size: int = 16, live: LiveOption = False,
               log: Callable[[str], None] | None = None) -> SweepResult:
     """Run a sweep's variants into one table, written to `out`/<scenario>/<scenario>.parquet
     and .csv with its plots, as `scotch-yoke run SWEEP.toml --batched` (or --workers,
@@ -178,8 +178,9 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
     record_variants: run the variants one by one, each into its own recorded run folder (at
         most 1000), instead of batched with nothing recorded; `live` needs it (and `out`).
     threads: threads of the batched runner here (0: every CPU).
-    workers / scheduler: run on Dask instead, a LocalCluster of `workers` processes here or the
-        cluster of the scheduler at that address (tcp://host:8786), in chunks of `chunk_size`;
+    workers / scheduler / client: run on Dask instead, a LocalCluster of `workers` processes here,
+        the cluster of the scheduler at that address (tcp://host:8786), or that of a
+        dask.distributed.Client of the caller's (left open), in chunks of `chunk_size`;
         Dask is the `dask` extra (pip install 'scotch-yoke-sim[dask]'): without it, an ImportError
         (runner.distributed.DaskMissing) saying so, before anything runs.
     """
@@ -189,19 +190,22 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
     if workers is not None and (not isinstance(workers, int) or workers < 1) or chunk_size < 1 or threads < 0:
         raise ValueError(f"workers = {workers!r}, chunk_size = {chunk_size!r}, threads = {threads!r}: workers and "
                          "chunk_size must be at least 1, threads at least 0")
-    if (workers is not None or scheduler is not None) and (record_variants or threads):
-        raise ValueError("workers or scheduler run on Dask, batched: record_variants and threads are for a run here")
+    dask = sum(x is not None for x in (workers, scheduler, client))
+    if dask > 1:
+        raise ValueError("give one of workers, scheduler and client (each runs the sweep on Dask)")
+    if dask and (record_variants or threads):
+        raise ValueError("workers, scheduler or client run on Dask, batched: record_variants and threads are for a run here")
     if live and not record_variants:
         raise ValueError("live streams recorded runs: give record_variants=True with it")
     if out is None and record_variants:
         raise ValueError("record_variants writes a run folder per variant: give out= with it")
-    if workers is not None or scheduler is not None:
+    if dask:
         require_dask()  # DaskMissing (an ImportError) naming the extra, before anything is checked or written
     check_command([sc], record=record_variants, batched=not record_variants)
     check_runnable([sc])
     if out is None:
         return SweepResult(sc.name, sc.expected, None, tables.to_arrow(
-            _sweep_rows(sc, threads, workers, scheduler, chunk_size, log or _silent)))
+            _sweep_rows(sc, threads, workers, scheduler, client, chunk_size, log or _silent)))
     folder = _out(out, sc.name)
     if record_variants:
         live_url = _live_url(live, True, log)
@@ -209,7 +213,7 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
             outcome = run_into_folders(sc, folder, record=True, log=log or _silent, live=live_url)
         rows = _rows(sc, outcome.runs)
     else:
-        rows = _sweep_rows(sc, threads, workers, scheduler, chunk_size, log or _silent)
+        rows = _sweep_rows(sc, threads, workers, scheduler, client, chunk_size, log or _silent)
     base = folder / sc.name
     base.mkdir(parents=True, exist_ok=True)
     tables.write_table(rows, base, sc.name)
@@ -217,16 +221,17 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
     return SweepResult(sc.name, sc.expected, base, tables.to_arrow(rows))
 
 
-def _sweep_rows(sc: Scenario, threads: int, workers: int | None, scheduler: str | None, chunk_size: int, log):
+def _sweep_rows(sc: Scenario, threads: int, workers: int | None, scheduler: str | None, client: Any, chunk_size: int,
+                log: Callable[[str], None]):
     """The one place the API enters the batched sweep (scotch_yoke_sim.runner.sweep, distributed), as
     commands.sweep does: one tables.Row per variant, in order."""
     variants = sc.variants()
-    if workers is None and scheduler is None:
+    if workers is None and scheduler is None and client is None:
 
         return run_batch(variants, nthread=threads)
 
-    return run_distributed(variants, chunk_size=chunk_size, workers=workers, scheduler=scheduler,
-                           on_chunk=lambda done, total: log(f"{sc.name}: chunk {done} of {total} back"))
+    return run_distributed(variants, chunk_size=chunk_size, workers=workers, scheduler=scheduler, client=client,
+                           on_chunk=lambda done, total: log(f"{sc.name}: chunk {done} of {total} back"), log=log)
 
 
 def _rows(sc: Scenario, runs) -> list:

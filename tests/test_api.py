@@ -226,3 +226,20 @@ def test_a_sweep_with_out_none_returns_its_table_and_writes_nothing(tmp_path, mo
     assert result.table.column("variant").to_pylist() == ["T_P=0.1", "T_P=0.2"]
     with pytest.raises(ValueError, match="give out="):
         sy.run_sweep(sweep, record_variants=True)
+
+
+def test_run_sweep_on_a_dask_client_of_ones_own_gives_the_batched_table() -> None:
+    """client=: the caller's own dask.distributed.Client, left open after the call."""
+    from dask.distributed import Client, LocalCluster
+
+    sc = sy.with_values("paper_closed_loop", {"run.duration": 0.3, "run.friction_start": 0.1,
+                                              "sweep": {"field": "params.yoke_mass", "values": [4.0, 6.0]}})
+    here = sy.run_sweep(sc)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        there = sy.run_sweep(sc, client=client, chunk_size=1)
+        assert client.status == "running"
+    columns = [c for c in here.table.column_names if c not in ("chunk", "worker", "wall_seconds")]
+    assert there.table.select(columns).equals(here.table.select(columns))
+    with pytest.raises(ValueError, match="one of workers, scheduler and client"):
+        sy.run_sweep(sc, workers=1, client=object())

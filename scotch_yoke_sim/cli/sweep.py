@@ -18,7 +18,7 @@ from ..config.scenario import ScenarioError
 from ..reports import sweep_table as tables
 from ..rundir.preflight import preflight
 from ..rundir.run_folder import check_path_name
-from ..runner.distributed import run_distributed
+from ..runner.distributed import VersionMismatch, run_distributed
 from ..runner.folders import planned_seconds, run_into_folders
 from ..runner.sweep import run_batch
 from .console import Console
@@ -98,8 +98,13 @@ def command(scenarios, out: Path, console: Console, *, workers: int | None, sche
             else:
                 console.info(f"{s.name}: {len(variants)} variants in chunks of {chunk_size} on "
                              f"{f'{workers} local worker processes' if workers else scheduler}; writing to {out / s.name}")
-                table = run_distributed(variants, chunk_size=chunk_size, workers=workers, scheduler=scheduler,
-                                        on_chunk=lambda done, total: progress.update(seconds * done / total, seconds))
+                try:
+                    table = run_distributed(variants, chunk_size=chunk_size, workers=workers, scheduler=scheduler,
+                                            on_chunk=lambda done, total: progress.update(seconds * done / total, seconds),
+                                            log=console.info)
+                except VersionMismatch as exc:  # nothing ran: the cluster's workers are not this installation
+                    console.error(f"{s.name}: {exc}")
+                    return 2
         finally:
             progress.close()
         folder = out / s.name

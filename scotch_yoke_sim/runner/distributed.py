@@ -11,7 +11,13 @@ worker it ran, so the table shows that no variant was lost or counted twice.
 
 Pointing it at a cluster: start `dask scheduler` on one machine and `dask worker tcp://host:8786`
 on each of the others (the same scotch-yoke-sim installed on all of them), then pass the
-scheduler's address.
+scheduler's address, or a `dask.distributed.Client` of one's own (`client=`). Several sweeps may
+share one cluster at once: each call submits its chunks under keys of its own
+(`scotch-yoke-<call>-chunk-<k>`), so none gets another's rows. Before anything is submitted the
+workers' versions are checked against this process's (Dask's own `get_versions(check=True)`,
+then scotch-yoke-sim, MuJoCo and numpy: a worker of another version would compute other
+numbers); a mismatch is a VersionMismatch naming the workers and versions. A LocalCluster
+started here serves Dask's dashboard, whose address `log` is given.
 
 Dask is optional (the `dask` extra): it is imported only when a run on Dask is asked for, and
 where it is not installed that run is refused with DaskMissing (an ImportError) naming the extra.
@@ -21,6 +27,7 @@ from __future__ import annotations
 
 import os
 import socket
+import uuid
 from dataclasses import replace
 from typing import Any, Callable, Sequence
 
@@ -32,6 +39,36 @@ DASK_EXTRA = "pip install 'scotch-yoke-sim[dask]'"
 
 class DaskMissing(ImportError):
     """A run on Dask (workers or a scheduler) was asked for, and Dask is not installed."""
+
+
+class VersionMismatch(RuntimeError):
+    """A worker runs other versions (of Dask, scotch-yoke-sim, MuJoCo or numpy) than this process."""
+
+
+def versions() -> dict[str, str]:
+    """The versions that decide a run's numbers here: scotch-yoke-sim, MuJoCo, numpy."""
+    import mujoco
+    import numpy
+
+    from .._version import __version__
+
+    return {"scotch-yoke-sim": __version__, "mujoco": mujoco.__version__, "numpy": numpy.__version__}
+
+
+def check_versions(client: Any) -> None:
+    """VersionMismatch unless every worker of `client` has this process's versions (Dask's own
+    check first: `Client.get_versions(check=True)`)."""
+    try:
+        client.get_versions(check=True)
+    except ValueError as exc:  # Dask's own mismatch (python, dask, distributed, msgpack, ...)
+        raise VersionMismatch(" ".join(str(exc).split())) from None
+    here = versions()
+    other = {w: v for w, v in client.run(versions).items() if v != here}
+    if other:
+        said = "; ".join(f"{w}: {', '.join(f'{k} {v[k]}' for k in here if v.get(k) != here[k])}"
+                         for w, v in sorted(other.items()))
+        raise VersionMismatch(f"workers with other versions than this process's ({', '.join(f'{k} {v}' for k, v in here.items())}): "
+                              f"{said}; install the same scotch-yoke-sim on every worker")
 
 
 def require_dask() -> Any:
@@ -62,19 +99,22 @@ def _task(run_chunk: Callable[[list], list], chunk_id: int, chunk: list) -> list
 
 
 def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list] | None = None, *, chunk_size: int = 64,
-                    workers: int | None = None, scheduler: str | None = None, retries: int = 2,
-                    on_chunk: Callable[[int, int], None] | None = None) -> list:
+                    workers: int | None = None, scheduler: str | None = None, client: Any = None, retries: int = 2,
+                    on_chunk: Callable[[int, int], None] | None = None,
+                    log: Callable[[str], None] | None = None) -> list:
     """Rows (tables.Row) of every variant, in order, computed on a Dask cluster; `run_chunk`
     is the task body (default `batch_task`, the batched runner).
 
     `scheduler`: the address of a running scheduler (tcp://host:8786); `workers`: start a
-    LocalCluster of that many worker processes (one thread each) on this machine for the call;
-    one of the two is required (neither runs in this process). `on_chunk(done, total)` is called
-    as chunks come back (progress). A chunk's task is retried `retries` times on failure (a dead
-    worker included) before the call fails. DaskMissing (an ImportError) when Dask is not installed.
+    LocalCluster of that many worker processes (one thread each) on this machine for the call
+    (its dashboard's address goes to `log`); `client`: a dask.distributed.Client of the caller's
+    (left open). Exactly one of the three is required (none runs in this process).
+    `on_chunk(done, total)` is called as chunks come back (progress). A chunk's task is retried
+    `retries` times on failure (a dead worker included) before the call fails. DaskMissing (an
+    ImportError) when Dask is not installed; VersionMismatch when a worker's versions differ.
     """
-    if (workers is None) == (scheduler is None):
-        raise ValueError("give either workers (a LocalCluster on this machine) or scheduler (an address), not both")
+    if sum(x is not None for x in (workers, scheduler, client)) != 1:
+        raise ValueError("give one of workers (a LocalCluster on this machine), scheduler (an address) or client")
     if workers is not None and workers < 1:
         raise ValueError(f"workers = {workers!r} is not allowed: must be at least 1")
     dd = require_dask()
@@ -82,19 +122,31 @@ def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list] |
     parts = chunks(variants, chunk_size)
     cluster = None
     if workers is not None:
-        cluster = dd.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = dd.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0")
     try:
-        with dd.Client(cluster if cluster is not None else scheduler) as client:
-            futures = [client.submit(_task, run_chunk, k, part, retries=retries, pure=False, key=f"chunk-{k}")
-                       for k, part in enumerate(parts)]
-            results: dict[int, list] = {}
-            for done, future in enumerate(dd.as_completed(futures), start=1):
-                results[futures.index(future)] = future.result()
-                if on_chunk is not None:
-                    on_chunk(done, len(parts))
+        if client is not None:
+            return _submit(dd, client, run_chunk, parts, retries, on_chunk)
+        with dd.Client(cluster if cluster is not None else scheduler) as own:
+            if cluster is not None and log is not None:
+                log(f"Dask LocalCluster of {workers} workers; its dashboard: {own.dashboard_link}")
+            return _submit(dd, own, run_chunk, parts, retries, on_chunk)
     finally:
         if cluster is not None:
             cluster.close()
+
+
+def _submit(dd: Any, client: Any, run_chunk: Callable[[list], list], parts: list[list], retries: int,
+            on_chunk: Callable[[int, int], None] | None) -> list:
+    """Every chunk a task under this call's own keys; the rows in the chunks' order."""
+    check_versions(client)
+    call = uuid.uuid4().hex[:12]  # one sweep's keys: two sweeps on one scheduler never share a task
+    futures = [client.submit(_task, run_chunk, k, part, retries=retries, pure=False, key=f"scotch-yoke-{call}-chunk-{k}")
+               for k, part in enumerate(parts)]
+    results: dict[int, list] = {}
+    for done, future in enumerate(dd.as_completed(futures), start=1):
+        results[futures.index(future)] = future.result()
+        if on_chunk is not None:
+            on_chunk(done, len(parts))
     return [row for k in range(len(parts)) for row in results[k]]
 
 

@@ -1,25 +1,31 @@
 """A sweep on a real Dask LocalCluster of two worker processes: the same rows as run here, every
-variant once, and a worker killed midway loses only its chunk, which runs again elsewhere."""
+variant once, and a worker killed midway loses only its chunk, which runs again elsewhere; two
+sweeps at once on one `dask scheduler` with two `dask worker` processes each get their own rows;
+workers of other versions are refused before anything is submitted."""
 
+import json
 import os
 import signal
+import subprocess
+import sys
 import threading
 import time
 
 import pytest
 
-from scotch_yoke_sim.runner.distributed import chunks, run_distributed
+from scotch_yoke_sim.runner import distributed
+from scotch_yoke_sim.runner.distributed import VersionMismatch, chunks, run_distributed
 from scotch_yoke_sim.runner.sweep import run_batch
 from scotch_yoke_sim.config.scenario import from_dict
 
 pytestmark = pytest.mark.slow
 
 
-def variants(n=4, duration=0.6):
+def variants(n=4, duration=0.6, mass0=4.0):
     raw = {"scenario": {"name": "dist", "kind": "closed-loop"},
            "run": {"duration": duration, "friction_start": 0.2, "record_rate_hz": False},
            "controller": {"T_P": 0.1, "T_R": 0.1},
-           "sweep": {"field": "params.yoke_mass", "values": [4.0 + 0.5 * k for k in range(n)]}}
+           "sweep": {"field": "params.yoke_mass", "values": [mass0 + 0.5 * k for k in range(n)]}}
     return from_dict(raw).variants()
 
 
@@ -37,7 +43,7 @@ def test_a_local_cluster_gives_the_same_table_as_this_process():
     assert [r.figures for r in rows] == [r.figures for r in here]  # bit for bit
     assert len({r.extra["worker"] for r in rows}) == 2  # both worker processes took chunks
     assert sorted(r.extra["chunk"] for r in rows) == list(range(len(vs)))
-    with pytest.raises(ValueError, match="either workers"):
+    with pytest.raises(ValueError, match="give one of workers"):
         run_distributed(vs, workers=2, scheduler="tcp://127.0.0.1:1")
 
 
@@ -74,3 +80,62 @@ def test_a_killed_worker_loses_only_its_chunk():
     assert [r.name for r in rows] == [name for name, _ in vs]
     assert all(r.complete and r.verdict != "incomplete" for r in rows)
     assert all(not r.extra["worker"].endswith(f":{killed[0]}") for r in rows)  # nothing came back from the dead one
+
+
+def _wait_for(path, proc, what, timeout=120.0):
+    deadline = time.monotonic() + timeout
+    while not path.exists() or not path.read_text().strip():
+        assert proc.poll() is None, f"{what} exited: {proc.stderr.read() if proc.stderr else ''}"
+        assert time.monotonic() < deadline, f"{what} did not start"
+        time.sleep(0.05)  # polling for the file the process writes, not waiting a fixed time
+
+
+def test_two_sweeps_at_once_on_one_scheduler_each_get_their_own_rows(tmp_path):
+    """A real `dask scheduler` and two `dask worker` processes; two sweeps submitted at the same
+    time by two clients (their chunks have the same numbers: chunk-0, chunk-1, ...)."""
+    from dask.distributed import Client
+
+    file = tmp_path / "scheduler.json"
+    dask_cli = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    procs = [subprocess.Popen([*dask_cli, "--scheduler-file", str(file), "--port", "0", "--dashboard-address", ":0"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)]
+    try:
+        _wait_for(file, procs[0], "dask scheduler")
+        address = json.loads(file.read_text())["address"]
+        for _ in range(2):
+            procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+                                           "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        with Client(address, timeout=60) as c:
+            c.wait_for_workers(2, timeout=120)
+        a, b = variants(n=3, duration=0.3, mass0=4.0), variants(n=3, duration=0.3, mass0=7.0)
+        got: dict[str, list] = {}
+        threads = [threading.Thread(target=lambda k, vs: got.__setitem__(k, run_distributed(vs, chunk_size=1, scheduler=address)),
+                                    args=(k, vs)) for k, vs in (("a", a), ("b", b))]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=60)
+    for k, vs in (("a", a), ("b", b)):
+        here = run_batch(vs, nthread=1)
+        assert [r.name for r in got[k]] == [name for name, _ in vs]
+        assert [r.figures for r in got[k]] == [r.figures for r in here]  # its own variants' numbers, bit for bit
+    assert got["a"][0].figures != got["b"][0].figures
+
+
+def test_workers_of_other_versions_are_refused_and_a_local_clusters_dashboard_is_said(monkeypatch):
+    lines: list[str] = []
+    vs = variants(n=1, duration=0.3)
+    rows = run_distributed(vs, workers=1, log=lines.append)
+    assert len(rows) == 1 and any("dashboard: http://127.0.0.1:" in line for line in lines)
+    import scotch_yoke_sim._version as version
+
+    real = distributed.versions()["scotch-yoke-sim"]
+    monkeypatch.setattr(version, "__version__", "0.0.1")  # this process only: the workers import the real one
+    with pytest.raises(VersionMismatch, match=rf"other versions than this process's \(scotch-yoke-sim 0.0.1, .*: "
+                                              rf"tcp://.*: scotch-yoke-sim {real}; install the same"):
+        run_distributed(vs, workers=1)
