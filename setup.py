@@ -37,4 +37,5 @@ else:
         optional=True,
     )]
 
-setup(ext_modules=extensions)
+# the plugin uses no Python API at all: the wheel is tagged for the stable ABI (abi3), one for every CPython 3.11+
+setup(ext_modules=extensions, options={"bdist_wheel": {"py_limited_api": "cp311"}} if extensions else {})

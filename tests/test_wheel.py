@@ -30,6 +30,7 @@ def test_a_wheel_installed_elsewhere_runs_list_and_check(tmp_path):
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(src)],
                    check=True, cwd=tmp_path, timeout=600)
     (wheel,) = dist.glob("scotch_yoke_sim-*.whl")
+    assert "-cp311-abi3-" in wheel.name  # the plugin uses no Python API: one wheel for every CPython >= 3.11
     env_dir = tmp_path / "venv"
     venv.EnvBuilder(with_pip=True).create(env_dir)
     py = env_dir / "bin" / "python"
@@ -46,6 +47,7 @@ def test_a_wheel_installed_elsewhere_runs_list_and_check(tmp_path):
     checked = subprocess.run([str(exe), "check"], cwd=empty, env=env, capture_output=True, text=True, timeout=600)
     assert checked.returncode == 0, checked.stdout + checked.stderr
     assert "39 of 39 checks hold" in checked.stdout
+    assert "crank bearing friction: the compiled MuJoCo plugin scotch_yoke.crank_friction" in checked.stdout
     where = subprocess.run([str(py), "-c", "import scotch_yoke_sim, scotch_yoke_sim.controllers as c; "
                             "print(scotch_yoke_sim.__file__); print(c.__file__)"],
                            cwd=empty, env=env, capture_output=True, text=True, timeout=300)
