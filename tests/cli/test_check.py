@@ -31,3 +31,21 @@ def test_a_perturbed_gain_fails_through_the_paper_values_parameter():
     assert all(c.passed for c in checks(m, values))
     values["c3"] = 26.84
     assert [c.label for c in checks(m, values) if not c.passed] == ["observer k3 = c3, T_R = 1 s"]
+
+
+def test_without_the_plugin_every_simulating_command_says_so_first_and_check_still_holds(tmp_path):
+    """SCOTCH_YOKE_PLUGIN=0 (as where the plugin could not be built or loaded): the friction is
+    stepped in Python, the command's first line says so, and every check holds as with it."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "SCOTCH_YOKE_PLUGIN": "0"}
+    out = subprocess.run([sys.executable, "-m", "scotch_yoke_sim", "check", "--json"], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert out.stderr.splitlines()[0].endswith(
+        "crank bearing friction: stepped in Python (slower, the same figures): turned off by SCOTCH_YOKE_PLUGIN=0")
+    data = json.loads(out.stdout)
+    assert data["passed"] and data["friction_plugin"] == {"in_use": False, "why_not": "turned off by SCOTCH_YOKE_PLUGIN=0"}
+    assert list(tmp_path.iterdir()) == []
