@@ -121,6 +121,11 @@ class Rrd:
         reader = rr.chunk.RrdReader(path)
         self.recordings = reader.recordings()
         self.blueprints = reader.blueprints()
+        try:  # a finished Rerun file: its footer's manifest is there (a streamed .part has none)
+            reader.store()
+            self.finished = True
+        except RuntimeError:
+            self.finished = False
         self.static: dict[str, dict[str, list]] = defaultdict(dict)
         rows: dict[str, list[tuple[int, dict]]] = defaultdict(list)
         for chunk in reader.stream():

@@ -15,12 +15,15 @@ encoded so far and appends it to `run.rrd.part` with ordinary file writes
 footer), flushed to the OS. Memory stays at about one batch whatever the
 run's length, a run killed outright leaves a `.part` readable up to its last
 batch, and a write error (full disk, EACCES, file size limit) is an
-OSError in this process, raised as RecordingError at once. `close()` syncs the
-file and renames it to `run.rrd` (also for an interrupted run, whose `events`
-log says so). Not Rerun's own file sink: in rerun-sdk 0.41 and 0.46.1 a write error there
-is only printed by its writer thread, after which `flush()` and `disconnect()`
-block forever (seen with a 64 kB tmpfs). The file has no RRD footer (see
-`rrd_stream`); `rerun.chunk.RrdReader` and the viewer read it by scanning.
+OSError in this process, raised as RecordingError at once. Not Rerun's own file sink while
+the run goes: in rerun-sdk 0.41 and 0.46.1 a write error there is only printed by its writer
+thread, after which `flush()` and `disconnect()` block forever (seen with a 64 kB tmpfs).
+`close()` (also for an interrupted run, whose `events` log says so) syncs the streamed `.part`
+and makes `run.rrd` a finished Rerun file from it with Rerun's own tool, `rerun rrd optimize`
+(its chunks compacted, the footer with the manifest that `rerun.chunk.RrdReader(...).store()`
+and `rerun rrd verify` want): written as `run.rrd.finished.part`, synced, renamed; the streamed
+`.part` then goes. About 0.2 s for the paper's 20 s run at 200 Hz. If that fails, the streamed
+`.part` stays (readable by `RrdReader(...).stream()` and the viewer) and close raises.
 
 Live viewing (`live_url`): the stream gets a second sink, a `rerun.GrpcSink` to a viewer or
 server (`recording.live`), beside the binary stream that feeds the file; both get every message
@@ -29,6 +32,9 @@ a batch as it is drained, every `batch_rows` rows (2 s of simulated time by defa
 """
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import time
 import uuid
 from pathlib import Path
@@ -37,7 +43,8 @@ from typing import Any, Mapping
 import numpy as np
 import rerun as rr
 
-from ..rundir.run_folder import PartFileRecorder, RecordingError, recording_error, seal_part, to_json
+from ..rundir.run_folder import PART_SUFFIX, PartFileRecorder, RecordingError, commit_part, recording_error, seal_part, to_json
+from .live import rerun_binary
 from .rerun_layout import GREY, RED, TIMELINE, build_blueprint, half_thickness, series, series_values, static_entities
 from .rrd_stream import RrdAppender, RrdFormatError
 
@@ -164,7 +171,8 @@ class RerunRecorder(PartFileRecorder):
         f, self._file = self._file, None
         assert f is not None
         try:
-            seal_part(f, self.part_path, self.path)
+            seal_part(f, self.part_path, self.part_path)  # synced and closed, under its streaming name
+            self._finish()
         except RecordingError as exc:
             self._failed = exc
             raise
@@ -192,6 +200,32 @@ class RerunRecorder(PartFileRecorder):
         except RrdFormatError as exc:
             self._failed = RecordingError(f"could not write {self.part_path}: {exc}", self.part_path)
             raise self._failed from exc
+
+    def _finish(self) -> None:
+        """`rerun rrd optimize` of the streamed `.part` into `run.rrd.finished.part`, synced and
+        renamed to run.rrd; the streamed `.part` is removed. RecordingError when it fails (the
+        streamed `.part` stays)."""
+        finished = self.path.with_name(self.path.name + ".finished" + PART_SUFFIX)
+        exe = rerun_binary()
+        cmd = [exe] if exe else [sys.executable, "-m", "rerun_cli"]
+        try:
+            res = subprocess.run([*cmd, "rrd", "optimize", str(self.part_path), "-o", str(finished)],
+                                 stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=self._flush_timeout_s)
+        except (OSError, subprocess.TimeoutExpired) as exc:
+            finished.unlink(missing_ok=True)
+            raise RecordingError(f"could not finish {self.path} (rerun rrd optimize): {exc}", self.part_path) from exc
+        if res.returncode != 0:
+            finished.unlink(missing_ok=True)
+            said = " / ".join(line.strip() for line in res.stderr.splitlines() if line.strip())[-600:]
+            raise RecordingError(f"could not finish {self.path} from {self.part_path.name} (rerun rrd optimize, exit "
+                                 f"{res.returncode}): {said}", self.part_path)
+        try:
+            with open(finished, "rb") as done:
+                os.fsync(done.fileno())
+        except OSError as exc:
+            raise recording_error("could not write", finished, exc) from exc
+        commit_part(finished, self.path)
+        self.part_path.unlink(missing_ok=True)
 
     def _disconnect(self) -> None:
         """Detach the SDK stream (whatever it still holds is dropped)."""

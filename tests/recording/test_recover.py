@@ -134,6 +134,7 @@ def test_a_sigkilled_run_is_recovered(tmp_path: Path) -> None:
     assert np.isfinite(cols["D_hat"]).all()
 
     rrd = Rrd(run_dir / "run.rrd")
+    assert rrd.finished  # a recovered run's RRD is a finished Rerun file too
     np.testing.assert_array_equal(rrd.scalars("/plots/speed/dphi"), cols["dphi"])
     assert "Control u and disturbance d̂ (Fig. 9)" in rrd.view_names
     [(_, event)] = rrd.rows["/events"]

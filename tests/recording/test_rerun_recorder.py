@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rerun as rr
 
 from scotch_yoke_sim.recording import DEFAULT_RECORD_RATE_HZ, McapRecorder, RerunRecorder, RunFolder
 from scotch_yoke_sim.recording.rerun_layout import GREY, RED
@@ -209,20 +210,19 @@ def _rerun_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "rerun_cli", *args], capture_output=True, text=True, timeout=120)
 
 
-def test_rerun_cli_reads_the_whole_file(controlled, tmp_path: Path) -> None:
-    """The file is a footerless RRD stream (as FileSink(write_footer=False) writes it):
-    `rerun rrd verify` refuses it for that reason alone, `rerun rrd optimize` decodes every
-    chunk of it and writes a file with a footer, which `verify` then passes. (`python -m
-    rerun_cli` exits 0 even when verification fails, so stderr is checked too.)"""
+def test_a_closed_file_is_a_finished_rerun_file(controlled, tmp_path: Path) -> None:
+    """close() leaves a finished RRD (compacted by `rerun rrd optimize`, with its footer):
+    `rerun rrd verify` passes it as it is, `RrdReader(...).store()` (which a streamed file without
+    a footer makes raise) reads it, with the run's values and the blueprint; the streamed .part is
+    gone. (`python -m rerun_cli` exits 0 even when verification fails, so stderr is checked too.)"""
     tr, _, path = controlled
-    raw = _rerun_cli("rrd", "verify", str(path))
-    assert "Missing RRD footer" in raw.stderr and raw.stderr.count("\n") <= 3, raw.stderr[-2000:]
-    optimized = tmp_path / "optimized.rrd"
-    res = _rerun_cli("rrd", "optimize", str(path), "-o", str(optimized))
-    assert res.returncode == 0 and optimized.exists(), res.stderr[-2000:]
-    res = _rerun_cli("rrd", "verify", str(optimized))
-    assert res.returncode == 0 and "Verification failed" not in res.stderr, res.stderr[-2000:]
-    rrd = Rrd(optimized)
+    assert not path.with_name("run.rrd.part").exists() and not list(path.parent.glob("*.finished.part"))
+    res = _rerun_cli("rrd", "verify", str(path))
+    assert res.returncode == 0 and "verified without error" in res.stderr, res.stderr[-2000:]
+    reader = rr.chunk.RrdReader(path)
+    reader.store()  # the footer's manifest is there
+    assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 1
+    rrd = Rrd(path)
     np.testing.assert_array_equal(rrd.scalars("/plots/reactions/F01"), in_plane(tr["F01"]))
     assert "Reactions, in-plane |F| (Fig. 6)" in rrd.view_names
 

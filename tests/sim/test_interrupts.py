@@ -112,7 +112,7 @@ def test_sigterm_and_sighup_end_the_run_like_ctrl_c(tmp_path, sig, code):
     status = mcap["metadata"]["run_status"]
     assert status["complete"] == "false" and name in status["reason"], (status, why)
     assert 0 < len(mcap["messages"]["/joint_states"]) < 60 * 200, why
-    assert Rrd(run_dir / "run.rrd").recordings, why
+    assert Rrd(run_dir / "run.rrd").recordings and Rrd(run_dir / "run.rrd").finished, why
     assert (run_dir / "model.xml").is_file() and (run_dir / "fig8_speed.png").is_file(), why
     assert not (out / "second").exists(), why  # the command stopped
 
