@@ -98,12 +98,9 @@ def command(scenarios, out: Path, console: Console, *, workers: int | None, sche
             else:
                 console.info(f"{s.name}: {len(variants)} variants in chunks of {chunk_size} on "
                              f"{f'{workers} local worker processes' if workers else scheduler}; writing to {out / s.name}")
-                try:
-                    table = run_distributed(variants, chunk_size=chunk_size, workers=workers, scheduler=scheduler,
-                                            on_chunk=lambda done, total: progress.update(seconds * done / total, seconds),
-                                            log=console.info)
-                except VersionMismatch as exc:  # nothing ran: the cluster's workers are not this installation
-                    console.error(f"{s.name}: {exc}")
+                table = _on_dask(s.name, variants, chunk_size, workers, scheduler, console,
+                                 lambda done, total: progress.update(seconds * done / total, seconds))
+                if table is None:
                     return 2
         finally:
             progress.close()
@@ -129,3 +126,14 @@ def command(scenarios, out: Path, console: Console, *, workers: int | None, sche
             for run in outcome.runs:
                 console.result(f"{s.name}/{run.name}: recorded in {run.dir}, verdict {run.verdict}")
     return 1 if failed else 0
+
+
+def _on_dask(name, variants, chunk_size, workers, scheduler, console, on_chunk):
+    """The rows of a sweep on Dask; None once a VersionMismatch is said (nothing ran: the
+    cluster's workers are not this installation, the command exits 2)."""
+    try:
+        return run_distributed(variants, chunk_size=chunk_size, workers=workers, scheduler=scheduler,
+                               on_chunk=on_chunk, log=console.info)
+    except VersionMismatch as exc:
+        console.error(f"{name}: {exc}")
+        return None
