@@ -1,4 +1,4 @@
-"""Recording a run: one folder per run with an MCAP and a Rerun file.
+"""Recording a run: one folder per run with an MCAP (and its Foxglove layout) and a Rerun file.
 
     folder = RunFolder.create(out_dir, name)
     recorders = make_recorders(folder)   # McapRecorder, RerunRecorder and any registered (registry)
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from ..config.settings import DEFAULT_RECORD_RATE_HZ
 from ..sim.loop import Recorder
+from .foxglove_layout import LAYOUT_NAME
 from .mcap_recorder import McapRecorder
 from .rerun_recorder import RerunRecorder, build_blueprint
 from .recover import NothingToRecover, read_columns, recover
@@ -24,7 +25,7 @@ from ..rundir.run_folder import RecordingError, RunFolder, check_path_name
 from .viewer import view
 from .registry import make_recorders, recorder_names, register_recorder, unregister_recorder
 
-register_recorder("mcap", lambda folder, live_url: McapRecorder(folder.mcap_path))
+register_recorder("mcap", lambda folder, live_url: McapRecorder(folder.mcap_path, foxglove_layout=folder.path(LAYOUT_NAME)))
 register_recorder("rerun", lambda folder, live_url: RerunRecorder(folder.rrd_path, live_url=live_url))
 
 __all__ = [

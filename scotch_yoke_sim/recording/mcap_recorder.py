@@ -16,7 +16,9 @@ has_controller, geometry JSON), `scenario` (JSON) and, written by `close()`,
 
 The file is written as `run.mcap.part` and renamed to its final name by
 `close()` (also when `complete=False`: the file is valid and says so in
-`run_status`). Every `write()` ends with the writer's current chunk closed
+`run_status`). With `foxglove_layout=path` (as every recorded run has it), open() also
+writes the Foxglove layout of the run's channels there (`foxglove_layout.json` beside
+`run.mcap`: recording.foxglove_layout), so an interrupted run has it too. Every `write()` ends with the writer's current chunk closed
 and handed to the OS (`ChunkedWriter.flush()`: one chunk per write, 0.5 s of
 simulation in a run), so a process killed outright (SIGKILL) loses at most the
 chunk being written; the `.part` it leaves then lacks only the summary and
@@ -36,6 +38,7 @@ from mcap.writer import CompressionType
 
 from .._version import __version__
 from ..rundir.run_folder import PartFileRecorder, RecordingError, recording_error, seal_part, to_json
+from .foxglove_layout import write_layout
 from .mcap_rows import RecordEncoder
 from .mcap_schema import APPLICATION, channels, file_descriptor_set, row_encoder, row_values, scene_update
 from .mcap_writer import ChunkedWriter
@@ -44,6 +47,8 @@ class McapRecorder(PartFileRecorder):
     """Records a run to an MCAP file at `path` (written as `<path>.part`, renamed at close).
 
     Implements the Recorder protocol: open(...), write(chunk) many times, close(...).
+    `foxglove_layout`: where open() also writes the Foxglove layout of the run's channels
+    (recording.foxglove_layout; a recorded run's folder has it beside run.mcap); None: none.
     """
 
     def __init__(
@@ -52,8 +57,10 @@ class McapRecorder(PartFileRecorder):
         *,
         compression: str = "zstd",
         chunk_size: int = 512 * 1024,
+        foxglove_layout: Path | str | None = None,
     ) -> None:
         super().__init__(path)
+        self._layout_path = None if foxglove_layout is None else Path(foxglove_layout)
         if compression not in ("zstd", "lz4", "none"):
             raise ValueError(f"compression must be 'zstd', 'lz4' or 'none', got {compression!r}")
         self._compression = {
@@ -79,7 +86,10 @@ class McapRecorder(PartFileRecorder):
         self._create_part()
         try:
             self._write_start(mjcf_xml, scenario_json, geometry_json, geometry)
-        except RecordingError:  # the run loop does not close a recorder whose open() failed
+            if self._layout_path is not None:
+                write_layout(self._layout_path, self._has_controller)
+        except RecordingError as exc:  # the run loop does not close a recorder whose open() failed
+            self._failed = self._failed or exc
             self._release_file()
             raise
 

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from support import read_mcap
 
+import scotch_yoke_sim as sy
 from scotch_yoke_sim.recording import foxglove_layout as fl
 from scotch_yoke_sim.recording.mcap_schema import WORLD_FRAME
 
@@ -25,8 +26,24 @@ PATH_KEYS = {"value", "enabled", "timestampMethod"}
 THREE_D_KEYS = {"cameraState", "followTf", "followMode", "scene", "publish", "transforms", "topics", "layers", "imageMode"}
 CAMERA_KEYS = {"distance", "perspective", "phi", "target", "targetOffset", "targetOrientation", "thetaOffset", "fovy",
                "near", "far"}
+SHORT = {"run.duration": 0.3, "run.friction_start": 0.1}
 PRISMATIC_FRICTION = {"/friction.fric_slot", "/friction.fric_rail"}
 PANEL_ID = re.compile(r"^(3D|Plot|Tab|RawMessages)![a-z0-9]+$")
+
+
+@pytest.fixture(scope="module")
+def closed_loop(tmp_path_factory) -> Path:
+    """The run folder of a short recorded closed-loop run (with the friction step)."""
+    out = tmp_path_factory.mktemp("fox") / "o"
+    return sy.run_scenario(sy.with_values("paper_closed_loop", SHORT), out=out).runs[0].folder
+
+
+@pytest.fixture(scope="module")
+def constant_speed(tmp_path_factory) -> Path:
+    """The run folder of a short recorded constant-speed run (no controller)."""
+    out = tmp_path_factory.mktemp("fox") / "o"
+    scenario = sy.with_values("paper_constant_speed", {"run.cases": ["balanced_friction"], "run.cycles": 2})
+    return sy.run_scenario(scenario, out=out).runs[0].folder
 
 
 def mosaic_ids(node) -> list[str]:
@@ -136,3 +153,22 @@ def test_the_packaged_layout_is_the_closed_loop_one():
     assert fl.packaged_layout() == fl.layout_json(True)
     text = (Path(fl.__file__).with_name(fl.LAYOUT_NAME)).read_text(encoding="utf-8")
     assert text == fl.layout_json(True)
+
+
+def test_every_plotted_path_is_a_number_in_a_closed_loop_runs_mcap(closed_loop):
+    layout = json.loads((closed_loop / fl.LAYOUT_NAME).read_text(encoding="utf-8"))
+    assert layout == fl.build_layout(True)
+    # the paper's plant has no slot or rail friction (fric_slot, fric_rail are 0 in the trace too)
+    assert zero_paths_in(closed_loop / "run.mcap", layout) == PRISMATIC_FRICTION
+
+
+def test_every_plotted_path_is_a_number_in_a_constant_speed_runs_mcap(constant_speed):
+    layout = json.loads((constant_speed / fl.LAYOUT_NAME).read_text(encoding="utf-8"))
+    assert layout == fl.build_layout(False)
+    assert zero_paths_in(constant_speed / "run.mcap", layout) == PRISMATIC_FRICTION
+
+
+def test_an_unrecorded_run_has_no_layout(tmp_path):
+    folder = sy.run_scenario(sy.with_values("paper_closed_loop", SHORT), out=tmp_path / "o", record=False).runs[0].folder
+    names = {p.name for p in folder.iterdir()}
+    assert "summary.json" in names and not names & {fl.LAYOUT_NAME, "run.mcap", "run.rrd"}

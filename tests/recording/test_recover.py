@@ -104,7 +104,8 @@ def test_a_sigkilled_run_is_recovered(tmp_path: Path) -> None:
     assert "recovered" in res.stdout and "Traceback" not in res.stderr
 
     files = sorted(p.name for p in run_dir.iterdir())
-    assert files == ["run.mcap", "run.rrd", "scenario.json", "summary.json"], files
+    # foxglove_layout.json was written when the recording opened, before the kill
+    assert files == ["foxglove_layout.json", "run.mcap", "run.rrd", "scenario.json", "summary.json"], files
     m = read_mcap(run_dir / "run.mcap")  # mcap's seeking reader: summary, index, footer
     t_js = np.array([t for t, _, _ in m["messages"]["/joint_states"]]) / 1e9
     # every chunk written before the kill is there: up to the last reported chunk, or the one before
