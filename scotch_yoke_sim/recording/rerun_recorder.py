@@ -43,7 +43,7 @@ from typing import Any, Mapping
 import numpy as np
 import rerun as rr
 
-from ..rundir.run_folder import PART_SUFFIX, PartFileRecorder, RecordingError, commit_part, recording_error, seal_part, to_json
+from ..rundir.run_folder import PART_SUFFIX, PartFileRecorder, RecordingError, commit_part, recording_error, sync_close, to_json
 from .live import rerun_binary
 from .rerun_layout import GREY, RED, TIMELINE, build_blueprint, half_thickness, series, series_values, static_entities
 from .rrd_stream import RrdAppender, RrdFormatError
@@ -171,7 +171,7 @@ class RerunRecorder(PartFileRecorder):
         f, self._file = self._file, None
         assert f is not None
         try:
-            seal_part(f, self.part_path, self.part_path)  # synced and closed, under its streaming name
+            sync_close(f, self.part_path)  # the streamed file, kept under its .part name until run.rrd is made
             self._finish()
         except RecordingError as exc:
             self._failed = exc

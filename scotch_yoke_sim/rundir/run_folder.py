@@ -93,10 +93,9 @@ def close_quietly(f: IO[bytes] | None) -> None:
             pass
 
 
-def seal_part(f: IO[bytes], part: Path, final: Path) -> None:
-    """Flush, fsync and close the open `part` file, then rename it to `final`.
-
-    An OSError while writing closes the file and raises RecordingError naming `part`."""
+def sync_close(f: IO[bytes], part: Path) -> None:
+    """Flush, fsync and close the open `part` file; an OSError closes it and raises
+    RecordingError naming `part`."""
     try:
         f.flush()
         os.fsync(f.fileno())
@@ -104,6 +103,11 @@ def seal_part(f: IO[bytes], part: Path, final: Path) -> None:
     except OSError as exc:
         close_quietly(f)
         raise recording_error("could not write", part, exc) from exc
+
+
+def seal_part(f: IO[bytes], part: Path, final: Path) -> None:
+    """Flush, fsync and close the open `part` file (sync_close), then rename it to `final`."""
+    sync_close(f, part)
     commit_part(part, final)
 
 

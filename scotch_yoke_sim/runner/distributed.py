@@ -31,6 +31,10 @@ import uuid
 from dataclasses import replace
 from typing import Any, Callable, Sequence
 
+import mujoco
+import numpy as np
+
+from .. import _version
 from .sweep import run_batch
 
 DASK_EXTRA = "pip install 'scotch-yoke-sim[dask]'"
@@ -47,12 +51,7 @@ class VersionMismatch(RuntimeError):
 
 def versions() -> dict[str, str]:
     """The versions that decide a run's numbers here: scotch-yoke-sim, MuJoCo, numpy."""
-    import mujoco
-    import numpy
-
-    from .._version import __version__
-
-    return {"scotch-yoke-sim": __version__, "mujoco": mujoco.__version__, "numpy": numpy.__version__}
+    return {"scotch-yoke-sim": _version.__version__, "mujoco": mujoco.__version__, "numpy": np.__version__}
 
 
 def check_versions(client: Any) -> None:

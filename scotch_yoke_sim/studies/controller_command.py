@@ -32,20 +32,18 @@ PHYSICS_DT = 1e-4
 """The default physics timestep [s] (plant.Numerics), which a controller rate must divide into."""
 
 
-OptionError = InputError  # an option's value that is not allowed; the message names the option and what is
-
 def _numbers(option: str, text: str, kind: type) -> list:
     try:
         values = [kind(x) for x in text.split(",")]
     except ValueError:
-        raise OptionError(f"{option} {text!r}: give comma-separated {'whole numbers' if kind is int else 'numbers'}") from None
+        raise InputError(f"{option} {text!r}: give comma-separated {'whole numbers' if kind is int else 'numbers'}") from None
     if not values:
-        raise OptionError(f"{option} {text!r}: give at least one value")
+        raise InputError(f"{option} {text!r}: give at least one value")
     return values
 
 
 def settings_from(args):
-    """StudySettings from the command's options (OptionError when one is not allowed)."""
+    """StudySettings from the command's options (InputError, naming the option, when one is not allowed)."""
 
     s = quick_settings() if args.quick else full_settings()
     lo, hi = limits.HORIZON_RANGE_S
@@ -55,11 +53,11 @@ def settings_from(args):
         points = len(s.T) if args.points is None else args.points
         for opt, v in (("--tmin", tmin), ("--tmax", tmax)):
             if not (math.isfinite(v) and lo <= v <= hi):
-                raise OptionError(f"{opt} {v!r} is not allowed: must be a horizon in [{lo:g}, {hi:g}] s")
+                raise InputError(f"{opt} {v!r} is not allowed: must be a horizon in [{lo:g}, {hi:g}] s")
         if not tmin < tmax:
-            raise OptionError(f"--tmin {tmin!r} must be below --tmax {tmax!r} [s]")
+            raise InputError(f"--tmin {tmin!r} must be below --tmax {tmax!r} [s]")
         if not 2 <= points <= 50:
-            raise OptionError(f"--points {points!r} is not allowed: must be a whole number from 2 to 50")
+            raise InputError(f"--points {points!r} is not allowed: must be a whole number from 2 to 50")
         s = replace(s, T=log_grid(tmin, tmax, points))
     if args.rates is not None:
         rates = _numbers("--rates", args.rates, float)
@@ -69,13 +67,13 @@ def settings_from(args):
                     raise ControllerConfigError("below 1 Hz")
                 check_rate(r, PHYSICS_DT)
             except ControllerConfigError:
-                raise OptionError(f"--rates: {r!r} Hz is not allowed: a controller rate must be at least 1 Hz and divide "
+                raise InputError(f"--rates: {r!r} Hz is not allowed: a controller rate must be at least 1 Hz and divide "
                                   f"the physics rate {1 / PHYSICS_DT:g} Hz into whole steps (1000, 500, 250, 100, ...)") from None
         s = replace(s, rates=tuple(rates))
     if args.encoders is not None:
         counts = _numbers("--encoders", args.encoders, int)
         if any(c < 1 or c > 2**31 - 1 for c in counts):
-            raise OptionError(f"--encoders {args.encoders!r}: counts per revolution must be whole numbers from 1 to {2**31 - 1}")
+            raise InputError(f"--encoders {args.encoders!r}: counts per revolution must be whole numbers from 1 to {2**31 - 1}")
         kept = tuple(line for line in s.lines if line.encoder_counts is None)
         s = replace(s, lines=kept[:1] + tuple(Line("torque-observer", kept[0].rate_hz, c) for c in counts) + kept[1:])
     return s
