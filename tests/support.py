@@ -174,3 +174,16 @@ T_P = 0.1
 T_R = 0.1
 rate_hz = 1000
 """
+
+
+CL = '[scenario]\nname = "x"\nkind = "closed-loop"\n'
+"""The head of a closed-loop scenario file (the scenario tests add tables to it)."""
+CS = '[scenario]\nname = "x"\nkind = "constant-speed"\n'
+"""The head of a constant-speed scenario file."""
+
+
+def write_scenario(tmp_path: Path, text: str, name: str = "scenario.toml") -> Path:
+    """`text` as the scenario file tmp_path/name; its path."""
+    path = tmp_path / name
+    path.write_text(text)
+    return path

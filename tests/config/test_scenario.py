@@ -6,6 +6,7 @@ import pytest
 
 from scotch_yoke_sim.config.scenario import ScenarioError, from_dict, load
 from scotch_yoke_sim.runner.folders import load_study
+from support import CL, CS, write_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -35,9 +36,7 @@ def test_resolved_scenario_holds_derived_values():
 
 
 def write(tmp_path, text):
-    p = tmp_path / "bad.toml"
-    p.write_text(text)
-    return p
+    return write_scenario(tmp_path, text, "bad.toml")  # (the messages below name bad.toml)
 
 
 @pytest.mark.parametrize("body, message", [
@@ -96,8 +95,6 @@ from scotch_yoke_sim.controllers import make_design, observer_poles, regulator_p
 from scotch_yoke_sim.config.limits import estimate_recording_bytes, estimate_run_memory_bytes, safe_name
 from scotch_yoke_sim.config.scenario import check_command
 
-CL = '[scenario]\nname = "x"\nkind = "closed-loop"\n'
-CS = '[scenario]\nname = "x"\nkind = "constant-speed"\n'
 
 
 @pytest.mark.parametrize("name, problem", [

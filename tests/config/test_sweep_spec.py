@@ -14,15 +14,10 @@ from scotch_yoke_sim.config.settings import ControllerSettings
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.model.plant import Numerics
 from scotch_yoke_sim.config.scenario import ScenarioError, check_command, load
-
-CL = '[scenario]\nname = "x"\nkind = "closed-loop"\n'
-CS = '[scenario]\nname = "x"\nkind = "constant-speed"\n'
+from support import CL, CS, write_scenario as write
 
 
-def write(tmp_path, text, name="sweep.toml"):
-    p = tmp_path / name
-    p.write_text(text)
-    return p
+
 
 
 GRID = CL + """

@@ -11,15 +11,10 @@ from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.model.plant import Numerics, build_spec, model_key
 from scotch_yoke_sim.runner import preflight
 from scotch_yoke_sim.runner.preflight import check_runnable
-
-CL = '[scenario]\nname = "x"\nkind = "closed-loop"\n'
-CS = '[scenario]\nname = "x"\nkind = "constant-speed"\n'
+from support import CL, CS, write_scenario as write
 
 
-def write(tmp_path, text, name="s.toml"):
-    path = tmp_path / name
-    path.write_text(text)
-    return path
+
 
 
 def test_a_model_that_does_not_compile_is_refused_naming_the_fields_set(tmp_path):
