@@ -2,7 +2,8 @@
 
 Its plan is made from the options first (every option checked, nothing written: bad input exits
 2 naming the option); then its runs are simulated under a progress bar, its files written, its
-lines printed, and the exit code is 0 when every check holds, 1 when one does not."""
+lines printed, and the exit code is 0 when every check holds, 1 when one does not or when its
+files cannot be written (the error says where and why, no traceback)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import time
 
 from ..config.scenario import ScenarioError
 from ..model.params import ParameterError
+from ..errors import RecordingError
 from ..studies.inputs import InputError
 from ..studies.registry import StudyType
 from .console import Console
@@ -38,7 +40,11 @@ def run(study: StudyType, args: argparse.Namespace, console: Console) -> int:
         result = plan.simulate(lambda t: progress.update(t, seconds))
     finally:
         progress.close()
-    outcome = plan.write(result, time.monotonic() - start)
+    try:
+        outcome = plan.write(result, time.monotonic() - start)
+    except (OSError, RecordingError) as exc:  # simulated, but its folder cannot take the files
+        console.error(f"{study.name}: could not write its table, plots and report into {plan.out}: {exc}")
+        return 1
     for level, text in outcome.lines:
         {"result": console.result, "warning": console.warning, "error": console.error}[level](text)
     return 0 if outcome.ok else 1

@@ -5,6 +5,7 @@ cli.study_command, with the exit codes of every study."""
 from __future__ import annotations
 
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -82,6 +83,16 @@ def test_its_exit_codes_are_those_of_every_study(toy_study, tmp_path, capsys):
     # a tolerance no simulation meets: the study finishes, writes its files, and says it failed
     assert cli.main(["toy-study", "--tolerance", "1e-15", "--out", str(tmp_path / "strict")]) == 1
     assert (tmp_path / "strict" / "toy.json").exists()
+
+
+@pytest.mark.skipif(not Path("/proc/self").exists(), reason="needs /proc")
+def test_a_study_whose_folder_cannot_take_its_files_says_so_and_exits_1(toy_study, capsys):
+    """/proc passes the folder checks (it exists and is writable by its owner) but refuses a new
+    folder: the study has simulated, its files cannot be written; an error, not a traceback."""
+    assert cli.main(["toy-study", "--out", "/proc/scotch-yoke-no-such-folder"]) == 1
+    err = capsys.readouterr().err
+    assert "toy-study: could not write its table, plots and report into /proc/scotch-yoke-no-such-folder" in err
+    assert "Traceback" not in err
 
 
 def test_a_study_name_is_registered_once_and_the_shipped_ones_stay():
