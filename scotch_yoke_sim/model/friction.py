@@ -46,7 +46,7 @@ class FrictionModel(Protocol):
     """What the step kernel needs of a friction model, made from one mechanism's Params (numbers
     out) or N variants' (a sequence of Params: (N,) arrays out)."""
 
-    native: bool  # True: the compiled callback implements it (only "wilson-sadler")
+    native: bool  # True: the friction plugin implements it (only "wilson-sadler")
 
     def crank_level(self, F01: Any, F21: Any) -> Any:
         """The bearings' torque level at O [N m] from in-plane |F01| and |F21| [N]."""

@@ -69,7 +69,7 @@ class NativeSims(Sims, Protocol):
 def steps_natively(plants: Sequence[Plant], closed_loop: bool) -> bool:
     """Whether a kernel over these plants can step blocks inside MuJoCo (`StepKernel.advance`):
     a closed loop (a prescribed drive moves its target every step), no slot or rail friction
-    (MuJoCo's frictionloss, set between steps), and the compiled callback in use here."""
+    (MuJoCo's frictionloss, set between steps), and the friction plugin in every plant's model (Plant.has_plugin)."""
     prismatic = any(p.params.friction_slot > 0 or p.params.friction_rail > 0 for p in plants)
     compiled = all(getattr(friction_model(p.params.friction_model), "native", False) for p in plants)  # the plugin's model
     return closed_loop and not prismatic and compiled and all(p.has_plugin for p in plants)
