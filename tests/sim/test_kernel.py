@@ -129,7 +129,7 @@ def closed_loop_plants(variants):
 
 def test_closed_loops_in_a_native_batch_step_as_single_runs_step_by_step():
     """The back ends and the two ways of stepping, together: a batch of closed loops stepped
-    inside MuJoCo (friction by the compiled callback, a bank of controllers) equals each variant
+    inside MuJoCo (friction by the model's plugin, a bank of controllers) equals each variant
     run alone on one MjData with the friction and the controller in Python, bit for bit."""
     variants = [Params(), Params(yoke_mass=5.5, friction_O=0.3), Params(springs=False), Params(design_speed=25.0)]
     batch, k = closed_loop_kernel(closed_loop_plants(variants), variants, native=True)
