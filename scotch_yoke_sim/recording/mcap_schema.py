@@ -1,7 +1,7 @@
 """What run.mcap holds: every signal of a run as protobuf messages on a few named channels.
 
 Encoding: protobuf (schema encoding `protobuf`, message encoding `protobuf`),
-zstd-compressed chunks. Why protobuf rather than JSON: the Rerun viewer 0.41
+zstd-compressed chunks. Why protobuf rather than JSON: the Rerun viewer (0.41, 0.46)
 imports MCAP through decoders for ROS 2 and protobuf only (JSON channels come
 through its `raw` fallback as opaque blobs), and it turns the Foxglove protobuf
 schemas into its own archetypes (`foxglove.FrameTransforms` -> Transform3D);
@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Any, Mapping
+from typing import Any, Collection, Mapping
 
 import numpy as np
 from foxglove_schemas_protobuf.Color_pb2 import Color
@@ -55,7 +55,7 @@ from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from google.protobuf.descriptor import FileDescriptor
 
 from ..model.trace import COLUMN_BY_NAME, SPRING_NAMES, in_plane
-from .mcap_rows import TIME, Layout, RecordEncoder
+from .mcap_messages import TIME, Layout, RowMessages
 
 APPLICATION = "scotch_yoke_sim"
 PROTO_PACKAGE = "scotch_yoke.v1"
@@ -294,7 +294,7 @@ def _transform(child: str, translation: Layout | None, rotation: Layout) -> Layo
     return fields + ((("translation", translation),) if translation else ()) + (("rotation", rotation),)
 
 
-# What each channel's message holds, field by field (mcap_rows.Layout): the message set per
+# What each channel's message holds, field by field (mcap_messages.Layout): the message set per
 # row that the module docstring's table describes. Fields left out are absent (Foxglove's
 # optional doubles) or zero (proto3 doubles: x and y of the crank's rotation).
 LAYOUTS: dict[str, Layout] = {
@@ -336,14 +336,16 @@ ROW_MESSAGES: dict[str, type] = {
 are written."""
 
 
-def row_encoder(channel_ids: Mapping[str, int]) -> RecordEncoder:
-    """The encoder of a row's messages on those channels of ROW_MESSAGES that `channel_ids`
-    (topic -> MCAP channel id) has (no /controller without a controller)."""
-    return RecordEncoder([
-        (channel_ids[topic], cls.DESCRIPTOR, LAYOUTS[topic])  # type: ignore[attr-defined]
-        for topic, cls in ROW_MESSAGES.items() if topic in channel_ids
-    ])
+def row_messages(topics: Collection[str]) -> RowMessages:
+    """The messages of a row on those channels of ROW_MESSAGES that `topics` has (no
+    /controller without a controller), in ROW_MESSAGES' order (`row_topics`)."""
+    return RowMessages([(ROW_MESSAGES[topic], LAYOUTS[topic]) for topic in row_topics(topics)])
+
+
+def row_topics(topics: Collection[str]) -> list[str]:
+    """The topics of ROW_MESSAGES that `topics` has, in the order a row's messages are made."""
+    return [topic for topic in ROW_MESSAGES if topic in topics]
 
 
 __all__ = ["APPLICATION", "LAYOUTS", "PROTO", "PROTO_PACKAGE", "ROW_MESSAGES", "WORLD_FRAME", "channels",
-           "file_descriptor_set", "row_encoder", "row_values", "scene_update"]
+           "file_descriptor_set", "row_messages", "row_topics", "row_values", "scene_update"]

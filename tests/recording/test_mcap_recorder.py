@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
 
 from scotch_yoke_sim.recording import McapRecorder, RecordingError
 from scotch_yoke_sim.model.trace import SPRING_NAMES, Trace, in_plane
@@ -152,6 +153,25 @@ def test_attachments_and_metadata(controlled) -> None:
     assert meta["run_status"]["complete"] == "true"
     assert meta["run_status"]["rows"] == "1001"
     assert float(meta["run_status"]["t_end_s"]) == pytest.approx(2.0)
+
+
+def test_the_file_is_written_by_foxglove_sdk_and_says_so(controlled) -> None:
+    """The header names the writer library (the application is in the `run` metadata), and
+    what the writer adds is consistent: sequence numbers 1..n per channel, statistics that
+    count every message, one chunk index per chunk."""
+    tr, got, path = controlled
+    with open(path, "rb") as f:
+        header = make_reader(f).get_header()
+    assert header.library.startswith("foxglove-sdk-python/") and header.profile == ""
+    assert got["metadata"]["run"]["application"] == "scotch_yoke_sim"
+    summary = got["summary"]
+    assert summary.statistics.message_count == 7 * tr.n + 1  # 7 channels a row (/controller too), and /scene
+    assert summary.statistics.chunk_count == len(summary.chunk_indexes) > 1
+    with open(path, "rb") as f:
+        seqs: dict[int, list[int]] = defaultdict(list)
+        for _, channel, message in make_reader(f).iter_messages(log_time_order=False):
+            seqs[channel.id].append(message.sequence)
+    assert all(s == list(range(1, len(s) + 1)) for s in seqs.values())
 
 
 def test_without_controller_there_is_no_controller_channel(tmp_path: Path) -> None:
