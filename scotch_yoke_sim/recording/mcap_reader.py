@@ -1,5 +1,6 @@
-"""Reading a run's `run.mcap` back into trace columns: the one MCAP reader (`scotch-yoke
-report`, `recover`, `Result.signals("recording")`).
+"""Reading a run's `run.mcap` back: the one MCAP reader (`scotch-yoke report`, `recover`,
+`Result.signals("recording")`): trace columns, and the file's attachments and metadata.
+(`recover` also salvages a killed run's records with mcap's StreamReader, to rewrite them.)
 
 The recorder writes every column of `trace.COLUMNS` at the recording rate (see mcap_recorder's
 channel table); this decodes the messages with the protobuf classes of the schemas stored in
@@ -116,6 +117,15 @@ def read_columns(mcap_path: Path | str) -> dict[str, np.ndarray]:
     return cols
 
 
+def read_file_records(path: Path | str) -> tuple[dict[str, bytes], dict[str, dict[str, str]]]:
+    """The attachments (name -> data) and metadata (name -> key -> value) of a finished MCAP."""
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        attachments = {a.name: a.data for a in reader.iter_attachments()}
+        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    return attachments, metadata
+
+
 def read_trace(path: Path | str) -> Trace:
     """Every complete recorded row of `path` as a `Trace` (rows in time order, at the recording
     rate): `read_columns` in a Trace's buffers."""
@@ -128,4 +138,4 @@ def read_trace(path: Path | str) -> Trace:
     return tr
 
 
-__all__ = ["read_columns", "read_trace"]
+__all__ = ["read_columns", "read_file_records", "read_trace"]

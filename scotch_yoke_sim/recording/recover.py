@@ -32,12 +32,11 @@ from typing import Any, BinaryIO, Callable, Iterator, Mapping
 
 import numpy as np
 from mcap.exceptions import EndOfFile
-from mcap.reader import make_reader
 from mcap.records import Attachment, Channel, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from .mcap_reader import read_columns
+from .mcap_reader import read_columns, read_file_records
 from ..rundir.summary import SUMMARY_NAME, run_summary, write_run_summary
 from ..rundir.run_folder import PART_SUFFIX, RecordingError, RunFolder, commit_part, part_path, recording_error
 from .rerun_recorder import RerunRecorder
@@ -169,10 +168,7 @@ def _count(stats: dict[str, Any], topic: str, log_time: int) -> None:
 
 def _file_info(mcap_path: Path) -> tuple[str, dict, dict, bool]:
     """(MJCF, scenario, geometry, has_controller) as recorded in the MCAP's attachments and metadata."""
-    with open(mcap_path, "rb") as f:
-        reader = make_reader(f)
-        attachments = {a.name: a.data for a in reader.iter_attachments()}
-        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    attachments, metadata = read_file_records(mcap_path)
     run = metadata.get("run", {})
     if "geometry" not in run:
         raise NothingToRecover(f"{mcap_path} has no 'run' metadata with the geometry: not a scotch_yoke_sim recording",
