@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import contextlib
 from pathlib import Path
-from typing import IO, Iterator, Mapping
+from typing import IO, Any, Callable, Iterator, Mapping
 
 import foxglove
 import numpy as np
@@ -55,31 +55,31 @@ _COMPRESSION = {"zstd": MCAPCompression.Zstd, "lz4": MCAPCompression.Lz4, "none"
 
 class _WriteErrorKeeper:
     """The recorder's file as the SDK's writer sees it (write, seek, tell, flush), keeping the
-    first OSError of a write so that the recorder can name its reason (errno)."""
+    first OSError of any of them (a buffered file writes out on a seek too) so that the recorder
+    can name its reason (errno)."""
 
     def __init__(self, file: IO[bytes]) -> None:
         self.file = file
         self.error: OSError | None = None
 
-    def write(self, data: bytes | bytearray) -> int:
+    def _keep(self, call: Callable[..., Any], *args: Any) -> Any:
         try:
-            return self.file.write(data)
+            return call(*args)
         except OSError as exc:
             self.error = self.error or exc
             raise
+
+    def write(self, data: bytes | bytearray) -> int:
+        return self._keep(self.file.write, data)
 
     def seek(self, offset: int, whence: int = 0) -> int:
-        return self.file.seek(offset, whence)
+        return self._keep(self.file.seek, offset, whence)
 
     def tell(self) -> int:
-        return self.file.tell()
+        return self._keep(self.file.tell)
 
     def flush(self) -> None:
-        try:
-            self.file.flush()
-        except OSError as exc:
-            self.error = self.error or exc
-            raise
+        self._keep(self.file.flush)
 
 
 class McapRecorder(PartFileRecorder):
@@ -234,6 +234,7 @@ class McapRecorder(PartFileRecorder):
                 self._failed = recording_error("could not write", self.part_path, os_error)
             else:
                 self._failed = RecordingError(f"could not write {self.part_path}: {exc}", self.part_path)
+            self._abandon_writer()  # now: closed later (garbage collected) it would log its own error
             raise self._failed from exc
 
     def _abandon_writer(self) -> None:
