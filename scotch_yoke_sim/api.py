@@ -16,9 +16,10 @@ cannot be used); in each case nothing has run or been written.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Iterator, Mapping
 
 import mujoco
 
@@ -26,7 +27,7 @@ from .config.settings import CASES
 from .model.friction import friction_model
 from .model.plant import FRICTION_FIELDS, FRICTION_NUMERIC, Plant, build_spec
 from .reports import sweep_table as tables
-from .rundir.preflight import preflight
+from .rundir.lock import FolderRefused, claim
 from .runner.closed_loop import reference
 from .runner.folders import run_into_folders
 from .runner.in_memory import run_in_memory
@@ -37,6 +38,7 @@ from .runner.preflight import check_runnable
 from .config.files import resolve
 from .runner.distributed import require_dask, run_distributed
 from .runner.sweep import run_batch
+from .runner.sweep_folder import CheckpointedSweep, ResumeError
 from .reports.sweep_table import Row
 from .recording.live import LiveRequest
 
@@ -160,17 +162,18 @@ def run_scenario(scenario: Scenario | str | Path | Mapping[str, Any], *, out: st
         return Result(sc.name, sc.kind, None, tuple(_run_result(r, sc.expected) for r in runs))
     check_command([sc], record=record)
     check_runnable([sc])
-    folder = _out(out, sc.name)
-    live_url = _live_url(live, record, log)
-    with mujoco_log.nowhere_but_console():
-        outcome = run_into_folders(sc, folder, record=record, log=log or _silent, live=live_url, keep_signals=True)
+    folder = Path(out)
+    with _claim(folder, [sc.name]):
+        live_url = _live_url(live, record, log)
+        with mujoco_log.nowhere_but_console():
+            outcome = run_into_folders(sc, folder, record=record, log=log or _silent, live=live_url, keep_signals=True)
     return Result(sc.name, sc.kind, outcome.dir, tuple(_run_result(r, sc.expected) for r in outcome.runs))
 
 
 def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str | Path | None = None,
               record_variants: bool = False, threads: int = 0, workers: int | None = None,
               scheduler: str | None = None, client: Any = None, chunk_size: int = 16, live: LiveOption = False,
-              log: Callable[[str], None] | None = None) -> SweepResult:
+              log: Callable[[str], None] | None = None, resume: bool = False) -> SweepResult:
     """Run a sweep's variants into one table, written to `out`/<scenario>/<scenario>.parquet
     and .csv with its plots, as `scotch-yoke run SWEEP.toml --batched` (or --workers,
     --scheduler) does; with `out` None the table is returned and nothing is written.
@@ -183,6 +186,11 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
         dask.distributed.Client of the caller's (left open), in chunks of `chunk_size`;
         Dask is the `dask` extra (pip install 'scotch-yoke-sim[dask]'): without it, an ImportError
         (runner.distributed.DaskMissing) saying so, before anything runs.
+    resume: continue the unfinished sweep in out/<name> (one that raised, or was interrupted):
+        only its missing variants run. Finished rows are kept as they come (runner.sweep_folder),
+        so an exception leaves them, and `<name>.partial.parquet`, in out/<name>.
+    The output folder is this call's while it runs (rundir.lock): OutputError if another
+    command or call holds it.
     """
     sc = load_scenario(scenario)
     if sc.sweep is None:
@@ -197,6 +205,8 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
         raise ValueError("workers, scheduler or client run on Dask, batched: record_variants and threads are for a run here")
     if live and not record_variants:
         raise ValueError("live streams recorded runs: give record_variants=True with it")
+    if resume and (out is None or record_variants):
+        raise ValueError("resume continues a batched sweep's table in out/<name>: give out=, without record_variants")
     if out is None and record_variants:
         raise ValueError("record_variants writes a run folder per variant: give out= with it")
     if dask:
@@ -205,33 +215,47 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
     check_runnable([sc])
     if out is None:
         return SweepResult(sc.name, sc.expected, None, tables.to_arrow(
-            _sweep_rows(sc, threads, workers, scheduler, client, chunk_size, log or _silent)))
-    folder = _out(out, sc.name)
-    if record_variants:
+            _sweep_rows(sc, sc.variants(), threads, workers, scheduler, client, chunk_size, log or _silent)))
+    folder = Path(out)
+    with _claim(folder, [] if resume else [sc.name]):
+        if not record_variants:
+            return _checkpointed_sweep(sc, folder, resume, threads, workers, scheduler, client, chunk_size, log or _silent)
         live_url = _live_url(live, True, log)
         with mujoco_log.nowhere_but_console():
             outcome = run_into_folders(sc, folder, record=True, log=log or _silent, live=live_url)
         rows = _rows(sc, outcome.runs)
-    else:
-        rows = _sweep_rows(sc, threads, workers, scheduler, client, chunk_size, log or _silent)
-    base = folder / sc.name
-    base.mkdir(parents=True, exist_ok=True)
-    tables.write_table(rows, base, sc.name)
-    tables.write_plots(rows, base, sc.name, monte_carlo=sc.sweep.form == "monte-carlo")
+        base = folder / sc.name
+        tables.write_table(rows, base, sc.name)
+        tables.write_plots(rows, base, sc.name, monte_carlo=sc.sweep.form == "monte-carlo")
     return SweepResult(sc.name, sc.expected, base, tables.to_arrow(rows))
 
 
-def _sweep_rows(sc: Scenario, threads: int, workers: int | None, scheduler: str | None, client: Any, chunk_size: int,
-                log: Callable[[str], None]):
+def _checkpointed_sweep(sc: Scenario, folder: Path, resume: bool, threads: int, workers: int | None,
+                        scheduler: str | None, client: Any, chunk_size: int, log: Callable[[str], None]) -> SweepResult:
+    """The batched sweep into folder/<name>, its rows kept as they finish (runner.sweep_folder),
+    as the command does: an exception leaves the partial table and the rows for `resume=True`."""
+    try:
+        sweep = CheckpointedSweep(sc, folder, resume=resume)
+    except ResumeError as exc:
+        raise OutputError(str(exc)) from None
+    try:
+        _sweep_rows(sc, sweep.todo, threads, workers, scheduler, client, chunk_size, log, sweep.add)
+    except BaseException:
+        sweep.keep_partial()
+        raise
+    sweep.finish()
+    return SweepResult(sc.name, sc.expected, sweep.folder, tables.to_arrow(sweep.rows()))
+
+
+def _sweep_rows(sc: Scenario, variants: list, threads: int, workers: int | None, scheduler: str | None, client: Any,
+                chunk_size: int, log: Callable[[str], None], on_rows: Callable[[list], None] | None = None):
     """The one place the API enters the batched sweep (scotch_yoke_sim.runner.sweep, distributed), as
-    commands.sweep does: one tables.Row per variant, in order."""
-    variants = sc.variants()
+    commands.sweep does: one tables.Row per variant, in order; `on_rows` as they finish."""
     if workers is None and scheduler is None and client is None:
-
-        return run_batch(variants, nthread=threads)
-
+        return run_batch(variants, nthread=threads, on_rows=on_rows)
     return run_distributed(variants, chunk_size=chunk_size, workers=workers, scheduler=scheduler, client=client,
-                           on_chunk=lambda done, total: log(f"{sc.name}: chunk {done} of {total} back"), log=log)
+                           on_chunk=lambda done, total: log(f"{sc.name}: chunk {done} of {total} back"), log=log,
+                           on_rows=on_rows)
 
 
 def _rows(sc: Scenario, runs) -> list:
@@ -258,12 +282,17 @@ def _run_result(r, expected: str) -> RunResult:
                      r.variant, r.case, r.signals)
 
 
-def _out(out: str | Path, name: str) -> Path:
-    folder = Path(out)
-    why = preflight(folder, [name])
-    if why:
-        raise OutputError(why)
-    return folder
+@contextlib.contextmanager
+def _claim(folder: Path, names: list[str]) -> Iterator[None]:
+    """The output folder held for this call (rundir.lock); OutputError when it cannot be."""
+    try:
+        lock = claim(folder, names, "the Python API (scotch_yoke_sim.api)")
+    except FolderRefused as exc:
+        raise OutputError(str(exc)) from None
+    try:
+        yield
+    finally:
+        lock.release()
 
 
 def _live_url(live: LiveOption, record: bool, log) -> str | None:

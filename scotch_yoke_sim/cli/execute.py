@@ -20,7 +20,8 @@ from ..recording import RecordingError
 from ..recording.live import LiveError
 from ..reports import comparison as report
 from ..reports.folder import load_scenario, write_study_index, write_study_report
-from ..rundir.preflight import default_out, preflight
+from ..rundir.lock import FolderRefused, claim
+from ..rundir.preflight import default_out
 from ..rundir.summary import SUMMARY_NAME
 from ..runner.folders import planned_seconds, run_into_folders
 from ..sim import interrupts as signals
@@ -59,10 +60,18 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
     anything runs (exit 2 if it cannot be used); every run's Rerun recording streams to it."""
 
     out = out or default_out(name)
-    why = preflight(out, [sc.name for sc in scenarios])
-    if why:
-        console.error(why)
+    try:
+        lock = claim(out, [sc.name for sc in scenarios], f"run {name}")
+    except FolderRefused as exc:
+        console.error(str(exc))
         return 2
+    try:
+        return _execute(name, scenarios, out, record, console, study, live)
+    finally:
+        lock.release()
+
+
+def _execute(name: str, scenarios, out: Path, record: bool, console: Console, study: bool, live) -> int:
     live_url, no_live = start_live(live, console)
     if no_live:
         return 2

@@ -4,6 +4,7 @@ scenario with a [sweep] batched (here, or on Dask with --workers / --scheduler) 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from ..config.files import resolve
 from ..config.scenario import ScenarioError, check_command, load
@@ -35,6 +36,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--record-variants", metavar="LIST", default=None,
                    help="sweep variants to run again as single runs with recordings (MCAP, Rerun) beside the table: "
                         "comma-separated variant names or 0-based indices, or 'all'")
+    p.add_argument("--resume", type=Path, metavar="FOLDER", default=None,
+                   help="continue the unfinished sweep in FOLDER (OUT/<scenario>, as an interrupted sweep names it): "
+                        "only its missing variants run, and its table then equals an uninterrupted sweep's")
     p.add_argument("--chunk-size", type=int, default=16, metavar="N", help="variants per Dask task")
     p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of a batched run (0: all CPUs)")
     output_options(p)
@@ -46,6 +50,9 @@ def run(args: argparse.Namespace, console: Console) -> int:
         return code
     if not args.one_by_one:
         return _run_batched(args, console, live)
+    if args.resume is not None:
+        console.error("--resume continues a batched sweep's table: it goes without --one-by-one")
+        return 2
     if args.record_variants is not None:
         console.error("--record-variants chooses variants of a batched sweep; with --one-by-one every "
                       "variant is recorded already (or none, with --no-record)")
@@ -96,6 +103,12 @@ def _run_batched(args, console, live=None) -> int:
         return 2
     name = scenarios[0].name if len(scenarios) == 1 else ("sweeps" if not singles else "scenarios")
     out = getattr(args, "out", None) or default_out(name)
+    if args.resume is not None:
+        why = _resume_problem(args, scenarios, sweeps)
+        if why:
+            console.error(why)
+            return 2
+        out = args.resume.parent
     code = 0
     if singles:
         code = execute(name, singles, out, not no_record, console, live=live)
@@ -103,5 +116,24 @@ def _run_batched(args, console, live=None) -> int:
             return code
     if sweeps:
         code = max(code, sweep.command(sweeps, out, console, workers=args.workers, scheduler=args.scheduler,
-                                       chunk_size=args.chunk_size, threads=args.threads, record=recorded, live=live))
+                                       chunk_size=args.chunk_size, threads=args.threads, record=recorded, live=live,
+                                       resume=args.resume is not None))
     return code
+
+
+def _resume_problem(args, scenarios, sweeps) -> str | None:
+    """Why `--resume FOLDER` cannot go with these files and options, or None."""
+    if args.one_by_one or args.record_variants is not None:
+        return "--resume continues a batched sweep's table: it goes without --one-by-one and --record-variants"
+    if len(scenarios) != 1 or len(sweeps) != 1:
+        return "--resume continues one sweep: give the one scenario file (with a [sweep]) it was started with"
+    folder, s = args.resume, sweeps[0]
+    if folder.name != s.name:
+        return (f"--resume {folder}: a sweep of {s.source} is in a folder named {s.name} (OUT/{s.name}), "
+                f"not {folder.name}")
+    out = getattr(args, "out", None)
+    if out is not None and Path(out) != folder.parent:
+        return f"--resume {folder} writes into {folder.parent}: leave --out out, or give --out {folder.parent}"
+    if not folder.is_dir():
+        return f"--resume {folder}: no such folder"
+    return None

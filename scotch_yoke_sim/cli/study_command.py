@@ -1,7 +1,8 @@
 """`scotch-yoke <study>`: any registered study (studies.registry) as a command.
 
 Its plan is made from the options first (every option checked, nothing written: bad input exits
-2 naming the option); then its runs are simulated under a progress bar, its files written, its
+2 naming the option), and again once the output folder's lock is taken (rundir.lock: a second
+command on the folder exits 2 naming the holder); then its runs are simulated under a progress bar, its files written, its
 lines printed, and the exit code is 0 when every check holds, 1 when one does not or when its
 files cannot be written (the error says where and why, no traceback)."""
 
@@ -14,6 +15,7 @@ import time
 from ..config.scenario import ScenarioError
 from ..model.params import ParameterError
 from ..errors import RecordingError
+from ..rundir.lock import FolderRefused, OutputLock
 from ..studies.inputs import InputError
 from ..studies.registry import StudyType
 from .console import Console
@@ -31,6 +33,26 @@ def run(study: StudyType, args: argparse.Namespace, console: Console) -> int:
     except (ScenarioError, ParameterError, InputError) as exc:
         console.error(str(exc))
         return 2
+    try:  # the folder is this command's from here (rundir.lock); checked again under the lock
+        lock = OutputLock(plan.out, study.name)
+        lock.acquire()
+    except FolderRefused as exc:
+        console.error(str(exc))
+        return 2
+    args.out = plan.out  # the folder just locked (a default one is named once)
+    try:
+        plan = importlib.import_module(study.module).plan(args)
+    except (ScenarioError, ParameterError, InputError) as exc:
+        lock.release()
+        console.error(str(exc))
+        return 2
+    try:
+        return _simulate_and_write(study, plan, console)
+    finally:
+        lock.release()
+
+
+def _simulate_and_write(study: StudyType, plan, console: Console) -> int:
     console.info(plan.describe())
     seconds = plan.seconds
     progress = console.progress(plan.name, None)

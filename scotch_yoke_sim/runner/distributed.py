@@ -100,7 +100,8 @@ def _task(run_chunk: Callable[[list], list], chunk_id: int, chunk: list) -> list
 def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list] | None = None, *, chunk_size: int = 64,
                     workers: int | None = None, scheduler: str | None = None, client: Any = None, retries: int = 2,
                     on_chunk: Callable[[int, int], None] | None = None,
-                    log: Callable[[str], None] | None = None) -> list:
+                    log: Callable[[str], None] | None = None,
+                    on_rows: Callable[[list], None] | None = None) -> list:
     """Rows (tables.Row) of every variant, in order, computed on a Dask cluster; `run_chunk`
     is the task body (default `batch_task`, the batched runner).
 
@@ -108,7 +109,8 @@ def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list] |
     LocalCluster of that many worker processes (one thread each) on this machine for the call
     (its dashboard's address goes to `log`); `client`: a dask.distributed.Client of the caller's
     (left open). Exactly one of the three is required (none runs in this process).
-    `on_chunk(done, total)` is called as chunks come back (progress). A chunk's task is retried
+    `on_chunk(done, total)` is called as chunks come back (progress), after `on_rows(rows)` with the
+    chunk's rows (what a checkpoint keeps: runner.sweep_folder). A chunk's task is retried
     `retries` times on failure (a dead worker included) before the call fails. DaskMissing (an
     ImportError) when Dask is not installed; VersionMismatch when a worker's versions differ.
     """
@@ -124,18 +126,18 @@ def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list] |
         cluster = dd.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0")
     try:
         if client is not None:
-            return _submit(dd, client, run_chunk, parts, retries, on_chunk)
+            return _submit(dd, client, run_chunk, parts, retries, on_chunk, on_rows)
         with dd.Client(cluster if cluster is not None else scheduler) as own:
             if cluster is not None and log is not None:
                 log(f"Dask LocalCluster of {workers} workers; its dashboard: {own.dashboard_link}")
-            return _submit(dd, own, run_chunk, parts, retries, on_chunk)
+            return _submit(dd, own, run_chunk, parts, retries, on_chunk, on_rows)
     finally:
         if cluster is not None:
             cluster.close()
 
 
 def _submit(dd: Any, client: Any, run_chunk: Callable[[list], list], parts: list[list], retries: int,
-            on_chunk: Callable[[int, int], None] | None) -> list:
+            on_chunk: Callable[[int, int], None] | None, on_rows: Callable[[list], None] | None) -> list:
     """Every chunk a task under this call's own keys; the rows in the chunks' order."""
     check_versions(client)
     call = uuid.uuid4().hex[:12]  # one sweep's keys: two sweeps on one scheduler never share a task
@@ -143,7 +145,10 @@ def _submit(dd: Any, client: Any, run_chunk: Callable[[list], list], parts: list
                for k, part in enumerate(parts)]
     results: dict[int, list] = {}
     for done, future in enumerate(dd.as_completed(futures), start=1):
-        results[futures.index(future)] = future.result()
+        k = futures.index(future)
+        results[k] = future.result()
+        if on_rows is not None:
+            on_rows(results[k])
         if on_chunk is not None:
             on_chunk(done, len(parts))
     return [row for k in range(len(parts)) for row in results[k]]

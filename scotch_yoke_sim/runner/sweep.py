@@ -104,11 +104,15 @@ class Sim:
 
 def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int = 0,
               chunk_seconds: float = CHUNK_SECONDS, max_batch: int = MAX_BATCH,
-              progress: Callable[[float], None] | None = None) -> list[Row]:
+              progress: Callable[[float], None] | None = None,
+              on_rows: Callable[[list[Row]], None] | None = None) -> list[Row]:
     """One Row per variant, in order. `variants`: scenarios (named by their `name`) or (name,
     scenario) pairs as Scenario.variants() gives them; `nthread`: threads (0: all CPUs);
     `max_batch`: simulations per Batch at most (MAX_BATCH); `progress(t)` is called after every
-    chunk with the simulated seconds done so far, summed over the simulations [s].
+    chunk with the simulated seconds done so far, summed over the simulations [s]; `on_rows(rows)`
+    as soon as variants have finished (their last simulation's batch ended), with their rows
+    (from the batches' threads, one call at a time): what a checkpoint keeps
+    (runner.sweep_folder). An exception it raises ends the sweep.
 
     With several threads the batches run side by side, one thread each (each group split into
     at least as many batches as threads): a batch's step is MuJoCo's, in C without the GIL,
@@ -132,20 +136,24 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
     for i, (_, s) in enumerate(named):
         if s.kind == "constant-speed":
             sims += [Sim(i, s, c) for c in CASES if c.name in s.cases]
-        elif s.loop.plant == "ideal":
+        elif s.loop.plant != "ideal":
+            sims.append(Sim(i, s))
+    finished = _Finished(named, sims, ideal, on_rows)
+    for i, (_, s) in enumerate(named):
+        if s.kind != "constant-speed" and s.loop.plant == "ideal":
             ideal[i] = _run_ideal(Sim(i, s))
             advance(s.loop.duration)
-        else:
-            sims.append(Sim(i, s))
+            finished.done([ideal[i]])
     workers = nthread if nthread > 0 else (os.cpu_count() or 1)
     jobs = _jobs(sims, chunk_seconds, max_batch, workers)
     if workers == 1 or len(jobs) == 1:
         for batch, (n_steps, rows, spc) in jobs:
             run_group(batch, n_steps, rows, spc, nthread=nthread, advance=advance)
+            finished.done(batch)
             _release_memory()  # the batch's plants, Batch and raw log go before the next batch's come
     else:
-        _side_by_side(jobs, workers, advance)
-    return _rows(named, sims, ideal)
+        _side_by_side(jobs, workers, advance, finished.done)
+    return [finished.row(i) for i in range(len(named))]
 
 
 def _jobs(sims: list[Sim], chunk_seconds: float, max_batch: int, workers: int) -> list[tuple[list[Sim], tuple]]:
@@ -162,22 +170,42 @@ def _jobs(sims: list[Sim], chunk_seconds: float, max_batch: int, workers: int) -
     return jobs
 
 
-def _rows(named: list[tuple[str, Scenario]], sims: list[Sim], ideal: dict[int, Sim]) -> list[Row]:
-    """One Row per variant, in order, from its simulations (a constant-speed variant's cases in one row)."""
-    by_variant: dict[int, list[Sim]] = {}
-    for sim in sims:
-        by_variant.setdefault(sim.index, []).append(sim)
-    rows = []
-    for i, (name, s) in enumerate(named):
-        if i in ideal:
-            sim = ideal[i]
-            rows.append(Row(name, dict(s.varied), sim.verdict, sim.complete, sim.reason, sim.result))
-        elif s.kind == "closed-loop":
-            (sim,) = by_variant[i]
-            rows.append(Row(name, dict(s.varied), sim.verdict, sim.complete, sim.reason, sim.result))
-        else:
-            rows.append(_constant_speed_row(name, s, by_variant[i]))
-    return rows
+class _Finished:
+    """The rows of the variants as their simulations finish: `done(sims)` after a batch, which
+    hands the rows of the variants it completed to `on_rows`."""
+
+    def __init__(self, named: list[tuple[str, Scenario]], sims: list[Sim], ideal: dict[int, Sim],
+                 on_rows: Callable[[list[Row]], None] | None) -> None:
+        self.named, self.ideal, self.on_rows = named, ideal, on_rows
+        self.by_variant: dict[int, list[Sim]] = {}
+        for sim in sims:
+            self.by_variant.setdefault(sim.index, []).append(sim)
+        self.left = {i: len(v) for i, v in self.by_variant.items()}
+        self.lock = threading.Lock()
+
+    def done(self, sims: list[Sim]) -> None:
+        with self.lock:  # the batches end in their threads; rows go out one call at a time
+            ready = []
+            for sim in sims:
+                if sim.index in self.ideal:
+                    ready.append(sim.index)
+                    continue
+                self.left[sim.index] -= 1
+                if self.left[sim.index] == 0:
+                    ready.append(sim.index)
+            if ready and self.on_rows is not None:
+                self.on_rows([self.row(i) for i in sorted(ready)])
+
+    def row(self, i: int) -> Row:
+        """The Row of variant i from its simulations (a constant-speed variant's cases in one row)."""
+        name, s = self.named[i]
+        if i in self.ideal:
+            sim = self.ideal[i]
+            return Row(name, dict(s.varied), sim.verdict, sim.complete, sim.reason, sim.result)
+        if s.kind == "closed-loop":
+            (sim,) = self.by_variant[i]
+            return Row(name, dict(s.varied), sim.verdict, sim.complete, sim.reason, sim.result)
+        return _constant_speed_row(name, s, self.by_variant[i])
 
 
 SWEEP_BYTES = 600e6
@@ -202,13 +230,16 @@ def _row_floats() -> int:
     return 1 + m.nq + 2 * m.nv + m.nsensordata + 1
 
 
-def _side_by_side(jobs: list, workers: int, advance: Callable[[float], None]) -> None:
-    """Run the batches `workers` at a time, one Batch thread each; an exception in one (Ctrl-C
-    in this thread included) stops the others at their next controller tick or chunk."""
+def _side_by_side(jobs: list, workers: int, advance: Callable[[float], None],
+                  done: Callable[[list[Sim]], None]) -> None:
+    """Run the batches `workers` at a time, one Batch thread each, `done(batch)` after each; an
+    exception in one (Ctrl-C in this thread included) stops the others at their next controller
+    tick or chunk."""
     stop = threading.Event()
 
     def one(batch: list[Sim], n_steps: int, rows: int, spc: int) -> None:
         run_group(batch, n_steps, rows, spc, nthread=1, advance=advance, stop=stop)
+        done(batch)
         _release_memory()
 
     pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="scotch-yoke-batch")

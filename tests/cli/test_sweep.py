@@ -1,5 +1,7 @@
 """`run SWEEP.toml --workers 2`: a sweep on a real Dask LocalCluster into one table."""
 
+import pyarrow as pa
+import pyarrow.compute  # noqa: F401  (pa.compute)
 import pytest
 
 from scotch_yoke_sim.reports import sweep_table as tables
@@ -147,3 +149,128 @@ def test_recording_more_variants_than_a_command_may_run_is_refused_naming_the_op
     assert main(["run", str(f), "--record-variants", "all", "--out", str(out)]) == 2
     assert "--record-variants 'all': 1001 variants to record, more than 1000" in capsys.readouterr().err
     assert not out.exists()
+
+
+# --- never losing finished work: checkpointed rows, the partial table, --resume ----------------------
+
+STEPS = """
+[scenario]
+name = "steps"
+kind = "closed-loop"
+[run]
+friction_start = 0.1
+record_rate_hz = false
+[controller]
+T_P = 0.1
+T_R = 0.1
+[sweep]
+field = "run.duration"
+values = [{values}]
+"""
+"""A sweep whose variants cannot step together (each its own duration): one batch each, so rows
+are kept one variant at a time as the sweep goes."""
+
+
+def _steps_file(tmp_path, n: int = 40):
+    f = tmp_path / "steps.toml"
+    f.write_text(STEPS.format(values=", ".join(f"{0.2 + 0.005 * k:.3f}" for k in range(n))))
+    return f
+
+
+def _interrupted(f, out, parts: int, *options: str) -> tuple[int, str]:
+    """The real command, sent SIGINT once `parts` row files are kept; its exit code and output."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import threading
+    import time
+
+    rows_dir = out / "steps" / "steps.rows"
+    proc = subprocess.Popen([sys.executable, "-m", "scotch_yoke_sim", "run", str(f), "--out", str(out), *options],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env={k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(proc.stdout), daemon=True)
+    reader.start()
+    deadline = time.monotonic() + 300
+    while len(list(rows_dir.glob("rows-*.json"))) < parts:
+        assert proc.poll() is None, f"the command ended before {parts} rows were kept: {lines}"
+        assert time.monotonic() < deadline, f"no rows kept: {lines}"
+        time.sleep(0.02)  # polling for the files the command writes
+    proc.send_signal(signal.SIGINT)
+    code = proc.wait(timeout=120)
+    reader.join(timeout=10)
+    return code, "".join(lines)
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    """The steps sweep run whole (one thread): its exit code and table."""
+    tmp = tmp_path_factory.mktemp("whole")
+    f = _steps_file(tmp)
+    code = main(["run", str(f), "--threads", "1", "--out", str(tmp / "full")])
+    assert not (tmp / "full" / "steps" / "steps.rows").exists()  # a finished sweep leaves no checkpoint
+    return code, tables.read_table(tmp / "full" / "steps" / "steps.parquet")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("parts, threads", [(1, "1"), (3, "2"), (6, "1")])
+def test_an_interrupted_sweep_keeps_its_rows_and_resumes_to_the_uninterrupted_table(tmp_path, uninterrupted,
+                                                                                      parts, threads):
+    whole_code, whole = uninterrupted
+    f = _steps_file(tmp_path)
+
+    out = tmp_path / "out"
+    code, said = _interrupted(f, out, parts, "--threads", threads)
+    assert code == 130 and "Traceback" not in said, said
+    partial = tables.read_table(out / "steps" / "steps.partial.parquet")
+    kept = partial.num_rows
+    assert parts <= kept < whole.num_rows, said
+    assert f"{kept} of {whole.num_rows} variants finished and kept" in said and "--resume" in said
+    assert not (out / "steps" / "steps.parquet").exists()  # no table poses as the whole sweep
+    names = set(partial.column("variant").to_pylist())
+    assert partial.equals(whole.filter(pa.compute.is_in(whole.column("variant"), pa.array(sorted(names)))))
+
+    assert main(["run", str(f), "--threads", threads, "--resume", str(out / "steps")]) == whole_code
+    resumed = tables.read_table(out / "steps" / "steps.parquet")
+    assert resumed.equals(whole, check_metadata=True)  # the same rows, the same values, bit for bit
+    left = sorted(p.name for p in (out / "steps").iterdir())
+    assert "steps.rows" not in left and "steps.partial.parquet" not in left and "steps.csv" in left
+
+
+@pytest.mark.slow
+def test_an_interrupted_sweep_on_two_dask_workers_resumes_to_the_same_rows(tmp_path, uninterrupted):
+    whole_code, whole = uninterrupted
+    f = _steps_file(tmp_path)
+    out = tmp_path / "out"
+    code, said = _interrupted(f, out, 2, "--workers", "2", "--chunk-size", "2")
+    assert code == 130 and "Traceback" not in said, said
+    assert main(["run", str(f), "--workers", "2", "--chunk-size", "2", "--resume", str(out / "steps")]) == whole_code
+    resumed = tables.read_table(out / "steps" / "steps.parquet")
+    provenance = ["chunk", "worker"]  # where each chunk ran: the only columns a cluster adds
+    assert resumed.drop_columns(provenance).equals(whole)
+    assert sorted(resumed.column("variant").to_pylist()) == sorted(whole.column("variant").to_pylist())
+
+
+def _run_into(f, out, *options):
+    assert main(["run", str(f), "--out", str(out), *options]) in (0, 1)
+    return out
+
+
+def test_resume_refuses_another_scenario_a_finished_sweep_and_a_wrong_folder(tmp_path, capsys):
+    f = _steps_file(tmp_path, n=2)
+    out = _run_into(f, tmp_path / "out", "--threads", "1")
+    assert main(["run", str(f), "--resume", str(out / "steps")]) == 2
+    assert "finished" in capsys.readouterr().err
+    (out / "steps" / "steps.rows").mkdir()
+    (out / "steps" / "steps.rows" / "sweep.json").write_text('{"fingerprint": "another"}')
+    assert main(["run", str(f), "--resume", str(out / "steps")]) == 2
+    assert "started from a different scenario" in capsys.readouterr().err
+    assert main(["run", str(f), "--resume", str(out / "elsewhere")]) == 2
+    assert "folder named steps" in capsys.readouterr().err
+    assert main(["run", str(f), "--resume", str(tmp_path / "none" / "steps")]) == 2
+    assert "no such folder" in capsys.readouterr().err
+    assert main(["run", str(f), "--one-by-one", "--resume", str(out / "steps")]) == 2
+    assert not (tmp_path / "none").exists()
