@@ -36,7 +36,7 @@ from .results import Result, RunResult, SweepResult
 from .config.scenario import Scenario, ScenarioError, check_command, from_dict, load
 from .runner.preflight import check_runnable
 from .config.files import resolve
-from .runner.distributed import require_dask, run_distributed
+from .runner.distributed import check_scheduler, require_dask, run_distributed
 from .runner.sweep import run_batch
 from .runner.sweep_folder import CheckpointedSweep, ResumeError
 from .reports.sweep_table import Row
@@ -173,7 +173,8 @@ def run_scenario(scenario: Scenario | str | Path | Mapping[str, Any], *, out: st
 def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str | Path | None = None,
               record_variants: bool = False, threads: int = 0, workers: int | None = None,
               scheduler: str | None = None, client: Any = None, chunk_size: int = 16, live: LiveOption = False,
-              log: Callable[[str], None] | None = None, resume: bool = False) -> SweepResult:
+              log: Callable[[str], None] | None = None, resume: bool = False,
+              trust_scheduler: bool = False) -> SweepResult:
     """Run a sweep's variants into one table, written to `out`/<scenario>/<scenario>.parquet
     and .csv with its plots, as `scotch-yoke run SWEEP.toml --batched` (or --workers,
     --scheduler) does; with `out` None the table is returned and nothing is written.
@@ -186,6 +187,8 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
         dask.distributed.Client of the caller's (left open), in chunks of `chunk_size`;
         Dask is the `dask` extra (pip install 'scotch-yoke-sim[dask]'): without it, an ImportError
         (runner.distributed.DaskMissing) saying so, before anything runs.
+    trust_scheduler: allow a `scheduler` on another machine (Dask's scheduler can run code in
+        this process); the address is checked (tcp://HOST:PORT, answering) before anything runs.
     resume: continue the unfinished sweep in out/<name> (one that raised, or was interrupted):
         only its missing variants run. Finished rows are kept as they come (runner.sweep_folder),
         so an exception leaves them, and `<name>.partial.parquet`, in out/<name>.
@@ -211,6 +214,8 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
         raise ValueError("record_variants writes a run folder per variant: give out= with it")
     if dask:
         require_dask()  # DaskMissing (an ImportError) naming the extra, before anything is checked or written
+    if scheduler is not None:
+        check_scheduler(scheduler, trust=trust_scheduler)  # SchedulerError (a ValueError) saying why not
     check_command([sc], record=record_variants, batched=not record_variants)
     check_runnable([sc])
     if out is None:

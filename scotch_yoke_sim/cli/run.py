@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..config.files import resolve
 from ..config.scenario import ScenarioError, check_command, load
-from ..runner.distributed import DASK_EXTRA, DaskMissing, require_dask
+from ..runner.distributed import DASK_EXTRA, DaskMissing, SchedulerError, check_scheduler, require_dask
 from ..runner.preflight import check_runnable
 from ..rundir.preflight import default_out
 from . import sweep
@@ -33,6 +33,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     dask.add_argument("--scheduler", metavar="ADDRESS", default=None,
                       help="run the sweeps on the Dask cluster of that scheduler (tcp://host:8786), into one table each "
                            f"(needs Dask: {DASK_EXTRA})")
+    p.add_argument("--trust-scheduler", action="store_true",
+                   help="allow a --scheduler on another machine: Dask's scheduler can run code in this process "
+                        "(client and scheduler exchange pickles), so only one that is yours")
     p.add_argument("--record-variants", metavar="LIST", default=None,
                    help="sweep variants to run again as single runs with recordings (MCAP, Rerun) beside the table: "
                         "comma-separated variant names or 0-based indices, or 'all'")
@@ -101,6 +104,15 @@ def _run_batched(args, console, live=None) -> int:
     except ScenarioError as exc:
         console.error(str(exc))
         return 2
+    if args.trust_scheduler and args.scheduler is None:
+        console.error("--trust-scheduler goes with --scheduler (a cluster on another machine)")
+        return 2
+    if args.scheduler is not None:
+        try:  # the address's form, trust, and a scheduler that answers: before anything is written
+            check_scheduler(args.scheduler, trust=args.trust_scheduler)
+        except SchedulerError as exc:
+            console.error(str(exc))
+            return 2
     name = scenarios[0].name if len(scenarios) == 1 else ("sweeps" if not singles else "scenarios")
     out = getattr(args, "out", None) or default_out(name)
     if args.resume is not None:

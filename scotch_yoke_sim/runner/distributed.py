@@ -25,8 +25,10 @@ where it is not installed that run is refused with DaskMissing (an ImportError) 
 
 from __future__ import annotations
 
+import ipaddress
 import os
 import socket
+import urllib.parse
 import uuid
 from dataclasses import replace
 from typing import Any, Callable, Sequence
@@ -47,6 +49,59 @@ class DaskMissing(ImportError):
 
 class VersionMismatch(RuntimeError):
     """A worker runs other versions (of Dask, scotch-yoke-sim, MuJoCo or numpy) than this process."""
+
+
+class SchedulerError(ValueError):
+    """A `--scheduler` address that cannot be used (malformed, not trusted, not answering)."""
+
+
+def check_scheduler(address: str, trust: bool = False, timeout_s: float = 10.0) -> None:
+    """Before anything runs: `address` is tcp://HOST:PORT, on this machine unless `trust`, and a
+    Dask scheduler answers there within `timeout_s` [s]; SchedulerError saying which is not so.
+
+    Why trust: Dask's client and scheduler exchange pickles, so a scheduler can run code in
+    this process; one on another machine is used only when the user says it is theirs."""
+    parts = urllib.parse.urlsplit(address)
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:  # a port that is not a number, or out of range
+        host = port = None
+    if parts.scheme != "tcp" or not host or port is None or parts.path not in ("", "/") or parts.query:
+        raise SchedulerError(f"--scheduler {address!r} is not allowed: must be tcp://HOST:PORT (a `dask scheduler`'s "
+                             "address, e.g. tcp://127.0.0.1:8786; tls:// and other schemes are not supported)")
+    if not trust and not _on_this_machine(host):
+        raise SchedulerError(f"--scheduler {address}: {host} is not this machine, and Dask's scheduler can run code "
+                             "in this process (client and scheduler exchange pickles): give --trust-scheduler "
+                             "(trust_scheduler=True in Python) if the cluster is yours")
+    dd = require_dask()
+    try:
+        with dd.Client(address, timeout=timeout_s):
+            pass
+    except Exception as exc:  # nothing there (OSError, TimeoutError), or something that is not Dask
+        # (seen: a server whose first bytes Dask read as a 3 EiB frame length: MemoryError)
+        raise SchedulerError(f"--scheduler {address}: no Dask scheduler answered within {timeout_s:g} s "
+                             f"({type(exc).__name__}: {str(exc)[:200]})") from None
+
+
+def _on_this_machine(host: str) -> bool:
+    """Whether every address `host` names is this machine's: loopback (127.0.0.0/8, ::1), or
+    one of its interfaces' (a socket can be bound to it here)."""
+    try:
+        infos = socket.getaddrinfo(host, None, proto=socket.IPPROTO_TCP)
+    except OSError:
+        return False
+    return bool(infos) and all(_is_local(family, info[0]) for family, _, _, _, info in infos)
+
+
+def _is_local(family: int, ip: str) -> bool:
+    if ipaddress.ip_address(ip).is_loopback:
+        return True
+    try:
+        with socket.socket(family, socket.SOCK_STREAM) as probe:
+            probe.bind((ip, 0))
+    except OSError:
+        return False
+    return True
 
 
 def versions() -> dict[str, str]:

@@ -1,7 +1,9 @@
 """A sweep on a real Dask LocalCluster of two worker processes: the same rows as run here, every
-variant once, and a worker killed midway loses only its chunk, which runs again elsewhere; two
-sweeps at once on one `dask scheduler` with two `dask worker` processes each get their own rows;
-workers of other versions are refused before anything is submitted."""
+variant once, and a worker killed midway loses only its chunk, which runs again elsewhere; on a
+real `dask scheduler` with two `dask worker` processes, two sweeps at once each get their own
+rows and a worker SIGKILLed under the command loses nothing; workers of other versions are
+refused before anything is submitted, and so are scheduler addresses that are malformed, on
+another machine without --trust-scheduler, or not answering."""
 
 import json
 import os
@@ -90,9 +92,10 @@ def _wait_for(path, proc, what, timeout=120.0):
         time.sleep(0.05)  # polling for the file the process writes, not waiting a fixed time
 
 
-def test_two_sweeps_at_once_on_one_scheduler_each_get_their_own_rows(tmp_path):
-    """A real `dask scheduler` and two `dask worker` processes; two sweeps submitted at the same
-    time by two clients (their chunks have the same numbers: chunk-0, chunk-1, ...)."""
+@pytest.fixture
+def real_cluster(tmp_path):
+    """A real `dask scheduler` and two `dask worker` processes (each with its nanny); the
+    scheduler's address."""
     from dask.distributed import Client
 
     file = tmp_path / "scheduler.json"
@@ -107,24 +110,119 @@ def test_two_sweeps_at_once_on_one_scheduler_each_get_their_own_rows(tmp_path):
                                            "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         with Client(address, timeout=60) as c:
             c.wait_for_workers(2, timeout=120)
-        a, b = variants(n=3, duration=0.3, mass0=4.0), variants(n=3, duration=0.3, mass0=7.0)
-        got: dict[str, list] = {}
-        threads = [threading.Thread(target=lambda k, vs: got.__setitem__(k, run_distributed(vs, chunk_size=1, scheduler=address)),
-                                    args=(k, vs)) for k, vs in (("a", a), ("b", b))]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
+        yield address
     finally:
         for p in procs:
             p.terminate()
         for p in procs:
             p.wait(timeout=60)
+
+
+def test_two_sweeps_at_once_on_one_scheduler_each_get_their_own_rows(real_cluster):
+    """Two sweeps submitted at the same time by two clients to one real scheduler (their chunks
+    have the same numbers: chunk-0, chunk-1, ...)."""
+    a, b = variants(n=3, duration=0.3, mass0=4.0), variants(n=3, duration=0.3, mass0=7.0)
+    got: dict[str, list] = {}
+    threads = [threading.Thread(target=lambda k, vs: got.__setitem__(k, run_distributed(vs, chunk_size=1, scheduler=real_cluster)),
+                                args=(k, vs)) for k, vs in (("a", a), ("b", b))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
     for k, vs in (("a", a), ("b", b)):
         here = run_batch(vs, nthread=1)
         assert [r.name for r in got[k]] == [name for name, _ in vs]
         assert [r.figures for r in got[k]] == [r.figures for r in here]  # its own variants' numbers, bit for bit
     assert got["a"][0].figures != got["b"][0].figures
+
+
+def test_a_worker_killed_mid_sweep_on_a_real_cluster_loses_nothing(real_cluster, tmp_path):
+    """`scotch-yoke run SWEEP --scheduler` on a real scheduler; one `dask worker` process is
+    SIGKILLed while it runs a chunk: its chunk runs again, and the table has every variant once,
+    equal to the sweep run here."""
+    from dask.distributed import Client
+
+    from scotch_yoke_sim.cli.main import main
+    from scotch_yoke_sim.reports import sweep_table as tables
+
+    f = tmp_path / "dist.toml"
+    f.write_text(KILL_SWEEP)
+    killed: list[int] = []
+    over = threading.Event()
+
+    def killer():
+        with Client(real_cluster, timeout=60) as watcher:
+            while not over.is_set() and not killed:
+                busy = [w for w, tasks in watcher.processing().items() if tasks]
+                if busy:
+                    pid = watcher.run(os.getpid, workers=[busy[0]])[busy[0]]
+                    os.kill(pid, signal.SIGKILL)
+                    killed.append(pid)
+                    return
+                time.sleep(0.05)  # polling the scheduler's state, not waiting for a fixed time
+
+    t = threading.Thread(target=killer)
+    t.start()
+    try:
+        code = main(["run", str(f), "--scheduler", real_cluster, "--chunk-size", "1", "--out", str(tmp_path / "out")])
+    finally:
+        over.set()
+        t.join()
+    assert killed, "no worker was seen running a task"
+    table = tables.read_table(tmp_path / "out" / "dist" / "dist.parquet")
+    assert code in (0, 1) and table.column("variant").to_pylist() == [n for n, _ in _kill_variants()]  # each once
+    assert not any(w.endswith(f":{killed[0]}") for w in table.column("worker").to_pylist())
+    here = tables.to_arrow(run_batch(_kill_variants(), nthread=1))
+    assert table.drop_columns(["chunk", "worker"]).equals(here)
+
+
+KILL_SWEEP = """
+[scenario]
+name = "dist"
+kind = "closed-loop"
+[run]
+duration = 1.5
+friction_start = 0.2
+record_rate_hz = false
+[controller]
+T_P = 0.1
+T_R = 0.1
+[sweep]
+field = "params.yoke_mass"
+values = [4.0, 4.5, 5.0, 5.5]
+"""
+
+
+def _kill_variants():
+    import tomllib
+
+    return from_dict(tomllib.loads(KILL_SWEEP), batched=True).variants()
+
+
+@pytest.mark.parametrize("address, match", [
+    ("not-an-address", "must be tcp://HOST:PORT"), ("tls://127.0.0.1:8786", "must be tcp://HOST:PORT"),
+    ("tcp://127.0.0.1:99999", "must be tcp://HOST:PORT"), ("tcp://127.0.0.1:port", "must be tcp://HOST:PORT"),
+    ("tcp://:8786", "must be tcp://HOST:PORT"), ("tcp://10.1.2.3:8786", "is not this machine"),
+    ("tcp://example.invalid:8786", "is not this machine"),
+])
+def test_scheduler_addresses_are_checked_before_anything_runs(tmp_path, capsys, address, match):
+    from scotch_yoke_sim.cli.main import main
+
+    f = tmp_path / "dist.toml"
+    f.write_text(KILL_SWEEP)
+    out = tmp_path / "out"
+    assert main(["run", str(f), "--scheduler", address, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert match in err and "Traceback" not in err and not out.exists()
+
+
+def test_a_scheduler_that_does_not_answer_is_refused_within_the_timeout():
+    with pytest.raises(distributed.SchedulerError, match="no Dask scheduler answered within 1 s"):
+        distributed.check_scheduler("tcp://127.0.0.1:1", timeout_s=1.0)
+    with pytest.raises(distributed.SchedulerError, match="not this machine"):
+        distributed.check_scheduler("tcp://10.1.2.3:1")
+    with pytest.raises(distributed.SchedulerError, match="no Dask scheduler answered"):  # trusted: then tried
+        distributed.check_scheduler("tcp://10.1.2.3:1", trust=True, timeout_s=1.0)
 
 
 def test_workers_of_other_versions_are_refused_and_a_local_clusters_dashboard_is_said(monkeypatch):
