@@ -25,6 +25,10 @@
   <compiler angle="radian" autolimits="true"/>
   <option timestep="1e-4" integrator="implicitfast" gravity="0 0 -9.81" solver="Newton"
           iterations="50" tolerance="1e-12"/>
+  <!-- The arena of each MjData (constraint rows, the stack): a run uses under 2 kB (maxuse_arena
+       1336 B, maxuse_stack 456 B over 20 000 steps); MuJoCo's default for this model reserves
+       13.6 MB per MjData, which a 1024-variant sweep turned into 18.8 GB of address space. -->
+  <size memory="1M"/>
 
   <visual>
     <global azimuth="90" elevation="-89"/>

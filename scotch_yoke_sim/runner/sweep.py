@@ -43,6 +43,7 @@ from ..model.plant import Plant
 from ..config.settings import record_every
 from ..config.scenario import Scenario
 from ..reports.sweep_table import Row
+from . import memory
 
 CHUNK_SECONDS = 0.5
 MAX_BATCH = 128
@@ -209,18 +210,28 @@ class _Finished:
 
 
 SWEEP_BYTES = 600e6
-"""Memory the batches running at once may take together [B]: their simulations' raw chunk logs
-(36 float64 a step of a chunk), compiled plants (about 0.7 MB each) and, for a batch stepped
-inside MuJoCo (persistent), each simulation's own MjData (0.2 MB). Two batches of 128
+"""Memory the batches running at once may take together at most [B]: their simulations' raw
+chunk logs (36 float64 a step of a chunk), compiled plants (about 0.7 MB each) and, for a batch
+stepped inside MuJoCo (persistent), each simulation's own MjData (0.2 MB). Two batches of 128
 simulations of 0.5 s chunks at 10 kHz take it (a 1024-variant sweep on 2 threads peaks at
 0.8 GB with the 0.17 GB of the process itself); more threads make each batch smaller, a finer
-timestep (a longer chunk) too, so the memory stays bounded whatever the sweep and the machine."""
+timestep (a longer chunk) too, so the memory stays bounded whatever the sweep and the machine.
+Where less is free (runner.memory: MemAvailable, the cgroup), the batches take half of that."""
+VIRTUAL_PER_SIM = 3.2e6
+"""Address space a simulation maps beyond its raw log [B]: its plant (model, MjData, 2.1 MB,
+the MJCF's 1 MB arena included) and its MjData in the Batch (1.0 MB), measured; what counts
+under RLIMIT_AS (`ulimit -v`)."""
 
 
 def _fits(rows: int, workers: int) -> int:
-    """Simulations a batch may hold, with `workers` batches at once, of `rows` steps a chunk."""
-    per_sim = (rows + 1) * 8 * _row_floats() + 0.9e6
-    return max(1, int(SWEEP_BYTES / workers // per_sim))
+    """Simulations a batch may hold, with `workers` batches at once, of `rows` steps a chunk:
+    within SWEEP_BYTES, within half the resident memory free, and within half the address space
+    left under RLIMIT_AS (runner.memory), measured now."""
+    log = (rows + 1) * 8 * _row_floats()
+    resident = min(SWEEP_BYTES, memory.SHARE * memory.free_resident_bytes()) / workers // (log + 0.9e6)
+    left = memory.SHARE * memory.free_address_space_bytes() - workers * memory.THREAD_BYTES  # the batches' threads
+    virtual = left / workers // (log + VIRTUAL_PER_SIM)
+    return max(1, int(min(resident, virtual)))
 
 
 @functools.lru_cache(maxsize=1)
