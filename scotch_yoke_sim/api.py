@@ -198,20 +198,7 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
     sc = load_scenario(scenario)
     if sc.sweep is None:
         raise ScenarioError(f"{sc.source}: [sweep] {sc.name} has no sweep: run it with run_scenario()")
-    if workers is not None and (not isinstance(workers, int) or workers < 1) or chunk_size < 1 or threads < 0:
-        raise ValueError(f"workers = {workers!r}, chunk_size = {chunk_size!r}, threads = {threads!r}: workers and "
-                         "chunk_size must be at least 1, threads at least 0")
-    dask = sum(x is not None for x in (workers, scheduler, client))
-    if dask > 1:
-        raise ValueError("give one of workers, scheduler and client (each runs the sweep on Dask)")
-    if dask and (record_variants or threads):
-        raise ValueError("workers, scheduler or client run on Dask, batched: record_variants and threads are for a run here")
-    if live and not record_variants:
-        raise ValueError("live streams recorded runs: give record_variants=True with it")
-    if resume and (out is None or record_variants):
-        raise ValueError("resume continues a batched sweep's table in out/<name>: give out=, without record_variants")
-    if out is None and record_variants:
-        raise ValueError("record_variants writes a run folder per variant: give out= with it")
+    dask = _check_sweep_options(workers, scheduler, client, chunk_size, threads, record_variants, live, resume, out)
     if dask:
         require_dask()  # DaskMissing (an ImportError) naming the extra, before anything is checked or written
     if scheduler is not None:
@@ -233,6 +220,26 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
         tables.write_table(rows, base, sc.name)
         tables.write_plots(rows, base, sc.name, monte_carlo=sc.sweep.form == "monte-carlo")
     return SweepResult(sc.name, sc.expected, base, tables.to_arrow(rows))
+
+
+def _check_sweep_options(workers: int | None, scheduler: str | None, client: Any, chunk_size: int, threads: int,
+                         record_variants: bool, live: LiveOption, resume: bool, out: str | Path | None) -> bool:
+    """run_sweep's options that go together, ValueError otherwise; whether it runs on Dask."""
+    if workers is not None and (not isinstance(workers, int) or workers < 1) or chunk_size < 1 or threads < 0:
+        raise ValueError(f"workers = {workers!r}, chunk_size = {chunk_size!r}, threads = {threads!r}: workers and "
+                         "chunk_size must be at least 1, threads at least 0")
+    dask = sum(x is not None for x in (workers, scheduler, client))
+    if dask > 1:
+        raise ValueError("give one of workers, scheduler and client (each runs the sweep on Dask)")
+    if dask and (record_variants or threads):
+        raise ValueError("workers, scheduler or client run on Dask, batched: record_variants and threads are for a run here")
+    if live and not record_variants:
+        raise ValueError("live streams recorded runs: give record_variants=True with it")
+    if resume and (out is None or record_variants):
+        raise ValueError("resume continues a batched sweep's table in out/<name>: give out=, without record_variants")
+    if out is None and record_variants:
+        raise ValueError("record_variants writes a run folder per variant: give out= with it")
+    return bool(dask)
 
 
 def _checkpointed_sweep(sc: Scenario, folder: Path, resume: bool, threads: int, workers: int | None,

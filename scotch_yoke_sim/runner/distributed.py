@@ -90,7 +90,7 @@ def _on_this_machine(host: str) -> bool:
         infos = socket.getaddrinfo(host, None, proto=socket.IPPROTO_TCP)
     except OSError:
         return False
-    return bool(infos) and all(_is_local(family, info[0]) for family, _, _, _, info in infos)
+    return bool(infos) and all(_is_local(family, str(info[0])) for family, _, _, _, info in infos)
 
 
 def _is_local(family: int, ip: str) -> bool:

@@ -15,6 +15,7 @@ from ..config.files import resolve
 from ..config.limits import CYCLES_RANGE
 from ..config.scenario import ScenarioError, load
 from ..model.params import from_mapping
+from ..rundir.lock import LOCK_NAME
 from ..rundir.preflight import default_out
 from ..rundir.run_folder import atomic_write_bytes
 
@@ -93,8 +94,9 @@ def checked_out(args, name: str) -> Path:
 
 
 def check_out(out: Path) -> None:
-    """Raise InputError unless `out` can be made, or is an empty folder. Nothing is created."""
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+    """Raise InputError unless `out` can be made, or is an empty folder (but for the lock the
+    command holds on it: rundir.lock). Nothing is created."""
+    if out.exists() and (not out.is_dir() or any(p.name != LOCK_NAME for p in out.iterdir())):
         raise InputError(f"--out {out} is not allowed: it {'is not a folder' if not out.is_dir() else 'holds files already'}"
                          "; give a new or empty folder")
     probe = out

@@ -38,7 +38,7 @@ class Plan(Protocol):
     """A study with its options checked (from `plan(args)`), nothing simulated or written."""
 
     name: str  # the progress bar's name
-    out: Path  # the output folder, checked and not yet created
+    out: Path  # the output folder, checked; while the study runs it exists, holding only the command's lock (rundir.lock)
     seconds: float  # simulated time of all its runs [s], for the progress bar
 
     def describe(self) -> str:

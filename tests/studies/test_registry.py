@@ -48,7 +48,7 @@ TOY = textwrap.dedent('''
 
         def write(self, F01_max, wall):
             closed = balanced_reactions(Params())[0]
-            self.out.mkdir(parents=True)
+            self.out.mkdir(parents=True, exist_ok=True)  # the command holds its lock in it already
             (self.out / "toy.json").write_text(json.dumps({"F01_max": F01_max, "closed_form": closed}))
             ok = abs(F01_max - closed) <= self.tolerance * closed
             return Outcome(ok, [("result", f"peak |F01| {F01_max:.6g} N, closed form {closed:.6g} N")])
@@ -86,13 +86,14 @@ def test_its_exit_codes_are_those_of_every_study(toy_study, tmp_path, capsys):
 
 
 @pytest.mark.skipif(not Path("/proc/self").exists(), reason="needs /proc")
-def test_a_study_whose_folder_cannot_take_its_files_says_so_and_exits_1(toy_study, capsys):
+def test_a_study_whose_folder_cannot_be_made_exits_2_before_it_simulates(toy_study, capsys):
     """/proc passes the folder checks (it exists and is writable by its owner) but refuses a new
-    folder: the study has simulated, its files cannot be written; an error, not a traceback."""
-    assert cli.main(["toy-study", "--out", "/proc/scotch-yoke-no-such-folder"]) == 1
+    folder: the command's lock (rundir.lock) cannot make it, so nothing is simulated; an error
+    naming the folder, not a traceback."""
+    assert cli.main(["toy-study", "--out", "/proc/scotch-yoke-no-such-folder"]) == 2
     err = capsys.readouterr().err
-    assert "toy-study: could not write its table, plots and report into /proc/scotch-yoke-no-such-folder" in err
-    assert "Traceback" not in err
+    assert "cannot take the output folder /proc/scotch-yoke-no-such-folder" in err
+    assert "Traceback" not in err and "simulat" not in err
 
 
 def test_a_study_name_is_registered_once_and_the_shipped_ones_stay():
