@@ -108,9 +108,9 @@ class CheckpointedSweep:
         if missing:
             raise RuntimeError(f"{self.name}: {len(missing)} variants have no row (first: {missing[0]})")
         rows = self.rows()
-        parquet, csv = tables.write_table(rows, self.folder, self.name)
         tables.write_plots(rows, self.folder, self.name, monte_carlo=self.scenario.sweep is not None
                            and self.scenario.sweep.form == "monte-carlo")
+        parquet, csv = tables.write_table(rows, self.folder, self.name)  # last: a table says the sweep is whole
         for p in self._partial_paths():
             p.unlink(missing_ok=True)
         shutil.rmtree(self.rows_dir, ignore_errors=True)

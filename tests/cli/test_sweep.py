@@ -177,8 +177,8 @@ def _steps_file(tmp_path, n: int = 40):
     return f
 
 
-def _interrupted(f, out, parts: int, *options: str) -> tuple[int, str]:
-    """The real command, sent SIGINT once `parts` row files are kept; its exit code and output."""
+def _interrupted(f, out, parts: int, *options: str, sig: int | None = None) -> tuple[int, str]:
+    """The real command, sent `sig` (SIGINT) once `parts` row files are kept; its exit code and output."""
     import os
     import signal
     import subprocess
@@ -199,7 +199,7 @@ def _interrupted(f, out, parts: int, *options: str) -> tuple[int, str]:
         assert proc.poll() is None, f"the command ended before {parts} rows were kept: {lines}"
         assert time.monotonic() < deadline, f"no rows kept: {lines}"
         time.sleep(0.02)  # polling for the files the command writes
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signal.SIGINT if sig is None else sig)
     code = proc.wait(timeout=120)
     reader.join(timeout=10)
     return code, "".join(lines)
@@ -274,3 +274,42 @@ def test_resume_refuses_another_scenario_a_finished_sweep_and_a_wrong_folder(tmp
     assert "no such folder" in capsys.readouterr().err
     assert main(["run", str(f), "--one-by-one", "--resume", str(out / "steps")]) == 2
     assert not (tmp_path / "none").exists()
+
+
+@pytest.mark.slow
+def test_a_sweep_killed_outright_resumes_from_its_kept_rows(tmp_path, uninterrupted):
+    """SIGKILL (the OOM killer): no partial table is written, but the rows kept so far are, and
+    the killed command's lock is stale: --resume runs the rest into the uninterrupted table."""
+    import signal
+
+    whole_code, whole = uninterrupted
+    f = _steps_file(tmp_path)
+    out = tmp_path / "out"
+    code, said = _interrupted(f, out, 2, "--threads", "1", sig=signal.SIGKILL)
+    assert code == -signal.SIGKILL
+    assert len(list((out / "steps" / "steps.rows").glob("rows-*.json"))) >= 2
+    assert main(["run", str(f), "--threads", "1", "--resume", str(out / "steps")]) == whole_code
+    assert tables.read_table(out / "steps" / "steps.parquet").equals(whole, check_metadata=True)
+
+
+def test_a_sweep_whose_table_does_not_fit_keeps_its_rows_and_resumes_once_there_is_room(capsys):
+    """A 64 kB tmpfs takes the kept rows but not the table and plots: exit 1, the rows stay;
+    remounted larger, --resume runs nothing again and writes the table."""
+    import subprocess
+
+    from conftest import tmpfs
+
+    with tmpfs("64k") as disk:
+        f = disk / "steps.toml"
+        f.write_text(STEPS.format(values="0.2, 0.25, 0.3"))
+        out = disk / "out"
+        assert main(["run", str(f), "--threads", "1", "--out", str(out)]) == 1
+        err = capsys.readouterr().err
+        assert "every variant ran, but its table could not be written" in err and "Traceback" not in err
+        kept = sorted(p.name for p in (out / "steps" / "steps.rows").glob("rows-*.json"))
+        assert len(kept) == 3 and not (out / "steps" / "steps.parquet").exists()
+        subprocess.run(["mount", "-o", "remount,size=16m", str(disk)], check=True)
+        assert main(["run", str(f), "--threads", "1", "--resume", str(out / "steps")]) in (0, 1)
+        said = capsys.readouterr()
+        assert "0 variants (3 kept from before)" in said.out + said.err
+        assert tables.read_table(out / "steps" / "steps.parquet").num_rows == 3
