@@ -157,6 +157,22 @@ class Rrd:
         return np.array([v[0] for v in self.component(entity, "Scalars:scalars")])
 
 
+def segment_rows(folder: Path, entity: str = "/plots/torque/tau") -> int:
+    """Rows of `entity` in the RRD segments in `folder` (an unfinished recording's run.rrd.part/),
+    each opened with Rerun's reader as a finished file (`store()` needs its footer); the test fails
+    if one is not. A segment still under its temporary name (`000007.rrd.part`, a kill while it
+    was written) is not counted."""
+    assert folder.is_dir(), folder
+    names = sorted(p.name for p in folder.iterdir() if not p.name.endswith(".rrd.part"))
+    assert all(n.endswith(".rrd") for n in names), names
+    rows = 0
+    for name in names:
+        reader = rr.chunk.RrdReader(folder / name)
+        reader.store()
+        rows += sum(c.num_rows for c in reader.stream() if c.entity_path == entity and not c.is_static)
+    return rows
+
+
 def closed_loop_toml(name: str, description: str) -> str:
     """A closed-loop scenario file of 8 s (friction from 4 s, T_P = T_R = 0.1 s) for tests that
     stop, kill or starve a real run of the command."""

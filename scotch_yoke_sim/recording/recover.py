@@ -2,7 +2,7 @@
 
 A run killed outright (SIGKILL, power loss of the process) leaves `run.mcap.part`
 (every chunk written up to the last `write()`, no summary or footer), perhaps
-`run.rrd.part`, and no `summary.json`. `recover`:
+`run.rrd.part/` (the RRD's whole segments, `recording.rrd_segments`), and no `summary.json`. `recover`:
 
 1. repairs the MCAP: the `mcap` package (1.6) has no recovery of its own, so its
    StreamReader reads the records until the truncation (chunk CRCs checked; a
@@ -16,7 +16,8 @@ A run killed outright (SIGKILL, power loss of the process) leaves `run.mcap.part
 4. writes `summary.json` (atomically) with `"complete": false`, the reason,
    the recorded time span and message counts, and `figures` from the optional
    `figures_from_columns(columns)`;
-5. removes the two `.part` files (their complete content is in the new files).
+5. removes `run.mcap.part` and the RRD's segments folder (their complete content is in the
+   new files).
 
 Errors: `NothingToRecover` (a RecordingError) when the folder holds no killed
 run; RecordingError when a file cannot be read or written.
@@ -41,6 +42,7 @@ from .mcap_reader import read_columns
 from ..rundir.summary import SUMMARY_NAME, run_summary, write_run_summary
 from ..rundir.run_folder import PART_SUFFIX, RecordingError, RunFolder, commit_part, part_path, recording_error
 from .rerun_recorder import RerunRecorder
+from .rrd_segments import remove_segments, segments_folder
 
 FiguresFromColumns = Callable[[dict[str, np.ndarray]], Mapping[str, float]]
 
@@ -230,14 +232,15 @@ def recover(run_dir: Path | str, figures_from_columns: FiguresFromColumns | None
         scenario=scenario.get("name"), run=run_dir.name, complete=False, reason=stats["reason"], verdict="incomplete",
         expected=scenario.get("expected"), as_expected=False,  # a killed run is never what was expected
         figures=figures, recorded=recorded, figures_error=figures_error))
-    for p in (mcap_part, part_path(folder.rrd_path)):
-        _unlink(p)
+    _unlink(mcap_part)
+    remove_segments(segments_folder(folder.rrd_path))
     return folder.mcap_path
 
 
 def _rebuild_rrd(folder: RunFolder, columns: dict[str, np.ndarray], mjcf: str, scenario: dict, geometry: dict,
                  has_controller: bool, reason: str, rows_per_write: int = 1000) -> Path:
-    """run.rrd from the recovered columns, written as run.recovered.rrd(.part) and renamed."""
+    """run.rrd from the recovered columns, written as run.recovered.rrd (its segments in
+    run.recovered.rrd.part/) and renamed."""
 
     tmp = folder.dir / "run.recovered.rrd"
     rec = RerunRecorder(tmp)
@@ -249,7 +252,7 @@ def _rebuild_rrd(folder: RunFolder, columns: dict[str, np.ndarray], mjcf: str, s
         rec.close(complete=False, reason=reason)
     except BaseException:
         rec.close(complete=False, reason=reason)
-        _unlink(part_path(tmp))
+        remove_segments(segments_folder(tmp))
         raise
     commit_part(tmp, folder.rrd_path)
     return folder.rrd_path

@@ -8,22 +8,25 @@ makes the file 1.6 times larger). Queued rows are the recorder's only
 growing memory, so it stays bounded; the file on disk lags the MCAP by at
 most that batch (`recover` rebuilds a killed run's RRD from the MCAP).
 
-How the file is written: the SDK encodes into a binary stream in memory, and
-every batch sent (as well as `open()` and `close()`) drains what it has
-encoded so far and appends it to `run.rrd.part` with ordinary file writes
-(`rrd_stream.RrdAppender`: one stream header, the messages, no per-read
-footer), flushed to the OS. Memory stays at about one batch whatever the
-run's length, a run killed outright leaves a `.part` readable up to its last
-batch, and a write error (full disk, EACCES, file size limit) is an
-OSError in this process, raised as RecordingError at once. Not Rerun's own file sink while
-the run goes: in rerun-sdk 0.41 and 0.46.1 a write error there is only printed by its writer
-thread, after which `flush()` and `disconnect()` block forever (seen with a 64 kB tmpfs).
-`close()` (also for an interrupted run, whose `events` log says so) syncs the streamed `.part`
-and makes `run.rrd` a finished Rerun file from it with Rerun's own tool, `rerun rrd optimize`
-(its chunks compacted, the footer with the manifest that `rerun.chunk.RrdReader(...).store()`
-and `rerun rrd verify` want): written as `run.rrd.finished.part`, synced, renamed; the streamed
-`.part` then goes. About 0.2 s for the paper's 20 s run at 200 Hz. If that fails, the streamed
-`.part` stays (readable by `RrdReader(...).stream()` and the viewer) and close raises.
+How the file is written (`recording.rrd_segments`): the SDK encodes into a binary stream in
+memory; every batch sent (as well as `open()` and `close()`) drains it, and each read, a whole
+RRD, is written as it is to the next numbered segment, `run.rrd.part/000001.rrd`, ... (under a
+temporary name, renamed once written, handed to the OS; no byte of Rerun's framing is read).
+Memory stays at about one batch whatever the run's length; a run killed outright leaves whole
+segments up to its last batch (each one `RrdReader(...).store()` and `rerun rrd verify` accept;
+the viewer opens the folder); a write error (full disk, EACCES, file size limit) is an OSError
+in this process, raised as RecordingError at once with its reason. `close()` (also for an
+interrupted run, whose `events` log says so) joins the segments with Rerun's own tool,
+`rerun rrd optimize` (its chunks compacted, the footer with the manifest that
+`rerun.chunk.RrdReader(...).store()` and `rerun rrd verify` want), into `run.rrd.finished.part`,
+synced and renamed to `run.rrd`; the segments then go. About 0.2 s for the paper's 20 s run at
+200 Hz (12 segments). If that fails, the segments stay and close raises.
+
+Not Rerun's own `FileSink`, not even `FileSink(path, write_footer=True)`, which would give the
+finished file directly: on a write error (ENOSPC on a 64 kB tmpfs, EFBIG under a file size
+limit; rerun-sdk 0.41 and 0.46.1) its writer thread only logs the errno, the next `flush()`
+raises either "shut down prematurely" or "Flush timed out", and after a timeout `disconnect()`
+blocks and even the interpreter's exit hangs (10 of 25 trials).
 
 Live viewing (`live_url`): the stream gets a second sink, a `rerun.GrpcSink` to a viewer or
 server (`recording.live`), beside the binary stream that feeds the file; both get every message
@@ -32,9 +35,6 @@ a batch as it is drained, every `batch_rows` rows (2 s of simulated time by defa
 """
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 import time
 import uuid
 from pathlib import Path
@@ -43,10 +43,9 @@ from typing import Any, Mapping
 import numpy as np
 import rerun as rr
 
-from ..rundir.run_folder import PART_SUFFIX, PartFileRecorder, RecordingError, commit_part, recording_error, sync_close, to_json
-from .live import rerun_binary
+from ..rundir.run_folder import PartFileRecorder, RecordingError, to_json
 from .rerun_layout import GREY, RED, TIMELINE, build_blueprint, half_thickness, series, series_values, static_entities
-from .rrd_stream import RrdAppender, RrdFormatError
+from .rrd_segments import SegmentWriter, join_segments, segments_folder
 
 class RerunRecorder(PartFileRecorder):
     """Records a run to a Rerun `.rrd` at `path` (own RecordingStream, not the global one).
@@ -84,7 +83,7 @@ class RerunRecorder(PartFileRecorder):
         self.live_url = live_url
         self._rec: rr.RecordingStream | None = None
         self._stream: rr.BinaryStream | None = None
-        self._appender: RrdAppender | None = None
+        self._segments = SegmentWriter(segments_folder(self.path))  # run.rrd.part/: one whole RRD per batch
         self._pending: list[dict[str, np.ndarray]] = []
         self._pending_rows = 0
         self._series: list[tuple[str, str, str]] = []
@@ -98,14 +97,16 @@ class RerunRecorder(PartFileRecorder):
     # --- Recorder protocol ---------------------------------------------------------------
 
     def open(self, *, mjcf_xml: str, scenario: dict, geometry: dict, has_controller: bool) -> None:
-        """Create the stream, the `.part` file, the blueprint and the static entities."""
+        """Create the stream, the segments folder, the blueprint and the static entities."""
         self._mark_opened()
         self._has_controller = bool(has_controller)
         self._geometry = dict(geometry)
         scenario_json = to_json(scenario)  # a scenario that is not JSON fails before any file exists
-        self._create_part()
-        assert self._file is not None
-        self._appender = RrdAppender(self._file)
+        try:
+            self._segments.create()
+        except RecordingError as exc:
+            self._failed = exc
+            raise
         # the properties (start time, name) are sent once the sinks are set, so a live sink gets them too
         rec = rr.RecordingStream(self.application_id, recording_id=self.recording_id, send_properties=False)
         self._rec = rec
@@ -121,12 +122,11 @@ class RerunRecorder(PartFileRecorder):
             self._drain()
         except RecordingError:  # the run loop does not close a recorder whose open() failed
             self._disconnect()
-            self._release_file()
             raise
 
     def write(self, chunk: Mapping[str, np.ndarray]) -> None:
         """Queue the rows of `chunk`; once `batch_rows` are queued, send them with send_columns
-        and append the encoded bytes to the `.part` file. RecordingError if that write fails."""
+        and write the encoded bytes as the next segment. RecordingError if that write fails."""
         accepted = self._accept(chunk, ready=self._rec is not None)
         if accepted is None:
             return
@@ -143,36 +143,27 @@ class RerunRecorder(PartFileRecorder):
             self._drain()
 
     def close(self, *, complete: bool, reason: str | None = None, verdict: str | None = None) -> None:
-        """Send what is queued, log the run status (with the verdict), append the rest, sync the
-        file and rename
-        it. Idempotent.
+        """Send what is queued, log the run status (with the verdict), write the last segment
+        and join the segments into the finished `run.rrd`. Idempotent.
 
-        Raises RecordingError when the file cannot be written; the `.part` then
-        stays (it holds what was written before, readable). After an earlier
-        write error it only releases the file and does not raise again.
+        Raises RecordingError when a file cannot be written; the segments then stay (each
+        readable). After an earlier write error it only detaches the stream and does not
+        raise again.
         """
         if self._closed:
             return
         self._closed = True
-        rec = self._rec
-        if rec is None or self._failed is not None:
+        if self._rec is None or self._failed is not None:
             self._disconnect()
-            self._release_file()
             return
         try:
             self._send_pending()
             self._log_status(complete, reason, verdict)
             self._drain()
-        except BaseException:
+        finally:
             self._disconnect()
-            self._release_file()
-            raise
-        self._disconnect()
-        f, self._file = self._file, None
-        assert f is not None
         try:
-            sync_close(f, self.part_path)  # the streamed file, kept under its .part name until run.rrd is made
-            self._finish()
+            join_segments(self._segments.folder, self.path, self._flush_timeout_s)
         except RecordingError as exc:
             self._failed = exc
             raise
@@ -180,52 +171,26 @@ class RerunRecorder(PartFileRecorder):
     # --- internals -----------------------------------------------------------------------
 
     def _drain(self) -> None:
-        """Append everything the SDK has encoded so far to the `.part` file, flushed to the OS.
+        """Write everything the SDK has encoded so far (one `BinaryStream.read()`, a whole RRD)
+        as the next segment file.
 
         The SDK's flush waits at most `flush_timeout_s`; an OSError of the file (or a timeout)
         becomes this recorder's RecordingError, remembered."""
-        stream, appender = self._stream, self._appender
-        assert stream is not None and appender is not None
+        stream = self._stream
+        assert stream is not None
         try:
             data = stream.read(flush=True, flush_timeout_sec=self._flush_timeout_s)
         except Exception as exc:  # the SDK's flush timed out or failed
             self._failed = RecordingError(f"could not encode the Rerun recording for {self.part_path}: {exc}",
                                           self.part_path)
             raise self._failed from exc
+        if not data:
+            return
         try:
-            appender.append(data)
-        except OSError as exc:
-            self._failed = recording_error("could not write", self.part_path, exc)
-            raise self._failed from exc
-        except RrdFormatError as exc:
-            self._failed = RecordingError(f"could not write {self.part_path}: {exc}", self.part_path)
-            raise self._failed from exc
-
-    def _finish(self) -> None:
-        """`rerun rrd optimize` of the streamed `.part` into `run.rrd.finished.part`, synced and
-        renamed to run.rrd; the streamed `.part` is removed. RecordingError when it fails (the
-        streamed `.part` stays)."""
-        finished = self.path.with_name(self.path.name + ".finished" + PART_SUFFIX)
-        exe = rerun_binary()
-        cmd = [exe] if exe else [sys.executable, "-m", "rerun_cli"]
-        try:
-            res = subprocess.run([*cmd, "rrd", "optimize", str(self.part_path), "-o", str(finished)],
-                                 stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=self._flush_timeout_s)
-        except (OSError, subprocess.TimeoutExpired) as exc:
-            finished.unlink(missing_ok=True)
-            raise RecordingError(f"could not finish {self.path} (rerun rrd optimize): {exc}", self.part_path) from exc
-        if res.returncode != 0:
-            finished.unlink(missing_ok=True)
-            said = " / ".join(line.strip() for line in res.stderr.splitlines() if line.strip())[-600:]
-            raise RecordingError(f"could not finish {self.path} from {self.part_path.name} (rerun rrd optimize, exit "
-                                 f"{res.returncode}): {said}", self.part_path)
-        try:
-            with open(finished, "rb") as done:
-                os.fsync(done.fileno())
-        except OSError as exc:
-            raise recording_error("could not write", finished, exc) from exc
-        commit_part(finished, self.path)
-        self.part_path.unlink(missing_ok=True)
+            self._segments.write(data)
+        except RecordingError as exc:
+            self._failed = exc
+            raise
 
     def _disconnect(self) -> None:
         """Detach the SDK stream (whatever it still holds is dropped)."""

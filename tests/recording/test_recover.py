@@ -10,6 +10,7 @@ written, so the last line bounds what its files can hold.
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -25,7 +26,7 @@ from scotch_yoke_sim.cli import main as cli
 from scotch_yoke_sim.recording import McapRecorder, RunFolder
 from scotch_yoke_sim.recording.recover import NothingToRecover, read_columns, recover
 from scotch_yoke_sim.model.trace import COLUMNS
-from support import GEOMETRY, MJCF, SCENARIO, Rrd, closed_loop_toml, constant_speed_trace, read_mcap
+from support import GEOMETRY, MJCF, SCENARIO, Rrd, closed_loop_toml, constant_speed_trace, read_mcap, segment_rows
 
 ROOT = Path(__file__).resolve().parents[2]
 RATE = 200.0  # recording rate of the synthetic runs [Hz]
@@ -94,6 +95,9 @@ def test_a_sigkilled_run_is_recovered(tmp_path: Path) -> None:
     run_dir = out / "killed" / "killed"
     left = sorted(p.name for p in run_dir.iterdir())
     assert "run.mcap.part" in left and "summary.json" not in left and "run.mcap" not in left, left
+    assert "run.rrd" not in left and (run_dir / "run.rrd.part").is_dir(), left
+    # the RRD's segments (one per 2 s batch, and the one open() wrote) are each a finished Rerun file
+    assert segment_rows(run_dir / "run.rrd.part", "/plots/speed/dphi") >= 400, sorted(os.listdir(run_dir / "run.rrd.part"))
     with open(run_dir / "run.mcap.part", "rb") as f, pytest.raises(Exception):
         make_reader(f).get_summary()  # as the kill left it, no reader opens it
     assert "Error" in _mcap_check(run_dir / "run.mcap.part")
@@ -135,7 +139,10 @@ def test_a_sigkilled_run_is_recovered(tmp_path: Path) -> None:
     assert np.isfinite(cols["D_hat"]).all()
 
     rrd = Rrd(run_dir / "run.rrd")
-    assert rrd.finished  # a recovered run's RRD is a finished Rerun file too
+    assert rrd.finished  # a recovered run's RRD is a finished Rerun file too (and the segments are gone: files above)
+    res = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(run_dir / "run.rrd")],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0 and "verified without error" in res.stderr, res.stderr[-2000:]
     np.testing.assert_array_equal(rrd.scalars("/plots/speed/dphi"), cols["dphi"])
     assert "Control u and disturbance d̂ (Fig. 9)" in rrd.view_names
     [(_, event)] = rrd.rows["/events"]

@@ -1,7 +1,7 @@
 """RerunRecorder: written with synthetic closed-form motion, read back with Rerun's own reader.
 
 Reading uses `rerun.chunk.RrdReader` (the chunks as stored, as Arrow record
-batches) and, once, the `rerun rrd verify` and `optimize` CLI. The data is the same
+batches) and the `rerun rrd verify` CLI. The data is the same
 closed-form balanced motion as in test_mcap_recorder.py (copied, as the test
 modules do not import each other): phi = w t, s = l sin phi, |F01| = 197.39 N...
 Also here: the size per simulated second of both files (MCAP + RRD).
@@ -20,7 +20,7 @@ import rerun as rr
 from scotch_yoke_sim.recording import DEFAULT_RECORD_RATE_HZ, McapRecorder, RerunRecorder, RunFolder
 from scotch_yoke_sim.recording.rerun_layout import GREY, RED
 from scotch_yoke_sim.model.trace import SPRING_NAMES, Trace, in_plane
-from support import GEOMETRY, MJCF, SCENARIO, L, Rrd, constant_speed_trace
+from support import GEOMETRY, MJCF, SCENARIO, L, Rrd, constant_speed_trace, segment_rows
 from support import record as support_record
 
 def record(path: Path, tr: Trace, **kwargs) -> int:
@@ -210,46 +210,76 @@ def _rerun_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "rerun_cli", *args], capture_output=True, text=True, timeout=120)
 
 
+def _verified(path: Path) -> bool:
+    """`rerun rrd verify` passes `path` (`python -m rerun_cli` exits 0 even when verification
+    fails, so stderr is checked too)."""
+    res = _rerun_cli("rrd", "verify", str(path))
+    return res.returncode == 0 and "verified without error" in res.stderr
+
+
 def test_a_closed_file_is_a_finished_rerun_file(controlled, tmp_path: Path) -> None:
-    """close() leaves a finished RRD (compacted by `rerun rrd optimize`, with its footer):
-    `rerun rrd verify` passes it as it is, `RrdReader(...).store()` (which a streamed file without
-    a footer makes raise) reads it, with the run's values and the blueprint; the streamed .part is
-    gone. (`python -m rerun_cli` exits 0 even when verification fails, so stderr is checked too.)"""
+    """close() leaves a finished RRD (the segments joined and compacted by `rerun rrd optimize`,
+    with its footer): `rerun rrd verify` passes it as it is, `RrdReader(...).store()` (which needs
+    the footer's manifest) reads it, with every row of the run and the blueprint; the segments
+    folder and the temporary finished file are gone."""
     tr, _, path = controlled
     assert not path.with_name("run.rrd.part").exists() and not list(path.parent.glob("*.finished.part"))
-    res = _rerun_cli("rrd", "verify", str(path))
-    assert res.returncode == 0 and "verified without error" in res.stderr, res.stderr[-2000:]
+    assert _verified(path), _rerun_cli("rrd", "verify", str(path)).stderr[-2000:]
     reader = rr.chunk.RrdReader(path)
     reader.store()  # the footer's manifest is there
     assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 1
+    chunks = list(reader.stream())
+    tau = [c for c in chunks if c.entity_path == "/plots/torque/tau" and not c.is_static]
+    assert sum(c.num_rows for c in tau) == tr.n
+    assert len(tau) == 1  # compacted: the run's batches of 300 rows are one chunk again
     rrd = Rrd(path)
     np.testing.assert_array_equal(rrd.scalars("/plots/reactions/F01"), in_plane(tr["F01"]))
     assert "Reactions, in-plane |F| (Fig. 6)" in rrd.view_names
 
 
 def test_the_file_streams_to_disk_as_the_run_goes(tmp_path: Path) -> None:
-    """After every batch the .part holds every row sent so far, readable by Rerun's reader
-    without close(): nothing of the recording is held back in memory beyond one batch."""
+    """After every batch a new whole segment is on disk in run.rrd.part/, and the segments hold
+    every row sent so far, each read by Rerun's reader as a finished file, without close():
+    nothing of the recording is held back in memory beyond one batch."""
     tr = constant_speed_trace(2.0, 200.0, controller=True)
     path = tmp_path / "run.rrd"
     rec = RerunRecorder(path, batch_rows=100)
     rec.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=True)
-    part = tmp_path / "run.rrd.part"
-    sizes = [part.stat().st_size]
-    assert Rrd(part).static["/mechanism/frame/rails"]  # the static scene is there at once
+    folder = tmp_path / "run.rrd.part"
+    assert [p.name for p in folder.iterdir()] == ["000001.rrd"]
+    assert Rrd(folder / "000001.rrd").static["/mechanism/frame/rails"]  # the static scene is there at once
     for k, start in enumerate(range(0, 400, 50)):
         rec.write(tr.columns(start, start + 50))
-        sizes.append(part.stat().st_size)
         rows = start + 50
-        if k % 2 == 1:  # a batch of 100 rows was sent
-            assert sizes[-1] > sizes[-2]
-            rrd = Rrd(part)
-            np.testing.assert_array_equal(rrd.scalars("/plots/torque/tau"), tr["tau"][:rows])
-            np.testing.assert_array_equal(rrd.times("/plots/speed/dphi"), np.rint(tr["t"][:rows] * 1e9))
-        else:  # 50 rows queued, not yet sent
-            assert sizes[-1] == sizes[-2]
+        segments = sorted(p.name for p in folder.iterdir())
+        assert segments == [f"{i:06d}.rrd" for i in range(1, 2 + (k + 1) // 2)], segments  # one per batch of 100 rows
+        if k % 2 == 1:
+            assert segment_rows(folder) == rows
+            rrd = Rrd(folder / segments[-1])  # the batch just sent
+            np.testing.assert_array_equal(rrd.scalars("/plots/torque/tau"), tr["tau"][rows - 100:rows])
+            np.testing.assert_array_equal(rrd.times("/plots/speed/dphi"), np.rint(tr["t"][rows - 100:rows] * 1e9))
     rec.close(complete=True)
-    assert not part.exists() and len(Rrd(path).scalars("/plots/torque/tau")) == 400
+    assert not folder.exists() and len(Rrd(path).scalars("/plots/torque/tau")) == 400
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
+
+
+def test_a_long_run_of_many_segments_is_joined(tmp_path: Path) -> None:
+    """150 batches (a 5 minute run at the default batch of 2 s): 152 segments with open() and
+    close(); joined into one finished file that verifies and has every row, in order."""
+    tr = constant_speed_trace(1.5, 200.0, controller=False)
+    path = tmp_path / "run.rrd"
+    rec = RerunRecorder(path, batch_rows=2)
+    rec.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=False)
+    for start in range(0, 300, 2):
+        rec.write(tr.columns(start, start + 2))
+    assert len(list((tmp_path / "run.rrd.part").iterdir())) == 151
+    rec.close(complete=True)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
+    assert _verified(path)
+    rr.chunk.RrdReader(path).store()
+    rrd = Rrd(path)
+    np.testing.assert_array_equal(rrd.times("/plots/torque/tau"), np.rint(tr["t"][:300] * 1e9))
+    np.testing.assert_array_equal(rrd.scalars("/plots/speed/dphi"), tr["dphi"][:300])
 
 
 def test_close_is_idempotent(tmp_path: Path) -> None:

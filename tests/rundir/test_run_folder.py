@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import GEOMETRY
+from support import GEOMETRY, segment_rows
 import rerun as rr
 from mcap.reader import make_reader
 
@@ -220,15 +220,11 @@ def test_full_disk_rrd(fs_1mb: Path) -> None:
     with pytest.raises(RecordingError) as err:  # raised by a write, not held back until close
         for k in range(100):
             rec.write(noise_chunk(100 * k, 100))
-    assert "No space left on device" in str(err.value) and "run.rrd.part" in str(err.value)
+    assert "No space left on device" in str(err.value) and "run.rrd.part/" in str(err.value)
     rec.close(complete=False, reason=str(err.value))  # after the error: releases, does not raise
-    assert listing(folder.dir) == ["run.rrd.part"]  # no run.rrd
-    rows = rrd_rows(folder.dir / "run.rrd.part")  # cut back to whole messages: still readable
+    assert listing(folder.dir) == ["run.rrd.part"]  # no run.rrd: the segments folder
+    rows = segment_rows(folder.dir / "run.rrd.part")  # the unfinished segment removed: each one whole
     assert 0 < rows < 100 * 100 and rows % 100 == 0
-
-
-def rrd_rows(path: Path, entity: str = "/plots/torque/tau") -> int:
-    return sum(c.num_rows for c in rr.chunk.RrdReader(path).stream() if c.entity_path == entity and not c.is_static)
 
 
 def _to_dev_full(part: Path) -> None:
@@ -239,19 +235,26 @@ def _to_dev_full(part: Path) -> None:
 @pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
 @pytest.mark.parametrize("cls", [McapRecorder, RerunRecorder])
 def test_enospc_on_every_write_is_a_recording_error_not_a_hang(tmp_path: Path, cls) -> None:
-    """/dev/full (a real device: write() fails with ENOSPC) behind the recorder's .part."""
+    """/dev/full (a real device: write() fails with ENOSPC) behind the recorder's .part (the
+    RerunRecorder's: the temporary name of its next segment, once open() has made the folder)."""
     folder = RunFolder.create(tmp_path, "run")
     path = folder.mcap_path if cls is McapRecorder else folder.rrd_path
-    _to_dev_full(folder.dir / (path.name + ".part"))
+    if cls is McapRecorder:
+        _to_dev_full(folder.dir / (path.name + ".part"))
     rec = cls(path) if cls is McapRecorder else cls(path, batch_rows=1)
     with pytest.raises(RecordingError) as err:
         rec.open(**OPEN)
+        if cls is RerunRecorder:
+            _to_dev_full(folder.dir / "run.rrd.part" / "000002.rrd.part")
         for k in range(5):
             rec.write(noise_chunk(50 * k, 50))
     assert "No space left on device" in str(err.value) and path.name + ".part" in str(err.value)
     assert "/dev/full" not in _open_files()  # released at once: the run loop closes only opened recorders
     rec.close(complete=False, reason="disk full")  # no second error, no hang
     assert not path.exists()
+    if cls is RerunRecorder:  # the segment written at open() stays, whole; the failed one is gone
+        assert listing(folder.dir / "run.rrd.part") == ["000001.rrd"]
+        assert rr.chunk.RrdReader(folder.dir / "run.rrd.part" / "000001.rrd").store() is not None
 
 
 def _open_files() -> list[str]:
@@ -330,9 +333,10 @@ def test_permission_error_while_writing_gives_recording_errors(tmp_path: Path) -
     assert len(errors) == 3, res.stdout
     for e, name in zip(errors, ("run.mcap", "run.rrd", "summary.json")):
         assert name in e and "Permission denied" in e, e
-    # the recordings keep their .part names (readable); nothing under a final name
+    # the recordings keep their .part names (readable: the RRD's segments folder stays writable,
+    # its finished file cannot be made); nothing under a final name
     assert listing(out / "run") == ["run.mcap.part", "run.rrd.part"]
-    assert rrd_rows(out / "run" / "run.rrd.part") == 200
+    assert segment_rows(out / "run" / "run.rrd.part") == 200
 
 
 _FSIZE_SCRIPT = textwrap.dedent(
@@ -389,8 +393,9 @@ def test_file_size_limit_gives_recording_errors_and_no_complete_files(tmp_path: 
     assert res.returncode == 0, res.stderr[-3000:]
     errors = res.stdout.strip().splitlines()
     assert len(errors) == 3, res.stdout
-    for e, name in zip(errors, ("big.txt", "run.mcap.part", "run.rrd.part")):
+    # the RRD's segments (about 100 kB each) stay under the limit: joining them into run.rrd fails
+    for e, name in zip(errors, ("big.txt", "run.mcap.part", "run.rrd.finished.part")):
         assert name in e and "File too large" in e, e
     # the .part files remain (the MCAP repairable with `scotch-yoke recover`); nothing under a final name
     assert listing(tmp_path / "run") == ["run.mcap.part", "run.rrd.part"]
-    assert rrd_rows(tmp_path / "run" / "run.rrd.part") > 0  # cut back to whole messages
+    assert segment_rows(tmp_path / "run" / "run.rrd.part") == 60 * 50  # every row written, in whole segments
