@@ -2,10 +2,12 @@
 
 `view(run_dir)` spawns the Rerun CLI of this environment (`python -m rerun_cli
 run.rrd`, the same binary as the installed rerun-sdk) and returns once the
-viewer is up (or has handed the file to an already running viewer). It never
-waits on a viewer that cannot start: on Linux without DISPLAY and without
-WAYLAND_DISPLAY it does not spawn at all and prints how to look at the files
-elsewhere.
+viewer is up (or has handed the file to an already running viewer). A run whose
+`run.rrd` was never finished (killed outright) has its whole segments in
+`run.rrd.part/` (`recording.rrd_segments`): the viewer opens that folder instead,
+after a note that says so. It never waits on a viewer that cannot start: on Linux
+without DISPLAY and without WAYLAND_DISPLAY it does not spawn at all and prints how
+to look at the files elsewhere.
 
 Exit codes: 0 viewer started; 1 no display (headless); 2 no run folder or no
 run.rrd; 3 the viewer could not be started or failed at start-up.
@@ -21,7 +23,8 @@ import time
 from pathlib import Path
 from typing import Mapping, TextIO
 
-from ..rundir.run_folder import MCAP_NAME, PART_SUFFIX, RRD_NAME
+from ..rundir.run_folder import MCAP_NAME, RRD_NAME
+from .rrd_segments import segment_files, segments_folder
 
 EXIT_OK = 0
 EXIT_HEADLESS = 1
@@ -41,14 +44,16 @@ def has_display(env: Mapping[str, str] | None = None, platform: str | None = Non
 NO_DISPLAY = "No display here (neither DISPLAY nor WAYLAND_DISPLAY is set): the Rerun viewer cannot open a window."
 
 
-def elsewhere_message(run_dir: Path) -> str:
-    """How to look at the run's files without a local viewer window."""
-    rrd = run_dir / RRD_NAME
+def elsewhere_message(run_dir: Path, rrd: Path | None = None) -> str:
+    """How to look at the run's files (`rrd`: run.rrd or its segments folder) without a local
+    viewer window."""
+    rrd = run_dir / RRD_NAME if rrd is None else rrd
+    name = rrd.name + ("/" if rrd.is_dir() else "")
     mcap = run_dir / MCAP_NAME
     return "\n".join(
         [
             "To look at this run:",
-            f"  - copy {rrd} to a machine with a display and run:  rerun {RRD_NAME}",
+            f"  - copy {rrd} to a machine with a display and run:  rerun {name}",
             f"    (pip install rerun-sdk=={_rerun_version()} gives the matching viewer)",
             f"  - or serve the web viewer from here:  rerun --web-viewer {rrd}",
             "    and open the printed URL in a browser (through an SSH tunnel: ssh -L 9090:localhost:9090 -L 9876:localhost:9876 ...)",
@@ -78,7 +83,8 @@ def view(
     startup_wait_s: float = 3.0,
     out: TextIO | None = None,
 ) -> int:
-    """Open `run_dir/run.rrd` in the Rerun viewer; returns an exit code (0 = viewer started).
+    """Open `run_dir/run.rrd` (or, if it was never finished, its segments) in the Rerun viewer;
+    returns an exit code (0 = viewer started).
 
     Messages go to `out` (default stderr). `env` defaults to os.environ; it is
     both what the display check reads and the viewer's environment. The
@@ -92,26 +98,42 @@ def view(
         print(f"No run folder at {run_dir}.", file=out)
         return EXIT_MISSING
     rrd = run_dir / RRD_NAME
-    if not rrd.is_file():
-        _say_missing(run_dir, rrd, out)
+    target = rrd if rrd.is_file() else _unfinished(run_dir, rrd, out)
+    if target is None:
         return EXIT_MISSING
     if not has_display(env):
         print(NO_DISPLAY, file=out)
-        print(elsewhere_message(run_dir), file=out)
+        print(elsewhere_message(run_dir, target), file=out)
         return EXIT_HEADLESS
 
-    return _launch(run_dir, rrd, env, startup_wait_s, out)
+    return _launch(run_dir, target, env, startup_wait_s, out)
+
+
+def _unfinished(run_dir: Path, rrd: Path, out: TextIO) -> Path | None:
+    """The segments folder of a run.rrd that was never finished, after a note saying so; None
+    (after saying why) when there are no segments either."""
+    part = segments_folder(rrd)
+    segments = segment_files(part)
+    if segments:
+        print(
+            f"{run_dir} has no {RRD_NAME}, only {part.name}/ with {len(segments)} segments: the run's Rerun recording "
+            f"was never finished (the run was killed, or writing it failed); they hold it up to its last batch. "
+            f"`scotch-yoke recover {run_dir}` rebuilds {RRD_NAME} from the MCAP of a killed run.",
+            file=out,
+        )
+        return part
+    _say_missing(run_dir, rrd, out)
+    return None
 
 
 def _say_missing(run_dir: Path, rrd: Path, out: TextIO) -> None:
     """Why there is no run.rrd to open, and what there is instead."""
-    part = rrd.with_name(rrd.name + PART_SUFFIX)
+    part = segments_folder(rrd)
     if part.exists():
         print(
-            f"{run_dir} has no {RRD_NAME}, only {part.name}: the run's Rerun recording was never "
-            f"finished (the run was killed, or writing it failed). `scotch-yoke recover {run_dir}` "
-            f"rebuilds {RRD_NAME} from the MCAP of a killed run; the {part.name} itself opens with "
-            f"`rerun {part}` up to where it was written.",
+            f"{run_dir} has no {RRD_NAME}, only {part.name} without a whole segment: the run's Rerun recording "
+            f"was never finished (the run was killed, or writing it failed). `scotch-yoke recover {run_dir}` "
+            f"rebuilds {RRD_NAME} from the MCAP of a killed run.",
             file=out,
         )
     else:

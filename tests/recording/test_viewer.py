@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import io
 import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
-from support import GEOMETRY
+from support import GEOMETRY, Rrd
 
 from scotch_yoke_sim.recording import RerunRecorder, RunFolder, view
 from scotch_yoke_sim.recording.viewer import (
@@ -16,6 +19,7 @@ from scotch_yoke_sim.recording.viewer import (
     EXIT_MISSING,
     EXIT_VIEWER_FAILED,
     has_display,
+    viewer_command,
 )
 from scotch_yoke_sim.model.trace import Trace
 
@@ -77,10 +81,38 @@ def test_missing_rrd_points_to_the_mcap(tmp_path: Path) -> None:
 
 def test_unfinished_rrd_is_reported(tmp_path: Path) -> None:
     folder = RunFolder.create(tmp_path, "run")
-    (folder.dir / "run.rrd.part").write_bytes(b"RRF2")
+    (folder.dir / "run.rrd.part").mkdir()  # the segments folder, without a whole segment
     out = io.StringIO()
     assert view(folder.dir, env={"DISPLAY": ":0"}, out=out) == EXIT_MISSING
-    assert "never finished" in out.getvalue()
+    assert "never finished" in out.getvalue() and "scotch-yoke recover" in out.getvalue()
+
+
+def test_the_segments_of_an_unfinished_run_are_what_the_viewer_opens(tmp_path: Path) -> None:
+    """A recording never closed (as a killed run leaves it): `view` says so and opens its
+    segments folder. What the viewer loads from that folder is checked with the same CLI
+    saving what it loaded (`rerun --save`), read back with Rerun's reader: every row written."""
+    folder = RunFolder.create(tmp_path, "run")
+    tr = Trace(41)
+    for buf in tr.buffers.values():
+        buf[...] = 0.0
+    tr.buffers["t"][:] = [i / 10 for i in range(41)]
+    tr.buffers["tau"][:] = 0.25
+    tr.n = 41
+    rec = RerunRecorder(folder.rrd_path, batch_rows=10)
+    rec.open(mjcf_xml="<mujoco/>", scenario={}, geometry=GEOMETRY, has_controller=False)
+    for start in range(0, 40, 10):
+        rec.write(tr.columns(start, start + 10))  # never closed: the 41st row is not on disk
+    part = folder.dir / "run.rrd.part"
+    out = io.StringIO()
+    assert view(folder.dir, env=headless_env(), out=out) == EXIT_HEADLESS
+    msg = out.getvalue()
+    assert "never finished" in msg and "5 segments" in msg and "rerun run.rrd.part/" in msg, msg
+    assert viewer_command(part)[-1] == str(part)
+    saved = tmp_path / "loaded.rrd"
+    res = subprocess.run([sys.executable, "-m", "rerun_cli", "--save", str(saved), str(part)],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0 and saved.is_file(), res.stderr[-2000:]
+    np.testing.assert_array_equal(Rrd(saved).scalars("/plots/torque/tau"), np.full(40, 0.25))
 
 
 @pytest.mark.skipif(not os.sys.platform.startswith("linux"), reason="X11 display names are Linux")
