@@ -112,7 +112,14 @@ def test_sigterm_and_sighup_end_the_run_like_ctrl_c(tmp_path, sig, code):
     status = mcap["metadata"]["run_status"]
     assert status["complete"] == "false" and name in status["reason"], (status, why)
     assert 0 < len(mcap["messages"]["/joint_states"]) < 60 * 200, why
-    assert Rrd(run_dir / "run.rrd").recordings and Rrd(run_dir / "run.rrd").finished, why
+    rrd = Rrd(run_dir / "run.rrd")  # a finished Rerun file (store() works), with every row the MCAP has
+    assert rrd.recordings and rrd.finished, why
+    assert len(rrd.scalars("/plots/torque/tau")) == len(mcap["messages"]["/joint_states"]), why
+    [(_, event)] = rrd.rows["/events"]
+    assert "run interrupted" in event["TextLog:text"][0] and name in event["TextLog:text"][0], (event, why)
+    verify = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(run_dir / "run.rrd")],
+                            capture_output=True, text=True, timeout=120)
+    assert verify.returncode == 0 and "verified without error" in verify.stderr, verify.stderr[-2000:]
     assert (run_dir / "model.xml").is_file() and (run_dir / "fig8_speed.png").is_file(), why
     assert not (out / "second").exists(), why  # the command stopped
 
