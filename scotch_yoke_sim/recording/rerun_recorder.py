@@ -19,8 +19,9 @@ in this process, raised as RecordingError at once with its reason. `close()` (al
 interrupted run, whose `events` log says so) joins the segments with Rerun's own tool,
 `rerun rrd optimize` (its chunks compacted, the footer with the manifest that
 `rerun.chunk.RrdReader(...).store()` and `rerun rrd verify` want), into `run.rrd.finished.part`,
-synced and renamed to `run.rrd`; the segments then go. About 0.2 s for the paper's 20 s run at
-200 Hz (12 segments). If that fails, the segments stay and close raises.
+synced and renamed to `run.rrd`; the segments then go. About 0.16 s for the paper's 20 s run at
+200 Hz (12 segments), about 1 ms more per segment. If that fails, the segments stay and close
+raises.
 
 Not Rerun's own `FileSink`, not even `FileSink(path, write_footer=True)`, which would give the
 finished file directly: on a write error (ENOSPC on a 64 kB tmpfs, EFBIG under a file size
