@@ -243,6 +243,7 @@ def _rebuild_rrd(folder: RunFolder, columns: dict[str, np.ndarray], mjcf: str, s
     run.recovered.rrd.part/) and renamed."""
 
     tmp = folder.dir / "run.recovered.rrd"
+    remove_segments(segments_folder(tmp))  # left by a recovery that was itself killed
     rec = RerunRecorder(tmp)
     try:
         rec.open(mjcf_xml=mjcf, scenario=scenario, geometry=geometry, has_controller=has_controller)

@@ -56,7 +56,8 @@ class SegmentWriter:
         self.bytes_written = 0
 
     def create(self) -> None:
-        """Make the (new, empty) segments folder; RecordingError if it cannot be made."""
+        """Make the segments folder; RecordingError if it cannot be made, also if it exists
+        already (the segments of another recording are never joined with these)."""
         try:
             self.folder.mkdir()
         except OSError as exc:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -23,7 +24,7 @@ import pytest
 from mcap.reader import make_reader
 
 from scotch_yoke_sim.cli import main as cli
-from scotch_yoke_sim.recording import McapRecorder, RunFolder
+from scotch_yoke_sim.recording import McapRecorder, RerunRecorder, RunFolder
 from scotch_yoke_sim.recording.recover import NothingToRecover, read_columns, recover
 from scotch_yoke_sim.model.trace import COLUMNS
 from support import GEOMETRY, MJCF, SCENARIO, Rrd, closed_loop_toml, constant_speed_trace, read_mcap, segment_rows
@@ -198,12 +199,18 @@ def test_every_complete_chunk_survives_a_cut_anywhere(tmp_path: Path, how: str, 
 
 
 def test_a_run_killed_before_its_first_row(tmp_path: Path) -> None:
+    """Killed after both recorders opened: run.mcap.part and the RRD's first segment are left;
+    recover rebuilds run.rrd and removes the segments folder."""
     src, folder = RunFolder.create(tmp_path, "src"), RunFolder.create(tmp_path, "killed")
-    rec = McapRecorder(src.mcap_path)
-    rec.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=True)
+    rec, rrd_rec = McapRecorder(src.mcap_path), RerunRecorder(src.rrd_path)
+    for r in (rec, rrd_rec):
+        r.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=True)
     (folder.dir / "run.mcap.part").write_bytes((src.dir / "run.mcap.part").read_bytes())  # killed here
+    shutil.copytree(src.dir / "run.rrd.part", folder.dir / "run.rrd.part")
     rec.close(complete=False)
+    rrd_rec.close(complete=False)
     recover(folder.dir)
+    assert sorted(p.name for p in folder.dir.iterdir()) == ["run.mcap", "run.rrd", "summary.json"]
     summary = json.loads((folder.dir / "summary.json").read_text())
     assert summary["reason"] == "recovered: the run was killed before any sample was recorded"
     assert summary["recorded"]["rows"] == 0 and summary["recorded"]["t_end_s"] is None

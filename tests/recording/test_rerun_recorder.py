@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import rerun as rr
 
-from scotch_yoke_sim.recording import DEFAULT_RECORD_RATE_HZ, McapRecorder, RerunRecorder, RunFolder
+from scotch_yoke_sim.recording import DEFAULT_RECORD_RATE_HZ, McapRecorder, RecordingError, RerunRecorder, RunFolder
 from scotch_yoke_sim.recording.rerun_layout import GREY, RED
 from scotch_yoke_sim.model.trace import SPRING_NAMES, Trace, in_plane
 from support import GEOMETRY, MJCF, SCENARIO, L, Rrd, constant_speed_trace, segment_rows
@@ -280,6 +280,16 @@ def test_a_long_run_of_many_segments_is_joined(tmp_path: Path) -> None:
     rrd = Rrd(path)
     np.testing.assert_array_equal(rrd.times("/plots/torque/tau"), np.rint(tr["t"][:300] * 1e9))
     np.testing.assert_array_equal(rrd.scalars("/plots/speed/dphi"), tr["dphi"][:300])
+
+
+def test_segments_of_another_recording_are_never_joined(tmp_path: Path) -> None:
+    """A segments folder already at the path (left by a killed recording) is refused at open()."""
+    (tmp_path / "run.rrd.part").mkdir()
+    rec = RerunRecorder(tmp_path / "run.rrd")
+    with pytest.raises(RecordingError, match="cannot create .*run.rrd.part: File exists"):
+        rec.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=False)
+    rec.close(complete=False)  # nothing to release, no second error
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd.part"]
 
 
 def test_close_is_idempotent(tmp_path: Path) -> None:
