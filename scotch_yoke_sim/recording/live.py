@@ -22,11 +22,9 @@ reused, as `rr.spawn()` does. `LiveTarget.pid` is the process started (None when
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import socket
 import subprocess
-import sys
 import tempfile
 import time
 import warnings
@@ -34,6 +32,7 @@ from dataclasses import dataclass
 from typing import Mapping
 from urllib.parse import quote, urlsplit
 
+from .rerun_tool import rerun_binary
 from .viewer import has_display
 
 DEFAULT_GRPC_PORT = 9876
@@ -147,20 +146,6 @@ def listening(host: str, port: int, timeout_s: float = 1.0) -> bool:
             return True
     except OSError:
         return False
-
-
-def rerun_binary() -> str | None:
-    """The Rerun viewer binary of this environment (rerun-sdk's rerun_cli package holds it), or
-    None. Started directly, not through `python -m rerun_cli`, whose Python process would stand
-    between the pid and the server (a signal to it leaves the server running)."""
-    spec = importlib.util.find_spec("rerun_cli")
-    if spec is None or not spec.submodule_search_locations:
-        return None
-    folder = list(spec.submodule_search_locations)[0]
-    exe = os.path.join(folder, "rerun" + (".exe" if sys.platform.startswith("win") else ""))
-    bundled = os.path.join(folder, "Rerun.app", "Contents", "MacOS", "Rerun")
-    exe = bundled if sys.platform == "darwin" and os.path.exists(bundled) else exe
-    return exe if os.path.isfile(exe) and os.access(exe, os.X_OK) else None
 
 
 def viewer_available() -> bool:

@@ -24,14 +24,14 @@ import os
 import shutil
 import signal
 import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
 from ..rundir.run_folder import PART_SUFFIX, RecordingError, commit_part, part_path, recording_error
+from .rerun_tool import rerun_command
 
 SEGMENT_SUFFIX = ".rrd"
-JOIN_SECONDS_PER_BYTE = 1 / 5e6  # time allowed for the join beyond the flush timeout: 5 MB/s (it runs at ~80 MB/s)
+JOIN_SECONDS_PER_BYTE = 1 / 5e6  # time allowed for the join beyond the flush timeout: 5 MB/s (it ran at 45-80 MB/s)
 
 
 def segments_folder(final: Path) -> Path:
@@ -88,14 +88,6 @@ class SegmentWriter:
         self.count += 1
         self.bytes_written += len(data)
         return segment
-
-
-def rerun_command() -> list[str]:
-    """The Rerun CLI of this environment (the binary rerun-sdk bundles, else `python -m rerun_cli`)."""
-    from .live import rerun_binary  # here: live imports viewer, which imports this module
-
-    exe = rerun_binary()
-    return [exe] if exe else [sys.executable, "-m", "rerun_cli"]
 
 
 def join_segments(folder: Path, final: Path, timeout_s: float) -> None:
