@@ -16,8 +16,8 @@ A run killed outright (SIGKILL, power loss of the process) leaves `run.mcap.part
 4. writes `summary.json` (atomically) with `"complete": false`, the reason,
    the recorded time span and message counts, and `figures` from the optional
    `figures_from_columns(columns)`;
-5. removes `run.mcap.part` and the RRD's segments folder (their complete content is in the
-   new files).
+5. removes `run.mcap.part`, the RRD's segments folder and any `run.rrd.finished.part` (a kill
+   while the segments were joined); their complete content is in the new files.
 
 Errors: `NothingToRecover` (a RecordingError) when the folder holds no killed
 run; RecordingError when a file cannot be read or written.
@@ -42,7 +42,7 @@ from .mcap_reader import read_columns
 from ..rundir.summary import SUMMARY_NAME, run_summary, write_run_summary
 from ..rundir.run_folder import PART_SUFFIX, RecordingError, RunFolder, commit_part, part_path, recording_error
 from .rerun_recorder import RerunRecorder
-from .rrd_segments import remove_segments, segments_folder
+from .rrd_segments import finished_part, remove_segments, segments_folder
 
 FiguresFromColumns = Callable[[dict[str, np.ndarray]], Mapping[str, float]]
 
@@ -233,6 +233,7 @@ def recover(run_dir: Path | str, figures_from_columns: FiguresFromColumns | None
         expected=scenario.get("expected"), as_expected=False,  # a killed run is never what was expected
         figures=figures, recorded=recorded, figures_error=figures_error))
     _unlink(mcap_part)
+    _unlink(finished_part(folder.rrd_path))  # the run was killed while its segments were being joined
     remove_segments(segments_folder(folder.rrd_path))
     return folder.mcap_path
 

@@ -39,6 +39,11 @@ def segments_folder(final: Path) -> Path:
     return part_path(final)
 
 
+def finished_part(final: Path) -> Path:
+    """The temporary name the joined recording is written under: `run.rrd.finished.part`."""
+    return final.with_name(final.name + ".finished" + PART_SUFFIX)
+
+
 def segment_files(folder: Path) -> list[Path]:
     """The whole segments in `folder`, in the order they were written (none if no folder)."""
     if not folder.is_dir():
@@ -97,7 +102,7 @@ def join_segments(folder: Path, final: Path, timeout_s: float) -> None:
     segments = segment_files(folder)
     if not segments:
         raise RecordingError(f"could not finish {final}: no segment in {folder}", folder)
-    finished = final.with_name(final.name + ".finished" + PART_SUFFIX)
+    finished = finished_part(final)
     try:
         size = sum(p.stat().st_size for p in segments)
         out = open(finished, "wb")

@@ -199,14 +199,16 @@ def test_every_complete_chunk_survives_a_cut_anywhere(tmp_path: Path, how: str, 
 
 
 def test_a_run_killed_before_its_first_row(tmp_path: Path) -> None:
-    """Killed after both recorders opened: run.mcap.part and the RRD's first segment are left;
-    recover rebuilds run.rrd and removes the segments folder."""
+    """Killed after both recorders opened: run.mcap.part and the RRD's first segment are left
+    (and a run.rrd.finished.part, had the kill come during the join); recover rebuilds run.rrd and
+    removes the segments folder and that file."""
     src, folder = RunFolder.create(tmp_path, "src"), RunFolder.create(tmp_path, "killed")
     rec, rrd_rec = McapRecorder(src.mcap_path), RerunRecorder(src.rrd_path)
     for r in (rec, rrd_rec):
         r.open(mjcf_xml=MJCF, scenario=SCENARIO, geometry=GEOMETRY, has_controller=True)
     (folder.dir / "run.mcap.part").write_bytes((src.dir / "run.mcap.part").read_bytes())  # killed here
     shutil.copytree(src.dir / "run.rrd.part", folder.dir / "run.rrd.part")
+    (folder.dir / "run.rrd.finished.part").write_bytes(b"")  # as if killed while the segments were joined
     rec.close(complete=False)
     rrd_rec.close(complete=False)
     recover(folder.dir)
