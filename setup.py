@@ -19,7 +19,10 @@ from setuptools import Extension, setup
 DEPENDENCIES = [
     "numpy>=2,<3",
     "scipy>=1.13,<2",  # the first SciPy built for numpy 2
-    # 0.x: each minor release may change the API; 0.46.1 is the release tested (recording/rerun_*.py)
+    # one minor release: Rerun promises no stability across 0.x minors, of the Python API (blueprints,
+    # send_columns), of what the recorder builds on (every BinaryStream.read() a whole RRD,
+    # recording/rrd_segments.py) and of the `rerun rrd optimize` CLI that joins the segments; nothing
+    # of its framing is read (tests/recording checks every RRD a run writes with Rerun's reader and CLI)
     "rerun-sdk>=0.46.1,<0.47",
     "mcap>=1.6,<2",  # reading run.mcap (recording/mcap_reader.py) and rewriting a killed run's (recover.py)
     # writing run.mcap (recording/mcap_recorder.py): open_mcap(file object, context=, writer_options=),
