@@ -33,6 +33,7 @@ from .runner.in_memory import run_in_memory
 from .sim import mujoco_log
 from .results import Result, RunResult, SweepResult
 from .config.scenario import Scenario, ScenarioError, check_command, from_dict, load
+from .config.tables import check_nesting
 from .runner.preflight import check_runnable
 from .config.files import resolve
 from .runner.distributed import require_dask, run_distributed
@@ -57,6 +58,7 @@ def load_scenario(source: str | Path | Mapping[str, Any] | Scenario) -> Scenario
     if isinstance(source, Scenario):
         return source
     if isinstance(source, Mapping):
+        check_nesting(source, "<dict>")  # before the copy: copying a value nested thousands deep recurses
         return from_dict(copy.deepcopy(dict(source)), source="<dict>", batched=True)
 
     return load(resolve(source, "scenario"), batched=True)
@@ -74,6 +76,7 @@ def with_values(scenario: Scenario | str | Path | Mapping[str, Any], changes: Ma
     for target, value in changes.items():
         if not isinstance(target, str) or not target or target.startswith(".") or target.endswith("."):
             raise ScenarioError(f"{scenario.source}: change {target!r} is not allowed: must be 'table.key' or 'table'")
+        check_nesting(value, scenario.source, f"change {target!r}")
         table, _, key = target.partition(".")
         if not key:
             if value is None:

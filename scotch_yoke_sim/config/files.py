@@ -7,20 +7,20 @@ command that takes it.
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 from ..model import resources
 from .scenario import ScenarioError
+from .tables import read_toml
 from ..errors import did_you_mean
 
 
 def file_kind(path: Path) -> str | None:
     """"study" for a file with a [study] table, "scenario" for one with [scenario], else None
-    (unreadable files too: the loader then says what is wrong)."""
+    (unreadable files too, nested too deeply included: the loader then says what is wrong)."""
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        raw = read_toml(path, "scenario or study")
+    except ScenarioError:
         return None
     if "study" in raw:
         return "study"

@@ -76,6 +76,28 @@ def safe_name(value: Any) -> str | None:
     return None
 
 
+NESTING_MAX = 16
+"""Levels of tables and arrays a scenario or study may nest (the file's top level is 1): the
+deepest field, a sweep over spring anchors ([[x, y, z], ...] a value), is 5; Python's TOML parser
+gives up (RecursionError) somewhere above 300, and copying or printing such a value too."""
+
+
+def nesting_problem(value: Any) -> str | None:
+    """Why `value` (tables as dicts, arrays as lists) nests too deeply, or None; walked without
+    recursion, so a value of any depth is measured."""
+    stack = [(value, 1)]
+    while stack:
+        item, depth = stack.pop()
+        children = item.values() if isinstance(item, dict) else item if isinstance(item, (list, tuple)) else None
+        if children is None:
+            continue
+        if depth > NESTING_MAX:
+            return (f"arrays or tables nested too deeply: more than {NESTING_MAX} levels "
+                    "(limits.NESTING_MAX)")
+        stack.extend((child, depth + 1) for child in children)
+    return None
+
+
 # Time bounds [s] and rates -------------------------------------------------------------------
 TIMESTEP_RANGE_S = (1e-6, 1e-2)
 """Physics timestep [s]: below 1 us a run of a second is a million steps of rounding noise."""

@@ -83,6 +83,7 @@ from .tables import (
     RUN_KEYS,
     ScenarioError,
     check_keys,
+    check_nesting,
     fail,
     parse_loop,
     parse_numerics,
@@ -234,6 +235,7 @@ def _check_disk(scenarios: Sequence[Scenario]) -> None:
 
 def from_dict(raw: dict[str, Any], source: str = "<scenario>", batched: bool = False) -> Scenario:
     """Validate a scenario given as nested tables (what a TOML file parses to); `batched` as in `load`."""
+    check_nesting(raw, source)
     return _build(raw, source, allow_sweep=True, batched=batched, given=copy.deepcopy(raw))
 
 

@@ -40,7 +40,16 @@ def read_toml(path: Path, what: str) -> dict[str, Any]:
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
     except RecursionError:
-        raise ScenarioError(f"{path}: not valid TOML here: arrays or tables nested too deeply") from None
+        raise ScenarioError(f"{path}: not valid TOML here: arrays or tables nested too deeply for the parser "
+                            f"(at most {limits.NESTING_MAX} levels are allowed, limits.NESTING_MAX)") from None
+
+
+def check_nesting(value: Any, source: str, what: str = "") -> None:
+    """ScenarioError naming `source` (and `what`, e.g. a field) when `value` nests its tables or
+    arrays more than limits.NESTING_MAX levels deep (before it is copied or printed: both recurse)."""
+    problem = limits.nesting_problem(value)
+    if problem:
+        raise ScenarioError(f"{source}: {what + ': ' if what else ''}{problem}")
 
 
 def fail(source: str, table: str, message: str) -> ScenarioError:
@@ -140,5 +149,5 @@ def parse_loop(run_raw: dict[str, Any], rate: float | None, timestep: float, sou
                         ramp_time=ramp, record_rate_hz=rate, plant=plant)
 
 
-__all__ = ["RUN_KEYS", "read_toml", "ScenarioError", "check_keys", "fail", "parse_loop", "parse_numerics", "parse_params",
+__all__ = ["RUN_KEYS", "read_toml", "ScenarioError", "check_keys", "check_nesting", "fail", "parse_loop", "parse_numerics", "parse_params",
            "record_rate", "table_of"]

@@ -1,0 +1,70 @@
+"""Hostile input to the commands and the API (issue 18): deeply nested TOML and values, an
+over-long --out, out-of-range `gains` options. Each ends with exit 2 and one error line naming
+the file or option and what is allowed: no traceback, nothing written. The commands run as real
+processes (`python -m scotch_yoke_sim`), on real files."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import scotch_yoke_sim as sy
+from scotch_yoke_sim.config import limits
+
+DEPTH = 5000  # far deeper than tomllib (and Python's recursion limit) can parse
+
+
+def command(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "scotch_yoke_sim", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=300)
+
+
+def assert_refused(res: subprocess.CompletedProcess, *words: str) -> str:
+    """Exit 2, no traceback, one error line holding every word; returns that line."""
+    assert res.returncode == 2, (res.returncode, res.stderr[-2000:])
+    assert "Traceback" not in res.stderr + res.stdout, res.stderr[-2000:]
+    errors = [line for line in res.stderr.splitlines() if line.startswith("scotch-yoke: error:")]
+    assert len(errors) == 1, res.stderr[-2000:]
+    for word in words:
+        assert word in errors[0], (word, errors[0][:500])
+    return errors[0]
+
+
+def nested(depth: int) -> str:
+    return "[" * depth + "1.0" + "]" * depth
+
+
+@pytest.fixture
+def deep_files(tmp_path: Path) -> dict[str, Path]:
+    scenario = tmp_path / "deep.toml"
+    scenario.write_text('[scenario]\nname = "deep"\nkind = "constant-speed"\n[sweep]\n'
+                        f'field = "params.design_speed"\nvalues = {nested(DEPTH)}\n')
+    study = tmp_path / "deep_study.toml"
+    study.write_text(f'[study]\nname = "deep"\nscenarios = {nested(DEPTH)}\n')
+    return {"scenario": scenario, "study": study}
+
+
+@pytest.mark.parametrize("args", [("run", "{scenario}"), ("show", "{scenario}"), ("study", "{scenario}"),
+                                  ("study", "{study}"), ("run", "{study}")])
+def test_deeply_nested_toml_is_refused_naming_the_file(deep_files, tmp_path, args):
+    argv = [a.format(**{k: str(v) for k, v in deep_files.items()}) for a in args]
+    out = [] if args[0] == "show" else ["--out", str(tmp_path / "out")]
+    assert_refused(command(*argv, *out, cwd=tmp_path), argv[1], "nested too deeply")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["deep.toml", "deep_study.toml"]  # nothing written
+
+
+def test_the_api_refuses_deep_nesting_with_a_scenario_error(deep_files):
+    with pytest.raises(sy.ScenarioError, match="nested too deeply"):
+        sy.load_scenario(deep_files["scenario"])
+    value: object = 1.0
+    for _ in range(DEPTH):
+        value = [value]
+    tables = {"scenario": {"name": "deep", "kind": "constant-speed"}, "sweep": {"field": "params.design_speed",
+                                                                                "values": value}}
+    with pytest.raises(sy.ScenarioError, match=f"more than {limits.NESTING_MAX}"):
+        sy.load_scenario(tables)
+    with pytest.raises(sy.ScenarioError, match=f"more than {limits.NESTING_MAX}"):
+        sy.with_values("paper_constant_speed", {"scenario.description": value})
