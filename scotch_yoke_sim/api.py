@@ -26,7 +26,7 @@ from .config.settings import CASES
 from .model.friction import friction_model
 from .model.plant import FRICTION_FIELDS, FRICTION_NUMERIC, Plant, build_spec
 from .reports import sweep_table as tables
-from .rundir.preflight import preflight
+from .rundir.preflight import out_problem, preflight
 from .runner.closed_loop import reference
 from .runner.folders import run_into_folders
 from .runner.in_memory import run_in_memory
@@ -263,7 +263,7 @@ def _run_result(r, expected: str) -> RunResult:
 
 def _out(out: str | Path, name: str) -> Path:
     folder = Path(out)
-    why = preflight(folder, [name])
+    why = out_problem(folder, "out=") or preflight(folder, [name])
     if why:
         raise OutputError(why)
     return folder

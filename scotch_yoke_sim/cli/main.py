@@ -38,6 +38,7 @@ from dataclasses import dataclass
 
 from .._version import __version__
 from ..model import resources
+from ..rundir.preflight import out_problem
 from ..sim import interrupts
 from ..studies.registry import STUDIES, StudyType
 from .console import Console, guard
@@ -153,6 +154,10 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     args = _parser(argv).parse_args(argv)
     console = Console(getattr(args, "level", "normal"))
+    too_long = out_problem(args.out) if getattr(args, "out", None) is not None else None
+    if too_long:  # every command that takes --out, before it loads or writes anything
+        console.error(too_long)
+        return 2
     command = {c.name: c for c in _commands()}[args.command or "study"]
     run = _module(command).run
     if command.study is not None:

@@ -12,8 +12,52 @@ import os
 from pathlib import Path
 
 
+NAME_MAX = 255
+"""Bytes of one file or folder name (Linux, macOS; the file system's own figure where it says)."""
+PATH_MAX = 4096
+"""Bytes of a path handed to the system (Linux)."""
+INSIDE_RESERVE = 1024
+"""Bytes of a path below --out: a scenario and a variant name (100 characters each, up to 4
+bytes a character in UTF-8), a case folder, a file name and separators, about 900."""
+
+
+def out_problem(out: Path, option: str = "--out") -> str | None:
+    """Why `out` is too long a path to write into (a name over NAME_MAX bytes, or the absolute
+    path over PATH_MAX less INSIDE_RESERVE), or None. One line: long names are shortened."""
+    absolute = os.path.abspath(os.fspath(out))
+    for part in Path(absolute).parts:
+        size = len(os.fsencode(part))
+        if size > _limit(absolute, "PC_NAME_MAX", NAME_MAX):
+            return (f"{option}: the folder name {_short(part)} is {size} bytes long, more than "
+                    f"{_limit(absolute, 'PC_NAME_MAX', NAME_MAX)} (NAME_MAX, the file system's limit): choose a shorter one")
+    size, most = len(os.fsencode(absolute)), _limit(absolute, "PC_PATH_MAX", PATH_MAX)
+    if size > most - INSIDE_RESERVE:
+        return (f"{option}: {_short(absolute)} is {size} bytes long as an absolute path, more than "
+                f"{most - INSIDE_RESERVE} (PATH_MAX {most} less {INSIDE_RESERVE} for the names written inside it): "
+                "choose a shorter path")
+    return None
+
+
+def _limit(path: str, name: str, default: int) -> int:
+    """os.pathconf's figure for the nearest existing folder of `path`, else `default`."""
+    probe = path
+    while probe and not os.path.isdir(probe) and os.path.dirname(probe) != probe:
+        probe = os.path.dirname(probe)
+    try:
+        return min(int(os.pathconf(probe, name)), default) if probe else default
+    except (OSError, ValueError):
+        return default
+
+
+def _short(text: str) -> str:
+    return repr(text if len(text) <= 60 else f"{text[:28]}...{text[-28:]}")
+
+
 def preflight(out: Path, names: list[str]) -> str | None:
     """Why `out` cannot take these scenarios, or None. Nothing is created."""
+    too_long = out_problem(out)
+    if too_long:
+        return too_long
     seen = set()
     for n in names:
         if n in seen:
@@ -44,4 +88,4 @@ def default_out(name: str, logs: Path = Path("logs")) -> Path:
     return out
 
 
-__all__ = ["default_out", "preflight"]
+__all__ = ["INSIDE_RESERVE", "NAME_MAX", "PATH_MAX", "default_out", "out_problem", "preflight"]

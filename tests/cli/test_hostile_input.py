@@ -68,3 +68,23 @@ def test_the_api_refuses_deep_nesting_with_a_scenario_error(deep_files):
         sy.load_scenario(tables)
     with pytest.raises(sy.ScenarioError, match=f"more than {limits.NESTING_MAX}"):
         sy.with_values("paper_constant_speed", {"scenario.description": value})
+
+
+OUT_COMMANDS = [("run", "paper_constant_speed"), ("study",), (), ("off-design-study",), ("tolerance-study",),
+                ("controller-study",)]
+
+
+@pytest.mark.parametrize("args", OUT_COMMANDS, ids=lambda a: " ".join(a) or "bare")
+@pytest.mark.parametrize("too_long", ["component", "path"])
+def test_an_over_long_out_is_refused_naming_out_and_the_limit(tmp_path, args, too_long):
+    out = "a" * 300 if too_long == "component" else "/".join(["b" * 200] * 25)  # 300 bytes; 5024 bytes
+    line = assert_refused(command(*args, "--out", out, cwd=tmp_path), "--out", "255" if too_long == "component"
+                          else "4096")
+    assert len(line) < 400  # the path is not printed whole
+    assert list(tmp_path.iterdir()) == []  # nothing written (no logs/ either)
+
+
+def test_the_api_refuses_an_over_long_out_before_it_runs(tmp_path):
+    with pytest.raises(sy.OutputError, match="out=: the folder name .* is 300 bytes long, more than 255"):
+        sy.run_scenario("paper_constant_speed", out=tmp_path / ("a" * 300))
+    assert list(tmp_path.iterdir()) == []
