@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from ..controllers import (
     ControllerConfigError,
@@ -12,6 +13,7 @@ from ..controllers import (
     observer_polynomial,
     regulator_poles,
 )
+from ..config import limits
 from .console import Console
 from .options import err
 
@@ -21,9 +23,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tr", type=float, default=1.0, help="observer horizon T_R [s]")
 
 
+def horizon_problem(option: str, field: str, value: float) -> str | None:
+    """Why --tp / --tr `value` is not allowed (the scenario loader's bound on [controller] T_P and
+    T_R, limits.HORIZON_RANGE_S), or None."""
+    lo, hi = limits.HORIZON_RANGE_S
+    if math.isfinite(value) and lo <= value <= hi:
+        return None
+    return (f"{option} {value!r} is not allowed: {field} must be a horizon in [{lo:g}, {hi:g}] s "
+            "(limits.HORIZON_RANGE_S, as for [controller] in a scenario file)")
+
+
 def run(args: argparse.Namespace, console: Console) -> int:
     """The gains, polynomials and poles of the design for T_P, T_R; exit 2 for horizons out of range."""
     tp, tr = args.tp, args.tr
+    for option, field, value in (("--tp", "T_P", tp), ("--tr", "T_R", tr)):
+        problem = horizon_problem(option, field, value)
+        if problem:
+            err(problem)
+            return 2
     try:
         d = make_design(tp, tr)
     except ControllerConfigError as exc:

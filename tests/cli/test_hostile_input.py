@@ -88,3 +88,18 @@ def test_the_api_refuses_an_over_long_out_before_it_runs(tmp_path):
     with pytest.raises(sy.OutputError, match="out=: the folder name .* is 300 bytes long, more than 255"):
         sy.run_scenario("paper_constant_speed", out=tmp_path / ("a" * 300))
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("args, option", [(("--tp", "1e308", "--tr", "1e308"), "--tp"), (("--tp", "1e-300"), "--tp"),
+                                          (("--tr", "1e-300"), "--tr"), (("--tr", "nan"), "--tr"),
+                                          (("--tp=-inf",), "--tp"), (("--tr", "2e4"), "--tr")])
+def test_gains_options_have_the_loaders_bounds(tmp_path, args, option):
+    lo, hi = limits.HORIZON_RANGE_S
+    assert_refused(command("gains", *args, cwd=tmp_path), option, f"[{lo:g}, {hi:g}] s")
+
+
+def test_gains_at_the_ends_of_the_bounds(tmp_path):
+    lo, hi = limits.HORIZON_RANGE_S
+    res = command("gains", "--tp", repr(lo), "--tr", repr(hi), cwd=tmp_path)
+    assert res.returncode == 0 and "Traceback" not in res.stderr, res.stderr
+    assert f"T_P = {lo:g} s" in res.stdout and f"T_R = {hi:g} s" in res.stdout
