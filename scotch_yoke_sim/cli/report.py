@@ -16,6 +16,7 @@ import argparse
 import json
 from pathlib import Path
 
+from ..errors import RecordingError
 from ..recording.mcap_reader import read_trace
 from ..reports import plots
 from ..reports.folder import (
@@ -86,6 +87,9 @@ def command(folder: Path, console: Console, figures: bool = True) -> int:
             console.info(f"{folder}: report.md, report.html")
     except ReportError as exc:
         console.error(str(exc))
+        return 2
+    except RecordingError as exc:  # a run.mcap cut short or altered: its figures cannot be redrawn
+        console.error(f"{exc}; `scotch-yoke report --no-figures {folder}` rewrites the reports and keeps the figures")
         return 2
     return 0
 

@@ -10,6 +10,7 @@ channel in the file (the controller's, in a constant-speed run) stay NaN.
 
 from __future__ import annotations
 
+import errno
 from array import array
 from collections import defaultdict
 from pathlib import Path
@@ -21,6 +22,7 @@ from mcap.reader import make_reader
 from mcap.records import Schema
 
 from ..model.trace import COLUMNS, SPRING_NAMES, Trace
+from ..errors import RecordingError
 from ..rundir.run_folder import recording_error
 
 
@@ -97,7 +99,14 @@ def read_columns(mcap_path: Path | str) -> dict[str, np.ndarray]:
                     else:
                         data[topic][key].append(v)
     except OSError as exc:
-        raise recording_error("cannot read", mcap_path, exc) from exc
+        if exc.errno != errno.EINVAL:  # EINVAL: the reader sought before the start of a file too short for its footer
+            raise recording_error("cannot read", mcap_path, exc) from exc
+        raise RecordingError(f"cannot read {mcap_path}: truncated or corrupt (shorter than an MCAP footer)",
+                             mcap_path) from exc
+    except Exception as exc:  # cut short (mcap's EndOfFile, RecordLengthLimitExceeded) or bytes altered (zstd,
+        # protobuf, descriptor errors, of many types): the file's fault, named with the error raised
+        why = " ".join(f"{type(exc).__name__}: {exc}".split())
+        raise RecordingError(f"cannot read {mcap_path}: truncated or corrupt ({why})", mcap_path) from exc
     present = [t for t in _TOPICS if t in times]
     common = None
     for topic in present:

@@ -37,7 +37,7 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from .mcap_reader import read_columns, read_file_records
-from ..rundir.summary import SUMMARY_NAME, run_summary, write_run_summary
+from ..rundir.summary import SUMMARY_NAME, index_recovered_run, run_summary, write_run_summary
 from ..rundir.run_folder import PART_SUFFIX, RecordingError, RunFolder, commit_part, part_path, recording_error
 from .rerun_recorder import RerunRecorder
 
@@ -193,6 +193,9 @@ def recover(run_dir: Path | str, figures_from_columns: FiguresFromColumns | None
     folder = RunFolder(run_dir)
     mcap_part = part_path(folder.mcap_path)
     if (run_dir / SUMMARY_NAME).exists():
+        if _was_recovered(run_dir):
+            raise NothingToRecover(f"{run_dir} was already recovered (its {SUMMARY_NAME} says so): nothing more to "
+                                   f"recover; `scotch-yoke report {run_dir}` renders it", run_dir)
         raise NothingToRecover(f"{run_dir} has its {SUMMARY_NAME}: the run ended normally, nothing to recover", run_dir)
     if not mcap_part.is_file():
         what = "run.mcap exists, the recording was closed" if folder.mcap_path.exists() else "no recording at all"
@@ -222,13 +225,22 @@ def recover(run_dir: Path | str, figures_from_columns: FiguresFromColumns | None
     t = columns["t"]
     recorded = {"t_start_s": float(t[0]) if len(t) else None, "t_end_s": float(t[-1]) if len(t) else None,
                 "rows": int(len(t)), "messages": stats["messages"]}
-    write_run_summary(folder, run_summary(
+    summary = run_summary(
         scenario=scenario.get("name"), run=run_dir.name, complete=False, reason=stats["reason"], verdict="incomplete",
         expected=scenario.get("expected"), as_expected=False,  # a killed run is never what was expected
-        figures=figures, recorded=recorded, figures_error=figures_error))
+        figures=figures, recorded=recorded, figures_error=figures_error)
+    write_run_summary(folder, summary)
+    index_recovered_run(run_dir, summary)  # its scenario folder lists it: `report` reads the folder
     for p in (mcap_part, part_path(folder.rrd_path)):
         _unlink(p)
     return folder.mcap_path
+
+
+def _was_recovered(run_dir: Path) -> bool:
+    try:
+        return json.loads((run_dir / SUMMARY_NAME).read_text(encoding="utf-8")).get("recovered") is True
+    except (OSError, ValueError, AttributeError):
+        return False
 
 
 def _rebuild_rrd(folder: RunFolder, columns: dict[str, np.ndarray], mjcf: str, scenario: dict, geometry: dict,

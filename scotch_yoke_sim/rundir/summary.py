@@ -61,6 +61,38 @@ def write_scenario_index(scenario_dir: Path, scenario: str, kind: str, runs: Map
     return atomic_write_bytes(scenario_dir / SUMMARY_NAME, text.encode("utf-8"))
 
 
+def index_recovered_run(run_dir: Path, summary: Mapping[str, Any]) -> Path | None:
+    """Enter a recovered run (its run_summary) in its scenario folder's summary.json, made if
+    the kill came before any run of the scenario had finished, so that `report` reads the
+    folder like any other; the index's path, or None where no scenario folder is found (the
+    first folder above `run_dir`, or the one above that, with the scenario's scenario.json)."""
+    run_dir = Path(run_dir)
+    for sc_dir in (run_dir.parent, run_dir.parent.parent):
+        resolved = _json_or_empty(sc_dir / "scenario.json")
+        if resolved.get("name") == summary.get("scenario") and "kind" in resolved:
+            break
+    else:
+        return None
+    parts = run_dir.relative_to(sc_dir).parts
+    constant_speed = resolved["kind"] == "constant-speed"
+    label = "/".join(parts) if constant_speed else parts[0]
+    runs = dict(_json_or_empty(sc_dir / SUMMARY_NAME).get("runs") or {})
+    order = runs[label]["order"] if label in runs else len(runs)
+    runs[label] = {"order": order, "dir": "/".join(parts), "variant": parts[0] if len(parts) == 2 or not constant_speed
+                   else None, "case": parts[-1] if constant_speed else None, "complete": False,
+                   "reason": summary.get("reason"), "verdict": summary.get("verdict"), "as_expected": False,
+                   "figures": summary.get("figures", {})}
+    return write_scenario_index(sc_dir, resolved["name"], resolved["kind"], runs)
+
+
+def _json_or_empty(path: Path) -> dict[str, Any]:
+    try:
+        value = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return value if isinstance(value, dict) else {}
+
+
 def read_summary(folder: Path) -> dict[str, Any]:
     """A run or scenario folder's summary.json (OSError, ValueError as json raises them)."""
     summary: dict[str, Any] = json.loads((Path(folder) / SUMMARY_NAME).read_text(encoding="utf-8"))
@@ -75,5 +107,5 @@ def figures_of(summary: Mapping[str, Any]) -> dict[str, float]:
     return {RENAMED.get(k, k): (math.nan if v is None else v) for k, v in figs.items()}
 
 
-__all__ = ["RENAMED", "SUMMARY_NAME", "figures_of", "finite_or_none", "read_summary", "run_summary", "write_run_summary",
+__all__ = ["RENAMED", "SUMMARY_NAME", "figures_of", "finite_or_none", "index_recovered_run", "read_summary", "run_summary", "write_run_summary",
            "write_scenario_index"]
