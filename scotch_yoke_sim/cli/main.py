@@ -33,6 +33,7 @@ from __future__ import annotations
 import argparse
 import functools
 import importlib
+import os
 import sys
 from dataclasses import dataclass
 
@@ -143,12 +144,27 @@ def main(argv: list[str] | None = None) -> int:
     """The command; returns its exit code. SIGINT, SIGTERM and SIGHUP stop it at any moment,
     imports included, without a traceback (exit 128 + the signal number); the signal handlers
     it installs are removed again when it returns."""
+    _plain_rerun_logs()
     try:
         with interrupts.handle_signals():
             return _main(argv)
     except KeyboardInterrupt as exc:  # outside a run: while importing, loading, or between runs
         print(f"scotch-yoke: {interrupts.describe(exc)}", file=sys.stderr)
         return interrupts.exit_code(exc)
+
+
+def _plain_rerun_logs() -> None:
+    """Rerun's own log lines (its Rust logger) without ANSI colour codes unless both stdout and
+    stderr are terminals: NO_COLOR, which that logger honours, set before Rerun loads (a NO_COLOR
+    of the user's is kept)."""
+    def tty(stream) -> bool:
+        try:
+            return bool(stream.isatty())
+        except (AttributeError, ValueError):
+            return False
+
+    if not (tty(sys.stdout) and tty(sys.stderr)):
+        os.environ.setdefault("NO_COLOR", "1")
 
 
 def _main(argv: list[str] | None) -> int:

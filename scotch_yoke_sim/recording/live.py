@@ -16,8 +16,9 @@ blueprint). `start_live` finds or starts that server, before anything runs:
 
 The viewer or server is a process of its own, detached, and is left running after the command,
 like Rerun's own `rr.spawn()`: it keeps the runs for a viewer that connects late (up to its
-memory limit). A port that already has a listener is taken to be a Rerun viewer or server and
-reused, as `rr.spawn()` does. `LiveTarget.pid` is the process started (None when reused).
+memory limit). A port that already has a listener is reused if it answers as a Rerun viewer or
+server (`speaks_rerun`: a gRPC-web call of Rerun's message proxy), as `rr.spawn()` reuses one, and
+refused (LiveError, before anything runs) if another program holds it. `LiveTarget.pid` is the process started (None when reused).
 """
 
 from __future__ import annotations
@@ -149,6 +150,34 @@ def listening(host: str, port: int, timeout_s: float = 1.0) -> bool:
         return False
 
 
+PROBE_METHOD = "/rerun.sdk_comms.v1alpha1.MessageProxyService/ReadTables"
+"""A method of Rerun's message proxy (every viewer and server of rerun-sdk 0.46 serves it)."""
+
+
+def speaks_rerun(host: str, port: int, timeout_s: float = 2.0) -> bool:
+    """Whether the listener at host:port answers as a Rerun viewer or server: a gRPC-web call of
+    PROBE_METHOD (HTTP/1.1, an empty request) gets 200, a grpc-web body and no error status
+    (another gRPC server says grpc-status 12, unimplemented; an HTTP server something else)."""
+    body = b"\x00\x00\x00\x00\x00"  # one gRPC frame: uncompressed, zero bytes
+    request = (f"POST {PROBE_METHOD} HTTP/1.1\r\nHost: {host}:{port}\r\ncontent-type: application/grpc-web+proto\r\n"
+               f"x-grpc-web: 1\r\ncontent-length: {len(body)}\r\nconnection: close\r\n\r\n").encode() + body
+    head = b""
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s) as conn:
+            conn.sendall(request)
+            while b"\r\n\r\n" not in head and len(head) < 8192:
+                data = conn.recv(4096)
+                if not data:
+                    break
+                head += data
+    except OSError:
+        return False
+    lines = head.split(b"\r\n\r\n")[0].decode("latin-1").lower().split("\r\n")
+    headers = dict(line.split(":", 1) for line in lines[1:] if ":" in line)
+    return (lines[0].startswith("http/1.1 200") and headers.get("content-type", "").strip().startswith("application/grpc-web")
+            and headers.get("grpc-status", "0").strip() == "0")
+
+
 def rerun_binary() -> str | None:
     """The Rerun viewer binary of this environment (rerun-sdk's rerun_cli package holds it), or
     None. Started directly, not through `python -m rerun_cli`, whose Python process would stand
@@ -193,6 +222,9 @@ def start_live(connect: str | None = None, *, grpc_port: int = DEFAULT_GRPC_PORT
     url = proxy_url("127.0.0.1", grpc_port)
     web_url = f"http://127.0.0.1:{web_port}/?url={quote(url, safe='')}" if how == "served" else None
     if listening("127.0.0.1", grpc_port):
+        if not speaks_rerun("127.0.0.1", grpc_port):
+            raise LiveError(f"--live-port {grpc_port} on 127.0.0.1 is in use by another program (it does not answer "
+                            "as a Rerun viewer or server): choose another port (--live-port), or stop that program")
         return LiveTarget(url, how, web_url)
     exe = rerun_binary()
     if exe is None:
@@ -241,4 +273,4 @@ def _spawn(command: list[str], env: dict[str, str], ports: list[int], timeout_s:
 
 
 __all__ = ["DEFAULT_GRPC_PORT", "DEFAULT_WEB_PORT", "LiveError", "LiveRequest", "LiveTarget", "choose", "listening",
-           "parse_address", "proxy_url", "rerun_binary", "start_live", "viewer_available"]
+           "parse_address", "proxy_url", "rerun_binary", "speaks_rerun", "start_live", "viewer_available"]

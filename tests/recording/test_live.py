@@ -11,13 +11,15 @@ import os
 import signal
 import socket
 import subprocess
+import sys
 import time
 from pathlib import Path
 
 import pytest
 
 from scotch_yoke_sim.cli.main import main
-from scotch_yoke_sim.recording.live import LiveError, choose, listening, parse_address, rerun_binary, start_live
+from scotch_yoke_sim.recording.live import (LiveError, choose, listening, parse_address, rerun_binary, speaks_rerun,
+                                            start_live)
 from scotch_yoke_sim.config.scenario import from_dict
 from scotch_yoke_sim.runner.folders import run_into_folders
 from support import Rrd
@@ -195,3 +197,44 @@ def test_files_with_connect_equal_those_without(tmp_path: Path) -> None:
         elif not name.endswith((".png", ".html")):  # images and their page carry matplotlib's metadata
             assert a == b, name
     same_recording(Rrd(save), Rrd(live / "live" / "live" / "run.rrd"))
+
+
+# --- a port held by another program (issue 18, defect 8) ---------------------------------------
+
+
+@pytest.fixture
+def held_port():
+    """A loopback port held by a program that is not Rerun (Python's HTTP server)."""
+    port = free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "http.server", str(port), "--bind", "127.0.0.1"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    with stopped_at_end(proc.pid):
+        wait_for(lambda: listening("127.0.0.1", port), "the HTTP server to listen")
+        yield port
+
+
+def command(tmp_path: Path, *args: str) -> subprocess.CompletedProcess:
+    (tmp_path / "live.toml").write_text(SCENARIO, encoding="utf-8")
+    return subprocess.run([sys.executable, "-m", "scotch_yoke_sim", "run", str(tmp_path / "live.toml"), *args,
+                           "--out", str(tmp_path / "out")], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=300, env=HEADLESS)
+
+
+def test_live_on_a_port_held_by_another_program_is_refused_before_the_run(tmp_path, held_port):
+    assert not speaks_rerun("127.0.0.1", held_port)
+    res = command(tmp_path, "--live", "--live-port", str(held_port), "--web-port", str(free_port()))
+    assert res.returncode == 2, res.stderr[-3000:]
+    assert "Traceback" not in res.stderr and "live:" not in res.stdout, res.stdout + res.stderr
+    [line] = [x for x in res.stderr.splitlines() if x.startswith("scotch-yoke: error:")]
+    assert f"--live-port {held_port}" in line and "in use by another program" in line, line
+    assert not (tmp_path / "out").exists()
+
+
+def test_rerun_log_lines_are_not_coloured_without_a_terminal(tmp_path, held_port):
+    """--connect only checks that something listens (a viewer may be remote, or behind TLS): a
+    program that is not Rerun breaks the stream at t = 0, and Rerun logs why, in plain text."""
+    started = time.monotonic()
+    res = command(tmp_path, "--connect", f"127.0.0.1:{held_port}")
+    assert res.returncode == 1, (time.monotonic() - started, res.stderr[-3000:])
+    assert "re_grpc_client" in res.stderr or "re_sdk" in res.stderr, res.stderr[-3000:]  # Rerun's own lines
+    assert "\x1b[" not in res.stdout and "\x1b[" not in res.stderr, res.stderr[-3000:]
