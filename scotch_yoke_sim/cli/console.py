@@ -143,6 +143,7 @@ class Progress:
         self.study_bar = None
         self.label = ""
         self.t = self.seconds = 0.0
+        self.runs_started = 0  # runs begun (simulated, if only for a step)
         if self.bars:
             console.bars_active += 1
         if self.bars and total_seconds:
@@ -154,6 +155,7 @@ class Progress:
 
     def start(self, label: str, seconds: float) -> None:
         self.label, self.seconds, self.t = label, seconds, 0.0
+        self.runs_started += 1
         self.t_wall = self.last_plain = time.perf_counter()
         if self.bars:
 

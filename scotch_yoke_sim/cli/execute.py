@@ -71,28 +71,8 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
     console.info(f"{name}: {len(scenarios)} scenario{'s' * (len(scenarios) != 1)}, {n_runs} run{'s' * (n_runs != 1)}, "
                  f"{total:.1f} s simulated; writing to {out}")
     several = study or len(scenarios) > 1
-    progress = console.progress(name, total if several else None)
-    outcomes = []
-    code = None
-    try:
-        for sc in scenarios:
-            outcomes.append(run_into_folders(sc, out, record=record, log=console.log, progress=progress, live=live_url))
-    except RecordingError as exc:
-        code = 2
-        progress.close()
-        console.error(str(exc))
-    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP: the interrupted run's files are written
-        code = signals.exit_code(exc)
-        progress.close()
-        console.error(f"{signals.describe(exc)}; the runs so far are in {out}")
-    except PipeClosed:
-        code = EXIT_PIPE
-    finally:
-        progress.close()
-        if several and any((out / sc.name / SUMMARY_NAME).is_file() for sc in scenarios):
-
-            write_study_index(out, name, [sc.name for sc in scenarios if (out / sc.name / SUMMARY_NAME).is_file()])
-            write_study_report(out)
+    outcomes: list = []
+    code = _run_all(name, scenarios, out, record, console, live_url, several, total, outcomes)
     if code is not None:
         return code
     try:
@@ -109,6 +89,39 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
     except PipeClosed:
         return EXIT_PIPE
     return 1 if failed else 0
+
+
+def _run_all(name: str, scenarios, out: Path, record: bool, console: Console, live_url: str | None, several: bool,
+             total: float, outcomes: list) -> int | None:
+    """Run the scenarios into `out`, appending their outcomes; None when every run ended, else the
+    exit code: 1 for a folder or file that could not be written once a run had started (a full
+    disk: README's 2 means nothing was simulated), 2 before; 128 + n for a signal; 141 a closed pipe."""
+    progress = console.progress(name, total if several else None)
+    code = None
+    try:
+        for sc in scenarios:
+            outcomes.append(run_into_folders(sc, out, record=record, log=console.log, progress=progress, live=live_url))
+    except RecordingError as exc:
+        code = 1 if progress.runs_started else 2
+        progress.close()
+        console.error(f"{exc}" + (f"; the runs so far are in {out}" if progress.runs_started else ""))
+    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP: the interrupted run's files are written
+        code = signals.exit_code(exc)
+        progress.close()
+        console.error(f"{signals.describe(exc)}; the runs so far are in {out}")
+    except PipeClosed:
+        code = EXIT_PIPE
+    finally:
+        progress.close()
+        done = [sc.name for sc in scenarios if (out / sc.name / SUMMARY_NAME).is_file()]
+        if several and done:
+            try:
+                write_study_index(out, name, done)
+                write_study_report(out)
+            except RecordingError as exc:  # the study's own files, after its runs: the disk filled up
+                console.error(f"{exc}; the runs are in {out}")
+                code = code or 1
+    return code
 
 
 def _views(outcomes):
