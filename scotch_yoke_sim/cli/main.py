@@ -142,11 +142,13 @@ def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """The command; returns its exit code. SIGINT, SIGTERM and SIGHUP stop it at any moment,
-    imports included, without a traceback (exit 128 + the signal number); the signal handlers
-    it installs are removed again when it returns."""
+    imports included, without a traceback (exit 128 + the signal number of the first; a burst
+    after it changes nothing). Called with `argv` (from Python) it puts the signal handlers it
+    installs back when it returns; as the process's own command (argv None: the console script,
+    `python -m scotch_yoke_sim`) it leaves those signals ignored, the process then exiting."""
     _plain_rerun_logs()
     try:
-        with interrupts.handle_signals():
+        with interrupts.handle_signals(then_ignore=argv is None):
             return _main(argv)
     except KeyboardInterrupt as exc:  # outside a run: while importing, loading, or between runs
         print(f"scotch-yoke: {interrupts.describe(exc)}", file=sys.stderr)

@@ -1,7 +1,7 @@
 """Signals that stop the command: SIGINT (Ctrl-C), SIGTERM (`kill`, a job scheduler) and SIGHUP
 (the terminal went away). POSIX (Linux); SIGHUP only where the platform has it.
 
-`handle_signals()` (entered by `cli.main`) makes each of the three raise `Interrupted`, a
+`handle_signals()` (entered by `cli.main`) makes the first of the three raise `Interrupted`, a
 KeyboardInterrupt that carries the signal, so every `except KeyboardInterrupt` treats all three
 like Ctrl-C: the run under way ends, its recordings are closed, its summary.json says
 `"complete": false` and why ("interrupted (Ctrl-C) at t = ...", "terminated (SIGTERM) at t =
@@ -48,10 +48,6 @@ def describe(exc: BaseException) -> str:
     return "interrupted (Ctrl-C)" if signum == signal.SIGINT else f"terminated ({signal.Signals(signum).name})"
 
 
-def _raise(signum: int, frame) -> None:
-    raise Interrupted(signum)
-
-
 def _install(handler, wanted) -> dict[int, object]:
     """Set `handler` for each of SIGNALS whose current handler passes `wanted`; return the
     previous handlers. Nothing happens outside the main thread (only it receives signals)."""
@@ -71,15 +67,32 @@ def _restore(previous: dict[int, Any]) -> None:
         signal.signal(signum, handler)
 
 
+class _FirstOnly:
+    """The handler of handle_signals(): the first signal raises `Interrupted`; the ones after it
+    (a burst, a second Ctrl-C) are dropped, since the first already stops the command and
+    raising again would cut short its ending (the interrupted run's files, the error line)."""
+
+    def __init__(self) -> None:
+        self.raised: int | None = None
+
+    def __call__(self, signum: int, frame) -> None:
+        if self.raised is None:
+            self.raised = signum
+            raise Interrupted(signum)
+
+
 @contextlib.contextmanager
-def handle_signals() -> Iterator[None]:
-    """Inside: SIGINT, SIGTERM and SIGHUP raise `Interrupted` (ignored ones stay ignored).
-    The previous handlers are back on exit."""
-    previous = _install(_raise, lambda current: current not in (signal.SIG_IGN, None))  # None: set outside Python
+def handle_signals(then_ignore: bool = False) -> Iterator[None]:
+    """Inside: the first SIGINT, SIGTERM or SIGHUP raises `Interrupted`, later ones are dropped
+    (ignored ones stay ignored). On exit the previous handlers are back, or, `then_ignore`, the
+    signals are ignored from then on: the process is about to exit with the command's code (a
+    burst of signals would otherwise meet Python's own handlers there: a KeyboardInterrupt
+    traceback, or death by SIGTERM)."""
+    previous = _install(_FirstOnly(), lambda current: current not in (signal.SIG_IGN, None))  # None: set outside Python
     try:
         yield
     finally:
-        _restore(previous)
+        _restore({s: signal.SIG_IGN for s in previous} if then_ignore else previous)
 
 
 class _Deferral:

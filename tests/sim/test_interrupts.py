@@ -233,6 +233,7 @@ def test_check_delivers_a_held_signal_at_once_and_nested_blocks_pass_it_out(own_
                 signals.check()
             assert caught.value.signum == signal.SIGHUP
             signals.check()  # delivered once only
+    with handle_signals():  # a new command's: in one, the signals after the first are dropped
         with pytest.raises(Interrupted) as caught:
             with deferred_interrupts():
                 with deferred_interrupts():
@@ -287,3 +288,46 @@ def test_signals_while_a_runs_files_are_written_wait_for_them(tmp_path, monkeypa
     for name in ("model.xml", "run.mcap", "run.rrd", "fig8_speed.png", "fig9_control.png"):
         assert (run_dir / name).is_file(), name
     assert not (tmp_path / "cl" / "duration=0.6").exists()  # stopped before the next run
+
+
+# --- a burst of signals (issue 18, defect 9) --------------------------------------------------
+
+
+def test_a_burst_of_signals_ends_the_command_once_without_a_traceback(tmp_path):
+    """SIGINT and SIGTERM, alternately and without pause, from the middle of a run until the
+    process has exited: the first ends the run (exit 130, its summary says so); the rest, also
+    those after the command's own handling, neither kill the process nor print a traceback."""
+    out = tmp_path / "o"
+    proc = start("-m", "scotch_yoke_sim", "run", str(closed_loop(tmp_path, "long", 60.0)), "--out", str(out))
+    run_dir = out / "long" / "long"
+    part = run_dir / "run.mcap.part"
+    wait_until(lambda: size(part) > 0, proc, "a run.mcap.part")
+    sent = 0
+    while proc.poll() is None:
+        try:
+            os.kill(proc.pid, (signal.SIGINT, signal.SIGTERM)[sent % 2])
+        except ProcessLookupError:
+            break
+        sent += 1
+    rc, _, err = finish(proc)
+    assert sent > 1, sent
+    assert rc == 130, (rc, sent, err[-3000:])
+    assert "Traceback" not in err and "interrupted (Ctrl-C)" in err, err[-3000:]
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["complete"] is False and summary["reason"].startswith("interrupted (Ctrl-C) at t = ")
+    assert not list(run_dir.glob("*.part"))
+
+
+def test_signals_after_the_first_are_dropped_and_then_ignore_leaves_them_ignored(own_handlers):
+    with pytest.raises(Interrupted) as caught, handle_signals(then_ignore=True):
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            pytest.fail("not interrupted")
+        finally:
+            os.kill(os.getpid(), signal.SIGINT)  # dropped: the SIGTERM stops the command
+            os.kill(os.getpid(), signal.SIGHUP)
+    assert caught.value.signum == signal.SIGTERM
+    assert all(signal.getsignal(s) is signal.SIG_IGN for s in signals.SIGNALS)
+    os.kill(os.getpid(), signal.SIGINT)  # ignored now: the process is about to exit
+    for s, handler in own_handlers.items():  # the fixture checks that they are back
+        signal.signal(s, handler)
