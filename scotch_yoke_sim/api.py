@@ -71,6 +71,9 @@ def with_values(scenario: Scenario | str | Path | Mapping[str, Any], changes: Ma
     "controller.T_P": 0.2} (SI units, as in a scenario file); a value None removes the field
     (back to its default, e.g. spring_stiffness to eq. 14's k). A key without a dot replaces or,
     with None, removes a whole table ({"sweep": None}: no sweep)."""
+    if not isinstance(changes, Mapping):
+        raise TypeError(f"changes = {changes!r:.80} is not allowed: must be a mapping {{'table.key': value}}, "
+                        "e.g. {'params.yoke_mass': 7.0}")
     scenario = load_scenario(scenario)
     raw = scenario.tables()
     for target, value in changes.items():
@@ -149,6 +152,7 @@ def run_scenario(scenario: Scenario | str | Path | Mapping[str, Any], *, out: st
     live: stream every run to a Rerun viewer while it runs (LiveOption; needs `out` and record).
     log: called with each status line (default: silent).
     Returns a Result; its runs keep their full-rate windows (signals("window"))."""
+    _check_flags(record=record)
     sc = load_scenario(scenario)
     if sc.sweep is not None:
         raise ScenarioError(f"{sc.source}: [sweep] {sc.name} is a sweep of {len(sc.sweep)} variants: run it with "
@@ -187,6 +191,7 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
         Dask is the `dask` extra (pip install 'scotch-yoke-sim[dask]'): without it, an ImportError
         (runner.distributed.DaskMissing) saying so, before anything runs.
     """
+    _check_flags(record_variants=record_variants)
     sc = load_scenario(scenario)
     if sc.sweep is None:
         raise ScenarioError(f"{sc.source}: [sweep] {sc.name} has no sweep: run it with run_scenario()")
@@ -279,6 +284,13 @@ def _live_url(live: LiveOption, record: bool, log) -> str | None:
     target = LiveRequest(connect=None if live is True else str(live)).start()
     (log or print)(target.describe())
     return target.url
+
+
+def _check_flags(**flags: Any) -> None:
+    """TypeError naming a flag that is not a bool (record="no" would record: a non-empty string is true)."""
+    for name, value in flags.items():
+        if not isinstance(value, bool):
+            raise TypeError(f"{name} = {value!r:.80} is not allowed: must be True or False")
 
 
 def _silent(_: str) -> None:

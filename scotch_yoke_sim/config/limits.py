@@ -98,6 +98,21 @@ def nesting_problem(value: Any) -> str | None:
     return None
 
 
+DESCRIPTION_MAX_CHARS = 10_000
+"""Characters of a scenario's description (a paragraph or a page; it is written into
+scenario.json, both reports and the recordings, so a huge one multiplied unseen by the disk check)."""
+
+
+def description_problem(value: Any) -> str | None:
+    """Why `value` is not allowed as [scenario] description, or None."""
+    if not isinstance(value, str):
+        return f"description = {value!r} is not allowed: must be a string"
+    if len(value) > DESCRIPTION_MAX_CHARS:
+        return (f"description is {len(value)} characters long, more than {DESCRIPTION_MAX_CHARS} "
+                "(limits.DESCRIPTION_MAX_CHARS)")
+    return None
+
+
 # Time bounds [s] and rates -------------------------------------------------------------------
 TIMESTEP_RANGE_S = (1e-6, 1e-2)
 """Physics timestep [s]: below 1 us a run of a second is a million steps of rounding noise."""

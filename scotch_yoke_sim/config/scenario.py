@@ -283,8 +283,8 @@ def _head(raw: dict[str, Any], source: str) -> dict[str, Any]:
     except (VerdictSettingsError, TypeError) as exc:
         raise fail(source, "verdict", str(exc)) from None
     description = head.get("description", "")
-    if not isinstance(description, str):
-        raise fail(source, "scenario", f"description = {description!r} is not allowed: must be a string")
+    if limits.description_problem(description):
+        raise fail(source, "scenario", str(limits.description_problem(description)))
     return {"name": name, "kind": kind, "description": description, "expected": expected, "verdict": verdict}
 
 

@@ -10,6 +10,15 @@ class NumericsError(ValueError):
     """A numerical setting (timestep, constraint time constant) is out of range."""
 
 
+TIMECONST_STEPS_RANGE = (2.0, 1000.0)
+"""constraint_timeconst_steps: MuJoCo's solref time constant of the equalities, in timesteps. The
+floor is MuJoCo's stability limit (2 steps). A violation decays with that time constant, so an
+equality lags a target accelerating at a by about a tc^2: at the paper's speed (l w^2 = 99 m/s^2)
+and the default timestep 1e-4 s, 1000 steps (0.1 s, half a revolution) lag by metres, i.e. the
+loop no longer closes within a cycle and its reactions mean nothing; 200 steps (tests: "a very
+soft loop closure") is already far from the ideal joint."""
+
+
 @dataclass(frozen=True)
 class Numerics:
     """Integrator and constraint-solver settings (see README, "Numerical settings").
@@ -30,11 +39,13 @@ class Numerics:
         if not (isinstance(self.timestep, (int, float)) and math.isfinite(self.timestep)
                 and 0 < self.timestep <= 1e-2):
             raise NumericsError(f"timestep = {self.timestep!r} is not allowed: must be in (0, 0.01] s")
-        if not (math.isfinite(self.constraint_timeconst_steps) and self.constraint_timeconst_steps >= 2):
-            raise NumericsError(f"constraint_timeconst_steps = {self.constraint_timeconst_steps!r} is not "
-                                "allowed: must be a finite number >= 2 (MuJoCo's stability limit)")
+        lo, hi = TIMECONST_STEPS_RANGE
+        if not (math.isfinite(self.constraint_timeconst_steps) and lo <= self.constraint_timeconst_steps <= hi):
+            raise NumericsError(f"constraint_timeconst_steps = {self.constraint_timeconst_steps!r} is not allowed: "
+                                f"must be a finite number in [{lo:g}, {hi:g}] (timesteps; {lo:g}: MuJoCo's stability "
+                                "limit; above the upper end the loop-closing equality is too soft to be a joint)")
         if not (0 < self.impedance < 1):
             raise NumericsError(f"impedance = {self.impedance!r} is not allowed: must be in (0, 1)")
 
 
-__all__ = ["Numerics", "NumericsError"]
+__all__ = ["Numerics", "NumericsError", "TIMECONST_STEPS_RANGE"]

@@ -103,3 +103,41 @@ def test_gains_at_the_ends_of_the_bounds(tmp_path):
     res = command("gains", "--tp", repr(lo), "--tr", repr(hi), cwd=tmp_path)
     assert res.returncode == 0 and "Traceback" not in res.stderr, res.stderr
     assert f"T_P = {lo:g} s" in res.stdout and f"T_R = {hi:g} s" in res.stdout
+
+
+# --- smaller ones (issue 18, defect 10) -------------------------------------------------------
+
+
+@pytest.mark.parametrize("record", ["no", 0, None, "False"])
+def test_run_scenario_checks_the_type_of_record(tmp_path, record):
+    with pytest.raises(TypeError, match=r"record = .* is not allowed: must be True or False"):
+        sy.run_scenario("paper_constant_speed", out=tmp_path / "o", record=record)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("changes", ["str", ["params.yoke_mass"], 7.0])
+def test_with_values_needs_a_mapping_of_changes(changes):
+    with pytest.raises(TypeError, match=r"changes = .* is not allowed: must be a mapping \{'table.key': value\}"):
+        sy.with_values("paper_constant_speed", changes)
+
+
+def test_a_huge_description_is_refused_with_its_bound(tmp_path):
+    big = "a" * 50_000_000
+    with pytest.raises(sy.ScenarioError, match=rf"description is 50000000 characters long, more than "
+                                               rf"{limits.DESCRIPTION_MAX_CHARS} \(limits.DESCRIPTION_MAX_CHARS\)"):
+        sy.load_scenario({"scenario": {"name": "x", "kind": "closed-loop", "description": big}})
+    path = tmp_path / "big.toml"
+    path.write_text(f'[scenario]\nname = "big"\nkind = "closed-loop"\ndescription = "{big}"\n')
+    assert_refused(command("run", str(path), "--out", str(tmp_path / "out"), cwd=tmp_path), str(path), "description",
+                   str(limits.DESCRIPTION_MAX_CHARS))
+    assert not (tmp_path / "out").exists()
+    sy.load_scenario({"scenario": {"name": "x", "kind": "closed-loop", "description": "a" * limits.DESCRIPTION_MAX_CHARS}})
+
+
+@pytest.mark.parametrize("steps", [1e300, 1001])
+def test_constraint_timeconst_steps_has_an_upper_bound(steps):
+    with pytest.raises(sy.ScenarioError, match=r"constraint_timeconst_steps = .* must be a finite number in \[2, 1000\]"):
+        sy.with_values("paper_constant_speed", {"numerics.constraint_timeconst_steps": steps})
+    with pytest.raises(sy.ScenarioError, match=r"constraint_timeconst_steps = inf is not allowed: must be a finite"):
+        sy.with_values("paper_constant_speed", {"numerics.constraint_timeconst_steps": float("inf")})
+    sy.with_values("paper_constant_speed", {"numerics.constraint_timeconst_steps": 1000})
