@@ -13,11 +13,10 @@ from typing import Iterable
 
 from ..config import limits
 from ..config.scenario import Scenario
-from ..config.settings import CASES
 from ..config.tables import ScenarioError, fail
 from ..model.numerics import Numerics
 from ..model.params import Params
-from ..model.plant import build_spec, model_key
+from ..model.plant import build_spec
 
 _COMPILED: dict[tuple, str | None] = {}
 _COMPILED_MAX = 1 << 16
@@ -39,12 +38,21 @@ def check_runnable(scenarios: Iterable[Scenario]) -> None:
                 raise ScenarioError(f"{exc}; in sweep variant {name}: {given}{hint}") from None
 
 
+def compile_key(params: Params) -> tuple[float, ...]:
+    """What decides whether the model compiles: model_key less the springs' stiffnesses (k_active
+    and each spring's), which MuJoCo's compiler takes whatever they are, negative, inf or NaN
+    (tests/runner/test_preflight.py checks it). So a sweep of the design speed (eq. 14's k), of
+    spring_stiffness or of the spring factors, and the springs on and off, compile once."""
+    return (params.crank_length, params.crank_mass, params.r_S1, params.I_S1, params.block_mass, params.yoke_mass,
+            *params.spring_gaps)
+
+
 def compile_problem(params: Params, numerics: Numerics) -> str | None:
     """MuJoCo's error compiling the model with these parameters, or None when it compiles.
 
-    Cached by (model_key(params), numerics): a sweep over a field the model does not hold (a
-    friction coefficient, the controller, the run) compiles once."""
-    key = (model_key(params), numerics)
+    Cached by (compile_key(params), numerics): a sweep over a field the model does not hold (a
+    friction coefficient, the controller, the run) or over the springs' stiffness compiles once."""
+    key = (compile_key(params), numerics)
     if key not in _COMPILED:
         if len(_COMPILED) >= _COMPILED_MAX:
             _COMPILED.clear()
@@ -61,20 +69,19 @@ def _compile(params: Params, numerics: Numerics) -> str | None:
 
 
 def _check(s: Scenario) -> None:
-    # every kind compiles the model (the ideal plant too, for the recorders' geometry)
-    springs = {c.springs for c in CASES if c.name in s.cases} if s.kind == "constant-speed" else {s.params.springs}
-    for on in sorted(springs):
-        problem = compile_problem(s.params if s.params.springs == on else s.params.replace(springs=on), s.numerics)
-        if problem:
-            tables = s.given or {}
-            given = [f"{k} = {v!r}" for k, v in tables.get("params", {}).items()]
-            given += [f"[numerics] {k} = {v!r}" for k, v in tables.get("numerics", {}).items()]
-            what = ", ".join(given) or ("the paper values" if s.given is not None else "its parameters")
-            raise fail(s.source, "params", f"the MuJoCo model does not compile with {what}: "
-                                            f"{problem}; allowed: values for which MuJoCo compiles the model")
+    # every kind compiles the model (the ideal plant too, for the recorders' geometry); the
+    # constant-speed cases switch the springs on and off, which only changes their stiffness
+    problem = compile_problem(s.params, s.numerics)
+    if problem:
+        tables = s.given or {}
+        given = [f"{k} = {v!r}" for k, v in tables.get("params", {}).items()]
+        given += [f"[numerics] {k} = {v!r}" for k, v in tables.get("numerics", {}).items()]
+        what = ", ".join(given) or ("the paper values" if s.given is not None else "its parameters")
+        raise fail(s.source, "params", f"the MuJoCo model does not compile with {what}: "
+                                        f"{problem}; allowed: values for which MuJoCo compiles the model")
     need = limits.estimate_run_memory_bytes(s)
     if need > limits.MEMORY_LIMIT_BYTES:
         raise fail(s.source, "run", limits.memory_message(s, need, limits.run_duration_s(s)))
 
 
-__all__ = ["check_runnable", "compile_problem"]
+__all__ = ["check_runnable", "compile_key", "compile_problem"]

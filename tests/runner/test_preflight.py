@@ -98,3 +98,30 @@ def test_the_compile_cache_key_holds_everything_the_model_is_built_from():
                     Params(spring_factor_lower_right=0.9), Params(seat_gap_upper=0.001), Params(seat_gap_lower=-0.001)):
         assert model_key(changed) != model_key(Params())
         assert build_spec(changed, Numerics()).to_xml() != base
+
+
+def test_mujoco_compiles_any_spring_stiffness_so_the_compile_key_leaves_it_out():
+    """The premise of compile_key: the compiler takes every tendon stiffness (not so the seat
+    gaps: a free length past the spring's range does not compile)."""
+    for k in (-1.0, 0.0, 1e-300, 1e300, float("inf"), float("nan")):
+        spec = build_spec(Params(), Numerics())
+        for tendon in spec.tendons:
+            tendon.stiffness = [k, 0.0, 0.0]
+        spec.compile()
+    stiffness_only = (Params(design_speed=20.0), Params(springs=False), Params(spring_stiffness=1e5),
+                      Params(spring_factor_lower_right=0.5))
+    assert {preflight.compile_key(p) for p in stiffness_only} == {preflight.compile_key(Params())}
+    for changed in (Params(crank_length=0.2), Params(crank_mass=2.0), Params(crank_com=0.02), Params(crank_inertia=1e-3),
+                    Params(block_mass=1.0), Params(yoke_mass=6.0), Params(seat_gap_upper=0.001),
+                    Params(seat_gap_lower=-0.001)):
+        assert preflight.compile_key(changed) != preflight.compile_key(Params()), changed
+
+
+def test_a_design_speed_sweep_compiles_once(monkeypatch):
+    compiled = []
+    monkeypatch.setattr(preflight, "_COMPILED", {})
+    monkeypatch.setattr(preflight, "_compile", lambda p, n: compiled.append(p) or None)
+    s = from_dict({"scenario": {"name": "x", "kind": "constant-speed"},
+                   "sweep": {"field": "params.design_speed", "values": [20.0 + i for i in range(50)]}})
+    check_runnable([s])
+    assert len(compiled) == 1
