@@ -28,12 +28,14 @@ from .model.friction import friction_model
 from .model.plant import FRICTION_FIELDS, FRICTION_NUMERIC, Plant, build_spec
 from .reports import sweep_table as tables
 from .rundir.lock import FolderRefused, claim
+from .rundir.preflight import out_problem
 from .runner.closed_loop import reference
 from .runner.folders import run_into_folders
 from .runner.in_memory import run_in_memory
 from .sim import mujoco_log
 from .results import Result, RunResult, SweepResult
 from .config.scenario import Scenario, ScenarioError, check_command, from_dict, load
+from .config.tables import check_nesting
 from .runner.preflight import check_runnable
 from .config.files import resolve
 from .runner.distributed import check_scheduler, require_dask, run_distributed
@@ -59,6 +61,7 @@ def load_scenario(source: str | Path | Mapping[str, Any] | Scenario) -> Scenario
     if isinstance(source, Scenario):
         return source
     if isinstance(source, Mapping):
+        check_nesting(source, "<dict>")  # before the copy: copying a value nested thousands deep recurses
         return from_dict(copy.deepcopy(dict(source)), source="<dict>", batched=True)
 
     return load(resolve(source, "scenario"), batched=True)
@@ -71,11 +74,15 @@ def with_values(scenario: Scenario | str | Path | Mapping[str, Any], changes: Ma
     "controller.T_P": 0.2} (SI units, as in a scenario file); a value None removes the field
     (back to its default, e.g. spring_stiffness to eq. 14's k). A key without a dot replaces or,
     with None, removes a whole table ({"sweep": None}: no sweep)."""
+    if not isinstance(changes, Mapping):
+        raise TypeError(f"changes = {changes!r:.80} is not allowed: must be a mapping {{'table.key': value}}, "
+                        "e.g. {'params.yoke_mass': 7.0}")
     scenario = load_scenario(scenario)
     raw = scenario.tables()
     for target, value in changes.items():
         if not isinstance(target, str) or not target or target.startswith(".") or target.endswith("."):
             raise ScenarioError(f"{scenario.source}: change {target!r} is not allowed: must be 'table.key' or 'table'")
+        check_nesting(value, scenario.source, f"change {target!r}")
         table, _, key = target.partition(".")
         if not key:
             if value is None:
@@ -148,6 +155,7 @@ def run_scenario(scenario: Scenario | str | Path | Mapping[str, Any], *, out: st
     live: stream every run to a Rerun viewer while it runs (LiveOption; needs `out` and record).
     log: called with each status line (default: silent).
     Returns a Result; its runs keep their full-rate windows (signals("window"))."""
+    _check_flags(record=record)
     sc = load_scenario(scenario)
     if sc.sweep is not None:
         raise ScenarioError(f"{sc.source}: [sweep] {sc.name} is a sweep of {len(sc.sweep)} variants: run it with "
@@ -195,6 +203,7 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
     The output folder is this call's while it runs (rundir.lock): OutputError if another
     command or call holds it.
     """
+    _check_flags(record_variants=record_variants)
     sc = load_scenario(scenario)
     if sc.sweep is None:
         raise ScenarioError(f"{sc.source}: [sweep] {sc.name} has no sweep: run it with run_scenario()")
@@ -297,6 +306,9 @@ def _run_result(r, expected: str) -> RunResult:
 @contextlib.contextmanager
 def _claim(folder: Path, names: list[str]) -> Iterator[None]:
     """The output folder held for this call (rundir.lock); OutputError when it cannot be."""
+    why = out_problem(folder, "out=")
+    if why:
+        raise OutputError(why)
     try:
         lock = claim(folder, names, "the Python API (scotch_yoke_sim.api)")
     except FolderRefused as exc:
@@ -317,6 +329,13 @@ def _live_url(live: LiveOption, record: bool, log) -> str | None:
     target = LiveRequest(connect=None if live is True else str(live)).start()
     (log or print)(target.describe())
     return target.url
+
+
+def _check_flags(**flags: Any) -> None:
+    """TypeError naming a flag that is not a bool (record="no" would record: a non-empty string is true)."""
+    for name, value in flags.items():
+        if not isinstance(value, bool):
+            raise TypeError(f"{name} = {value!r:.80} is not allowed: must be True or False")
 
 
 def _silent(_: str) -> None:

@@ -33,11 +33,13 @@ from __future__ import annotations
 import argparse
 import functools
 import importlib
+import os
 import sys
 from dataclasses import dataclass
 
 from .._version import __version__
 from ..model import resources
+from ..rundir.preflight import out_problem
 from ..sim import interrupts
 from ..studies.registry import STUDIES, StudyType
 from .console import Console, guard
@@ -140,19 +142,40 @@ def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """The command; returns its exit code. SIGINT, SIGTERM and SIGHUP stop it at any moment,
-    imports included, without a traceback (exit 128 + the signal number); the signal handlers
-    it installs are removed again when it returns."""
+    imports included, without a traceback (exit 128 + the signal number of the first; a burst
+    after it changes nothing). Called with `argv` (from Python) it puts the signal handlers it
+    installs back when it returns; as the process's own command (argv None: the console script,
+    `python -m scotch_yoke_sim`) it leaves those signals ignored, the process then exiting."""
+    _plain_rerun_logs()
     try:
-        with interrupts.handle_signals():
+        with interrupts.handle_signals(then_ignore=argv is None):
             return _main(argv)
     except KeyboardInterrupt as exc:  # outside a run: while importing, loading, or between runs
         print(f"scotch-yoke: {interrupts.describe(exc)}", file=sys.stderr)
         return interrupts.exit_code(exc)
 
 
+def _plain_rerun_logs() -> None:
+    """Rerun's own log lines (its Rust logger) without ANSI colour codes unless both stdout and
+    stderr are terminals: NO_COLOR, which that logger honours, set before Rerun loads (a NO_COLOR
+    of the user's is kept)."""
+    def tty(stream) -> bool:
+        try:
+            return bool(stream.isatty())
+        except (AttributeError, ValueError):
+            return False
+
+    if not (tty(sys.stdout) and tty(sys.stderr)):
+        os.environ.setdefault("NO_COLOR", "1")
+
+
 def _main(argv: list[str] | None) -> int:
     args = _parser(argv).parse_args(argv)
     console = Console(getattr(args, "level", "normal"))
+    too_long = out_problem(args.out) if getattr(args, "out", None) is not None else None
+    if too_long:  # every command that takes --out, before it loads or writes anything
+        console.error(too_long)
+        return 2
     command = {c.name: c for c in _commands()}[args.command or "study"]
     run = _module(command).run
     if command.study is not None:

@@ -83,6 +83,7 @@ from .tables import (
     RUN_KEYS,
     ScenarioError,
     check_keys,
+    check_nesting,
     fail,
     parse_loop,
     parse_numerics,
@@ -234,6 +235,7 @@ def _check_disk(scenarios: Sequence[Scenario]) -> None:
 
 def from_dict(raw: dict[str, Any], source: str = "<scenario>", batched: bool = False) -> Scenario:
     """Validate a scenario given as nested tables (what a TOML file parses to); `batched` as in `load`."""
+    check_nesting(raw, source)
     return _build(raw, source, allow_sweep=True, batched=batched, given=copy.deepcopy(raw))
 
 
@@ -281,8 +283,8 @@ def _head(raw: dict[str, Any], source: str) -> dict[str, Any]:
     except (VerdictSettingsError, TypeError) as exc:
         raise fail(source, "verdict", str(exc)) from None
     description = head.get("description", "")
-    if not isinstance(description, str):
-        raise fail(source, "scenario", f"description = {description!r} is not allowed: must be a string")
+    if limits.description_problem(description):
+        raise fail(source, "scenario", str(limits.description_problem(description)))
     return {"name": name, "kind": kind, "description": description, "expected": expected, "verdict": verdict}
 
 
