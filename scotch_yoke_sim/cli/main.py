@@ -173,7 +173,9 @@ def _main(argv: list[str] | None) -> int:
     args = _parser(argv).parse_args(argv)
     console = Console(getattr(args, "level", "normal"))
     too_long = out_problem(args.out) if getattr(args, "out", None) is not None else None
-    if too_long:  # every command that takes --out, before it loads or writes anything
+    if too_long is None and getattr(args, "run_dir", None) is not None:  # report, view, recover: RUN_DIR
+        too_long = out_problem(args.run_dir, "RUN_DIR")
+    if too_long:  # every command that takes a folder, before it loads or writes anything
         console.error(too_long)
         return 2
     command = {c.name: c for c in _commands()}[args.command or "study"]

@@ -32,7 +32,11 @@ def resolve(arg: str | Path, want: str) -> Path:
     .toml). Raises ScenarioError saying what exists, or which command takes the file."""
     path = Path(arg)
     shipped = resources.shipped_scenarios()
-    if not path.exists():
+    try:
+        exists = path.exists()
+    except OSError as exc:  # a name over NAME_MAX, a path over PATH_MAX (pathlib raises ENAMETOOLONG)
+        raise ScenarioError(f"{str(arg)[:80]}...: cannot be a {want} file ({exc.strerror})") from None
+    if not exists:
         name = path.name.removesuffix(".toml")
         if path.parent == Path(".") and name in shipped:
             path = shipped[name]
