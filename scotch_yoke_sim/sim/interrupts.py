@@ -92,7 +92,26 @@ def handle_signals(then_ignore: bool = False) -> Iterator[None]:
     try:
         yield
     finally:
-        _restore({s: signal.SIG_IGN for s in previous} if then_ignore else previous)
+        if then_ignore:
+            _ignore_from_now(list(previous))
+        else:
+            _restore(previous)
+
+
+def _ignore_from_now(signums: list[int]) -> None:
+    """Ignore `signums` from now on, also one that arrived a moment ago and is still pending in
+    Python: a pending signal that finds its handler SIG_IGN makes Python raise OSError ("Signal 2
+    ignored due to race condition") at the next bytecode, wherever that is; here it is raised
+    inside the loop below, and dropped."""
+    _restore({s: (lambda signum, frame: None) for s in signums})  # pending ones run a handler that does nothing
+    _restore({s: signal.SIG_IGN for s in signums})
+    for _ in range(len(signums) + 1):
+        try:
+            for _ in range(3):  # a backward jump: the interpreter handles pending signals here
+                pass
+            return
+        except OSError:
+            continue
 
 
 class _Deferral:

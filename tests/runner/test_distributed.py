@@ -221,8 +221,30 @@ def test_a_scheduler_that_does_not_answer_is_refused_within_the_timeout():
         distributed.check_scheduler("tcp://127.0.0.1:1", timeout_s=1.0)
     with pytest.raises(distributed.SchedulerError, match="not this machine"):
         distributed.check_scheduler("tcp://10.1.2.3:1")
-    with pytest.raises(distributed.SchedulerError, match="no Dask scheduler answered"):  # trusted: then tried
-        distributed.check_scheduler("tcp://10.1.2.3:1", trust=True, timeout_s=1.0)
+
+
+GARBAGE_SERVER = """
+import socket, sys, threading
+from scotch_yoke_sim.runner.distributed import SchedulerError, check_scheduler
+srv = socket.create_server(("127.0.0.1", 0))
+def serve():
+    while True:
+        conn, _ = srv.accept()
+        conn.sendall(bytes(range(256)) * 64)  # not Dask: its first 8 bytes read as an absurd frame length
+threading.Thread(target=serve, daemon=True).start()
+try:
+    check_scheduler(f"tcp://127.0.0.1:{srv.getsockname()[1]}", timeout_s=5.0)
+except SchedulerError as exc:
+    print(exc)
+"""
+
+
+def test_something_else_than_a_scheduler_at_the_address_is_refused():
+    """Another program at the address (here a server of garbage bytes): the probe's error, not
+    Dask's MemoryError or a hang. In a process of its own: a failed client may leave Dask's
+    state behind."""
+    res = subprocess.run([sys.executable, "-c", GARBAGE_SERVER], capture_output=True, text=True, timeout=120)
+    assert "no Dask scheduler answered within 5 s" in res.stdout and "Traceback" not in res.stderr, res.stderr
 
 
 def test_workers_of_other_versions_are_refused_and_a_local_clusters_dashboard_is_said(monkeypatch):
