@@ -302,8 +302,10 @@ def test_signals_while_a_runs_files_are_written_wait_for_them(tmp_path, monkeypa
 
 def test_a_burst_of_signals_ends_the_command_once_without_a_traceback(tmp_path):
     """SIGINT and SIGTERM, alternately and without pause, from the middle of a run until the
-    process has exited: the first ends the run (exit 130, its summary says so); the rest, also
-    those after the command's own handling, neither kill the process nor print a traceback."""
+    process has exited: the first one handled ends the run (exit 130 or 143, the message and the
+    summary saying the same one: with hundreds of thousands of signals a second, which of the two
+    Python handles first is not fixed); the rest, also those after the command's own handling,
+    neither kill the process nor print a traceback."""
     out = tmp_path / "o"
     proc = start("-m", "scotch_yoke_sim", "run", str(closed_loop(tmp_path, "long", 60.0)), "--out", str(out))
     run_dir = out / "long" / "long"
@@ -318,10 +320,11 @@ def test_a_burst_of_signals_ends_the_command_once_without_a_traceback(tmp_path):
         sent += 1
     rc, _, err = finish(proc)
     assert sent > 1, sent
-    assert rc == 130, (rc, sent, err[-3000:])
-    assert "Traceback" not in err and "interrupted (Ctrl-C)" in err, err[-3000:]
+    how = {130: "interrupted (Ctrl-C)", 143: "terminated (SIGTERM)"}
+    assert rc in how, (rc, sent, err[-3000:])
+    assert "Traceback" not in err and how[rc] in err, err[-3000:]
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert summary["complete"] is False and summary["reason"].startswith("interrupted (Ctrl-C) at t = ")
+    assert summary["complete"] is False and summary["reason"].startswith(f"{how[rc]} at t = ")
     assert not list(run_dir.glob("*.part"))
 
 
