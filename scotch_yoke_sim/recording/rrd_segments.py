@@ -27,7 +27,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from ..rundir.run_folder import PART_SUFFIX, RecordingError, commit_part, part_path, recording_error
+from ..rundir.run_folder import PART_SUFFIX, RecordingError, atomic_write_bytes, commit_part, part_path, recording_error
 from .rerun_tool import rerun_command
 
 SEGMENT_SUFFIX = ".rrd"
@@ -73,23 +73,7 @@ class SegmentWriter:
         the OS (not fsynced: a kill of this process loses nothing the OS has), renamed. An
         OSError (full disk, file size limit, no permission) removes the unfinished file and
         raises RecordingError naming the segment."""
-        segment = self.folder / f"{self.count + 1:06d}{SEGMENT_SUFFIX}"
-        temporary = part_path(segment)
-        try:
-            fd = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
-            try:
-                view, done = memoryview(data), 0
-                while done < len(view):
-                    done += os.write(fd, view[done:])
-            finally:
-                os.close(fd)
-            os.replace(temporary, segment)
-        except OSError as exc:
-            try:
-                temporary.unlink()
-            except OSError:
-                pass
-            raise recording_error("could not write", segment, exc) from exc
+        segment = atomic_write_bytes(self.folder / f"{self.count + 1:06d}{SEGMENT_SUFFIX}", data, durable=False)
         self.count += 1
         self.bytes_written += len(data)
         return segment

@@ -75,13 +75,15 @@ def fsync_dir(directory: Path) -> None:
         os.close(fd)
 
 
-def commit_part(part: Path, final: Path) -> None:
-    """Rename a fully written and closed `part` file to `final`; RecordingError on failure."""
+def commit_part(part: Path, final: Path, durable: bool = True) -> None:
+    """Rename a fully written and closed `part` file to `final` (`durable`: the rename synced to
+    disk too); RecordingError on failure."""
     try:
         os.replace(part, final)
     except OSError as exc:
         raise recording_error("could not rename the finished file to", final, exc) from exc
-    fsync_dir(final.parent)
+    if durable:
+        fsync_dir(final.parent)
 
 
 def close_quietly(f: IO[bytes] | None) -> None:
@@ -163,8 +165,10 @@ class PartFileRecorder:
         self._file = None
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> Path:
+def atomic_write_bytes(path: Path, data: bytes, durable: bool = True) -> Path:
     """Write `data` to `path` atomically: `<path>.part`, fsync, rename. RecordingError on failure.
+    `durable=False`: no fsync, the file only handed to the OS (it survives a kill of this process,
+    not a power loss), for files written often while a run goes.
 
     On failure the temporary file is removed and `path` is left as it was.
     """
@@ -174,14 +178,15 @@ def atomic_write_bytes(path: Path, data: bytes) -> Path:
         with open(tmp, "wb") as f:
             f.write(data)
             f.flush()
-            os.fsync(f.fileno())
+            if durable:
+                os.fsync(f.fileno())
     except OSError as exc:
         try:
             tmp.unlink()
         except OSError:
             pass
         raise recording_error("could not write", path, exc) from exc
-    commit_part(tmp, path)
+    commit_part(tmp, path, durable)
     return path
 
 
