@@ -138,11 +138,14 @@
     <tendonpos name="length_lower_right" tendon="spring_lower_right"/>
   </sensor>
 
-  <!-- The crank's bearing friction at O and A (eq. 20-21), from the reactions of the step before:
-       the engine plugin scotch_yoke.crank_friction (scotch_yoke_sim/model/_crank_friction_plugin.c),
-       which `import mujoco` loads where scotch-yoke-sim is installed (or mujoco.mj_loadPluginLibrary).
+  <!-- The crank's bearing friction at O and A (eq. 20-21), from the reactions of the step before,
+       the slot's and rail's dry friction and the prescribed drive: the engine plugin
+       scotch_yoke.crank_friction (scotch_yoke_sim/model/_crank_friction_plugin.c), which
+       `import mujoco` loads where scotch-yoke-sim is installed (or mujoco.mj_loadPluginLibrary).
        Its numeric: c_O, c_A = mu r / sqrt(1 + mu^2) [m] (eq. 21, mu = 0.2, r = 0.01 m), the block's
-       mass [kg], t_on [s] (the friction acts from then) and armed (0: off). Where the plugin is not
+       mass [kg], t_on [s] (the friction acts from then), armed (0: off), the slot's and rail's
+       friction coefficients, the rail's guide spacing [m], and driven (1: the drive equality's
+       target moves as target0 [rad] + speed [rad/s] t, the next two). Where the plugin is not
        available, scotch_yoke_sim.model.plant parses this file without the block below, and a run
        applies the friction itself, step by step. -->
   <!-- friction-plugin: begin -->
@@ -155,6 +158,6 @@
   </extension>
   <!-- friction-plugin: end -->
   <custom>
-    <numeric name="scotch_yoke_crank_friction" data="0.0019611613513818406 0.0019611613513818406 0.5 0 1"/>
+    <numeric name="scotch_yoke_crank_friction" data="0.0019611613513818406 0.0019611613513818406 0.5 0 1 0 0 0.3 0 0 0"/>
   </custom>
 </mujoco>

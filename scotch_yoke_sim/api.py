@@ -110,13 +110,16 @@ def compile_model(scenario: Scenario | str | Path | Mapping[str, Any], case: str
     `data.ctrl[0]` (the motor on joint O, N m; a run's `tau` column is what its controller
     applied); its drive equality is inactive. A constant-speed scenario has one model per case
     (`case`: one of its [run] cases, default the first): its crank is held by the drive equality,
-    whose target `model.eq_data[drive, 0]` the run advances every step (phi0 + w t, led by the
-    constraint's lag). The crank's bearing friction (eq. 20-21) is in the model, as the engine
-    plugin scotch_yoke.crank_friction (scotch_yoke_sim.model.plugin), armed from the run's
-    friction start (its custom numeric `scotch_yoke_crank_friction`: c_O, c_A, block_mass, t_on,
-    armed), so a plain `mj_step` loop has it as the run had it. Where the plugin is not available
-    (model.plugin.why_not()), or for a friction model other than the built-in "wilson-sadler", the
-    model has none: add the run's `fric_O` + `fric_A` in `data.qfrc_applied` at joint O."""
+    whose target `model.eq_data[drive, 0]` moves every step (phi0 + w t, led by the constraint's
+    lag). The crank's bearing friction (eq. 20-21), the slot's and rail's friction and the moving
+    drive target are in the model, as the engine plugin scotch_yoke.crank_friction
+    (scotch_yoke_sim.model.plugin), armed from the run's friction start (its custom numeric
+    `scotch_yoke_crank_friction`, model.plant.FRICTION_FIELDS), so a plain `mj_step` loop has them
+    as the run had them (the plugin writes the next step's target and levels into the model).
+    Where the plugin is not available (model.plugin.why_not()), or for a friction model other than
+    the built-in "wilson-sadler", the model has none of them: add the run's `fric_O` + `fric_A` in
+    `data.qfrc_applied` at joint O, set its slot and rail levels in `model.dof_frictionloss` and
+    the target each step."""
     sc = load_scenario(scenario)
     params, speed, friction_start = sc.params, None, sc.loop.friction_start
     if sc.kind == "constant-speed":
@@ -138,9 +141,14 @@ def compile_model(scenario: Scenario | str | Path | Mapping[str, Any], case: str
     model: mujoco.MjModel = spec.compile()
     adr = int(model.numeric_adr[model.numeric(FRICTION_NUMERIC).id])
     numeric = plant.model.numeric_data[plant.friction_numeric:plant.friction_numeric + len(FRICTION_FIELDS)].copy()
-    if friction_start is not None and plant.has_plugin and getattr(friction_model(params.friction_model), "native", False):
+    native = plant.has_plugin and getattr(friction_model(params.friction_model), "native", False)
+    if friction_start is not None and native:
         numeric[FRICTION_FIELDS.index("t_on")] = friction_start - 0.5 * model.opt.timestep  # as the step kernel arms it
         numeric[FRICTION_FIELDS.index("armed")] = 1.0
+    if speed is not None and native:  # the drive's target moves as the step kernel moves it
+        numeric[FRICTION_FIELDS.index("driven")] = 1.0
+        numeric[FRICTION_FIELDS.index("drive_target0")] = plant.model.eq_data[plant.eq_drive, 0]  # phi0 + lead w
+        numeric[FRICTION_FIELDS.index("drive_speed")] = speed
     model.numeric_data[adr:adr + len(FRICTION_FIELDS)] = numeric
     return model
 

@@ -17,6 +17,19 @@ from scotch_yoke_sim.config.settings import CASES
 from scotch_yoke_sim.model.params import Params
 
 
+@pytest.fixture(autouse=True, scope="session")
+def ctrl_c_reaches_the_commands_under_test():
+    """A suite started in the background of a non-interactive shell inherits SIGINT ignored, and
+    so would every command it starts (an ignored signal stays ignored across exec): the tests
+    that press Ctrl-C on a real command would see it ignored. Python's own handler, installed
+    here, is reset to the default in each child, which then handles Ctrl-C as a user's would."""
+    import signal
+
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+
+
 @pytest.fixture(scope="session")
 def paper_runs():
     """{case name: (params, RunResult, figures)} for the paper's parameters, full-rate traces."""

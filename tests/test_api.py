@@ -178,6 +178,31 @@ def test_compile_model_stepped_by_plain_mj_step_reproduces_a_runs_trace(tmp_path
     np.testing.assert_allclose(dphi, w["dphi"], rtol=0, atol=1e-9)
 
 
+def test_compile_model_of_a_constant_speed_case_runs_the_case_under_plain_mj_step(tmp_path) -> None:
+    """The balanced case with friction, from its keyframe, stepped by plain mujoco.mj_step with no
+    input at all: the plugin moves the drive's target and applies the friction, so the crank turns
+    at the design speed and the motion and torque follow the run's to round-off."""
+    import mujoco
+
+    sc = sy.with_values("paper_constant_speed", {"run.cycles": 2, "run.cases": ["balanced_friction"], "run.record_rate_hz": None})
+    run = sy.run_scenario(sc, out=None, record=False).runs
+    w = next(r for r in run if r.name.endswith("balanced_friction")).signals("window")
+    model = sy.compile_model(sc, "balanced_friction")
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    O = model.joint("O")
+    n = int(round(w["t"][-1] / model.opt.timestep)) + 1
+    phi, friction = np.empty(n), np.empty(n)
+    for i in range(n):
+        phi[i] = data.qpos[O.qposadr[0]]
+        mujoco.mj_step(model, data)
+        friction[i] = data.plugin_state[0]
+    last = slice(n - len(w["t"]), n)  # the run's window: its last revolution
+    np.testing.assert_allclose(phi[last], w["phi"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(friction[last], w["fric_O"] + w["fric_A"], rtol=1e-6, atol=1e-9)
+    assert (friction[last] < 0).all()
+
+
 def test_compile_model_of_each_constant_speed_case_and_bad_cases() -> None:
     import mujoco
 

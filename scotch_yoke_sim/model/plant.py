@@ -43,12 +43,16 @@ from .params import Params
 from .trace import SPRING_NAMES
 
 FRICTION_NUMERIC = "scotch_yoke_crank_friction"
-"""The custom numeric from which the friction plugin (model.plugin) reads a model's crank bearing
-friction at every step; its fields, in order, are FRICTION_FIELDS."""
-FRICTION_FIELDS = ("c_O", "c_A", "block_mass", "t_on", "armed")
+"""The custom numeric from which the model's engine plugin (model.plugin) reads, at every step, the
+friction and drive it applies; its fields, in order, are FRICTION_FIELDS."""
+FRICTION_FIELDS = ("c_O", "c_A", "block_mass", "t_on", "armed", "mu_slot", "mu_rail", "rail_b",
+                   "driven", "drive_target0", "drive_speed")
 """c_O, c_A: the bearings' torque per newton of load [m] (eq. 21, Friction); block_mass [kg];
-t_on: friction acts from this time [s]; armed: 1 when the plugin applies it (a Plant's model is
-unarmed: the step kernel arms it for the runs it steps inside MuJoCo), 0 otherwise."""
+t_on: friction acts from this time [s]; armed: 1 when the plugin applies the friction (a Plant's
+model is unarmed: the step kernel arms it for the runs it steps inside MuJoCo), 0 otherwise;
+mu_slot, mu_rail: the prismatic joints' friction coefficients, rail_b: the rail's guide spacing
+[m] (Friction.levels); driven: 1 when the plugin moves the drive equality's target after every
+step to drive_target0 [rad] + drive_speed [rad/s] t (StepKernel.step), 0 otherwise."""
 _PLUGIN_BLOCK = re.compile(r"<extension>(?:(?!</extension>).)*" + re.escape(plugin.NAME) + r".*?</extension>", re.S)
 
 _FRICTION_DOF = mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF
@@ -98,7 +102,11 @@ def build_spec(params: Params, numerics: Numerics, model_xml: str | None = None)
     # friction opposing the velocity to within a fraction of a degree of each reversal.
     for joint in spec.joints:
         joint.solref_friction = [numerics.constraint_timeconst_steps * numerics.timestep, 1.0]
-    if spec.numeric(FRICTION_NUMERIC) is None:  # (a model written by a run has it already)
+    numeric = spec.numeric(FRICTION_NUMERIC)  # (a model written by a run has it already)
+    if numeric is not None and numeric.size != len(FRICTION_FIELDS):  # (written by an earlier release)
+        spec.delete(numeric)
+        numeric = None
+    if numeric is None:
         spec.add_numeric(name=FRICTION_NUMERIC, size=len(FRICTION_FIELDS))  # filled by Plant, unarmed
     return spec
 
@@ -170,7 +178,9 @@ class Plant:
                             int(adr["torque_rail"]), int(self.dof_slot), int(self.dof_rail))
         f = Friction(params)
         self.friction_numeric = adr_f = int(m.numeric_adr[m.numeric(FRICTION_NUMERIC).id])
-        m.numeric_data[adr_f:adr_f + len(FRICTION_FIELDS)] = [f.c_O, f.c_A, params.block_mass, math.inf, 0.0]
+        m.numeric_data[adr_f:adr_f + len(FRICTION_FIELDS)] = [f.c_O, f.c_A, params.block_mass, math.inf, 0.0,
+                                                               params.friction_slot, params.friction_rail,
+                                                               params.rail_guide_spacing, 0.0, 0.0, 0.0]
         instance = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, plugin.INSTANCE)
         self.has_plugin = instance >= 0  # the friction plugin: its state holds the torque it applied
         self.plugin_state_adr = int(m.plugin_stateadr[instance]) if self.has_plugin else -1

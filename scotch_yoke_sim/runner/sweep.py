@@ -293,7 +293,7 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
     `stop`, once set, ends it (raising Stopped) at its next divergence check."""
     closed = group[0].case is None
     plants = [_plant(s, closed) for s in group]
-    native = steps_natively(plants, closed)  # blocks between controller ticks stepped inside MuJoCo
+    native = steps_natively(plants)  # blocks (between controller ticks) stepped inside MuJoCo
     sims = BatchSim(plants, nthread=nthread, persistent=native)
     arr = lambda f: np.array([f(s) for s in group], dtype=float)  # noqa: E731
     drive = Drive(speed=None if closed else arr(lambda s: s.params.design_speed), phi0=np.zeros(len(group)),

@@ -14,9 +14,12 @@ Arrays: inputs `eq_data` (N, neq, mjNEQDATA), `frictionloss` (N, nv), `qfrc_appl
 the state at its start (as mj_step), `sensordata`, `qacc`.
 
 A BatchSim made `persistent` keeps one MjData per simulation (the outputs of a simulation's
-last step are still there when its next call starts), which the friction plugin needs
+last step are still there when its next call starts), which the engine plugin needs
 (scotch_yoke_sim.model.plugin reads the step before's reactions from them); `advance` then steps
-n substeps in one call and records every step's rows (Batch.rollout; its repeated calls skip the
+n substeps in one call and records every step's rows. (A call runs each simulation on a model
+that holds its per-simulation fields, which the plugin's writes of the next step's inputs change
+for the call's later substeps, not in the fields: the kernel sets the first substep's inputs of
+every call itself.) (Batch.rollout; its repeated calls skip the
 public call's argument checks where MuJoCo's binding has the shape `_fast_rollout` checks).
 """
 

@@ -66,13 +66,13 @@ class NativeSims(Sims, Protocol):
     def advance(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
 
 
-def steps_natively(plants: Sequence[Plant], closed_loop: bool) -> bool:
-    """Whether a kernel over these plants can step blocks inside MuJoCo (`StepKernel.advance`):
-    a closed loop (a prescribed drive moves its target every step), no slot or rail friction
-    (MuJoCo's frictionloss, set between steps), and the friction plugin in every plant's model (Plant.has_plugin)."""
-    prismatic = any(p.params.friction_slot > 0 or p.params.friction_rail > 0 for p in plants)
+def steps_natively(plants: Sequence[Plant]) -> bool:
+    """Whether a kernel over these plants can step blocks inside MuJoCo (`StepKernel.advance`): the
+    friction model is the engine plugin's and the plugin is in every plant's model (Plant.has_plugin).
+    The plugin then applies the crank's bearing friction, sets the slot's and rail's friction
+    levels and moves the prescribed drive's target at every step, as `step` does."""
     compiled = all(getattr(friction_model(p.params.friction_model), "native", False) for p in plants)  # the plugin's model
-    return closed_loop and not prismatic and compiled and all(p.has_plugin for p in plants)
+    return compiled and all(p.has_plugin for p in plants)
 
 
 class BankController(Protocol):
@@ -155,17 +155,26 @@ class StepKernel:
         sims.read_state(r.state[:, 0])
         r.sensordata[:, 0], r.qacc[:, 0] = sims.sensordata, sims.qacc
         r.applied[:, 0] = sims.qfrc_applied[:, p0.dof_O]
-        self.native = native  # blocks stepped inside MuJoCo, the friction by the model's plugin
+        self.native = native  # blocks stepped inside MuJoCo, the friction and the drive by the model's plugin
         if native:
-            if drive.speed is not None or self._prismatic or not self._friction.native:
-                raise ValueError("native stepping is for closed loops without slot or rail friction (steps_natively)")
+            if not self._friction.native:
+                raise ValueError("native stepping needs the friction model of the engine plugin (steps_natively)")
             if not all(p.has_plugin for p in plants):  # without it the friction would be missing
                 raise RuntimeError(f"native stepping needs models with the friction plugin: {plugin.why_not()}")
-            adr = p0.friction_numeric
-            self._armed = adr + FRICTION_FIELDS.index("armed")  # the numeric's column saying whether it acts
-            numeric = cast(NativeSims, sims).numeric_data
-            numeric[:, adr + FRICTION_FIELDS.index("t_on")] = self._t_on
-            numeric[:, self._armed] = np.isfinite(self._t_on)
+            self._arm(cast(NativeSims, sims).numeric_data, lead)
+
+    def _arm(self, numeric: np.ndarray, lead: np.ndarray) -> None:
+        """Natively: what the plugin applies, in each simulation's numeric (FRICTION_FIELDS, (N, ...)):
+        the friction from t_on (armed where it ever acts) and the drive's moving target."""
+        drive, field = self.drive, FRICTION_FIELDS.index
+        adr = self.plant.friction_numeric
+        self._armed = adr + field("armed")  # the numeric's column saying whether the friction acts
+        numeric[:, adr + field("t_on")] = self._t_on
+        numeric[:, self._armed] = np.isfinite(self._t_on)
+        if drive.speed is not None:
+            numeric[:, adr + field("driven")] = 1.0
+            numeric[:, adr + field("drive_target0")] = drive.phi0 + lead * drive.speed
+            numeric[:, adr + field("drive_speed")] = drive.speed
 
     # -- per step ---------------------------------------------------------------------------
     def step(self, i: int, j: int) -> None:
@@ -173,22 +182,31 @@ class StepKernel:
 
         The friction work is skipped while no variant's friction acts, the prismatic friction
         while none has any, the divergence bookkeeping until a variant diverges (`scan`)."""
-        s, p = self.sims, self.plant
+        s = self.sims
         state, now, out = self._rows[j]  # now[0]: time [s], now[1 + qpos index]: positions
         s.read_state(state)  # the start-of-step state, logged before the inputs (which it does not hold)
-        if self._target0 is not None:  # prescribed motion: the drive equality's target, led by its lag
-            self._eq[p.eq_drive, 0] = self._target0 + self._speed * now[0]
-        if not self._all_on and self._i_first_on is not None and i >= self._i_first_on:
-            self.friction_on |= state[:, 0] >= self._t_on
-            self._any_on, self._all_on = bool(self.friction_on.any()), bool(self.friction_on.all())
-        if self._any_on:
-            self._applied[j] = self._apply_friction()
+        self._inputs(i, j, state, now, crank=True)
         if self.controller is not None and i % self.steps_per_control == 0:
             self._tick(i, now)
         s.step()
         sensordata, qacc = out
         sensordata[...] = s.sensordata
         qacc[...] = s.qacc
+
+    def _inputs(self, i: int, j: int, state: np.ndarray, now, crank: bool) -> None:
+        """Step i's inputs set between steps, from its start-of-step state (logged in row j): the
+        prescribed drive's target, and once a variant's friction acts, the slot's and rail's
+        friction levels and (`crank`) the crank's bearing friction. (Natively the plugin applies the
+        crank's and sets the others for every later step of a block.)"""
+        if self._target0 is not None:  # prescribed motion: the drive equality's target, led by its lag
+            self._eq[self.plant.eq_drive, 0] = self._target0 + self._speed * now[0]
+        if not self._all_on and self._i_first_on is not None and i >= self._i_first_on:
+            self.friction_on |= state[:, 0] >= self._t_on
+            self._any_on, self._all_on = bool(self.friction_on.any()), bool(self.friction_on.all())
+        if self._any_on and (crank or self._prismatic):
+            applied = self._apply_friction(crank)
+            if crank:
+                self._applied[j] = applied
 
     def block(self, i: int, j: int, rows: int, n_steps: int, most: int) -> int:
         """Steps in the block that starts at run step i in chunk row j: up to the chunk's end
@@ -207,6 +225,7 @@ class StepKernel:
             return
         state, now, _ = self._rows[j]
         self.sims.read_state(state)
+        self._inputs(i, j, state, now, crank=False)  # the block's first step's (a call does not keep the plugin's)
         if self.controller is not None and i % self.steps_per_control == 0:
             self._tick(i, now)
         after, sensordata, qacc = cast(NativeSims, self.sims).advance(k)
@@ -225,15 +244,17 @@ class StepKernel:
         row = [est[k] for k in self.estimate_names]
         self.estimates[:, (i // self.steps_per_control) % self.n_est] = row if self.n == 1 else np.stack(row, -1)
 
-    def _apply_friction(self):
+    def _apply_friction(self, crank: bool = True):
         """Eq. 20-21 from the loads of the step before (still the simulations' outputs, as logged
-        in the row before): the bearing torque at O for the step, returned, and the prismatic
-        joints' dry-friction levels. The levels are not logged: `decode` computes them again from
-        the logged rows with the same functions (Plant.loads, Friction.levels)."""
+        in the row before): with `crank` the bearing torque at O for the step, returned, and the
+        prismatic joints' dry-friction levels. The levels are not logged: `decode` computes them
+        again from the logged rows with the same functions (Plant.loads, Friction.levels)."""
         p, loads = self.plant, self._loads()
         on = 1.0 if self._all_on else self.friction_on
-        applied = signed(self._friction.crank_level(loads[0], loads[1]) * on, self._qvel[p.dof_O])  # O and A, at O
-        self._qfrc[p.dof_O] = applied
+        applied = None
+        if crank:
+            applied = signed(self._friction.crank_level(loads[0], loads[1]) * on, self._qvel[p.dof_O])  # O and A, at O
+            self._qfrc[p.dof_O] = applied
         if self._prismatic:
             lv = self._friction.levels(*loads)
             self._fl[p.dof_slot], self._fl[p.dof_rail] = lv.slot * on, lv.rail * on

@@ -134,8 +134,8 @@ class ChunkLoop:
     """The one loop over the step kernel: a single run (N = 1) and a batch of N variants in
     lockstep (runner.sweep) both step through it.
 
-    Blocks of steps (StepKernel.block: at most one controller tick, at its start; at constant
-    speed at most `scan_every` steps) are followed by a divergence check (a diverged variant is
+    Blocks of steps (StepKernel.block: at most one controller tick, at its start; stepped
+    step by step in Python at constant speed, at most `scan_every` steps) are followed by a divergence check (a diverged variant is
     parked and keeps its steps up to the last good one), then `check()` (an interruption raises
     there) and `on_step(i)` for each step of the block (tests). Every `rows` steps, and at the
     end (`flush(final=True)`), each variant's rows are decoded into trace columns and handed to
@@ -163,7 +163,7 @@ class ChunkLoop:
         """Step to the end, or until every simulation diverged; exceptions (an interruption, a
         failing writer) propagate with the loop's state kept."""
         kernel, n_steps, check = self.kernel, self.n_steps, self.check
-        most = n_steps if kernel.controller is not None else self.scan_every
+        most = n_steps if kernel.controller is not None or kernel.native else self.scan_every
         i = self.base + self.rows
         while i < n_steps:
             k = kernel.block(i, self.rows + 1, self.chunk_rows, n_steps, most)
@@ -335,7 +335,7 @@ def _kernel(plant: Plant, config: RunConfig, controller: Controller | None,
                   friction_start=one(math.inf if config.friction_start is None else config.friction_start),
                   max_speed=one(config.max_speed))
     if native is None or native:
-        native = steps_natively([plant], controller is not None)  # a batch of one: MuJoCo steps each block
+        native = steps_natively([plant])  # a batch of one: MuJoCo steps each block
     sims = BatchSim([plant], nthread=1, persistent=True) if native else SingleSim(plant)
     bank = cast("BankController | None", controller)  # one controller: the bank of one (floats)
     return StepKernel(sims, [plant], drive, flush_every, bank, steps_per_control, native), n_steps, every, flush_every

@@ -5,6 +5,7 @@ same physics as the per-step Python path, bit for bit."""
 import ctypes
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -29,10 +30,8 @@ def test_the_plugin_is_built_and_in_use():
     assert plugin.available(), plugin.why_not()
     assert plugin.why_not() is None and plugin.status().endswith(plugin.NAME)
     assert Plant(Params()).has_plugin and Plant(Params()).model.nplugin == 1
-    assert steps_natively([Plant(Params())], closed_loop=True)
-    # what needs Python between two steps keeps the per-step path
-    assert not steps_natively([Plant(Params())], closed_loop=False)  # the prescribed drive's target
-    assert not steps_natively([Plant(Params()), Plant(Params(friction_rail=0.1))], closed_loop=True)
+    assert steps_natively([Plant(Params())])
+    assert steps_natively([Plant(Params()), Plant(Params(friction_rail=0.1))])  # prismatic friction too
 
 
 def closed_loop(params: Params, friction_start: float | None, native_steps: bool | None, duration: float = 0.3):
@@ -61,6 +60,84 @@ def test_a_closed_loop_stepped_inside_mujoco_equals_the_python_steps_bit_for_bit
     on = python["t"] >= friction_start
     assert (python["fric_total"][on] < 0).mean() > 0.99  # the friction acted (against the forward crank)
     assert not python["fric_total"][~on].any()
+
+
+def constant_speed(params: Params, friction_start: float | None, native_steps: bool | None, duration: float = 0.25):
+    plant = Plant(params)
+    cfg = RunConfig(duration=duration, speed=params.design_speed, friction_start=friction_start,
+                    record_rate_hz=None, chunk_seconds=0.0537, window_seconds=duration)
+    result = run(plant, cfg, native=native_steps)
+    assert result.complete, result.reason
+    return result.trace.columns()
+
+
+@pytest.mark.parametrize("params, friction_start", [
+    (Params(), 0.0),  # the paper's balanced case with friction
+    (Params(springs=False), None),  # unbalanced, no friction: the drive alone
+    (Params(friction_slot=0.1, friction_rail=0.05), 0.0),  # the prismatic joints' friction from the first step
+    (Params(friction_slot=0.2, friction_rail=0.0, rail_guide_spacing=0.1, springs=False), 0.1237),  # mid-chunk
+])
+def test_a_constant_speed_run_stepped_inside_mujoco_equals_the_python_steps_bit_for_bit(params, friction_start):
+    """The plugin moves the drive's target and sets the slot's and rail's friction after every
+    step (`advance`), as the kernel does before it in Python: every trace column the same bits."""
+    inside, python = constant_speed(params, friction_start, None), constant_speed(params, friction_start, False)
+    for name in python:
+        np.testing.assert_array_equal(inside[name], python[name], err_msg=name)
+    if params.friction_slot > 0 and friction_start is not None:
+        on = python["t"] > friction_start + 1e-3
+        assert (np.abs(python["fric_slot"][on]) > 0).mean() > 0.9  # the slot's friction acted
+
+
+def test_a_closed_loop_with_prismatic_friction_stepped_inside_mujoco_equals_the_python_steps():
+    params = Params(friction_slot=0.1, friction_rail=0.1)
+    inside, python = closed_loop(params, 0.02, None, 0.2), closed_loop(params, 0.02, False, 0.2)
+    for name in python:
+        np.testing.assert_array_equal(inside[name], python[name], err_msg=name)
+    assert (np.abs(python["fric_rail"][python["t"] > 0.03]) > 0).mean() > 0.9
+
+
+def test_plain_mujoco_on_an_armed_driven_model_sets_each_next_steps_inputs():
+    """After each mj_step the plugin has written the next step's drive target (target0 + speed t)
+    and the slot's and rail's friction levels (Friction.levels on the loads just reported) into
+    the model, from t_on on; before t_on the levels are zero."""
+    params = Params(friction_slot=0.15, friction_rail=0.08)
+    plant = Plant(params)
+    plant.start(0.0, params.design_speed, params.design_speed)
+    m, d, f = plant.model, plant.data, FRICTION_FIELDS.index
+    numeric = m.numeric_data[plant.friction_numeric:]
+    numeric[f("t_on")], numeric[f("armed")] = 0.01, 1.0
+    numeric[f("driven")], numeric[f("drive_target0")], numeric[f("drive_speed")] = 1.0, 0.25, params.design_speed
+    levels = Friction(params)
+    for _ in range(300):
+        mujoco.mj_step(m, d)
+        assert m.eq_data[plant.eq_drive, 0] == 0.25 + params.design_speed * d.time
+        lv = levels.levels(*plant.loads(d.sensordata.copy(), d.qacc.copy()))
+        on = 1.0 if d.time >= 0.01 else 0.0
+        assert m.dof_frictionloss[plant.dof_slot] == lv.slot * on
+        assert m.dof_frictionloss[plant.dof_rail] == lv.rail * on
+    assert m.dof_frictionloss[plant.dof_slot] > 0 and m.dof_frictionloss[plant.dof_rail] > 0
+
+
+def test_a_model_written_by_an_earlier_release_keeps_its_crank_friction():
+    """A run's recorded MJCF from before the drive moved into the plugin has a five-field numeric:
+    the plugin still loads it and applies the crank's friction, and nothing else."""
+    xml = MJCF.read_text()
+    numeric = re.search(r'<numeric name="scotch_yoke_crank_friction" data="([^"]*)"', xml)
+    assert numeric is not None and len(numeric.group(1).split()) == len(FRICTION_FIELDS)
+    old = xml.replace(numeric.group(1), " ".join(numeric.group(1).split()[:5]))
+    model = mujoco.MjModel.from_xml_string(old)
+    assert model.numeric_size[0] == 5 and model.nplugin == 1
+    data = mujoco.MjData(model)
+    data.qvel[model.joint("O").dofadr[0]] = 10 * math.pi
+    mujoco.mj_forward(model, data)
+    reader = Plant(Params())
+    for _ in range(50):
+        F01, F21, *_ = reader.loads(data.sensordata.copy(), data.qacc.copy(), prismatic=False)
+        expected = signed(Friction(Params()).crank_level(F01, F21), float(data.qvel[reader.dof_O]))
+        mujoco.mj_step(model, data)
+        assert data.plugin_state[0] == expected != 0  # the crank's friction, as before
+    assert not model.dof_frictionloss.any()
+    assert Plant(Params(), model_xml=old).model.numeric_size[0] == len(FRICTION_FIELDS)  # the package's own model: the whole numeric
 
 
 def test_without_friction_both_ways_agree_and_apply_no_torque():
@@ -144,7 +221,7 @@ def test_another_passive_callback_leaves_the_runs_unchanged():
 def test_the_switch_turns_it_off_and_says_why():
     code = ("import scotch_yoke_sim.model.plugin as p, scotch_yoke_sim.sim.kernel as k; from scotch_yoke_sim.model.plant import Plant; "
             "from scotch_yoke_sim.model.params import Params; "
-            "print(p.available(), k.steps_natively([Plant(Params())], True), Plant(Params()).model.nplugin, p.why_not())")
+            "print(p.available(), k.steps_natively([Plant(Params())]), Plant(Params()).model.nplugin, p.why_not())")
     env = {**os.environ, "SCOTCH_YOKE_PLUGIN": "0"}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr

@@ -140,3 +140,29 @@ def test_closed_loops_in_a_native_batch_step_as_single_runs_step_by_step():
         for name in single:
             np.testing.assert_array_equal(batch[v][name], single[name], err_msg=f"variant {v}: {name}")
         assert (single["fric_total"][single["t"] >= 0.0123] < 0).all()
+
+
+def test_constant_speed_variants_in_a_native_batch_step_as_single_runs_step_by_step():
+    """Constant-speed variants, some with slot and rail friction, stepped inside MuJoCo in blocks
+    of every size (the plugin moves each drive's target and sets each prismatic level per step)
+    equal each variant stepped alone in Python, bit for bit."""
+    variants = [Params(), Params(crank_length=0.12, friction_slot=0.1), Params(springs=False, friction_rail=0.2),
+                Params(design_speed=25.0, block_mass=0.8)]
+    plants = constant_speed_plants(variants)
+    sims = BatchSim(plants, nthread=2, persistent=True)
+    k = StepKernel(sims, plants, drive(variants, 0.0123), ROWS, native=True)
+    i = 0
+    for size in (1, 7, 64, 200, ROWS):  # blocks of several sizes, to the chunk's end
+        size = min(size, ROWS - i)
+        k.advance(i, i + 1, size)
+        i += size
+    k.scan(0, 1, ROWS)
+    assert not k.diverged.any()
+    for v, p in enumerate(variants):
+        single = stepped(SingleSim(constant_speed_plants([p])[0]), constant_speed_plants([p]), [p],
+                         friction_start=0.0123)[0][0]
+        tr = Trace(ROWS + 1)
+        k.decode(v, tr.buffers, ROWS, 0)
+        tr.n = ROWS + 1
+        for name, arr in tr.columns().items():
+            np.testing.assert_array_equal(arr[1:], single[name], err_msg=f"variant {v}: {name}")
