@@ -111,6 +111,13 @@ def build_spec(params: Params, numerics: Numerics, model_xml: str | None = None)
     return spec
 
 
+def _numeric(params: Params) -> list[float]:
+    """The plugin's numeric of a plant (FRICTION_FIELDS), unarmed and not driven."""
+    f = Friction(params)
+    return [f.c_O, f.c_A, params.block_mass, math.inf, 0.0, params.friction_slot, params.friction_rail,
+            params.rail_guide_spacing, 0.0, 0.0, 0.0]
+
+
 _spec_lock = threading.Lock()
 
 
@@ -144,12 +151,37 @@ def _parsed(xml: str) -> mujoco.MjSpec:
     return spec
 
 
-class Plant:
-    """A compiled Scotch yoke with its names resolved to indices."""
+def geometry_key(params: Params) -> tuple[float, ...]:
+    """The values of `params` that shape the compiled model's structure beyond its plain fields
+    (the crank length scales every body, geom and site): plants with the same key, numerics and
+    MJCF differ only in the fields `Plant.fields` lists, and one compile serves them all. (A crank
+    whose centre of mass is at O, within MuJoCo's 1e-6 m, compiles as a "simple" body, the flag
+    of its faster paths: that too is structure.)"""
+    return (params.crank_length, abs(params.r_S1) < 1e-6)
 
-    def __init__(self, params: Params, numerics: Numerics = Numerics(), model_xml: str | None = None) -> None:
+
+class Plant:
+    """A compiled Scotch yoke with its names resolved to indices.
+
+    Made with `template` (a Plant of the same `geometry_key`, numerics and MJCF), it is not
+    compiled: it shares the template's model and data (its structure and indices) and holds in
+    `fields` its own values of the model fields its parameters change (masses, the crank's centre
+    of mass and inertia, the springs' stiffness and free length, the plugin's numeric), which a
+    batch sets per simulation (sim.backends.BatchSim, then mj_setConst per simulation for the
+    fields derived from them). Such a plant is for a batch: `start` records its initial state
+    (`initial`) in the shared data, which the batch copies before the next plant is started."""
+
+    def __init__(self, params: Params, numerics: Numerics = Numerics(), model_xml: str | None = None,
+                 template: "Plant | None" = None) -> None:
+        if template is not None:
+            self._from_template(params, numerics, model_xml, template)
+            return
         self.params = params
         self.numerics = numerics
+        self._model_xml = model_xml
+        self._template: Plant | None = None
+        self.fields: dict[str, np.ndarray] = {}  # (a compiled plant's fields are its model's)
+        self.initial: dict[str, np.ndarray] | None = None
         self.spec = build_spec(params, numerics, model_xml)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
@@ -159,12 +191,14 @@ class Plant:
         self.dof_O, self.dof_rail, self.dof_slot = (m.joint(n).dofadr[0] for n in ("O", "rail", "slot"))
         self.eq_A, self.eq_drive = m.equality("A").id, m.equality("drive").id
         self.site_O, self.site_block, self.site_rail = (m.site(n).id for n in ("O", "block_centre", "rail"))
+        self.bodies = np.array([m.body(n).id for n in ("crank", "block", "yoke")])
         self.block_x0 = float(m.body("block").pos[0])
         tc, dampratio = m.eq_solref[self.eq_drive]
         self._drive_lead = 2.0 * tc * dampratio**2  # b / k of the drive equality [s]
         self.tendons = np.array([m.tendon(f"spring_{n}").id for n in SPRING_NAMES])
         self._spring_k = m.tendon_stiffness[self.tendons].copy()
         self._spring_free = m.tendon_lengthspring[self.tendons, 0].copy()
+        self._spring_drawn: np.ndarray | None = None  # drawn lengths, scaled (for plants made on this one)
         adr = {n: m.sensor(n).adr[0] for n in ("force_O", "torque_O", "force_slot", "force_rail", "torque_rail",
                                                 "motor_torque", "crank_angle")}
         self._gravity = m.opt.gravity.copy()
@@ -176,21 +210,49 @@ class Plant:
         self._s_length = np.array([m.sensor(f"length_{n}").adr[0] for n in SPRING_NAMES])
         self._load_index = (int(adr["force_O"]), int(adr["force_slot"]), int(adr["force_rail"]),
                             int(adr["torque_rail"]), int(self.dof_slot), int(self.dof_rail))
-        f = Friction(params)
         self.friction_numeric = adr_f = int(m.numeric_adr[m.numeric(FRICTION_NUMERIC).id])
-        m.numeric_data[adr_f:adr_f + len(FRICTION_FIELDS)] = [f.c_O, f.c_A, params.block_mass, math.inf, 0.0,
-                                                               params.friction_slot, params.friction_rail,
-                                                               params.rail_guide_spacing, 0.0, 0.0, 0.0]
+        m.numeric_data[adr_f:adr_f + len(FRICTION_FIELDS)] = _numeric(params)
         instance = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_PLUGIN, plugin.INSTANCE)
         self.has_plugin = instance >= 0  # the friction plugin: its state holds the torque it applied
         self.plugin_state_adr = int(m.plugin_stateadr[instance]) if self.has_plugin else -1
+
+    def _from_template(self, params: Params, numerics: Numerics, model_xml: str | None, template: "Plant") -> None:
+        template = template._template or template  # (the compiled one)
+        if (geometry_key(params), numerics, model_xml) != (geometry_key(template.params), template.numerics,
+                                                            template._model_xml):
+            raise ValueError("a plant's template must have its geometry_key, numerics and MJCF")
+        self.__dict__.update(template.__dict__)  # structure and indices; the shared model, data and spec
+        self.params, self._template, self._xml, self.initial = params, template, None, None
+        if template._spring_drawn is None:
+            spec = _parsed(model_xml if model_xml is not None else resources.model_xml())
+            scale = params.crank_length / float(spec.site("crank_pin").pos[0])
+            template._spring_drawn = np.array([spec.tendon(f"spring_{n}").springlength[0] * scale for n in SPRING_NAMES])
+        m, crank, block, yoke = template.model, *template.bodies
+        mass, ipos, inertia = m.body_mass.copy(), m.body_ipos.copy(), m.body_inertia.copy()
+        mass[crank], mass[block], mass[yoke] = params.crank_mass, params.block_mass, params.yoke_mass  # as build_spec
+        ipos[crank] = [params.r_S1, 0.0, 0.0]
+        inertia[crank] = [1e-3 * params.I_S1, params.I_S1, params.I_S1]
+        stiffness, lengthspring = m.tendon_stiffness.copy(), m.tendon_lengthspring.copy()
+        self._spring_k = np.array(params.spring_stiffnesses, dtype=float)
+        self._spring_free = template._spring_drawn - np.array(params.spring_gaps, dtype=float)
+        stiffness[self.tendons], lengthspring[self.tendons, 0] = self._spring_k, self._spring_free
+        numeric = m.numeric_data.copy()
+        numeric[self.friction_numeric:self.friction_numeric + len(FRICTION_FIELDS)] = _numeric(params)
+        self.fields = {"body_mass": mass, "body_ipos": ipos, "body_inertia": inertia, "tendon_stiffness": stiffness,
+                       "tendon_lengthspring": lengthspring, "numeric_data": numeric}
+
+    def field(self, name: str) -> np.ndarray:
+        """This plant's value of model field `name`: its own (`fields`) or its model's."""
+        value = self.fields.get(name)
+        return getattr(self.model, name) if value is None else value
 
     @property
     def xml(self) -> str:
         """The compiled model's MJCF (MjSpec's output after the parameters were applied), made
         when first asked for: a sweep's plants never need it."""
         if self._xml is None:
-            self._xml = self.spec.to_xml()
+            spec = self.spec if self._template is None else build_spec(self.params, self.numerics, self._model_xml)
+            self._xml = spec.to_xml()
         return self._xml
 
     @property
@@ -234,6 +296,10 @@ class Plant:
         self.prescribe(phi0 if speed is not None else None, speed or 0.0)
         self.set_friction(0.0)
         mujoco.mj_forward(self.model, self.data)
+        d, m = self.data, self.model
+        self.initial = {"time": np.array(d.time), "qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "ctrl": d.ctrl.copy(),
+                        "qfrc_applied": d.qfrc_applied.copy(), "eq_active": d.eq_active.copy(),
+                        "eq_data": m.eq_data.copy(), "dof_frictionloss": m.dof_frictionloss.copy()}
 
     def prescribe(self, phi: float | None, speed: float = 0.0) -> None:
         """Drive the crank to angle phi [rad], moving at `speed` [rad/s], through the drive

@@ -39,7 +39,7 @@ from ..metrics.constant_speed import CycleFigures
 from ..metrics.verdict import INCOMPLETE, closed_loop_verdict, constant_speed_verdict
 from ..sim.kernel import ESTIMATES, BankController, Drive, StepKernel, steps_natively
 from ..sim.loop import ChunkLoop
-from ..model.plant import Plant
+from ..model.plant import Plant, geometry_key
 from ..config.settings import record_every
 from ..config.scenario import Scenario
 from ..reports.sweep_table import Row
@@ -292,7 +292,8 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
     `advance(seconds)` is told the simulated seconds of every chunk, summed over the group;
     `stop`, once set, ends it (raising Stopped) at its next divergence check."""
     closed = group[0].case is None
-    plants = [_plant(s, closed) for s in group]
+    templates: dict[tuple, Plant] = {}  # one compile per geometry: the others are its fields, set per simulation
+    plants = [_plant(s, closed, templates) for s in group]
     native = steps_natively(plants)  # blocks (between controller ticks) stepped inside MuJoCo
     sims = BatchSim(plants, nthread=nthread, persistent=native)
     arr = lambda f: np.array([f(s) for s in group], dtype=float)  # noqa: E731
@@ -339,10 +340,15 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
         s.figures = None  # the accumulators are done with
 
 
-def _plant(sim: Sim, closed: bool) -> Plant:
-    """The simulation's plant in its initial state, as run.run sets it up."""
+def _plant(sim: Sim, closed: bool, templates: dict[tuple, Plant] | None = None) -> Plant:
+    """The simulation's plant in its initial state, as run.run sets it up; with `templates`, made on
+    the compiled plant of its geometry there (the first of each is compiled and kept there)."""
     p = sim.params
-    plant = Plant(p, sim.scenario.numerics)
+    key = (geometry_key(p), sim.scenario.numerics)
+    template = None if templates is None else templates.get(key)
+    plant = Plant(p, sim.scenario.numerics, template=template)
+    if templates is not None and template is None:
+        templates[key] = plant
     w = p.design_speed
     dphi0 = reference(p, sim.scenario.loop)[1] if closed else w
     plant.start(0.0, dphi0, None if closed else w)

@@ -6,7 +6,9 @@ The step kernel (scotch_yoke_sim.sim.kernel) reads and writes (N, ...) arrays an
   the model's layout (compiled from the one MJCF, with their own parameters); every model field
   in which they differ becomes a per-simulation field (`Batch.expand`), copied from each plant's
   compiled model, so simulation k runs exactly plant k's model (bit-identical to stepping it
-  alone). The per-step inputs (drive target in eq_data, the slot's and rail's dry-friction
+  alone; plants made on a template, Plant(template=...), bring their own values of the fields
+  their parameters change, and the fields derived from those are computed per simulation by
+  mj_setConst, as compiling does). The per-step inputs (drive target in eq_data, the slot's and rail's dry-friction
   levels) are per-simulation fields too; the crank's bearing friction and the motor are state.
 
 Arrays: inputs `eq_data` (N, neq, mjNEQDATA), `frictionloss` (N, nv), `qfrc_applied` (N, nv),
@@ -82,16 +84,22 @@ class BatchSim:
         for name in _varying_fields(plants):
             per_sim = b.expand(name)
             for k, p in enumerate(plants):
-                per_sim[k] = getattr(p.model, name)
+                per_sim[k] = p.field(name)
+        if any(p.fields for p in plants):  # plants made on a template: the fields derived from theirs
+            b.set_const()
         self.eq_data, self.frictionloss = b.expand("eq_data"), b.expand("dof_frictionloss")
         self.numeric_data = b.expand("numeric_data")
         self.qpos, self.qvel, self.time = b.bind("qpos"), b.bind("qvel"), b.bind("time")
         self.ctrl, self.qfrc_applied, eq_active = b.bind("ctrl"), b.bind("qfrc_applied"), b.bind("eq_active")
-        for k, p in enumerate(plants):  # each plant's own initial state (Plant.set_state)
-            self.qpos[k], self.qvel[k], self.time[k] = p.data.qpos, p.data.qvel, p.data.time
-            self.ctrl[k], self.qfrc_applied[k], eq_active[k] = p.data.ctrl, p.data.qfrc_applied, p.data.eq_active
-            self.eq_data[k], self.frictionloss[k] = p.model.eq_data, p.model.dof_frictionloss
-            self.numeric_data[k] = p.model.numeric_data
+        for k, p in enumerate(plants):  # each plant's own initial state (Plant.start, or as Plant.set_state left it)
+            d, m = p.data, p.model
+            s0 = p.initial or {"time": d.time, "qpos": d.qpos, "qvel": d.qvel, "ctrl": d.ctrl,
+                               "qfrc_applied": d.qfrc_applied, "eq_active": d.eq_active, "eq_data": m.eq_data,
+                               "dof_frictionloss": m.dof_frictionloss}
+            self.qpos[k], self.qvel[k], self.time[k] = s0["qpos"], s0["qvel"], s0["time"]
+            self.ctrl[k], self.qfrc_applied[k], eq_active[k] = s0["ctrl"], s0["qfrc_applied"], s0["eq_active"]
+            self.eq_data[k], self.frictionloss[k] = s0["eq_data"], s0["dof_frictionloss"]
+            self.numeric_data[k] = p.field("numeric_data")
         # outputs are copied out after every call to the batch: bound before the first one, so that
         # they hold the initial state's reactions (which set the first step's friction)
         self.sensordata, self.qacc = b.bind("sensordata"), b.bind("qacc")
@@ -163,9 +171,12 @@ _warned: list[bool] = []
 
 
 def _varying_fields(plants: Sequence[Plant]) -> list[str]:
-    """Model fields in which the plants differ (and the per-step inputs), to expand."""
-    base = plants[0].model
+    """Model fields in which the plants differ (and the per-step inputs), to expand: those in
+    which their distinct compiled models differ, and those that plants made on a template hold."""
+    models = list({id(p.model): p.model for p in plants}.values())  # a template's plants share its model
+    base = models[0]
     out = list(_INPUT_FIELDS)
+    out += sorted({name for p in plants for name in p.fields} - set(out))
     for name in mujoco.batch.MODEL_FIELDS:
         if name in out or name.startswith("opt."):
             continue
@@ -173,9 +184,9 @@ def _varying_fields(plants: Sequence[Plant]) -> list[str]:
         if not isinstance(ref, np.ndarray):
             continue
         ref_bytes = ref.tobytes()  # equal bytes: bit-identical values (a few us a field, not np.array_equal's 14)
-        if any(getattr(p.model, name).tobytes() != ref_bytes for p in plants[1:]):
+        if any(getattr(m, name).tobytes() != ref_bytes for m in models[1:]):
             out.append(name)
     for name in ("timestep", "gravity"):
-        if any(not np.array_equal(getattr(p.model.opt, name), getattr(base.opt, name)) for p in plants[1:]):
+        if any(not np.array_equal(getattr(m.opt, name), getattr(base.opt, name)) for m in models[1:]):
             raise ValueError(f"the plants of one batch must share opt.{name}")
     return out

@@ -168,3 +168,47 @@ def test_the_model_file_is_parsed_once_and_copied_for_every_plant():
         Plant(Params(yoke_mass=m))
     info = plant_module._parsed_once.cache_info()
     assert (info.misses, info.hits) == (1, 2)
+
+
+from hypothesis import HealthCheck, given, seed, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_TEMPLATE = Plant(Params())  # the paper's geometry, compiled once
+
+
+@seed(19)
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(crank_mass=st.floats(0.5, 10.0), block_mass=st.floats(0.1, 3.0), yoke_mass=st.floats(1.0, 20.0),
+       com=st.one_of(st.none(), st.floats(0.0, 0.1)), inertia=st.one_of(st.none(), st.floats(1e-4, 0.05)),
+       factor=st.floats(0.8, 1.2), gap=st.floats(-0.002, 0.002), springs=st.booleans(),
+       speed=st.floats(5.0, 60.0), mu=st.floats(0.0, 0.3))
+def test_a_plant_made_on_a_template_has_the_compiled_models_fields_bit_for_bit(
+        crank_mass, block_mass, yoke_mass, com, inertia, factor, gap, springs, speed, mu):
+    """Its `fields`, set into a copy of the template's model, and mj_setConst for the fields derived
+    from them, give every array of the model that compiling its parameters gives, bit for bit."""
+    import copy
+
+    p = Params(crank_mass=crank_mass, block_mass=block_mass, yoke_mass=yoke_mass, crank_com=com,
+               crank_inertia=inertia, spring_factor_upper_left=factor, seat_gap_lower=gap, springs=springs,
+               design_speed=speed, friction_slot=mu)
+    template = _TEMPLATE if com is None or com >= 1e-6 else Plant(Params(crank_com=0.0))  # (geometry_key: a "simple" crank)
+    made, compiled = Plant(p, template=template), Plant(p)
+    assert made.model is template.model and made.params is p
+    m = copy.copy(template.model)
+    for name, value in made.fields.items():
+        getattr(m, name)[...] = value
+    mujoco.mj_setConst(m, mujoco.MjData(m))
+    for name in dir(compiled.model):
+        value = getattr(compiled.model, name, None)
+        if isinstance(value, np.ndarray):
+            assert value.tobytes() == getattr(m, name).tobytes(), name
+    np.testing.assert_array_equal(made.spring_stiffnesses, compiled.spring_stiffnesses)
+    np.testing.assert_array_equal(made.spring_free_lengths, compiled.spring_free_lengths)
+    assert made.xml == compiled.xml  # its own MJCF, not the template's
+
+
+def test_a_template_must_share_the_geometry_numerics_and_mjcf():
+    with pytest.raises(ValueError, match="geometry_key, numerics and MJCF"):
+        Plant(Params(crank_length=0.12), template=_TEMPLATE)
+    with pytest.raises(ValueError, match="geometry_key, numerics and MJCF"):
+        Plant(Params(), Numerics(timestep=5e-5), template=_TEMPLATE)
