@@ -91,16 +91,19 @@ class Sim:
         fs = self.scenario.loop.friction_start
         return math.inf if fs is None else fs
 
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.duration / self.dt))
+
     def key(self, chunk_seconds: float) -> tuple:
-        """Simulations with equal keys step in lockstep (one batch)."""
+        """Simulations with equal keys step in lockstep (one batch, to the end of its longest)."""
         dt, s = self.dt, self.scenario
-        n_steps = int(round(self.duration / dt))
         rate = s.loop.record_rate_hz
         every = 1 if rate is None else record_every(rate, dt)  # run.py's chunk grid, so the figures match
         flush = every * max(1, int(round(chunk_seconds / (every * dt))))
         spc = 1 if self.case is not None else check_rate(s.controller.rate_hz, dt)
         kind = None if self.case is not None else type(s.controller)  # one controller type a bank
-        return (self.case is None, dt, n_steps, flush, spc, kind, s.params.friction_model)
+        return (self.case is None, dt, flush, spc, kind, s.params.friction_model)
 
 
 def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int = 0,
@@ -159,15 +162,20 @@ def run_batch(variants: Sequence[Scenario | tuple[str, Scenario]], nthread: int 
 
 def _jobs(sims: list[Sim], chunk_seconds: float, max_batch: int, workers: int) -> list[tuple[list[Sim], tuple]]:
     """The batches to step: the simulations grouped by what lets them step in lockstep (Sim.key),
-    each group split into at least `workers` batches of at most `max_batch` that fit the memory
-    budget; with each, its (steps, chunk rows, steps per controller tick)."""
+    each group, in order of length (off-design speeds run whole revolutions of different lengths),
+    split into at least `workers` batches of at most `max_batch` that fit the memory budget; with
+    each, its (steps of its longest, chunk rows, steps per controller tick). A batch steps to its
+    longest simulation's end: sorted, the others' extra steps are few."""
     groups: dict[tuple, list[Sim]] = {}
     for sim in sims:
         groups.setdefault(sim.key(chunk_seconds), []).append(sim)
     jobs = []
     for key, group in groups.items():
-        size = min(max_batch, -(-len(group) // workers), _fits(key[3], workers))  # >= `workers` batches
-        jobs += [(group[first:first + size], key[2:5]) for first in range(0, len(group), size)]
+        group = sorted(group, key=lambda s: s.n_steps)  # (stable: equal lengths keep their order)
+        size = min(max_batch, -(-len(group) // workers), _fits(key[2], workers))  # >= `workers` batches
+        for first in range(0, len(group), size):
+            batch = group[first:first + size]
+            jobs.append((batch, (batch[-1].n_steps, *key[2:4])))
     return jobs
 
 
@@ -301,19 +309,24 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
                   friction_start=arr(lambda s: s.friction_start), max_speed=np.full(len(group), MAX_SPEED))
     bank = (_Guarded(build_bank([s.params for s in group], [s.scenario.controller for s in group],
                                 [s.scenario.loop for s in group])) if closed else None)
-    kernel = StepKernel(sims, plants, drive, rows, cast("BankController | None", bank), steps_per_control, native)
+    ends = np.array([s.n_steps for s in group])
+    kernel = StepKernel(sims, plants, drive, rows, cast("BankController | None", bank), steps_per_control, native, ends)
     if bank is not None:
         bank.diverged = kernel.diverged  # updated in place by kernel.scan
     dt = group[0].dt
     for s, plant in zip(group, plants):
-        s.figures = (ClosedLoopFigures(n_steps, dt, t_event(s.scenario.loop), FIGURE_WINDOW, s.scenario.verdict.band)
-                     if s.case is None else CycleFigures(s.params, n_steps, dt, s.case.friction, plant.spring_arms))
+        s.figures = (ClosedLoopFigures(s.n_steps, dt, t_event(s.scenario.loop), FIGURE_WINDOW, s.scenario.verdict.band)
+                     if s.case is None else CycleFigures(s.params, s.n_steps, dt, s.case.friction, plant.spring_arms))
     reported = [0]  # steps of the group told to `advance`
+    total = int(ends.sum())  # the group's simulated steps, each simulation to its own end
+
+    def counted(done: int) -> int:
+        return int(np.minimum(ends, done).sum())
 
     def chunk_done(done: int, new: int) -> None:
-        reported[0] = done
+        before, reported[0] = reported[0], done
         if advance is not None:
-            advance(new * dt * len(group))
+            advance((counted(done) - counted(before)) * dt)
 
     def stopped() -> None:
         if stop is not None and stop.is_set():
@@ -325,8 +338,8 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
         new = loop.rows
         loop.flush()
         chunk_done(loop.base, new)
-    if advance is not None and reported[0] < n_steps:  # every simulation diverged: what is left counts as done
-        advance((n_steps - reported[0]) * dt * len(group))
+    if advance is not None and counted(reported[0]) < total:  # every simulation diverged: what is left counts as done
+        advance((total - counted(reported[0])) * dt)
     for k, s in enumerate(group):
         s.complete = not kernel.diverged[k]
         s.reason = None if s.complete else f"diverged: {kernel.why[k]}"

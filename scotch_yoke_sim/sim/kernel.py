@@ -109,7 +109,7 @@ class StepKernel:
 
     def __init__(self, sims: Sims, plants: Sequence[Plant], drive: Drive, rows: int,
                  controller: BankController | None = None, steps_per_control: int = 1,
-                 native: bool = False) -> None:
+                 native: bool = False, ends: np.ndarray | None = None) -> None:
         p0 = plants[0]
         self.sims, self.plant, self.drive, self.controller = sims, p0, drive, controller
         self.plants = list(plants)  # each variant decodes with its own plant (springs, masses, geometry)
@@ -151,6 +151,8 @@ class StepKernel:
         self.diverged = np.zeros(n, dtype=bool)
         self.why: list[str | None] = [None] * n
         self._stopped = np.zeros(n, dtype=np.int64)
+        # each variant's last step + 1 (a batch steps to the longest; the others' later steps are not kept)
+        self.ends = np.full(n, np.iinfo(np.int64).max) if ends is None else np.asarray(ends, dtype=np.int64)
         # row 0: the state at t = 0, whose reactions set the first step's friction
         sims.read_state(r.state[:, 0])
         r.sensordata[:, 0], r.qacc[:, 0] = sims.sensordata, sims.qacc
@@ -278,6 +280,7 @@ class StepKernel:
         t_after = np.concatenate([raw.time[:, j0 + 1:j1 + 1], s.time[:, None]], axis=1)
         bad = ~(np.abs(v_after) <= self.drive.max_speed[:, None]) | (t_after <= raw.time[:, j0:j1 + 1])
         bad &= ~self.diverged[:, None]
+        bad &= (i0 + np.arange(j1 - j0 + 1))[None, :] < self.ends[:, None]  # after its end a variant is done
         if not bad.any():
             return
         for k in np.flatnonzero(bad.any(axis=1)):
@@ -299,8 +302,9 @@ class StepKernel:
             cast(NativeSims, s).numeric_data[which, self._armed] = 0.0
 
     def kept_steps(self, done: int) -> np.ndarray:
-        """Steps each variant kept after `done` steps of the batch (a diverged step is not kept)."""
-        return np.where(self.diverged, self._stopped, done)
+        """Steps each variant kept after `done` steps of the batch (a diverged step is not kept,
+        nor a step after the variant's end)."""
+        return np.minimum(np.where(self.diverged, self._stopped, done), self.ends)
 
     # -- per chunk --------------------------------------------------------------------------
     def decode(self, k: int, buffers: dict[str, np.ndarray], rows: int, base: int) -> None:

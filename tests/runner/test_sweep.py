@@ -127,3 +127,27 @@ def test_variants_that_differ_in_spring_imperfections_batch_as_their_single_runs
         amplitudes.append(row.figures["balanced.torque_amplitude_sim"])
     assert rows[1].figures["balanced.M03_max_sim"] > 1e4 * rows[0].figures["balanced.M03_max_sim"]  # mismatch: a couple
     assert amplitudes[2] > 1e4 * amplitudes[0]  # the seat gap: a residual torque
+
+
+def test_off_design_speeds_step_in_one_batch_each_to_its_own_end_as_single_runs():
+    """Whole revolutions at other speeds are runs of other lengths: they share a batch (sorted by
+    length, stepped to the longest's end) and each keeps exactly its own steps, so its figures
+    are its single run's, bit for bit; the progress counts each one's own simulated time."""
+    from scotch_yoke_sim.runner.sweep import CHUNK_SECONDS, Sim, _jobs
+
+    s = sc.from_dict({
+        "scenario": {"name": "speeds", "kind": "constant-speed"},
+        "run": {"cycles": 2, "cases": ["balanced_friction"]},
+        "sweep": {"field": "params.design_speed", "values": [36.0, 30.0, 33.0, 25.0]}}, batched=True)
+    case = next(c for c in CASES if c.name == "balanced_friction")
+    sims = [Sim(i, v, case) for i, (_, v) in enumerate(s.variants())]
+    jobs = _jobs(sims, CHUNK_SECONDS, 64, 1)
+    assert len(jobs) == 1 and [x.index for x in jobs[0][0]] == [0, 2, 1, 3]  # one batch, shortest first
+    assert jobs[0][1][0] == max(x.n_steps for x in sims) > min(x.n_steps for x in sims)
+    told = []
+    rows = run_batch(s.variants(), nthread=1, progress=told.append)
+    assert told[-1] == pytest.approx(sum(x.n_steps for x in sims) * 1e-4)
+    for (name, v), row in zip(s.variants(), rows):
+        _, result, figures = run_case(case, v.params, v.numerics, v.cycles, verdict=v.verdict)
+        assert row.complete and row.verdict == result.verdict
+        assert_figures(figures, {k.split(".", 1)[1]: x for k, x in row.figures.items()})
