@@ -9,7 +9,9 @@ model with nothing in between; a floor loop does per step only what any per-step
 must (the bearing friction from the previous step's sensors, inlined, and the raw rows copied
 into preallocated arrays), with no controller, chunks or figures: the least a loop that keeps
 the friction per step in Python can cost (what the single run would be without the callback,
-at best). Prints each wall time and the ratios; each the best
+at best). A C-side loop, `mj_step(nstep=...)` on the same compiled model, is the engine alone:
+the closed loop and a constant-speed run of the same length (balanced, friction from t = 0,
+stepped in blocks inside MuJoCo) are given against it. Prints each wall time and the ratios; each the best
 of `--repeat` alternating tries (the machine is shared: the best is the least disturbed).
 
     .venv/bin/python benchmarks/single_run.py [--duration 20] [--repeat 2]
@@ -30,6 +32,7 @@ from scotch_yoke_sim.model import analytic
 from scotch_yoke_sim.config import scenario
 from scotch_yoke_sim.runner.closed_loop import run_closed_loop
 from scotch_yoke_sim.model.plant import Plant
+from scotch_yoke_sim.sim.loop import RunConfig, run
 from scotch_yoke_sim.recording import McapRecorder, RerunRecorder, RunFolder
 
 
@@ -54,6 +57,30 @@ def timed_bare(s) -> float:
     for _ in range(n):
         mujoco.mj_step(m, d)
     return time.perf_counter() - t0
+
+
+def timed_c_loop(s, speed: float | None) -> float:
+    """MuJoCo's own loop in C, `mj_step(m, d, nstep=n)`, on the same compiled model (the crank
+    released for the closed loop, held by the drive for `speed`): the engine alone."""
+    plant = Plant(s.params, s.numerics)
+    plant.start(0.0, s.params.design_speed, speed)
+    n = int(round(s.loop.duration / s.numerics.timestep))
+    t0 = time.perf_counter()
+    mujoco.mj_step(plant.model, plant.data, nstep=n)
+    return time.perf_counter() - t0
+
+
+def timed_constant_speed(s) -> float:
+    """A constant-speed run of the same length (the balanced mechanism at the design speed,
+    bearing friction from t = 0), no recording, through the single-run path."""
+    p = s.params
+    plant = Plant(p, s.numerics)
+    config = RunConfig(duration=s.loop.duration, speed=p.design_speed, friction_start=0.0, record_rate_hz=None)
+    t0 = time.perf_counter()
+    result = run(plant, config)
+    wall = time.perf_counter() - t0
+    assert result.complete, result.reason
+    return wall
 
 
 def timed_floor(s) -> float:
@@ -89,9 +116,12 @@ def main() -> None:
     a = ap.parse_args()
     s = scenario.load(Path(__file__).parent.parent / "scenarios" / "paper_closed_loop.toml")
     s = dataclasses.replace(s, loop=dataclasses.replace(s.loop, duration=a.duration))
-    bare = floor = plain = recorded = float("inf")
+    bare = floor = plain = recorded = c_loop = c_drive = constant = float("inf")
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(a.repeat):
+            c_loop = min(c_loop, timed_c_loop(s, None))
+            c_drive = min(c_drive, timed_c_loop(s, s.params.design_speed))
+            constant = min(constant, timed_constant_speed(s))
             bare = min(bare, timed_bare(s))
             floor = min(floor, timed_floor(s))
             plain = min(plain, timed_run(s, False, Path(tmp), f"plain{k}"))
@@ -103,6 +133,9 @@ def main() -> None:
     print(f"| floor: per-step friction and raw logging only | {floor:.2f} | {floor / bare:.2f} (to bare) |")
     print(f"| single run, no recording | {plain:.2f} | {plain / bare:.2f} (to bare) |")
     print(f"| single run, default recording | {recorded:.2f} | {recorded / plain:.2f} (to no recording) |")
+    print(f"| C-side mj_step(nstep) loop, crank released | {c_loop:.2f} | single run / C loop: {plain / c_loop:.2f} |")
+    print(f"| constant-speed run ({a.duration:g} s, balanced, friction), no recording | {constant:.2f} "
+          f"| to its C-side loop (drive held) {c_drive:.2f} s: {constant / c_drive:.2f} |")
 
 
 if __name__ == "__main__":

@@ -17,14 +17,19 @@
   masses, spring stiffness) are rewritten by scotch_yoke_sim.plant through MjSpec; the values here
   are the paper's.
 
-  Solver settings, see README "Numerical settings": implicitfast, dt = 1e-4 s, equality solref
-  time constant 2 dt with solimp close to 1, Newton solver to 1e-12 (plant.py sets the timestep,
-  the equalities' solref/solimp and every joint's friction solref from its Numerics).
+  Solver settings, see README "Numerical settings": semi-implicit Euler (the model has no damping,
+  where implicitfast would differ, and Euler's step is 8 % cheaper), dt = 1e-4 s, equality solref
+  time constant 2 dt with solimp close to 1, Newton solver to 1e-12 (one iteration a step here),
+  collision detection off (no geom collides: its stage is 5 % of a step for nothing). plant.py
+  sets the timestep, the equalities' solref/solimp and every joint's friction solref from its
+  Numerics; benchmarks/engine_settings.py measures each choice.
 -->
 <mujoco model="scotch_yoke">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="1e-4" integrator="implicitfast" gravity="0 0 -9.81" solver="Newton"
-          iterations="50" tolerance="1e-12"/>
+  <option timestep="1e-4" integrator="Euler" gravity="0 0 -9.81" solver="Newton"
+          iterations="50" tolerance="1e-12">
+    <flag contact="disable"/>
+  </option>
   <!-- The arena of each MjData (constraint rows, the stack): a run uses under 2 kB (maxuse_arena
        1336 B, maxuse_stack 456 B over 20 000 steps); MuJoCo's default for this model reserves
        13.6 MB per MjData, which a 1024-variant sweep turned into 18.8 GB of address space. -->
