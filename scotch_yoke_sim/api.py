@@ -25,7 +25,8 @@ import mujoco
 
 from .config.settings import CASES
 from .model.friction import friction_model
-from .model.plant import FRICTION_FIELDS, FRICTION_NUMERIC, Plant, build_spec
+from .model.plant import Plant
+from .model.spec import FRICTION_FIELDS, FRICTION_NUMERIC, build_spec
 from .reports import sweep_table as tables
 from .rundir.lock import FolderRefused, claim
 from .rundir.preflight import out_problem

@@ -16,7 +16,7 @@ from ..config.scenario import Scenario
 from ..config.tables import ScenarioError, fail
 from ..model.numerics import Numerics
 from ..model.params import Params
-from ..model.plant import build_spec
+from ..model.spec import build_spec
 
 _COMPILED: dict[tuple, str | None] = {}
 _COMPILED_MAX = 1 << 16

@@ -33,13 +33,15 @@ from ..sim.backends import BatchSim
 from .closed_loop import FIGURE_WINDOW, build_bank, reference, run_ideal, t_event
 from ..config.settings import CASES, Case
 from ..metrics.constant_speed import reductions
-from ..controllers import VelocityControllerBank, check_rate
+from ..controllers import check_rate
 from ..metrics.closed_loop import ClosedLoopFigures
 from ..metrics.constant_speed import CycleFigures
 from ..metrics.verdict import INCOMPLETE, closed_loop_verdict, constant_speed_verdict
-from ..sim.kernel import ESTIMATES, BankController, Drive, StepKernel, steps_natively
+from ..sim.kernel import BankController, Drive, StepKernel, steps_natively
+from .bank import GuardedBank
 from ..sim.loop import ChunkLoop
-from ..model.plant import Plant, geometry_key
+from ..model.plant import Plant
+from ..model.spec import geometry_key
 from ..config.settings import record_every
 from ..config.scenario import Scenario
 from ..reports.sweep_table import Row
@@ -307,7 +309,7 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
     arr = lambda f: np.array([f(s) for s in group], dtype=float)  # noqa: E731
     drive = Drive(speed=None if closed else arr(lambda s: s.params.design_speed), phi0=np.zeros(len(group)),
                   friction_start=arr(lambda s: s.friction_start), max_speed=np.full(len(group), MAX_SPEED))
-    bank = (_Guarded(build_bank([s.params for s in group], [s.scenario.controller for s in group],
+    bank = (GuardedBank(build_bank([s.params for s in group], [s.scenario.controller for s in group],
                                 [s.scenario.loop for s in group])) if closed else None)
     ends = np.array([s.n_steps for s in group])
     kernel = StepKernel(sims, plants, drive, rows, cast("BankController | None", bank), steps_per_control, native, ends)
@@ -366,34 +368,6 @@ def _plant(sim: Sim, closed: bool, templates: dict[tuple, Plant] | None = None) 
     dphi0 = reference(p, sim.scenario.loop)[1] if closed else w
     plant.start(0.0, dphi0, None if closed else w)
     return plant
-
-
-class _Guarded:
-    """The bank as the kernel's controller: one time for the batch (the simulations step in
-    lockstep), and diverged variants fed their own estimate and given no torque, so a runaway
-    simulation cannot disturb the others' controllers (or stop the bank). A batch of one
-    simulation is stepped with numbers (StepKernel), so its inputs and outputs are numbers."""
-
-    def __init__(self, bank: VelocityControllerBank) -> None:
-        self.bank, self.period = bank, bank.period
-        self.estimate_names = tuple(getattr(bank, "estimate_names", ESTIMATES))
-        self.diverged = np.zeros(bank.n, dtype=bool)
-        self._one = bank.n == 1
-
-    @property
-    def estimates(self) -> dict[str, np.ndarray | float]:
-        est = self.bank.estimates
-        return {k: float(est[k][0]) for k in self.estimate_names} if self._one else est
-
-    def update(self, t: np.ndarray | float, phi: np.ndarray | float) -> np.ndarray | float:
-        t0 = float(np.max(t))  # a simulation MuJoCo reset has an earlier time; the others share this one
-        phi = np.atleast_1d(phi)
-        if not self.diverged.any():
-            tau = self.bank.update(t0, phi)
-        else:
-            phi = np.where(self.diverged, self.bank.estimates["phi_hat"], phi)
-            tau = np.where(self.diverged, 0.0, self.bank.update(t0, phi))
-        return float(tau[0]) if self._one else tau
 
 
 def _run_ideal(sim: Sim) -> Sim:

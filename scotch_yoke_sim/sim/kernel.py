@@ -29,7 +29,8 @@ import numpy as np
 
 from ..model import plugin
 from ..model.friction import friction_for, friction_model, signed
-from ..model.plant import FRICTION_FIELDS, Plant
+from ..model.plant import Plant
+from ..model.spec import FRICTION_FIELDS
 
 ESTIMATES = ("phi_ref", "dphi_ref", "phi_hat", "dphi_hat", "d_hat", "D_hat", "u")
 """Controller signals recorded at every update and held between updates (trace columns): those of

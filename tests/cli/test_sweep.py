@@ -158,22 +158,24 @@ STEPS = """
 name = "steps"
 kind = "closed-loop"
 [run]
+duration = 0.2
 friction_start = 0.1
 record_rate_hz = false
 [controller]
 T_P = 0.1
 T_R = 0.1
 [sweep]
-field = "run.duration"
+field = "controller.rate_hz"
 values = [{values}]
 """
-"""A sweep whose variants cannot step together (each its own duration): one batch each, so rows
-are kept one variant at a time as the sweep goes."""
+"""A sweep whose variants cannot step together (each its own controller rate: 10 kHz / k, a
+whole number of physics steps a period): one batch each, so rows are kept one variant at a time
+as the sweep goes. (Runs of other lengths would share a batch.)"""
 
 
 def _steps_file(tmp_path, n: int = 40):
     f = tmp_path / "steps.toml"
-    f.write_text(STEPS.format(values=", ".join(f"{0.2 + 0.005 * k:.3f}" for k in range(n))))
+    f.write_text(STEPS.format(values=", ".join(repr(1e4 / k) for k in range(1, n + 1))))
     return f
 
 
@@ -301,7 +303,7 @@ def test_a_sweep_whose_table_does_not_fit_keeps_its_rows_and_resumes_once_there_
 
     with tmpfs("64k") as disk:
         f = disk / "steps.toml"
-        f.write_text(STEPS.format(values="0.2, 0.25, 0.3"))
+        f.write_text(STEPS.format(values="10000.0, 5000.0, 2500.0"))
         out = disk / "out"
         assert main(["run", str(f), "--threads", "1", "--out", str(out)]) == 1
         err = capsys.readouterr().err

@@ -161,7 +161,7 @@ def test_plants_from_the_parsed_model_are_independent_and_as_a_fresh_parse():
 
 def test_the_model_file_is_parsed_once_and_copied_for_every_plant():
     """Parsing the MJCF costs about ten times a copy of the parsed spec: a sweep's plants copy."""
-    from scotch_yoke_sim.model import plant as plant_module
+    from scotch_yoke_sim.model import spec as plant_module
 
     plant_module._parsed_once.cache_clear()
     for m in (4.0, 5.0, 6.0):

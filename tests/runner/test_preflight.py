@@ -8,7 +8,8 @@ import pytest
 from scotch_yoke_sim.cli import main as cli
 from scotch_yoke_sim.config.scenario import ScenarioError, from_dict, load
 from scotch_yoke_sim.model.params import Params
-from scotch_yoke_sim.model.plant import Numerics, build_spec, model_key
+from scotch_yoke_sim.model.plant import Numerics
+from scotch_yoke_sim.model.spec import build_spec, model_key
 from scotch_yoke_sim.runner import preflight
 from scotch_yoke_sim.runner.preflight import check_runnable
 from support import CL, CS, write_scenario as write

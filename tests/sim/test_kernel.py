@@ -94,12 +94,12 @@ def closed_loop_kernel(plants, variants, native, friction_start=0.0123, steps=RO
     natively on a persistent batch or step by step (one MjData for a single variant)."""
     from scotch_yoke_sim.runner.closed_loop import build_controllers
     from scotch_yoke_sim.config.scenario import ControllerSettings, LoopSettings
-    from scotch_yoke_sim.runner.sweep import _Guarded
+    from scotch_yoke_sim.runner.bank import GuardedBank
 
     loop = LoopSettings(duration=steps * 1e-4, friction_start=friction_start)
     n = len(variants)
     bank = build_controllers(variants, [ControllerSettings()] * n, [loop] * n, floats=n == 1 and not native)
-    controller = bank if n == 1 and not native else _Guarded(bank)
+    controller = bank if n == 1 and not native else GuardedBank(bank)
     sims = BatchSim(plants, nthread=2, persistent=True) if native else (SingleSim(plants[0]) if n == 1 else BatchSim(plants))
     a = lambda v: np.full(n, v, dtype=float)  # noqa: E731
     k = StepKernel(sims, plants, Drive(None, a(0.0), a(friction_start), a(1e3)), steps, controller, 10, native)
