@@ -7,6 +7,10 @@ import difflib
 from pathlib import Path
 from typing import Iterable
 
+DASK_EXTRA = "pip install 'scotch-yoke-sim[dask]'"
+"""How to install what a run on Dask needs (dask and distributed): runner.distributed's DaskMissing
+says it, and so does the help of every option that runs on Dask (kept here, light, for that help)."""
+
 
 class RecordingError(RuntimeError):
     """A run folder or a recording file could not be created or written.

@@ -168,9 +168,5 @@ def command(console: Console, as_json: bool = False, paper_values: Mapping[str, 
     return 1 if failed or bad_verdicts else 0
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--json", action="store_true", help="the checks as JSON")
-
-
 def run(args: argparse.Namespace, console: Console) -> int:
     return command(console, args.json)

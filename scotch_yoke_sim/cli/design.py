@@ -206,24 +206,6 @@ def command(console: Console, scenario: str | None, params: Sequence[str], speed
     return 1 if failed else 0
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", nargs="?", default=None, metavar="SCENARIO",
-                   help="scenario file or shipped scenario whose [params] is the mechanism (default: the paper's)")
-    p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
-                   help="change a [params] field of the mechanism, e.g. --param yoke_mass=6.0 (repeatable)")
-    speeds = p.add_mutually_exclusive_group()
-    speeds.add_argument("--speed", type=float, metavar="W", help="one crank speed [rad/s] (default: design_speed)")
-    speeds.add_argument("--range", type=float, nargs=2, metavar=("W_MIN", "W_MAX"), dest="w_range",
-                        help="the speed range [rad/s]")
-    speeds.add_argument("--band", type=float, nargs=2, metavar=("LOW", "HIGH"),
-                        help="the speed range as fractions of the mechanism's design_speed, e.g. 0.8 1.2")
-    p.add_argument("--points", type=int, default=5, help="speeds of the verification across the range, ends included")
-    p.add_argument("--cycles", type=int, default=2, help="crank revolutions per verification run (the last analysed)")
-    p.add_argument("--no-verify", action="store_true", help="print the closed-form design only, simulate nothing")
-    p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of the batched verification (0: all CPUs)")
-    p.add_argument("--json", action="store_true", help="the design and its verification as one JSON document")
-
-
 def run(args: argparse.Namespace, console: Console) -> int:
     return command(console, args.scenario, args.param, args.speed, args.w_range, args.band,
                    args.points, args.cycles, not args.no_verify, args.json, args.threads)

@@ -18,11 +18,6 @@ from .console import Console
 from .options import err
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--tp", type=float, default=1.0, help="regulator horizon T_P [s]")
-    p.add_argument("--tr", type=float, default=1.0, help="observer horizon T_R [s]")
-
-
 def horizon_problem(option: str, field: str, value: float) -> str | None:
     """Why --tp / --tr `value` is not allowed (the scenario loader's bound on [controller] T_P and
     T_R, limits.HORIZON_RANGE_S), or None."""

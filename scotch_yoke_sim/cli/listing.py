@@ -39,9 +39,5 @@ def command(console: Console, as_json: bool = False) -> int:
     return 0
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--json", action="store_true", help="as JSON")
-
-
 def run(args: argparse.Namespace, console: Console) -> int:
     return command(console, args.json)

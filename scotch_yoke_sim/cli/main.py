@@ -36,12 +36,14 @@ import importlib
 import os
 import sys
 from dataclasses import dataclass
+from typing import Callable
 
 from .._version import __version__
 from ..model import resources
 from ..rundir.preflight import out_problem
 from ..sim import interrupts
 from ..studies.registry import STUDIES, StudyType
+from . import arguments
 from .console import Console, guard
 from .options import EXIT_CODES, EXIT_CODES_STUDY, Formatter, output_options
 
@@ -51,10 +53,13 @@ DEFAULT_STUDY = resources.shipped_scenarios()["paper_study"]
 @dataclass(frozen=True)
 class Command:
     """One subcommand: its name, the module of this folder that implements it, its one-line help,
-    its exit-code list, and whether it may step MuJoCo (then MuJoCo's log goes to the console).
+    its exit-code list, whether it may step MuJoCo (then MuJoCo's log goes to the console), and
+    the function that adds its options (cli.arguments).
 
-    The module defines `add_arguments(parser)` and `run(args, console) -> int`; it is imported only
-    when its command is the one given, so `--help` and the light commands load nothing heavy."""
+    The module defines `run(args, console) -> int`; it is imported only when its command runs, so
+    `--help`, `COMMAND --help` and the light commands load nothing heavy. Its options come from
+    `options(parser)`, a function of a light module (cli.arguments), or, without one, from the
+    module's own `add_arguments(parser)` (then `COMMAND --help` imports the module)."""
 
     name: str
     module: str
@@ -62,25 +67,29 @@ class Command:
     epilog: str | None = None
     simulates: bool = False
     study: StudyType | None = None  # a registered study, run by cli.study_command
+    options: Callable[[argparse.ArgumentParser], None] | None = None
 
 
 COMMANDS: tuple[Command, ...] = (
-    Command("study", "study", "run a study file (default: the paper's study)", EXIT_CODES, True),
-    Command("run", "run", "run scenario files or shipped scenarios by name", EXIT_CODES, True),
-    Command("list", "listing", "list the shipped scenarios and studies with their descriptions"),
-    Command("show", "show", "print a scenario resolved: every parameter, derived ones, the controller design"),
-    Command("check", "check", "check the paper's numbers and the closed forms against the simulation", EXIT_CODES, True),
-    Command("report", "report", "re-render a finished folder's figures and report.md/html, without simulating"),
-    Command("view", "view", "open a run folder's run.rrd in the Rerun viewer"),
+    Command("study", "study", "run a study file (default: the paper's study)", EXIT_CODES, True, options=arguments.study),
+    Command("run", "run", "run scenario files or shipped scenarios by name", EXIT_CODES, True, options=arguments.run),
+    Command("list", "listing", "list the shipped scenarios and studies with their descriptions",
+            options=arguments.listing),
+    Command("show", "show", "print a scenario resolved: every parameter, derived ones, the controller design",
+            options=arguments.show),
+    Command("check", "check", "check the paper's numbers and the closed forms against the simulation", EXIT_CODES, True,
+            options=arguments.check),
+    Command("report", "report", "re-render a finished folder's figures and report.md/html, without simulating",
+            options=arguments.report),
+    Command("view", "view", "open a run folder's run.rrd in the Rerun viewer", options=arguments.view),
     Command("recover", "recover", "repair the folder of a killed run (run.mcap.part left, no summary.json)",
-            simulates=True),
+            simulates=True, options=arguments.recover),
     Command("design", "design", "size the springs for a speed range and check the design by simulation",
-            EXIT_CODES, True),
-    Command("gains", "gains", "print the controller design for T_P and T_R"),
+            EXIT_CODES, True, options=arguments.design),
+    Command("gains", "gains", "print the controller design for T_P and T_R", options=arguments.gains),
 )
 """The command registry: a new command is a module in this folder and one line here. The studies
 (studies.registry) are commands too, after these, each run by cli.study_command."""
-
 
 def _commands() -> tuple[Command, ...]:
     studies = tuple(Command(s.name, "study_command", s.help, EXIT_CODES_STUDY if s.exit_codes == "closed-form"
@@ -94,11 +103,15 @@ def _module(command: Command):
 
 
 def _add_arguments(command: Command, parser: argparse.ArgumentParser) -> None:
+    """The command's options: its `options`, a study's `StudyType.options` ("module:function",
+    light), else its module's add_arguments."""
     if command.study is not None:
-        _module(command).add_arguments(command.study, parser)
+        module, _, function = (command.study.options or command.study.module).partition(":")
+        getattr(importlib.import_module(module), function or "add_arguments")(parser)
+    elif command.options is not None:
+        command.options(parser)
     else:
         _module(command).add_arguments(parser)
-
 
 class _ProbeError(Exception):
     pass

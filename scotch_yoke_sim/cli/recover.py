@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 from ..metrics.recorded import figures_from_recording
 from ..recording import RecordingError
@@ -12,10 +11,6 @@ from ..recording.recover import NothingToRecover, recover
 from ..rundir.summary import read_summary
 from .console import Console
 from .options import err
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="the killed run's folder")
 
 
 def run(args: argparse.Namespace, console: Console) -> int:

@@ -94,10 +94,5 @@ def command(folder: Path, console: Console, figures: bool = True) -> int:
     return 0
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a study, scenario or run folder of a finished run")
-    p.add_argument("--no-figures", action="store_true", help="rewrite the reports only, keep the figures")
-
-
 def run(args: argparse.Namespace, console: Console) -> int:
     return command(args.run_dir, console, not args.no_figures)

@@ -8,43 +8,13 @@ from pathlib import Path
 
 from ..config.files import resolve
 from ..config.scenario import ScenarioError, check_command, load
-from ..runner.distributed import DASK_EXTRA, DaskMissing, SchedulerError, check_scheduler, require_dask
+from ..runner.distributed import DaskMissing, SchedulerError, check_scheduler, require_dask
 from ..runner.preflight import check_runnable
 from ..rundir.preflight import default_out
 from . import sweep
 from .console import Console
 from .execute import execute
-from .options import live_request, output_options
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("files", nargs="+", metavar="SCENARIO",
-                   help="scenario file (TOML), or the name of a shipped scenario (see `scotch-yoke list`)")
-    dask = p.add_mutually_exclusive_group()
-    dask.add_argument("--batched", action="store_true",
-                      help="the default for a scenario with a [sweep]: its variants batched here (mujoco.batch) into "
-                           "one table (Parquet + CSV) and plots, none recorded but those of --record-variants")
-    dask.add_argument("--one-by-one", action="store_true",
-                      help="run each sweep variant as a run of its own (folder, recordings, report), at most "
-                           "1000 runs a command")
-    dask.add_argument("--workers", type=int, metavar="N", default=None,
-                      help="run the sweeps on a Dask LocalCluster of N worker processes here, into one table each "
-                           f"(needs Dask: {DASK_EXTRA})")
-    dask.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                      help="run the sweeps on the Dask cluster of that scheduler (tcp://host:8786), into one table each "
-                           f"(needs Dask: {DASK_EXTRA})")
-    p.add_argument("--trust-scheduler", action="store_true",
-                   help="allow a --scheduler on another machine: Dask's scheduler can run code in this process "
-                        "(client and scheduler exchange pickles), so only one that is yours")
-    p.add_argument("--record-variants", metavar="LIST", default=None,
-                   help="sweep variants to run again as single runs with recordings (MCAP, Rerun) beside the table: "
-                        "comma-separated variant names or 0-based indices, or 'all'")
-    p.add_argument("--resume", type=Path, metavar="FOLDER", default=None,
-                   help="continue the unfinished sweep in FOLDER (OUT/<scenario>, as an interrupted sweep names it): "
-                        "only its missing variants run, and its table then equals an uninterrupted sweep's")
-    p.add_argument("--chunk-size", type=int, default=16, metavar="N", help="variants per Dask task")
-    p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of a batched run (0: all CPUs)")
-    output_options(p)
+from .options import live_request
 
 
 def run(args: argparse.Namespace, console: Console) -> int:

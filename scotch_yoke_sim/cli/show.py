@@ -91,11 +91,6 @@ def command(s: Scenario, console: Console, as_json: bool = False) -> int:
     return 0
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", metavar="SCENARIO", help="scenario file, or the name of a shipped scenario")
-    p.add_argument("--json", action="store_true", help="as JSON (scenario.json's content and the design) instead of TOML")
-
-
 def run(args: argparse.Namespace, console: Console) -> int:
     try:
         scenario = load(resolve(args.scenario, "scenario"))  # printed, not run: no MuJoCo

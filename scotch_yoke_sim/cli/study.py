@@ -10,13 +10,7 @@ from ..runner.preflight import check_runnable
 from ..runner.folders import load_study
 from .console import Console
 from .execute import execute
-from .options import live_request, output_options
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("file", nargs="?", default="paper_study",
-                   help="study file (a [study] table listing scenario files), or a shipped study's name")
-    output_options(p)
+from .options import live_request
 
 
 def run(args: argparse.Namespace, console: Console) -> int:

@@ -21,11 +21,6 @@ from ..studies.registry import StudyType
 from .console import Console
 
 
-def add_arguments(study: StudyType, parser: argparse.ArgumentParser) -> None:
-    """The study's own options."""
-    importlib.import_module(study.module).add_arguments(parser)
-
-
 def run(study: StudyType, args: argparse.Namespace, console: Console) -> int:
     """Plan, simulate and write the study; its exit code."""
     try:
@@ -72,4 +67,4 @@ def _simulate_and_write(study: StudyType, plan, console: Console) -> int:
     return 0 if outcome.ok else 1
 
 
-__all__ = ["add_arguments", "run"]
+__all__ = ["run"]

@@ -37,11 +37,8 @@ import mujoco
 import numpy as np
 
 from .. import _version
+from ..errors import DASK_EXTRA
 from .sweep import run_batch
-
-DASK_EXTRA = "pip install 'scotch-yoke-sim[dask]'"
-"""How to install what a run on Dask needs (dask and distributed)."""
-
 
 class DaskMissing(ImportError):
     """A run on Dask (workers or a scheduler) was asked for, and Dask is not installed."""

@@ -19,7 +19,7 @@ from ..controllers import ControllerConfigError, check_rate
 from ..reports import sweep_table as tables
 from ..rundir.preflight import default_out, preflight
 from ..rundir.run_folder import atomic_write_bytes
-from ..runner.distributed import DASK_EXTRA, DaskMissing, require_dask
+from ..runner.distributed import DaskMissing, require_dask
 from . import controller as study
 from . import controller_plots, controller_report
 from .controller import NAME, Line, StudySettings, full_settings, log_grid, quick_settings
@@ -150,30 +150,4 @@ def _write(result, out: Path) -> None:
                                            + controller_report.section(result, images)).encode())
 
 
-def add_arguments(cs: argparse.ArgumentParser) -> None:
-    """The subcommand's options."""
-    cs.formatter_class = argparse.RawDescriptionHelpFormatter
-    cs.description = ("T = T_P = T_R swept with the controller rate and encoder varied, on the MuJoCo plant "
-                      "with bearing friction (batched); where each controller mode is stable, by simulation and by "
-                      "the linearised sampled loop's poles. Writes a table (Parquet, CSV), plots (PNG) and report.md "
-                      "into --out; exit 0 when every check holds, 1 when one fails, 2 on bad input (nothing written).")
-    cs.add_argument("--out", type=Path, default=argparse.SUPPRESS,  # not reset when given before the subcommand
-                    help="output folder, which must not hold this study's files yet (default: logs/<date-time>-controller_study)")
-    cs.add_argument("--quick", action="store_true", help="a small version: 2 horizons, 2 lines, small grids, short runs")
-    cs.add_argument("--tmin", type=float, default=None, help="smallest T = T_P = T_R of the performance sweep [s] "
-                    "(default 0.02; --quick 0.03)")
-    cs.add_argument("--tmax", type=float, default=None, help="largest T [s] (default 1; --quick 0.1)")
-    cs.add_argument("--points", type=int, default=None, help="horizons, log-spaced from --tmin to --tmax (default 9)")
-    cs.add_argument("--rates", default=None, metavar="LIST",
-                    help="controller rates of the stability grid [Hz], comma-separated (default 1000,500,250,100,50,25)")
-    cs.add_argument("--encoders", default=None, metavar="LIST",
-                    help="encoder counts per revolution of the performance lines, comma-separated (default 4096,1024)")
-    cs.add_argument("--threads", type=int, default=0, metavar="N", help="threads of the batched runs (0: all CPUs)")
-    cs.add_argument("--workers", type=int, default=None, metavar="N",
-                    help="run on a Dask LocalCluster of N worker processes instead (distributed.run_distributed; "
-                         f"needs Dask: {DASK_EXTRA})")
-    cs.add_argument("-q", "--quiet", dest="level", action="store_const", const="quiet", default=argparse.SUPPRESS,
-                    help="print errors only")
-
-
-__all__ = ["ControllerPlan", "add_arguments", "plan", "settings_from"]
+__all__ = ["ControllerPlan", "plan", "settings_from"]

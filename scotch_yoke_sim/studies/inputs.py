@@ -4,7 +4,6 @@ ScenarioError / ParameterError) naming the option and what is allowed: the study
 
 from __future__ import annotations
 
-import argparse
 import os
 import tomllib
 from dataclasses import asdict
@@ -34,25 +33,6 @@ def parse_param(text: str) -> tuple[str, Any]:
         return key.strip(), tomllib.loads(f"v = {value.strip()}")["v"]
     except tomllib.TOMLDecodeError:
         raise InputError(f"--param {text!r}: {value.strip()!r} is not allowed: must be a number, true or false") from None
-
-
-def add_mechanism_arguments(p: argparse.ArgumentParser, default: str, mechanism: str, tuned: str = "") -> None:
-    """SCENARIO (positional, default `default`) and --param: the study's mechanism, which
-    `mechanism` names ("the nominal mechanism"), `tuned` says how its springs are chosen."""
-    p.add_argument("scenario", nargs="?", default=default, metavar="SCENARIO",
-                   help=f"constant-speed scenario (file or shipped name) whose [params] is {mechanism}{tuned} and "
-                        "whose [numerics] and [run] cycles set the runs")
-    p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
-                   help=f"change a [params] field of {mechanism} (repeatable)")
-
-
-def add_run_arguments(p: argparse.ArgumentParser, name: str) -> None:
-    """--cycles, --threads and --out (default logs/<date-time>-`name`) of a batched study."""
-    p.add_argument("--cycles", type=int, default=argparse.SUPPRESS,
-                   help="revolutions per run, the last analysed (default: the scenario's [run] cycles)")
-    p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of the batched runs (0: all CPUs)")
-    p.add_argument("--out", type=Path, default=argparse.SUPPRESS,
-                   help=f"output folder, new or empty (default: logs/<date-time>-{name})")
 
 
 def load_base(scenario: str, params: Sequence[str]):
@@ -129,5 +109,5 @@ def write_report(out: Path, section: str) -> Path:
     return atomic_write_bytes(out / "report.md", section.encode("utf-8"))
 
 
-__all__ = ["InputError", "add_mechanism_arguments", "add_run_arguments", "check_cycles", "check_out", "check_threads", "checked_base", "checked_out", "load_base",
+__all__ = ["InputError", "check_cycles", "check_out", "check_threads", "checked_base", "checked_out", "load_base",
            "parse_param", "write_report"]

@@ -29,13 +29,8 @@ from .spring_design import Comparison, DesignError
 from ..model.params import Params
 from ..model.plant import Numerics
 from ..reports.sweep_table import Row
+from .options import DEFAULT_BAND, DEFAULT_POINTS, DEFAULT_SPEEDS
 
-DEFAULT_SPEEDS = (0.5, 1.5)
-"""The speed range as fractions of the design speed w0 [-]."""
-DEFAULT_POINTS = 41
-"""Speeds across the range, ends included (the issue asks for at least 41)."""
-DEFAULT_BAND = (0.8, 1.2)
-"""The band k* is designed for, as fractions of w0 [-]."""
 POINTS_MAX = 1000
 CASES = {"eq14": ("balanced", "balanced_friction"), "k*": ("balanced", "balanced_friction")}
 """The constant-speed cases of each spring set: without friction, with bearing friction."""

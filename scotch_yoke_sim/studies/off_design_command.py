@@ -19,25 +19,12 @@ from typing import Callable
 
 from ..reports import sweep_table as tables
 from . import off_design, off_design_report
-from .inputs import InputError, add_mechanism_arguments, add_run_arguments, checked_base, checked_out, write_report
-from .off_design import DEFAULT_BAND, DEFAULT_POINTS, DEFAULT_SPEEDS, OffDesignStudy
+from .inputs import InputError, checked_base, checked_out, write_report
+from .off_design import OffDesignStudy
 from .registry import Outcome
 from .spring_design import Comparison, DesignError
 
-DEFAULT_SCENARIO = "off_design"
 REL_TOL = ABS_TOL = 1e-3
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """The subcommand's options."""
-
-    add_mechanism_arguments(p, DEFAULT_SCENARIO, "the mechanism", ", tuned at its design_speed,")
-    p.add_argument("--speeds", type=float, nargs=2, default=list(DEFAULT_SPEEDS), metavar=("LOW", "HIGH"),
-                   help="crank speeds as fractions of design_speed")
-    p.add_argument("--points", type=int, default=DEFAULT_POINTS, help="speeds from LOW to HIGH, ends included")
-    p.add_argument("--band", type=float, nargs=2, default=list(DEFAULT_BAND), metavar=("LOW", "HIGH"),
-                   help="the band k* is designed for, as fractions of design_speed")
-    add_run_arguments(p, "off_design")
 
 
 @dataclass(frozen=True)
@@ -105,4 +92,4 @@ def canonical(args: argparse.Namespace, study: OffDesignStudy) -> str:
             f"--points {len(study.ratios)} --band {study.band[0]:g} {study.band[1]:g} --cycles {study.cycles}")
 
 
-__all__ = ["OffDesignPlan", "add_arguments", "canonical", "plan"]
+__all__ = ["OffDesignPlan", "canonical", "plan"]

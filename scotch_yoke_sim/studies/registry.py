@@ -4,7 +4,9 @@ A study runs many simulations for one question (springs off their design speed, 
 tolerances, controller horizons) and writes a table, plots and report.md into one output folder.
 Its module (`StudyType.module`) defines
 
-    add_arguments(parser)   its options (argparse)
+    add_arguments(parser)   its options (argparse); or, for a `scotch-yoke NAME --help` that
+                            imports none of the study, a function of a light module named by
+                            `StudyType.options` (the shipped studies': studies.options)
     plan(args) -> Plan      every option checked, nothing written yet; raises InputError
                             (studies.inputs), ScenarioError or ParameterError naming the option
 
@@ -58,13 +60,15 @@ class Plan(Protocol):
 class StudyType:
     """A study's command: its name (`scotch-yoke NAME`), the module that defines `add_arguments`
     and `plan` (an importable name, imported only when the command runs), one line of help, and
-    what its exit codes mean ("closed-form": every figure against its closed form; "checks")."""
+    what its exit codes mean ("closed-form": every figure against its closed form; "checks").
+    `options`, "module:function", names where its options come from instead of the module's
+    add_arguments: a light module, so that parsing them (`--help`) imports none of the study."""
 
     name: str
     module: str
     help: str
     exit_codes: Literal["closed-form", "checks"] = "closed-form"
-
+    options: str = ""
 
 STUDIES: Registry[StudyType] = Registry("study")
 
@@ -76,12 +80,14 @@ def register_study(study: StudyType) -> None:
 
 for _study in (
     StudyType("off-design-study", "scotch_yoke_sim.studies.off_design_command", "springs tuned for one speed, "
-              "driven across a range of speeds (batched, against the closed forms)"),
+              "driven across a range of speeds (batched, against the closed forms)",
+              options="scotch_yoke_sim.studies.options:off_design"),
     StudyType("tolerance-study", "scotch_yoke_sim.studies.tolerance_command", "manufacturing tolerances: Monte "
-              "Carlo (batched), percentiles and which tolerance costs the most"),
+              "Carlo (batched), percentiles and which tolerance costs the most",
+              options="scotch_yoke_sim.studies.options:tolerance"),
     StudyType("controller-study", "scotch_yoke_sim.studies.controller_command", "controller study: T_P = T_R, "
               "controller rate and encoder on the MuJoCo plant, stability by simulation and by the linearised "
-              "loop's poles", exit_codes="checks"),
+              "loop's poles", exit_codes="checks", options="scotch_yoke_sim.studies.options:controller"),
 ):
     STUDIES.register(_study.name, _study, fixed=True)
 

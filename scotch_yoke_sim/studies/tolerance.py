@@ -34,6 +34,7 @@ from ..metrics.catalogue import Figure, declare
 from ..reports.sweep_table import Row
 from ..config.scenario import from_dict
 from ..runner.sweep import run_batch
+from .options import DEFAULT_SAMPLES, DEFAULT_SEED
 
 DEFAULT_TOLERANCES: dict[str, dict[str, Any]] = {
     "params.yoke_mass": {"distribution": "normal", "rel_std": 0.01},
@@ -50,8 +51,6 @@ DEFAULT_TOLERANCES: dict[str, dict[str, Any]] = {
 (one standard deviation), each spring's rate 3 % (about +-9 % at 3 sigma, a common spring-rate
 tolerance), seat gaps uniform within +-0.5 mm (springs shimmed at assembly), crank length
 0.025 mm. Units are the fields' (sweep_spec.FIELDS): kg, 1, m."""
-DEFAULT_SAMPLES = 1000
-DEFAULT_SEED = 0
 CASES = ("balanced", "balanced_friction")
 OUTPUTS: dict[str, tuple[str, str, str]] = {
     "torque_amplitude": ("balanced", "residual input torque amplitude", "N m"),

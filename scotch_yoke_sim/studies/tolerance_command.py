@@ -23,28 +23,12 @@ from typing import Callable
 from ..config.scenario import ScenarioError
 from ..reports import sweep_table as tables
 from . import tolerance, tolerance_report
-from .inputs import InputError, add_mechanism_arguments, add_run_arguments, checked_base, checked_out, write_report
+from .inputs import InputError, checked_base, checked_out, write_report
 from .registry import Outcome
-from .tolerance import DEFAULT_SAMPLES, DEFAULT_SEED, DEFAULT_TOLERANCES, ToleranceError, ToleranceResult, ToleranceStudy, scaled
+from .options import OFF
+from .tolerance import DEFAULT_TOLERANCES, ToleranceError, ToleranceResult, ToleranceStudy, scaled
 
-DEFAULT_SCENARIO = "tolerance"
 REL_TOL = ABS_TOL = 1e-3
-OFF = "off"
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """The subcommand's options."""
-
-    add_mechanism_arguments(p, DEFAULT_SCENARIO, "the nominal mechanism")
-    p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, help="Monte Carlo samples")
-    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of numpy's default_rng")
-    p.add_argument("--tolerance", action="append", default=[], metavar="FIELD=DIST",
-                   help="replace or add a field's distribution, as in a sweep's [sweep.random]: e.g. "
-                        "--tolerance 'yoke_mass={distribution=\"normal\", rel_std=0.02}' or "
-                        "'seat_gap_upper={distribution=\"uniform\", low=-0.001, high=0.001}' [the field's unit]; "
-                        f"FIELD={OFF} leaves a field at its nominal value (repeatable)")
-    p.add_argument("--scale", type=float, default=1.0, help="every spread times this (0: no tolerances at all)")
-    add_run_arguments(p, "tolerance")
 
 
 def tolerances(specs: list[str]) -> dict:
@@ -150,4 +134,4 @@ def canonical(args: argparse.Namespace, study: ToleranceStudy) -> str:
             f"--cycles {study.nominal.cycles}")
 
 
-__all__ = ["TolerancePlan", "add_arguments", "canonical", "plan", "tolerances"]
+__all__ = ["TolerancePlan", "canonical", "plan", "tolerances"]

@@ -222,9 +222,13 @@ def test_a_command_runs_only_after_the_registry_imports_its_module():
 
     commands = _commands()
     assert len({c.name for c in commands}) == len(commands)
-    for c in commands:  # every registered module has the two functions the registry calls
+    for c in commands:  # every registered module has the run the registry calls, and options
         m = _module(c)
-        assert callable(m.add_arguments) and callable(m.run), c.name
-        if c.study is not None:  # and a study's module the two the study command calls
+        assert callable(m.run), c.name
+        if c.study is None:
+            assert callable(c.options or m.add_arguments), c.name
+        else:  # and a study's module the plan the study command calls, and its options
             study = importlib.import_module(c.study.module)
-            assert callable(study.add_arguments) and callable(study.plan), c.name
+            module, _, function = (c.study.options or c.study.module).partition(":")
+            assert callable(getattr(importlib.import_module(module), function or "add_arguments")), c.name
+            assert callable(study.plan), c.name
