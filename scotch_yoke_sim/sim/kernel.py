@@ -138,8 +138,9 @@ class StepKernel:
         self._qvel, self._qfrc, self._ctrl = cols(sims.qvel), cols(sims.qfrc_applied), cols(sims.ctrl)
         self._eq, self._fl = cols(sims.eq_data), cols(sims.frictionloss)
         self._loads = p0.loads_reader(cols(sims.sensordata), cols(sims.qacc), self._block_mass, self._prismatic)
-        self._rows = [(r.state[:, j], cols(r.state[:, j]), (r.sensordata[:, j], r.qacc[:, j]))
-                      for j in range(rows + 1)]
+        self._cols = cols
+        self._rows = ([] if native else  # (natively a row is read at a block's start only: made then)
+                      [(r.state[:, j], cols(r.state[:, j]), (r.sensordata[:, j], r.qacc[:, j])) for j in range(rows + 1)])
         self._applied = cols(r.applied)
         self.n_est = rows // steps_per_control + 2  # update rows a chunk can span, as a ring
         self.estimate_names = tuple(getattr(controller, "estimate_names", ESTIMATES))
@@ -226,7 +227,8 @@ class StepKernel:
             for q in range(k):
                 self.step(i + q, j + q)
             return
-        state, now, _ = self._rows[j]
+        state = self.raw.state[:, j]
+        now = self._cols(state)
         self.sims.read_state(state)
         self._inputs(i, j, state, now, crank=False)  # the block's first step's (a call does not keep the plugin's)
         if self.controller is not None and i % self.steps_per_control == 0:
