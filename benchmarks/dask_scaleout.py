@@ -70,7 +70,7 @@ def cluster(workers: int, tiny: list) -> tuple[LocalCluster, Client, float]:
     """A warm LocalCluster of `workers` processes of one thread, its client, its start [s]."""
     t0 = time.perf_counter()
     lc = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None)
+                      dashboard_address="127.0.0.1:0")  # a free port: two clusters at once
     client = Client(lc)
     client.wait_for_workers(workers)
     pids = client.run(_warm, tiny)
@@ -160,7 +160,7 @@ def main() -> None:
         report_costs(c, a.fit_sizes, a.fit_variants, a.tiny)
         rounds = [(on_dask(client1, vs, a.chunk_size), on_dask(client2, vs, a.chunk_size)) for _ in range(a.rounds)]
     finally:
-        for closing in (client1, lc1, client2, lc2):
+        for closing in (client2, lc2, client1, lc1):  # last started first (each cluster resets Dask's log level)
             closing.close()
     one = min((r[0] for r in rounds), key=lambda x: x[0])
     two = min((r[1] for r in rounds), key=lambda x: x[0])
