@@ -189,7 +189,7 @@ def run_scenario(scenario: Scenario | str | Path | Mapping[str, Any], *, out: st
 
 def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str | Path | None = None,
               record_variants: bool = False, threads: int = 0, workers: int | None = None,
-              scheduler: str | None = None, client: Any = None, chunk_size: int = 16, live: LiveOption = False,
+              scheduler: str | None = None, client: Any = None, chunk_size: int = 64, live: LiveOption = False,
               log: Callable[[str], None] | None = None, resume: bool = False,
               trust_scheduler: bool = False) -> SweepResult:
     """Run a sweep's variants into one table, written to `out`/<scenario>/<scenario>.parquet

@@ -47,7 +47,8 @@ def run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--resume", type=Path, metavar="FOLDER", default=None,
                    help="continue the unfinished sweep in FOLDER (OUT/<scenario>, as an interrupted sweep names it): "
                         "only its missing variants run, and its table then equals an uninterrupted sweep's")
-    p.add_argument("--chunk-size", type=int, default=16, metavar="N", help="variants per Dask task")
+    p.add_argument("--chunk-size", type=int, default=64, metavar="N",
+                   help="variants per Dask task (about 100 keep the overhead within 5 %%, README)")
     p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of a batched run (0: all CPUs)")
     output_options(p)
 
