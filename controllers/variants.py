@@ -130,8 +130,9 @@ class Arrays:
     @staticmethod
     def estimates(names: tuple[str, ...], values: tuple, n: int) -> dict[str, Any]:
         """names[0] ("t") as it is, the others as (N,) arrays (read-only views of shared values)."""
-        return {names[0]: values[0],
-                **{k: np.broadcast_to(v, (n,)) for k, v in zip(names[1:], values[1:])}}
+        return {names[0]: values[0],  # (an (N,) array as it is: broadcast_to costs 6 us a call, 7 a tick)
+                **{k: v if getattr(v, "shape", None) == (n,) else np.broadcast_to(v, (n,))
+                   for k, v in zip(names[1:], values[1:])}}
 
 
 class Floats:
