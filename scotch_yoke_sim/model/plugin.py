@@ -1,15 +1,17 @@
-"""The crank bearing friction (eq. 20-21) in the model: the MuJoCo engine plugin.
+"""The per-step inputs in the model: the MuJoCo engine plugin.
 
-The load-dependent friction needs the reactions of the step before at every physics step.
-`scotch_yoke_sim/model/_crank_friction_plugin.c` computes it inside MuJoCo's step, as a
+The load-dependent friction (eq. 20-21) needs the reactions of the step before at every physics
+step, and a constant-speed run's drive target moves every step.
+`scotch_yoke_sim/model/_crank_friction_plugin.c` does both inside MuJoCo's step, as a
 passive-force plugin ("scotch_yoke.crank_friction") that the shipped MJCF declares with its
-coefficients (models/scotch_yoke.xml, `<extension>` and the custom numeric FRICTION_NUMERIC), so
-the model carries its friction wherever it is stepped: the package's runs (a whole controller
-period in one call, Batch.rollout), `mujoco.mj_step` in a script, `python -m mujoco.viewer`. It
+coefficients (models/scotch_yoke.xml, `<extension>` and the custom numeric FRICTION_NUMERIC): the
+crank's bearing torque at every step, and after it the next step's slot and rail friction levels
+and drive target. The model carries them wherever it is stepped: the package's runs (blocks of
+steps in one call, Batch.rollout), `mujoco.mj_step` in a script, `python -m mujoco.viewer`. It
 uses the same IEEE operations as the Python path (Plant.loads_reader, Friction.crank_level,
-friction.signed): the two give bit-identical runs (tests/model/test_plugin.py). Nothing
-process-global is set: the plugin acts on the models that declare it, and only while their
-numeric is armed.
+Friction.levels, friction.signed, StepKernel._inputs): the two give bit-identical runs
+(tests/model/test_plugin.py). Nothing process-global is set: the plugin acts on the models that
+declare it, and only while their numeric is armed (or driven).
 
 `load()` loads the library into MuJoCo once per process, with its checks; `import mujoco`
 loads it too, through the package's "mujoco.plugins" entry point (model.plugin_entry). `available()` says whether the

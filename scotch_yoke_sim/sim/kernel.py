@@ -12,11 +12,14 @@ step through this kernel, vectorised over the leading variant axis; a step (`Ste
      with the friction torque applied at O;
   4. divergence per variant (non-finite or runaway crank speed, MuJoCo's bad acceleration).
 
-`advance` steps a block of steps: one by one through `step`, or, where nothing but the crank's
-bearing friction needs to happen between two steps (a closed loop without slot or rail
-friction), in one call into MuJoCo (`Sims.advance`, a persistent Batch's rollout) with the
-friction applied by the model's friction plugin (scotch_yoke_sim.model.plugin), which does step 2
-with the same IEEE operations as `_apply_friction`: the two ways give bit-identical runs.
+`advance` steps a block of steps: one by one through `step`, or natively in one call into
+MuJoCo (`Sims.advance`, a persistent Batch's rollout) where the model has the engine plugin
+(scotch_yoke_sim.model.plugin): the kernel sets the block's first step's inputs (1, 2 but the
+crank's torque), and the plugin applies the crank's friction at every step and sets every later
+step's drive target and prismatic levels, with the same IEEE operations as `_inputs` and
+`_apply_friction`: the two ways give bit-identical runs. A block holds at most one controller
+tick, at its start, so a closed loop steps a controller period a call and a constant-speed run
+up to a chunk's end.
 """
 
 from __future__ import annotations
