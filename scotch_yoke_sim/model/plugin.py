@@ -38,6 +38,18 @@ NAME = "scotch_yoke.crank_friction"
 INSTANCE = "crank_friction"
 """The name of its instance in the package's models."""
 
+FRICTION_NUMERIC = "scotch_yoke_crank_friction"
+"""The custom numeric from which the model's engine plugin (model.plugin) reads, at every step, the
+friction and drive it applies; its fields, in order, are FRICTION_FIELDS."""
+FRICTION_FIELDS = ("c_O", "c_A", "block_mass", "t_on", "armed", "mu_slot", "mu_rail", "rail_b",
+                   "driven", "drive_target0", "drive_speed")
+"""c_O, c_A: the bearings' torque per newton of load [m] (eq. 21, Friction); block_mass [kg];
+t_on: friction acts from this time [s]; armed: 1 when the plugin applies the friction (a Plant's
+model is unarmed: the step kernel arms it for the runs it steps inside MuJoCo), 0 otherwise;
+mu_slot, mu_rail: the prismatic joints' friction coefficients, rail_b: the rail's guide spacing
+[m] (Friction.levels); driven: 1 when the plugin moves the drive equality's target after every
+step to drive_target0 [rad] + drive_speed [rad/s] t (StepKernel.step), 0 otherwise."""
+
 _lock = threading.Lock()
 _state: dict[str, str | None] = {}
 
@@ -70,7 +82,27 @@ def _load() -> str | None:
         mujoco.mj_loadPluginLibrary(spec.origin)  # (registered by the library's constructor; again: a no-op)
     except Exception as exc:  # mujoco.FatalError
         return f"MuJoCo could not load the friction plugin: {' '.join(str(exc).split())}"
-    return None if _registered() else "the friction plugin library loaded but did not register the plugin"
+    if not _registered():
+        return "the friction plugin library loaded but did not register the plugin"
+    if not _moves_the_drive():
+        return ("a friction plugin of an earlier release is registered in this process (another copy of the "
+                "package's library, loaded first): it does not set the drive and the prismatic friction")
+    return None
+
+
+def _moves_the_drive() -> bool:
+    """Whether the registered plugin is this release's: on the shipped MJCF, driven, one step sets
+    the drive's target to target0 + speed t (a plugin registered first by an earlier copy of the
+    library, which only knew the crank's friction, leaves it; both copies cannot be registered)."""
+    from . import resources
+
+    model = mujoco.MjModel.from_xml_string(resources.model_xml())
+    numeric = model.numeric_data[model.numeric_adr[model.numeric(FRICTION_NUMERIC).id]:]
+    field = FRICTION_FIELDS.index
+    numeric[field("driven")], numeric[field("drive_target0")], numeric[field("drive_speed")] = 1.0, 0.5, 2.0
+    data = mujoco.MjData(model)
+    mujoco.mj_step(model, data)
+    return bool(model.eq_data[model.equality("drive").id, 0] == 0.5 + 2.0 * data.time)
 
 
 def load() -> None:
@@ -104,4 +136,4 @@ def status() -> str:
     return f"crank bearing friction: stepped in Python (slower, the same figures): {why}"
 
 
-__all__ = ["INSTANCE", "NAME", "available", "load", "status", "why_not"]
+__all__ = ["FRICTION_FIELDS", "FRICTION_NUMERIC", "INSTANCE", "NAME", "available", "load", "status", "why_not"]

@@ -17,22 +17,12 @@ import mujoco
 import numpy as np
 
 from . import plugin, resources
+from .plugin import FRICTION_FIELDS, FRICTION_NUMERIC
 from .friction import Friction
 from .numerics import Numerics
 from .params import Params
 from .trace import SPRING_NAMES
 
-FRICTION_NUMERIC = "scotch_yoke_crank_friction"
-"""The custom numeric from which the model's engine plugin (model.plugin) reads, at every step, the
-friction and drive it applies; its fields, in order, are FRICTION_FIELDS."""
-FRICTION_FIELDS = ("c_O", "c_A", "block_mass", "t_on", "armed", "mu_slot", "mu_rail", "rail_b",
-                   "driven", "drive_target0", "drive_speed")
-"""c_O, c_A: the bearings' torque per newton of load [m] (eq. 21, Friction); block_mass [kg];
-t_on: friction acts from this time [s]; armed: 1 when the plugin applies the friction (a Plant's
-model is unarmed: the step kernel arms it for the runs it steps inside MuJoCo), 0 otherwise;
-mu_slot, mu_rail: the prismatic joints' friction coefficients, rail_b: the rail's guide spacing
-[m] (Friction.levels); driven: 1 when the plugin moves the drive equality's target after every
-step to drive_target0 [rad] + drive_speed [rad/s] t (StepKernel.step), 0 otherwise."""
 _PLUGIN_BLOCK = re.compile(r"<extension>(?:(?!</extension>).)*" + re.escape(plugin.NAME) + r".*?</extension>", re.S)
 
 

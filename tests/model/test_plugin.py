@@ -226,3 +226,49 @@ def test_the_switch_turns_it_off_and_says_why():
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False False 0 turned off by SCOTCH_YOKE_PLUGIN=0"
+
+
+IMPOSTOR = r"""
+#include <mujoco/mujoco.h>
+static const char* const ATTRIBUTES[] = {"numeric"};
+static int nstate(const mjModel* m, int instance) { return 1; }
+static void compute(const mjModel* m, mjData* d, int instance, int capability_bit) {}
+mjPLUGIN_LIB_INIT(impostor) {
+  mjpPlugin plugin;
+  mjp_defaultPlugin(&plugin);
+  plugin.name = "scotch_yoke.crank_friction";
+  plugin.capabilityflags |= mjPLUGIN_PASSIVE;
+  plugin.nattribute = 1;
+  plugin.attributes = ATTRIBUTES;
+  plugin.nstate = nstate;
+  plugin.compute = compute;
+  mjp_registerPlugin(&plugin);
+}
+"""
+
+
+def test_a_plugin_of_another_release_registered_first_is_refused_and_runs_take_the_python_path(tmp_path):
+    """Another copy of the library, from a release whose plugin did not set the drive, registered
+    first in the process (MuJoCo keeps the first of a name): the package finds that out, says so,
+    and builds its models without the plugin, so a constant-speed run is still right."""
+    import shutil
+
+    gcc = shutil.which("gcc") or shutil.which("cc")
+    if gcc is None:
+        pytest.skip("no C compiler")
+    here = Path(mujoco.__file__).parent
+    lib = sorted(here.glob("libmujoco.so.*"))[0]
+    so = tmp_path / "impostor.so"
+    subprocess.run([gcc, "-shared", "-fPIC", "-o", str(so), "-x", "c", "-", f"-I{here / 'include'}", f"-L{here}",
+                    f"-l:{lib.name}", f"-Wl,-rpath,{here}"], input=IMPOSTOR, text=True, check=True)
+    code = ("import ctypes, sys; ctypes.CDLL(sys.argv[1]); import math; "
+            "from scotch_yoke_sim.model import plugin; from scotch_yoke_sim.model.plant import Plant; "
+            "from scotch_yoke_sim.model.params import Params; from scotch_yoke_sim.sim.loop import RunConfig, run; "
+            "p = Params(); r = run(Plant(p), RunConfig(duration=0.05, speed=p.design_speed, record_rate_hz=None)); "
+            "print(plugin.available(), Plant(p).has_plugin, abs(r.trace.columns()['dphi'][-1] - p.design_speed) < 1e-6); "
+            "print(plugin.why_not())")
+    out = subprocess.run([sys.executable, "-c", code, str(so)], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    first, why = out.stdout.strip().split("\n")
+    assert first == "False False True"
+    assert "earlier release is registered in this process" in why
