@@ -37,6 +37,7 @@ from .sim import mujoco_log
 from .results import Result, RunResult, SweepResult
 from .config.scenario import Scenario, ScenarioError, check_command, from_dict, load
 from .config.tables import check_nesting
+from .config.changes import with_changes
 from .runner.preflight import check_runnable
 from .config.files import resolve
 from .runner.distributed import check_scheduler, require_dask, run_distributed
@@ -79,26 +80,7 @@ def with_values(scenario: Scenario | str | Path | Mapping[str, Any], changes: Ma
         raise TypeError(f"changes = {changes!r:.80} is not allowed: must be a mapping {{'table.key': value}}, "
                         "e.g. {'params.yoke_mass': 7.0}")
     scenario = load_scenario(scenario)
-    raw = scenario.tables()
-    for target, value in changes.items():
-        if not isinstance(target, str) or not target or target.startswith(".") or target.endswith("."):
-            raise ScenarioError(f"{scenario.source}: change {target!r} is not allowed: must be 'table.key' or 'table'")
-        check_nesting(value, scenario.source, f"change {target!r}")
-        table, _, key = target.partition(".")
-        if not key:
-            if value is None:
-                raw.pop(table, None)
-            else:
-                raw[table] = copy.deepcopy(value)
-            continue
-        entries = raw.setdefault(table, {})
-        if not isinstance(entries, dict):
-            raise ScenarioError(f"{scenario.source}: [{table}] must be a table, got {entries!r}")
-        if value is None:
-            entries.pop(key, None)
-        else:
-            entries[key] = copy.deepcopy(value)
-    return from_dict(raw, source=scenario.source, batched=True)
+    return with_changes(scenario, changes, source=f"with_values({scenario.name!r}, ...) on {scenario.source}")
 
 
 def compile_model(scenario: Scenario | str | Path | Mapping[str, Any], case: str | None = None) -> mujoco.MjModel:

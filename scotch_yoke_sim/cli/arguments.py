@@ -13,7 +13,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import DASK_EXTRA
-from .options import output_options
+from .options import change_options, output_options
 
 
 def study(p: argparse.ArgumentParser) -> None:
@@ -50,6 +50,7 @@ def run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--chunk-size", type=int, default=64, metavar="N",
                    help="variants per Dask task (about 100 keep the overhead within 5 %%, README)")
     p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of a batched run (0: all CPUs)")
+    change_options(p)
     output_options(p)
 
 
@@ -60,6 +61,7 @@ def listing(p: argparse.ArgumentParser) -> None:
 def show(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", metavar="SCENARIO", help="scenario file, or the name of a shipped scenario")
     p.add_argument("--json", action="store_true", help="as JSON (scenario.json's content and the design) instead of TOML")
+    change_options(p)
 
 
 def check(p: argparse.ArgumentParser) -> None:

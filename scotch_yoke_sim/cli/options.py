@@ -32,6 +32,15 @@ class Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsH
     """Defaults shown, the exit-code list kept as written."""
 
 
+def change_options(p: argparse.ArgumentParser) -> None:
+    """--set FIELD=VALUE (repeatable) and --duration: one value changed without a copied file."""
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", dest="settings",
+                   help="change a field of the scenario, named as its file names it (table.key), validated as "
+                        "the file would be: --set params.yoke_mass=6 --set controller.mode=paper; repeatable")
+    p.add_argument("--duration", type=float, metavar="SECONDS", default=None,
+                   help="the same as --set run.duration=SECONDS [s]")
+
+
 def output_options(p: argparse.ArgumentParser) -> None:
     # SUPPRESS: an option given before the subcommand is not reset by the subcommand's default
     p.add_argument("--out", type=Path, default=argparse.SUPPRESS,

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..config.changes import apply_settings
 from ..config.files import resolve
 from ..config.scenario import ScenarioError, check_command, load
 from ..runner.distributed import DaskMissing, SchedulerError, check_scheduler, require_dask
@@ -32,7 +33,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
         return 2
     no_record = getattr(args, "no_record", False)
     try:
-        scenarios = [load(resolve(f, "scenario")) for f in args.files]  # every file is checked before anything runs
+        scenarios = [changed(load(resolve(f, "scenario")), args) for f in args.files]  # every file checked first
         check_command(scenarios, record=not no_record)  # folders, run count, disk: before anything runs
         check_runnable(scenarios)  # the models compile, the memory fits
     except ScenarioError as exc:
@@ -40,6 +41,11 @@ def run(args: argparse.Namespace, console: Console) -> int:
         return 2
     name = scenarios[0].name if len(scenarios) == 1 else "scenarios"
     return execute(name, scenarios, getattr(args, "out", None), not no_record, console, live=live)
+
+
+def changed(scenario, args: argparse.Namespace):
+    """The scenario with the command's --set and --duration applied (config.changes)."""
+    return apply_settings(scenario, args.settings, args.duration)
 
 
 def _run_batched(args, console, live=None) -> int:
@@ -56,7 +62,7 @@ def _run_batched(args, console, live=None) -> int:
             return 2
     no_record = getattr(args, "no_record", False)
     try:
-        scenarios = [load(resolve(f, "scenario"), batched=True) for f in args.files]
+        scenarios = [changed(load(resolve(f, "scenario"), batched=True), args) for f in args.files]
         check_command(scenarios, record=False, batched=True)  # distinct names across all of them
         check_runnable(scenarios)  # the models compile, the memory fits
         singles = [s for s in scenarios if s.sweep is None]

@@ -13,6 +13,7 @@ import json
 import math
 from typing import Any
 
+from ..config.changes import apply_settings
 from ..config.files import resolve
 from ..config.scenario import Scenario, ScenarioError, as_tables, load
 from ..config.settings import ControllerSettings
@@ -93,7 +94,8 @@ def command(s: Scenario, console: Console, as_json: bool = False) -> int:
 
 def run(args: argparse.Namespace, console: Console) -> int:
     try:
-        scenario = load(resolve(args.scenario, "scenario"))  # printed, not run: no MuJoCo
+        scenario = apply_settings(load(resolve(args.scenario, "scenario")), args.settings,
+                                  args.duration)  # printed, not run: no MuJoCo
     except ScenarioError as exc:
         console.error(str(exc))
         return 2

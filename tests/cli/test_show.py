@@ -41,3 +41,20 @@ def test_show_json_holds_derived_values_and_the_design(capsys):
     assert design["g1"] == pytest.approx(3 ** 0.5) and design["k3"] == pytest.approx(12 * 5 ** 0.5)
     assert design["regulator_natural_frequencies"][0]["zeta"] == pytest.approx(2 ** -0.5)
     assert "# design T_P = 1 s" not in json.dumps(data)
+
+
+def test_show_with_set_prints_the_changed_scenario_which_loads_back(tmp_path, capsys):
+    assert main(["show", "paper_closed_loop", "--set", "params.yoke_mass=6", "--set", "controller.mode=paper",
+                 "--duration", "6"]) == 0
+    text = capsys.readouterr().out
+    assert "with --set params.yoke_mass=6 --set controller.mode=paper --duration 6" in text.splitlines()[0]
+    f = tmp_path / "shown.toml"
+    f.write_text(text)
+    s = load(f)
+    assert s.params.yoke_mass == 6.0 and s.controller.mode == "paper" and s.loop.duration == 6.0
+
+
+def test_show_with_a_bad_set_exits_2_naming_the_file_and_the_option(capsys):
+    assert main(["show", "paper_closed_loop", "--set", "run.duration=abc"]) == 2
+    err = capsys.readouterr().err
+    assert "paper_closed_loop.toml with --set run.duration=abc: [run] duration = 'abc' is not allowed" in err
