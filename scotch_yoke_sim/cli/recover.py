@@ -1,4 +1,5 @@
-"""`scotch-yoke recover RUN_DIR`: repair the folder of a killed run (run.mcap.part left, no summary.json)."""
+"""`scotch-yoke recover RUN_DIR`: repair the folder of a killed run (run.mcap.part left, no summary.json);
+given a folder above runs, the killed run inside (or the list of them to choose from)."""
 
 from __future__ import annotations
 
@@ -8,9 +9,17 @@ import json
 from ..metrics.recorded import figures_from_recording
 from ..recording import RecordingError
 from ..recording.recover import NothingToRecover, recover
+from ..rundir.find import folders_below, listing
+from ..rundir.run_folder import MCAP_NAME
 from ..rundir.summary import read_summary
 from .console import Console
 from .options import err
+
+
+def _killed(folder) -> bool:
+    """A run folder a killed run left: its scenario.json, a recording cut short, no summary.json."""
+    return ((folder / "scenario.json").is_file() and not (folder / "summary.json").is_file()
+            and ((folder / (MCAP_NAME + ".part")).exists() or (folder / MCAP_NAME).exists()))
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
@@ -19,6 +28,14 @@ def run(args: argparse.Namespace, console: Console) -> int:
     if not run_dir.is_dir():
         err(f"{run_dir} is not a run folder (no such directory)")
         return 2
+    if not _killed(run_dir):
+        killed = folders_below(run_dir, _killed)  # a folder above runs: the killed one inside
+        if len(killed) > 1:
+            err(listing(run_dir, killed, "killed runs"))
+            return 2
+        if len(killed) == 1:
+            print(f"{run_dir}: the killed run in {killed[0]}")
+            run_dir = killed[0]
 
     def figures(columns):  # the figures of what was recorded, from the run's own scenario.json
         return figures_from_recording(columns, json.loads((run_dir / "scenario.json").read_text(encoding="utf-8")))

@@ -28,6 +28,7 @@ from ..reports.folder import (
     write_scenario_report,
     write_study_report,
 )
+from ..rundir.find import folders_below
 from .console import Console
 
 
@@ -37,10 +38,17 @@ def scenario_dirs(folder: Path) -> tuple[list[Path], bool]:
         index = json.loads((folder / STUDY_INDEX).read_text(encoding="utf-8"))
         return [folder / n for n in index["scenarios"]], True
     for d in (folder, folder.parent, folder.parent.parent):
-        if (d / "scenario.json").is_file() and (d / SCENARIO_INDEX).is_file() and "runs" in _json(d / SCENARIO_INDEX):
+        if _scenario_dir(d):
             return [d], False
+    below = folders_below(folder, _scenario_dir, depth=1) if folder.is_dir() else []
+    if below:  # the folder a `run` printed: its scenarios' folders
+        return below, False
     raise ReportError(f"{folder} is not a finished run, scenario or study folder "
                       f"(no {STUDY_INDEX}, and no scenario.json with a {SCENARIO_INDEX} listing runs)")
+
+
+def _scenario_dir(d: Path) -> bool:
+    return (d / "scenario.json").is_file() and (d / SCENARIO_INDEX).is_file() and "runs" in _json(d / SCENARIO_INDEX)
 
 
 def _json(p: Path) -> dict:

@@ -70,6 +70,22 @@ def test_view_on_a_headless_machine_says_what_to_do(tmp_path, capsys, monkeypatc
     captured = capsys.readouterr()
     assert "No display" in captured.err and "run.rrd" in captured.err
     assert main(["view", str(tmp_path / "nowhere")]) == 2
+    assert main(["view", str(out)]) == 1  # the folder the command printed, holding the one run
+    captured = capsys.readouterr()
+    assert f"the run in {out / 'short' / 'balanced'}" in captured.out and "No display" in captured.err
+
+
+def test_view_of_a_folder_of_several_runs_lists_them(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "out"
+    two = SHORT.replace('cases = ["balanced"]', 'cases = ["balanced", "unbalanced"]')
+    assert two != SHORT
+    assert main(["run", str(scenario(tmp_path, two)), "--out", str(out)]) == 0
+    capsys.readouterr()
+    monkeypatch.delenv("DISPLAY", raising=False)
+    assert main(["view", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{out} holds 2 recorded runs: give one of them:" in err
+    assert str(out / "short" / "balanced") in err and str(out / "short" / "unbalanced") in err
 
 
 def test_gains_prints_the_papers_numbers(capsys):

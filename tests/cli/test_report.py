@@ -29,7 +29,11 @@ def test_report_on_a_run_folder_renders_its_scenario(tiny_study, tmp_path, capsy
     (copy / "report.md").unlink()
     assert main(["report", str(copy / "loop"), "--no-figures"]) == 0
     assert (copy / "report.md").read_bytes() == before
-    assert main(["report", str(tmp_path)]) == 2
+    assert main(["report", str(tmp_path), "--no-figures"]) == 0  # a folder above scenario folders: each of them
+    assert (copy / "report.md").read_bytes() == before
+    capsys.readouterr()
+    (tmp_path / "empty").mkdir()
+    assert main(["report", str(tmp_path / "empty")]) == 2
     assert "not a finished run" in capsys.readouterr().err
 
 

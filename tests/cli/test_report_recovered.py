@@ -63,14 +63,15 @@ def _killed_run(tmp_path: Path) -> Path:
 
 def test_a_recovered_run_is_reported_and_a_second_recover_says_it_was_recovered(tmp_path):
     run_dir = _killed_run(tmp_path)
-    res = scotch_yoke("recover", str(run_dir), cwd=tmp_path)
+    res = scotch_yoke("recover", str(tmp_path / "out"), cwd=tmp_path)  # the folder the command printed
     assert res.returncode == 0 and not errors(res), res.stderr[-3000:]
+    assert f"the killed run in {run_dir}" in res.stdout
     again = scotch_yoke("recover", str(run_dir), cwd=tmp_path)
     assert again.returncode == 1, again.stderr
     [line] = errors(again)
     assert "already recovered" in line and "ended normally" not in line, line
 
-    for folder in (run_dir, run_dir.parent):
+    for folder in (run_dir, run_dir.parent, run_dir.parent.parent):  # the run's, the scenario's, the command's
         res = scotch_yoke("report", str(folder), cwd=tmp_path)
         assert res.returncode == 0 and not errors(res), res.stderr[-3000:]
     report = (run_dir.parent / "report.md").read_text()
