@@ -25,7 +25,7 @@ def horizon_problem(option: str, field: str, value: float) -> str | None:
     if math.isfinite(value) and lo <= value <= hi:
         return None
     return (f"{option} {value!r} is not allowed: {field} must be a horizon in [{lo:g}, {hi:g}] s "
-            "(limits.HORIZON_RANGE_S, as for [controller] in a scenario file)")
+            "(as for [controller] in a scenario file)")
 
 
 def run(args: argparse.Namespace, console: Console) -> int:

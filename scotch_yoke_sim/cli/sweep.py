@@ -69,7 +69,7 @@ def chosen_variants(sweeps, spec: str | None) -> dict[str, list[str]]:
     total = sum(len(v) for v in chosen.values())
     if total > MAX_RUNS_PER_COMMAND:  # each is a recorded single run (constant speed: its cases too)
         raise ScenarioError(f"--record-variants {spec!r}: {total} variants to record, more than "
-                            f"{MAX_RUNS_PER_COMMAND} (limits.MAX_RUNS_PER_COMMAND): choose fewer; the table "
+                            f"{MAX_RUNS_PER_COMMAND}: choose fewer; the table "
                             "holds every variant's figures without recording them")
     return chosen
 

@@ -165,7 +165,7 @@ def _observer(table: dict[str, Any], numerics: Numerics) -> ControllerSettings:
             raise ControllerTableError(str(exc)) from None
         if not lo <= value <= hi:
             raise ControllerTableError(f"{name} = {value!r} is not allowed: must be in [{lo:g}, {hi:g}] s "
-                                       "(limits.HORIZON_RANGE_S, where the design is verified)")
+                                       "(where the design is verified)")
     problem = _controller_problem(settings.mode, settings.rate_hz, settings.compensate_residual, numerics.timestep)
     if problem:
         raise ControllerTableError(problem)

@@ -92,8 +92,7 @@ def nesting_problem(value: Any) -> str | None:
         if children is None:
             continue
         if depth > NESTING_MAX:
-            return (f"arrays or tables nested too deeply: more than {NESTING_MAX} levels "
-                    "(limits.NESTING_MAX)")
+            return (f"arrays or tables nested too deeply: more than {NESTING_MAX} levels")
         stack.extend((child, depth + 1) for child in children)
     return None
 
@@ -108,8 +107,7 @@ def description_problem(value: Any) -> str | None:
     if not isinstance(value, str):
         return f"description = {value!r} is not allowed: must be a string"
     if len(value) > DESCRIPTION_MAX_CHARS:
-        return (f"description is {len(value)} characters long, more than {DESCRIPTION_MAX_CHARS} "
-                "(limits.DESCRIPTION_MAX_CHARS)")
+        return (f"description is {len(value)} characters long, more than {DESCRIPTION_MAX_CHARS}")
     return None
 
 

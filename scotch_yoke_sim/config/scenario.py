@@ -211,7 +211,7 @@ def _check_run_count(scenarios: Sequence[Scenario]) -> None:
         n, s = max(zip(runs, scenarios), key=lambda x: x[0])
         raise fail(s.source, "sweep" if s.sweep else "scenario",
                     f"this command would run {sum(runs)} runs one by one ({n} from this file), more than "
-                    f"{limits.MAX_RUNS_PER_COMMAND} (limits.MAX_RUNS_PER_COMMAND): sweeps larger than that need "
+                    f"{limits.MAX_RUNS_PER_COMMAND}: sweeps larger than that need "
                     f"the batched sweep path, or split the sweep into files of at most {limits.MAX_RUNS_PER_COMMAND} runs")
 
 
@@ -229,7 +229,7 @@ def _check_disk(scenarios: Sequence[Scenario]) -> None:
         raise fail(s.source, "run", f"{length} at {rate_text} records about {limits.gb(n)} "
                                      f"({limits.RECORDING_BYTES_PER_SAMPLE} bytes a sample in run.mcap + run.rrd); "
                                      f"this command would record {limits.gb(total)}, more than "
-                                     f"{limits.gb(limits.DISK_LIMIT_BYTES)} (limits.DISK_LIMIT_BYTES): lower "
+                                     f"{limits.gb(limits.DISK_LIMIT_BYTES)}: lower "
                                      "record_rate_hz, shorten the run, or run with --no-record")
 
 
@@ -318,8 +318,7 @@ def _run_tables(raw: dict[str, Any], kind: str, numerics: Numerics, source: str)
     cycles = run_raw.get("cycles", 2)
     lo, hi = limits.CYCLES_RANGE
     if not is_whole(cycles) or not lo <= cycles <= hi:
-        raise fail(source, "run", f"cycles = {cycles!r} is not allowed: must be an integer in [{lo}, {hi}] "
-                                   "(limits.CYCLES_RANGE)")
+        raise fail(source, "run", f"cycles = {cycles!r} is not allowed: must be an integer in [{lo}, {hi}]")
     return {"cases": tuple(cases), "cycles": cycles, "loop": LoopSettings(record_rate_hz=rate)}
 
 
@@ -371,7 +370,7 @@ def _check_duration(s: Scenario) -> None:
     duration = limits.run_duration_s(s)
     if s.kind == "constant-speed" and duration > limits.DURATION_MAX_S:
         raise fail(s.source, "run", f"cycles = {s.cycles} at design_speed = {s.params.design_speed:g} rad/s last "
-                                     f"{duration:.4g} s, more than {limits.DURATION_MAX_S:g} s (limits.DURATION_MAX_S): "
+                                     f"{duration:.4g} s, more than {limits.DURATION_MAX_S:g} s: "
                                      "use fewer cycles or a higher [params] design_speed")
 
 

@@ -179,8 +179,7 @@ def _short(values: Any, n: int = 10) -> str:
 
 def _check_count(n: int, what: str) -> None:
     if n > limits.SWEEP_VALUES_MAX:
-        raise SweepError(f"{what}: {n} variants are not allowed: at most {limits.SWEEP_VALUES_MAX} "
-                         "(limits.SWEEP_VALUES_MAX); split the sweep")
+        raise SweepError(f"{what}: {n} variants are not allowed: at most {limits.SWEEP_VALUES_MAX}; split the sweep")
 
 
 def _numbered(prefix: str, n: int) -> tuple[str, ...]:
@@ -257,8 +256,7 @@ def _monte_carlo(table: Mapping[str, Any], kind: str, nominal: Callable[[str], A
     n, seed = table.get("samples"), table.get("seed", 0)
     top = limits.SWEEP_VALUES_MAX
     if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= top):
-        raise SweepError(f"samples = {n!r} is not allowed: must be a whole number in [1, {top}] "
-                         "(limits.SWEEP_VALUES_MAX)")
+        raise SweepError(f"samples = {n!r} is not allowed: must be a whole number in [1, {top}]")
     if not (isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**63):
         raise SweepError(f"seed = {seed!r} is not allowed: must be a whole number >= 0 (numpy default_rng)")
     random = _flat(table.get("random"))

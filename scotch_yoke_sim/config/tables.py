@@ -41,7 +41,7 @@ def read_toml(path: Path, what: str) -> dict[str, Any]:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
     except RecursionError:
         raise ScenarioError(f"{path}: not valid TOML here: arrays or tables nested too deeply for the parser "
-                            f"(at most {limits.NESTING_MAX} levels are allowed, limits.NESTING_MAX)") from None
+                            f"(at most {limits.NESTING_MAX} levels are allowed)") from None
 
 
 def check_nesting(value: Any, source: str, what: str = "") -> None:
@@ -100,8 +100,7 @@ def parse_numerics(table: dict[str, Any], source: str) -> Numerics:
     lo, hi = limits.TIMESTEP_RANGE_S
     dt = table.get("timestep", Numerics.timestep)
     if not lo <= dt <= hi:
-        raise fail(source, "numerics", f"timestep = {dt!r} is not allowed: must be in [{lo:g}, {hi:g}] s "
-                                        "(limits.TIMESTEP_RANGE_S)")
+        raise fail(source, "numerics", f"timestep = {dt!r} is not allowed: must be in [{lo:g}, {hi:g}] s")
     try:
         return Numerics(**table)
     except (NumericsError, TypeError) as exc:
@@ -124,7 +123,7 @@ def parse_loop(run_raw: dict[str, Any], rate: float | None, timestep: float, sou
         v = run_raw.get(key, default)
         if not finite(v) or v < low or v > limits.DURATION_MAX_S or (low == 0 and key != "friction_start" and v == 0):
             raise fail(source, "run", f"{key} = {v!r} is not allowed: must be {allowed}, at most "
-                                       f"{limits.DURATION_MAX_S:g} s (limits.DURATION_MAX_S)")
+                                       f"{limits.DURATION_MAX_S:g} s")
         return float(v)
 
     duration = number("duration", 20.0, 0.0, "a number > 0 [s]")

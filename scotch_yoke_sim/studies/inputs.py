@@ -100,7 +100,7 @@ def check_cycles(cycles: int) -> None:
     lo, hi = CYCLES_RANGE
     if not lo <= cycles <= hi:
         raise InputError(f"--cycles {cycles!r} is not allowed: must be a whole number in [{lo}, {hi}] "
-                         "(limits.CYCLES_RANGE; the last revolution is analysed)")
+                         "(the last revolution is analysed)")
 
 
 def write_report(out: Path, section: str) -> Path:

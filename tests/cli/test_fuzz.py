@@ -173,6 +173,7 @@ def _check(sandbox: Path, capsys, example: tuple[list[str], Path]) -> None:
     event(f"{args[0]} exit {code}")  # pytest --hypothesis-show-statistics: how the examples ended
     assert code in EXIT_CODES, (args, code, said.err[-1000:])
     assert "Traceback" not in said.err + said.out, (args, said.err[-3000:])
+    assert "(limits." not in said.err, (args, said.err[-1000:])  # fields and options as a user writes them
     assert _tree(sandbox, allowed) == before, (args, "wrote or changed files outside its folder")
 
 

@@ -124,7 +124,7 @@ def test_with_values_needs_a_mapping_of_changes(changes):
 def test_a_huge_description_is_refused_with_its_bound(tmp_path):
     big = "a" * 50_000_000
     with pytest.raises(sy.ScenarioError, match=rf"description is 50000000 characters long, more than "
-                                               rf"{limits.DESCRIPTION_MAX_CHARS} \(limits.DESCRIPTION_MAX_CHARS\)"):
+                                               rf"{limits.DESCRIPTION_MAX_CHARS}$"):
         sy.load_scenario({"scenario": {"name": "x", "kind": "closed-loop", "description": big}})
     path = tmp_path / "big.toml"
     path.write_text(f'[scenario]\nname = "big"\nkind = "closed-loop"\ndescription = "{big}"\n')
