@@ -42,24 +42,31 @@ def test_first_example_prints_the_figures_of_its_summary_json(tmp_path: Path) ->
     [summary_path] = (tmp_path / "logs" / "api-example").glob("*/*/summary.json")
     summary = json.loads(summary_path.read_text(encoding="utf-8"))
     lines = printed.splitlines()
-    assert lines[0] == summary["verdict"], printed
+    assert lines[0] == summary["verdict"] == "settled", printed  # what README's comment says it reaches
     figures = dict(re.findall(r"^(\w+(?:\.\w+)?) = (.+)$", printed, flags=re.M))
     assert len(figures) == 4, printed
     for name, text in figures.items():
         want = summary["figures"][name]
         got = float(text)
         assert (want is None and not math.isfinite(got)) or got == want, (name, got, want, printed)
-    assert "10000 samples at full rate" in printed
+    assert "10001 samples at full rate" in printed  # the last second, both ends: 1 s at 10 kHz + 1
     assert "run.mcap" in printed and "run.rrd" in printed and "summary.json" in printed
 
 
 def test_other_examples_run(tmp_path: Path) -> None:
     sweep, closed_forms = python_blocks()[1:3]
     printed = _execute(sweep, tmp_path)
-    assert "'variant': 'T_P=0.1'" in printed and "'variant': 'T_P=0.2'" in printed, printed
+    assert "'variant': 'T_P=0.1', 'verdict': 'settled'" in printed, printed  # as README's comment says
+    assert "'variant': 'T_P=0.2', 'verdict': 'oscillating'" in printed, printed
     assert "paper_closed_loop.parquet" in printed, printed
+    import pyarrow.parquet as pq
+
+    [table] = (tmp_path / "logs" / "api-sweep").rglob("paper_closed_loop.parquet")
+    rows = pq.read_table(table).select(["variant", "verdict", "speed_dip"]).to_pylist()
+    assert str(rows) in printed, (rows, printed)  # the printed rows are the file's
     printed = _execute(closed_forms, tmp_path)
-    assert "k = 4934.8 N/m" in printed and "g1 = 1.7321, g2 = 1.8612" in printed, printed
+    assert "k = 4934.8 N/m" in printed and "g1 = 1.7321, g2 = 1.8612, K = 7.198, 21.408, 26.833" in printed, printed
+    assert "np.float64" not in printed, printed  # plain numbers
 
 
 def test_compile_model_example_runs(tmp_path: Path) -> None:
