@@ -27,6 +27,7 @@ from ..runner.distributed import VersionMismatch, run_distributed
 from ..runner.folders import planned_seconds, run_into_folders
 from ..runner.sweep import run_batch
 from ..runner.sweep_folder import CheckpointedSweep, ResumeError
+from ..reports.sweep_summary import summary_table, verdict_counts
 from ..sim import interrupts as signals
 from .console import Console
 from .execute import start_live
@@ -122,8 +123,9 @@ def _sweeps(scenarios, out, console, workers, scheduler, chunk_size, threads, re
         failed += len(bad)
         for r in bad:
             console.warning(f"{s.name}/{r.name}: verdict {r.verdict}, expected {s.expected}")
-        console.result(f"{s.name}: {len(table) - len(bad)} of {len(table)} variants {s.expected}; table {parquet} "
-                       f"and {csv.name}")
+        console.result(f"{s.name}, the extremes over its {len(table)} variants:\n{summary_table(table)}")
+        console.result(f"{s.name}: {len(table) - len(bad)} of {len(table)} variants {s.expected} ({verdict_counts(table)}); "
+                       f"table {parquet} and {csv.name}")
         if record.get(s.name):
             _record(s, record[s.name], out, console, live_url)
     return 1 if failed else 0

@@ -93,6 +93,18 @@ def test_a_sweep_runs_batched_by_itself_and_records_the_chosen_variants(tmp_path
         for k, v in summary["figures"].items():  # summary.json writes a figure that is not finite as null
             assert row[k] == v if v is not None else not math.isfinite(row[k]), k
     assert not (out / "small" / "yoke_mass=5.0").exists()  # not chosen: in the table only
+    printed = capsys.readouterr().out
+    assert "small, the extremes over its 3 variants:" in printed  # each figure's smallest and largest variant
+    dips = {name: r["speed_dip"] for name, r in rows.items()}
+    low, high = min(dips, key=dips.get), max(dips, key=dips.get)
+    [line] = [x for x in printed.splitlines() if x.split()[:2] == ["speed_dip", "rad/s"]]
+    assert line.split()[3] == low and line.split()[5] == high, line  # the table's own extremes
+    printed_figures = {x.split()[0] for x in printed.splitlines() if x.split()}
+    finite = {k for r in rows.values() for k, v in r.items() if isinstance(v, float) and math.isfinite(v)}
+    assert finite - {"params.yoke_mass"} <= printed_figures, finite - printed_figures  # every figure a line
+    counts = ", ".join(f"{n} {v}" for v, n in __import__("collections").Counter(
+        r["verdict"] for r in rows.values()).most_common())
+    assert f"({counts}); table" in printed
 
 
 @pytest.mark.parametrize("spec, message", [
