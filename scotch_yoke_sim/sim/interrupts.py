@@ -101,12 +101,14 @@ def handle_signals(then_ignore: bool = False) -> Iterator[None]:
 def _ignore_from_now(signums: list[int]) -> None:
     """Ignore `signums` from now on, also one that arrived a moment ago and is still pending in
     Python: a pending signal that finds its handler SIG_IGN makes Python raise OSError ("Signal 2
-    ignored due to race condition") at the next bytecode, wherever that is; here it is raised
-    inside the loop below, and dropped."""
+    ignored due to race condition") at the next bytecode, wherever that is, even between two of
+    the signal.signal calls that ignore them; so those calls and a backward jump (where the
+    interpreter handles pending signals) are inside the loop below, which drops that OSError and
+    ignores them again. Once all are ignored, the system discards new ones before Python sees them."""
     _restore({s: (lambda signum, frame: None) for s in signums})  # pending ones run a handler that does nothing
-    _restore({s: signal.SIG_IGN for s in signums})
-    for _ in range(len(signums) + 1):
+    for _ in range(2 * len(signums) + 2):
         try:
+            _restore({s: signal.SIG_IGN for s in signums})
             for _ in range(3):  # a backward jump: the interpreter handles pending signals here
                 pass
             return
