@@ -26,6 +26,7 @@ where it is not installed that run is refused with DaskMissing (an ImportError) 
 from __future__ import annotations
 
 import ipaddress
+import logging
 import os
 import socket
 import urllib.parse
@@ -175,7 +176,11 @@ def run_distributed(variants: Sequence[Any], run_chunk: Callable[[list], list] |
     parts = chunks(variants, chunk_size)
     cluster = None
     if workers is not None:
-        cluster = dd.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0")
+        # silence_logs: the workers' and scheduler's own log lines (a heartbeat to a scheduler that is
+        # closing, cancelled tasks) would be printed into the command's output when a sweep is
+        # interrupted; what goes wrong in a chunk reaches this process as the task's error
+        cluster = dd.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
+                                  silence_logs=logging.CRITICAL)
     try:
         if client is not None:
             return _submit(dd, client, run_chunk, parts, retries, on_chunk, on_rows)
