@@ -36,7 +36,8 @@ from . import plugin, resources
 from .friction import signed
 from .numerics import Numerics
 from .params import Params
-from .spec import FRICTION_FIELDS, FRICTION_NUMERIC, _numeric, _parsed, build_spec, geometry_key
+from .spec import (FRICTION_FIELDS, FRICTION_NUMERIC, _numeric, _parsed, build_spec, crank_inertial, drawn_scale,
+                   drawn_spring_lengths, geometry_key)
 from .trace import SPRING_NAMES
 
 __all__ = ["FRICTION_FIELDS", "FRICTION_NUMERIC", "Numerics", "Plant", "RawLog", "build_spec", "geometry_key"]
@@ -107,13 +108,11 @@ class Plant:
         self.params, self._template, self._xml, self.initial = params, template, None, None
         if template._spring_drawn is None:
             spec = _parsed(model_xml if model_xml is not None else resources.model_xml())
-            scale = params.crank_length / float(spec.site("crank_pin").pos[0])
-            template._spring_drawn = np.array([spec.tendon(f"spring_{n}").springlength[0] * scale for n in SPRING_NAMES])
+            template._spring_drawn = np.array(drawn_spring_lengths(spec, drawn_scale(spec, params)))
         m, crank, block, yoke = template.model, *template.bodies
         mass, ipos, inertia = m.body_mass.copy(), m.body_ipos.copy(), m.body_inertia.copy()
         mass[crank], mass[block], mass[yoke] = params.crank_mass, params.block_mass, params.yoke_mass  # as build_spec
-        ipos[crank] = [params.r_S1, 0.0, 0.0]
-        inertia[crank] = [1e-3 * params.I_S1, params.I_S1, params.I_S1]
+        ipos[crank], inertia[crank] = crank_inertial(params)
         stiffness, lengthspring = m.tendon_stiffness.copy(), m.tendon_lengthspring.copy()
         self._spring_k = np.array(params.spring_stiffnesses, dtype=float)
         self._spring_free = template._spring_drawn - np.array(params.spring_gaps, dtype=float)
@@ -178,10 +177,14 @@ class Plant:
         self.prescribe(phi0 if speed is not None else None, speed or 0.0)
         self.set_friction(0.0)
         mujoco.mj_forward(self.model, self.data)
+        self.initial = {name: np.array(value) for name, value in self.state_inputs().items()}  # (copies)
+
+    def state_inputs(self) -> dict[str, np.ndarray]:
+        """What a batch copies of this plant's current state and inputs (views): time, qpos, qvel,
+        ctrl, qfrc_applied, eq_active, and the model's eq_data and dof_frictionloss."""
         d, m = self.data, self.model
-        self.initial = {"time": np.array(d.time), "qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "ctrl": d.ctrl.copy(),
-                        "qfrc_applied": d.qfrc_applied.copy(), "eq_active": d.eq_active.copy(),
-                        "eq_data": m.eq_data.copy(), "dof_frictionloss": m.dof_frictionloss.copy()}
+        return {"time": d.time, "qpos": d.qpos, "qvel": d.qvel, "ctrl": d.ctrl, "qfrc_applied": d.qfrc_applied,
+                "eq_active": d.eq_active, "eq_data": m.eq_data, "dof_frictionloss": m.dof_frictionloss}
 
     def prescribe(self, phi: float | None, speed: float = 0.0) -> None:
         """Drive the crank to angle phi [rad], moving at `speed` [rad/s], through the drive

@@ -32,8 +32,8 @@ def build_spec(params: Params, numerics: Numerics, model_xml: str | None = None)
 
     `model_xml` is the MJCF text to start from; None: the shipped models/scotch_yoke.xml."""
     spec = _parsed(model_xml if model_xml is not None else resources.model_xml())
-    l_model = float(spec.site("crank_pin").pos[0])  # crank length drawn in the file
-    scale = params.crank_length / l_model
+    scale = drawn_scale(spec, params)
+    drawn = drawn_spring_lengths(spec, scale)
     if scale != 1.0:  # (x 1.0 changes no bit: the drawn crank length needs no pass, 0.3 ms a plant)
         for body in spec.bodies:
             body.pos = np.asarray(body.pos) * scale
@@ -50,16 +50,14 @@ def build_spec(params: Params, numerics: Numerics, model_xml: str | None = None)
     l = params.crank_length
     crank = spec.body("crank")
     crank.mass = params.crank_mass
-    crank.ipos = [params.r_S1, 0.0, 0.0]
-    # planar inertia about z is I_S1; the others only need to be valid (triangle inequality)
-    crank.inertia = [1e-3 * params.I_S1, params.I_S1, params.I_S1]
+    crank.ipos, crank.inertia = crank_inertial(params)
     spec.body("block").mass = params.block_mass
     spec.body("yoke").mass = params.yoke_mass
-    for name, k, gap in zip(SPRING_NAMES, params.spring_stiffnesses, params.spring_gaps):
+    for name, k, gap, length in zip(SPRING_NAMES, params.spring_stiffnesses, params.spring_gaps, drawn):
         tendon = spec.tendon(f"spring_{name}")
         tendon.stiffness = [k, 0.0, 0.0]  # factor k/2: two springs per pair (eq. 14: k per pair)
         # free length: the drawn length at s = 0 (scaled) less the pair's seat gap delta
-        tendon.springlength = [tendon.springlength[0] * scale - gap, max(1.0, 10 * l)]
+        tendon.springlength = [length - gap, max(1.0, 10 * l)]
 
     spec.option.timestep = numerics.timestep
     for eq in spec.equalities:
@@ -85,6 +83,22 @@ def _numeric(params: Params) -> list[float]:
     f = Friction(params)
     return [f.c_O, f.c_A, params.block_mass, math.inf, 0.0, params.friction_slot, params.friction_rail,
             params.rail_guide_spacing, 0.0, 0.0, 0.0]
+
+
+def drawn_scale(spec: mujoco.MjSpec, params: Params) -> float:
+    """The crank length over the one drawn in the MJCF (site crank_pin): the geometry's scale."""
+    return params.crank_length / float(spec.site("crank_pin").pos[0])
+
+
+def drawn_spring_lengths(spec: mujoco.MjSpec, scale: float) -> list[float]:
+    """Each spring's free length as drawn in the (unedited) MJCF, scaled [m], in SPRING_NAMES order."""
+    return [spec.tendon(f"spring_{n}").springlength[0] * scale for n in SPRING_NAMES]
+
+
+def crank_inertial(params: Params) -> tuple[list[float], list[float]]:
+    """The crank's centre of mass in its frame [m] and its diagonal inertia there [kg m^2]: the
+    planar one about z is I_S1; the others only need to be valid (triangle inequality)."""
+    return [params.r_S1, 0.0, 0.0], [1e-3 * params.I_S1, params.I_S1, params.I_S1]
 
 
 _spec_lock = threading.Lock()

@@ -92,10 +92,7 @@ class BatchSim:
         self.qpos, self.qvel, self.time = b.bind("qpos"), b.bind("qvel"), b.bind("time")
         self.ctrl, self.qfrc_applied, eq_active = b.bind("ctrl"), b.bind("qfrc_applied"), b.bind("eq_active")
         for k, p in enumerate(plants):  # each plant's own initial state (Plant.start, or as Plant.set_state left it)
-            d, m = p.data, p.model
-            s0 = p.initial or {"time": d.time, "qpos": d.qpos, "qvel": d.qvel, "ctrl": d.ctrl,
-                               "qfrc_applied": d.qfrc_applied, "eq_active": d.eq_active, "eq_data": m.eq_data,
-                               "dof_frictionloss": m.dof_frictionloss}
+            s0 = p.initial or p.state_inputs()
             self.qpos[k], self.qvel[k], self.time[k] = s0["qpos"], s0["qvel"], s0["time"]
             self.ctrl[k], self.qfrc_applied[k], eq_active[k] = s0["ctrl"], s0["qfrc_applied"], s0["eq_active"]
             self.eq_data[k], self.frictionloss[k] = s0["eq_data"], s0["dof_frictionloss"]
