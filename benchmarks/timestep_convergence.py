@@ -1,4 +1,4 @@
-"""Reaction-force error against the closed form as the timestep shrinks (README table).
+"""Reaction-force error against the closed form as the timestep shrinks (docs/performance.md).
 
     .venv/bin/python benchmarks/timestep_convergence.py
 

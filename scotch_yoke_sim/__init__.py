@@ -3,7 +3,7 @@
 Reproduces Arakelian, Le Baron, Mkrtchyan (2016), "Design of Scotch yoke
 mechanisms with improved driving dynamics". SI units throughout.
 
-The public Python API (README, "Python"), importable from here:
+The public Python API (docs/python.md), importable from here:
 
     load_scenario, with_values          a scenario by name, path or dict; fields changed
     compile_model                       the mujoco.MjModel a scenario's run steps (keyframe "start")

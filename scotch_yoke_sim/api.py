@@ -59,7 +59,7 @@ class OutputError(ValueError):
 def load_scenario(source: str | Path | Mapping[str, Any] | Scenario) -> Scenario:
     """A validated scenario from a shipped scenario's name ("paper_closed_loop"; `scotch-yoke
     list`), a TOML file's path, or its tables as a dict ({"scenario": {"name": ..., "kind":
-    ...}, "run": {...}, ...}, see README, Scenarios). ScenarioError naming the field otherwise."""
+    ...}, "run": {...}, ...}, see docs/scenarios.md). ScenarioError naming the field otherwise."""
     if isinstance(source, Scenario):
         return source
     if isinstance(source, Mapping):

@@ -42,7 +42,7 @@ class RunResult:
         folder: its run folder (summary.json, scenario.json, model.xml, run.mcap, run.rrd, figures);
             None for a run made in memory (`out=None`).
         verdict: settled, oscillating, not settled, diverged (closed loop), held, not held
-            (constant speed), or incomplete (see README, Verdicts).
+            (constant speed), or incomplete (see docs/verdicts.md).
         expected: the verdict the scenario expects.
         complete: the run reached its end; `reason` says why not otherwise.
         figures: the run's figures by name, as in its summary.json (SI units: N, N m, rad/s, s;

@@ -1,5 +1,5 @@
 """The package's architecture, checked from its source: imports point one way down the layers
-(README, Layout), no module imports itself back through others, the public API never reaches
+(docs/architecture.md), no module imports itself back through others, the public API never reaches
 the command line, and controllers/ stays free of MuJoCo and of the rest of the package.
 
 Every import counts: at the top, inside functions and under TYPE_CHECKING. The checker is
@@ -81,7 +81,7 @@ def layer_of(module: str, package: str = PACKAGE) -> int:
     for k, names in enumerate(LAYERS):
         if head in names:
             return k
-    raise AssertionError(f"{module}: in no layer of LAYERS (add its folder there and to README's Layout)")
+    raise AssertionError(f"{module}: in no layer of LAYERS (add its folder there and to docs/architecture.md)")
 
 
 def upward(g: dict[str, set[str]], package: str = PACKAGE) -> list[str]:

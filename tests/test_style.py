@@ -1,6 +1,6 @@
 """Habits that keep the code readable, checked on every test run: ruff's pyflakes and pycodestyle
 rules and mypy (both configured in pyproject.toml) pass, the public API is a literal list, the package says it
-is typed, and functions and modules stay short (README, Layout: at most 60 lines a function,
+is typed, and functions and modules stay short (docs/architecture.md: at most 60 lines a function,
 400 a module)."""
 
 from __future__ import annotations

@@ -48,7 +48,7 @@ def run(p: argparse.ArgumentParser) -> None:
                    help="continue the unfinished sweep in FOLDER (OUT/<scenario>, as an interrupted sweep names it): "
                         "only its missing variants run, and its table then equals an uninterrupted sweep's")
     p.add_argument("--chunk-size", type=int, default=64, metavar="N",
-                   help="variants per Dask task (about 100 keep the overhead within 5 %%, README)")
+                   help="variants per Dask task (about 100 keep the overhead within 5 %%, docs/performance.md)")
     p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of a batched run (0: all CPUs)")
     change_options(p)
     output_options(p)

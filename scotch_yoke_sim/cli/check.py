@@ -12,7 +12,7 @@ Tolerances:
 - a paper value holds when the simulated (or designed) value rounds to it: half a unit in its
   last stated digit (24.7 N m: +-0.05); "about N %" (the reductions at joints A and O): +-1
   percentage point, since the paper rounds 71.4 % at joint O to "about 72 %";
-- a closed form holds to the accuracy the numerics reach (README, "Numerical settings"):
+- a closed form holds to the accuracy the numerics reach (docs/performance.md, "Numerical settings"):
   relative 1e-4 for the reactions and torques, 0.05 percentage points for the reductions;
   design identities to 1e-9.
 The paper's "approaches at t = 12 s" is read off a curve with no band, so it is printed by the

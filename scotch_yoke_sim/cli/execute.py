@@ -20,23 +20,13 @@ from ..recording import RecordingError
 from ..recording.live import LiveError
 from ..reports import comparison as report
 from ..reports.folder import load_scenario, write_study_index, write_study_report
+from ..reports.headline import headline_rows, headline_table
 from ..rundir.lock import FolderRefused, claim
 from ..rundir.preflight import default_out
 from ..rundir.summary import SUMMARY_NAME
 from ..runner.folders import planned_seconds, run_into_folders
 from ..sim import interrupts as signals
 from .console import EXIT_PIPE, Console, PipeClosed, guard
-
-HEADLINE_CONSTANT_SPEED = {
-    "unbalanced: input torque amplitude (Fig. 2)": "unbalanced: input torque amplitude",
-    "balanced: |F01| joint O, max": "balanced: |F01| joint O",
-    "balanced: |F21| joint A, max": "balanced: |F21| joint A",
-    "balanced+friction: input torque, mean (Fig. 7)": "balanced + friction: input torque",
-    "reduction of peak |F21|, joint A": "reduction of peak reaction, joint A",
-    "reduction of peak |F01|, joint O": "reduction of peak reaction, joint O",
-    "reduction of peak input torque": "reduction of input torque",
-}
-
 
 def start_live(live, console: Console) -> tuple[str | None, bool]:
     """Start the viewer or server of a recording.live.LiveRequest (None: nothing to start);
@@ -104,7 +94,7 @@ def _run_all(name: str, scenarios, out: Path, record: bool, console: Console, li
              total: float, outcomes: list) -> int | None:
     """Run the scenarios into `out`, appending their outcomes; None when every run ended, else the
     exit code: 1 for a folder or file that could not be written once a run had started (a full
-    disk: README's 2 means nothing was simulated), 2 before; 128 + n for a signal; 141 a closed pipe."""
+    disk: 2 means nothing was simulated), 2 before; 128 + n for a signal; 141 a closed pipe."""
     progress = console.progress(name, total if several else None)
     code = None
     try:
@@ -171,39 +161,6 @@ def json_document(name: str, out: Path, views) -> dict:
     return {"name": name, "out": str(out),
             "scenarios": [{"name": v.name, "dir": str(v.dir), "report": str(v.dir / "report.md"),
                            "runs": {r.label: dict(r.summary, dir=str(r.dir)) for r in v.runs}} for v in views]}
-
-
-def _row_cells(r: report.Row) -> list[str]:
-    return [r[0], r[1], report.fmt(r[4]), report.fmt(r[3]), report.fmt(r[2])]
-
-
-def headline_rows(view) -> list[report.Row]:
-    """The few numbers of a scenario that a study's headline table shows."""
-    if view.resolved["kind"] == "constant-speed":
-        out = []
-        for sec in view.sections:
-            prefix = f"{sec.title}: " if view.swept else ""
-            out += [(prefix + HEADLINE_CONSTANT_SPEED[r[0]], *r[1:]) for r in sec.rows if r[0] in HEADLINE_CONSTANT_SPEED]
-        return out
-    out = []
-    for sec, run in zip(view.sections, view.runs):
-        label = view.name if not view.swept else f"{view.name}/{sec.title.split('=', 1)[-1]}"
-        rows = {r[0]: r for r in sec.rows}
-        if not run.summary.get("complete"):
-            out.append((f"{label}: {run.summary.get('verdict')} at t", "s", run.summary.get("t_end"), None, None))
-            continue
-        for key, short in (("back within 0.1 % at t", "0.1 % band from t"),
-                           ("mean control torque, last second", "torque, last s")):
-            if key in rows:
-                out.append((f"{label}: {short}", *rows[key][1:]))
-    return out
-
-
-def headline_table(rows: list[report.Row]) -> str:
-    """quantity, unit, paper, closed form, simulated: under 100 columns (long labels cut)."""
-    cut = lambda s: s if len(s) <= 58 else s[:55] + "..."  # noqa: E731
-    body = [[cut(c[0]), *c[1:]] for c in map(_row_cells, rows)]
-    return report.grid_table(["quantity", "unit", "paper", "closed form", "simulated"], body)
 
 
 def scenario_table(view) -> str:

@@ -8,7 +8,7 @@ mechanisms (model.params.Params), their settings and their config.settings.LoopS
 controller has `period` [s], `update(t, phi) -> torque` [N m] (numbers with `floats`, else
 (N,) arrays), `estimates` (a dict of trace columns, see sim.kernel) and may name them in
 `estimate_names` (default: the paper's observer's seven). A new controller is its module and
-one `register_controller` line (README, Layout). The paper's observer-based controller is
+one `register_controller` line (docs/architecture.md). The paper's observer-based controller is
 "observer", the default.
 """
 

@@ -145,7 +145,7 @@ def rail_moment(p: Params, phi: ArrayLike, dphi: ArrayLike, ddphi: ArrayLike | f
     """M03 [N m]: moment of the frame on the yoke about z at the yoke origin.
 
     The slot force F23 acts at the pin, x = l cos(phi) off the rail axis, and spring i pushes at
-    x_i = arms[i] [m] (Plant.spring_arms; SPRING_NAMES order); an ideal rail cancels their moment:
+    x_i [m], `arms[i]` (Plant.spring_arms; SPRING_NAMES order); an ideal rail cancels their moment:
     M03 = -l cos(phi) F23_y + sum_i x_i sigma_i f_i. Matched left and right springs cancel their
     couple, so `arms` is needed only for a mismatch (else ValueError).
     """

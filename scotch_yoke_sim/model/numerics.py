@@ -21,7 +21,7 @@ soft loop closure") is already far from the ideal joint."""
 
 @dataclass(frozen=True)
 class Numerics:
-    """Integrator and constraint-solver settings (see README, "Numerical settings").
+    """Integrator and constraint-solver settings (see docs/performance.md, "Numerical settings").
 
     Attributes:
         timestep: physics timestep [s].

@@ -45,9 +45,8 @@ class Params:
             eq. 20-21 at the bearings, Coulomb at slot and rail).
         springs: True for the balanced mechanism, False for the unbalanced one.
         spring_stiffness: k, total stiffness of each spring pair [N/m]; None: eq. 14.
-        spring_factor_upper_left, spring_factor_upper_right, spring_factor_lower_left,
-            spring_factor_lower_right: each spring's stiffness as a multiple of its nominal k/2
-            [-], in [0, 10]; 1 (the default) is a perfect spring, 0 a missing one. A left/right
+        spring_factor_upper_left, spring_factor_upper_right, spring_factor_lower_left, spring_factor_lower_right:
+            each spring's stiffness as a multiple of its nominal k/2 [-], in [0, 10]; 1 (the default) is a perfect spring, 0 a missing one. A left/right
             mismatch gives the yoke a moment that the rail carries (analytic.rail_moment).
         seat_gap_upper, seat_gap_lower: delta, a pair's seat gap [m], |delta| <= crank_length:
             the pair engages when the yoke has moved delta past s = 0 towards it (free length =

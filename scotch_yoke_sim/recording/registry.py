@@ -1,5 +1,5 @@
 """The recorders every recorded run writes, by name: a registry, so that a new recorder is one
-module and one `register_recorder` line (README, Layout).
+module and one `register_recorder` line (docs/architecture.md).
 
 A recorder factory gets the run's folder (rundir.RunFolder: `path(name)` for its files) and the
 live viewer's URL (None: not streaming) and returns an object with the Recorder protocol

@@ -28,8 +28,10 @@ exactly round(t * 1e9) ns, the same stamps as the MCAP). Entities:
 
 The blueprint (sent with the recording) lays out the 3D view and the paper's
 figures: input torque (Fig. 2, 7), reactions (Fig. 6), crank speed (Fig. 8),
-control and disturbance estimate (Fig. 9, with a controller), and tabs for
-springs, friction, stroke and rail moment.
+control torque and disturbance estimate in N m (Fig. 9, with a controller), and tabs for
+springs, friction, stroke, rail moment and the controller's own u and d_hat [rad/s^2]. Every
+panel names its unit, and its default view starts after the first SETTLE_S (the soft
+constraints' start-up).
 """
 
 from __future__ import annotations
@@ -121,29 +123,42 @@ def _colour(key: str) -> tuple[int, int, int]:
     return _C.get(key, (31, 119, 180))
 
 
+SETTLE_S = 0.01  # the plots' default view starts here: the loop equality settles in about 2 ms
+
+
+def _plot(origin: str, name: str, contents: list[str] | None = None) -> rrb.TimeSeriesView:
+    """A time-series panel whose default view leaves out the soft constraints' start-up (the first
+    SETTLE_S of the run: a +-1e-3 N m transient that would set the scale of a balanced run's
+    4e-5 N m torque ripple); the whole run is a drag or a double-click away."""
+    start = rrb.TimeRangeBoundary.absolute(seconds=SETTLE_S)
+    return rrb.TimeSeriesView(origin=origin, name=name, contents=contents or "$origin/**",
+                              time_ranges=rrb.VisibleTimeRange(TIMELINE, start=start, end=rrb.TimeRangeBoundary.infinite()))
+
+
 def build_blueprint(has_controller: bool, *, view_distance: float = 0.8) -> rrb.Blueprint:
-    """The layout: 3D mechanism and run events left, the paper's figures right, more in tabs."""
+    """The layout: 3D mechanism and run events left, the paper's figures right, more in tabs;
+    every panel names its unit."""
     figures: list[Any] = [
-        rrb.TimeSeriesView(origin="plots/torque", name="Input torque τ (Fig. 2, 7)"),
-        rrb.TimeSeriesView(origin="plots/reactions", name="Reactions, in-plane |F| (Fig. 6)"),
-        rrb.TimeSeriesView(origin="plots/speed", name="Crank speed φ' (Fig. 8)"),
+        _plot("plots/torque", "Input torque τ [N m] (Fig. 2, 7)"),
+        _plot("plots/reactions", "Reactions, in-plane |F| [N] (Fig. 6)"),
+        _plot("plots/speed", "Crank speed φ' [rad/s] (Fig. 8)"),
     ]
-    if has_controller:
-        figures.append(
-            rrb.TimeSeriesView(origin="plots/control", name="Control u and disturbance d̂ (Fig. 9)")
-        )
+    if has_controller:  # Fig. 9 as the paper reads it on its unit inertia: control and disturbance, N m
+        figures.append(_plot("plots", "Control torque τ and disturbance estimate D̂ [N m] (Fig. 9)",
+                             ["$origin/torque/tau", "$origin/friction/D_hat"]))
     else:
-        figures.append(rrb.TimeSeriesView(origin="plots/friction", name="Friction torques"))
+        figures.append(_plot("plots/friction", "Friction torques [N m]"))
     more: list[Any] = [
-        rrb.TimeSeriesView(origin="plots/springs/force", name="Spring forces"),
-        rrb.TimeSeriesView(origin="plots/springs/length", name="Spring lengths"),
-        rrb.TimeSeriesView(origin="plots/stroke", name="Stroke"),
-        rrb.TimeSeriesView(origin="plots/rail_moment", name="Rail moment"),
-        rrb.TimeSeriesView(origin="plots/prismatic_friction", name="Slot and rail friction"),
+        _plot("plots/springs/force", "Spring forces [N]"),
+        _plot("plots/springs/length", "Spring lengths [m]"),
+        _plot("plots/stroke", "Stroke [m]"),
+        _plot("plots/rail_moment", "Rail moment [N m]"),
+        _plot("plots/prismatic_friction", "Slot and rail friction [N]"),
     ]
     if has_controller:
-        more.insert(1, rrb.TimeSeriesView(origin="plots/friction", name="Friction and its estimate"))
-        more.append(rrb.TimeSeriesView(origin="plots/tracking", name="Tracking and observer errors"))
+        more.insert(1, _plot("plots/friction", "Friction and its estimate [N m]"))
+        more.append(_plot("plots/control", "Controller's u and d̂ [rad/s²] (on the unit inertia)"))
+        more.append(_plot("plots/tracking", "Tracking and observer errors [rad]"))
     view3d = rrb.Spatial3DView(
         origin="mechanism",
         name="Mechanism",

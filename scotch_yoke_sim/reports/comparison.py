@@ -97,6 +97,8 @@ def _fmt(v: float | str | None) -> str:
         return "-"
     if isinstance(v, str):
         return v
+    if isinstance(v, paper.Stated):
+        return v.text  # as the paper writes it
     if math.isinf(v):
         return "not settled" if v > 0 else "-inf"
     if v == 0 or 1e-3 <= abs(v) < 1e5:
@@ -154,7 +156,7 @@ def verdict_table(runs: Sequence[tuple[str, str | None, str, bool, str | None]])
 
 
 def markdown_table(rows: Sequence[Row]) -> str:
-    """Rows as a Markdown table (report.md, README); empty analytic or paper columns are left out."""
+    """Rows as a Markdown table (report.md); empty analytic or paper columns are left out."""
     keep = _columns(rows)
     names = ["quantity", "unit", "simulated"] + [("analytic", "paper")[i - 3] for i in keep]
     names += ["sim/analytic - 1"] if 3 in keep else []

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any, cast
 
 from . import comparison as report
+from . import headline
 from ..model.params import Params
 from ..rundir.summary import SUMMARY_NAME, figures_of
 from ..config.settings import CASES
@@ -34,6 +35,7 @@ from ..rundir.run_folder import to_json
 SCENARIO_INDEX = SUMMARY_NAME
 STUDY_INDEX = "study.json"
 Block = tuple  # ("h", level, text) | ("p", text) | ("table", head, rows, right_from) | ("img", path, alt)
+#               | ("details", summary, table block): collapsed in HTML
 
 
 class ReportError(ValueError):
@@ -75,6 +77,7 @@ class Section:
     title: str | None
     rows: list[report.Row]
     figures: list[Path] = field(default_factory=list)
+    notes: dict[str, str] = field(default_factory=dict)  # label: why its columns are not like for like
 
 
 @dataclass
@@ -140,8 +143,8 @@ def load_scenario(sc_dir: Path) -> ScenarioView:
             else:
                 reason = str(s.get("reason")).splitlines()[0][:60]
                 rows = [(f"{r.label}: ended early ({reason}) at t", "s", cast(float, s.get("t_end")), None, None)]
-            sections.append(Section(r.label, [(x[0].removeprefix(f"{r.label}: "), *x[1:]) for x in rows],
-                                    sorted(r.dir.glob("*.png"))))
+            rows = [(x[0].removeprefix(f"{r.label}: "), *x[1:]) for x in rows]
+            sections.append(Section(r.label, rows, sorted(r.dir.glob("*.png")), headline.notes(rows, s)))
             c = r.scenario["controller"]
             if "type" not in c:  # the paper's controller (another type has no such design)
                 designs.append((c["T_P"], c["T_R"]))
@@ -152,17 +155,25 @@ def load_scenario(sc_dir: Path) -> ScenarioView:
 # --- blocks: one model of the report, two renderings --------------------------------------
 
 def _param_rows(resolved: dict[str, Any]) -> list[list[str]]:
+    """The mechanism's parameters that differ from the paper's example (eq. 23): table, field,
+    value, the paper's value."""
+    paper = Params().resolved()
     rows = []
     params = dict(resolved["params"])
     derived = params.pop("derived", {})
     for k, v in params.items():
-        rows.append(["params", k, _value(v)])
+        if v != paper.get(k):
+            rows.append(["params", k, _value(v), _value(paper.get(k))])
     for k, v in derived.items():
-        rows.append(["params (derived)", k, _value(v)])
-    for table in ("numerics", "run", "controller", "verdict", "sweep"):
-        for k, v in (resolved.get(table) or {}).items():
-            rows.append([table, k, _value(v)])
+        if v != paper["derived"].get(k):
+            rows.append(["params (derived)", k, _value(v), _value(paper["derived"].get(k))])
     return rows
+
+
+def _setting_rows(resolved: dict[str, Any]) -> list[list[str]]:
+    """Every other setting of the run: numerics, run, controller, verdict, sweep."""
+    return [[table, k, _value(v)] for table in ("numerics", "run", "controller", "verdict", "sweep")
+            for k, v in (resolved.get(table) or {}).items()]
 
 
 def _value(v: Any) -> str:
@@ -207,6 +218,7 @@ def scenario_blocks(view: ScenarioView, level: int = 1, rel_to: Path | None = No
         if sec.rows:
             head, body = _row_cells(sec.rows)
             blocks.append(("table", head, body, 2))
+        blocks += [("p", f"Note on \"{label}\": {text}.") for label, text in sec.notes.items()]
         for png in sec.figures:
             blocks.append(("img", _relpath(png, rel_to), png.stem.replace("_", " ")))
     if view.designs:
@@ -215,7 +227,31 @@ def scenario_blocks(view: ScenarioView, level: int = 1, rel_to: Path | None = No
         blocks.append(("table", head, body, 2))
     blocks.append(("h", level + 1, "Parameters"))
     blocks.append(("p", f"Source: `{r.get('source', '-')}`; kind {r['kind']}; expected verdict {r.get('expected')}."))
-    blocks.append(("table", ["table", "field", "value"], _param_rows(r), 99))
+    changed = _param_rows(r)
+    if changed:
+        blocks.append(("p", "Where the mechanism differs from the paper's example (eq. 23); every other parameter is the paper's:"))
+        blocks.append(("table", ["table", "field", "value", "paper's example"], changed, 99))
+    else:
+        blocks.append(("p", "The mechanism is the paper's example (eq. 23)."))
+    blocks.append(("details", "Settings: numerics, run, controller, verdict",
+                   ("table", ["table", "field", "value"], _setting_rows(r), 99)))
+    return blocks
+
+
+def answer_blocks(views: list[ScenarioView]) -> list[Block]:
+    """The top of a study's report: the headline table (paper, closed form, simulated) with a
+    note on every row that is not like for like, and every run's verdict."""
+    cells, texts = headline.numbered([row for v in views for row in headline.headline_rows(v)])
+    blocks: list[Block] = [("h", 2, "The answer"),
+                           ("table", ["quantity", "unit", "paper", "closed form", "simulated", "note"], cells, 2)]
+    blocks += [("p", text) for text in texts]
+    runs = [(f"{v.name}/{run.label}" if run.label != v.name else v.name, run.summary) for v in views for run in v.runs]
+    expected = sum(1 for _, s in runs if s.get("as_expected"))
+    blocks.append(("h", 2, "Verdicts"))
+    blocks.append(("p", f"{expected} of {len(runs)} runs got the verdict their scenario expects."))
+    blocks.append(("table", ["run", "verdict", "expected", "as expected"],
+                   [[name, str(s.get("verdict")), str(s.get("expected")), "yes" if s.get("as_expected") else "**NO**"]
+                    for name, s in runs], 99))
     return blocks
 
 
@@ -235,6 +271,8 @@ def to_markdown(blocks: list[Block]) -> str:
             out.append(b[1])
         elif b[0] == "img":
             out.append(f"![{b[2]}]({b[1]})")
+        elif b[0] == "details":
+            out.append(f"**{b[1]}**\n\n" + to_markdown([b[2]]).rstrip("\n"))
         else:
             _, head, rows, right_from = b
             esc = lambda c: str(c).replace("|", "\\|")  # noqa: E731
@@ -258,6 +296,10 @@ def to_html(blocks: list[Block], title: str, base: Path) -> str:
         elif b[0] == "img":
             data = base64.b64encode((base / b[1]).read_bytes()).decode("ascii")
             out.append(f'<p><img alt="{html.escape(b[2])}" src="data:image/png;base64,{data}"></p>')
+        elif b[0] == "details":  # collapsed until clicked
+            inner = to_html([b[2]], "", base)
+            body = inner[inner.index("<body>") + 6:inner.index("</body>")]
+            out.append(f"<details><summary>{html.escape(b[1])}</summary>{body}</details>")
         else:
             _, head, rows, right_from = b
             out.append("<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>")
@@ -294,7 +336,7 @@ def write_study_report(out: Path) -> list[ScenarioView]:
     out = Path(out)
     index = _read(out / STUDY_INDEX)
     views = [load_scenario(out / n) for n in index["scenarios"] if (out / n / SCENARIO_INDEX).is_file()]
-    blocks: list[Block] = [("h", 1, index["name"])]
+    blocks: list[Block] = [("h", 1, index["name"])] + answer_blocks(views)
     for v in views:
         blocks += scenario_blocks(v, level=2, rel_to=out)
     _write(out / "report.md", to_markdown(blocks))

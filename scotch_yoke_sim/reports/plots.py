@@ -70,7 +70,29 @@ class _CycleFigures:
     def finish(ax, ylabel: str, sub: str) -> None:
         ax.set(xlabel="crank angle phi [deg]", ylabel=ylabel, title=sub)
         ax.grid(alpha=0.3)
+        against_mean(ax, ylabel)
         ax.legend(fontsize=8)
+
+
+RIPPLE = 0.01  # a curve whose range is below 1 % of its size is drawn against zero, its range written
+
+
+def against_mean(ax, unit_label: str) -> None:
+    """A nearly constant curve (range below RIPPLE of its magnitude: the balanced torque's 4e-5
+    N m on 0.48 N m) drawn with zero in view, as the paper draws it, and its range written in the
+    panel, instead of a ripple stretched over the whole panel."""
+    ys = [np.asarray(line.get_ydata(), dtype=float) for line in ax.get_lines() if "MuJoCo" in str(line.get_label())]
+    ys = [y[np.isfinite(y)] for y in ys if np.isfinite(y).any()]
+    if not ys:
+        return
+    y = np.concatenate(ys)
+    low, high, size = float(y.min()), float(y.max()), float(np.abs(y).max())
+    if size == 0 or high - low >= RIPPLE * size or low * high <= 0:
+        return
+    ax.set_ylim(min(0.0, 1.25 * low), max(0.0, 1.25 * high))
+    unit = unit_label[unit_label.rfind("[") + 1:unit_label.rfind("]")] if "[" in unit_label else ""
+    ax.text(0.02, 0.04, f"simulated: mean {float(y.mean()):.6g} {unit}, max - min {high - low:.2g} {unit}",
+            transform=ax.transAxes, fontsize=8)
 
 
 def _torque_figure(f: _CycleFigures) -> Path | None:

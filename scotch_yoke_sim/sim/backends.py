@@ -130,7 +130,7 @@ class BatchSim:
                                                 for item, buf in zip(_RECORD, bufs)])
             return bufs
         # Later calls with the same buffers: what the public call does after its checks of the same
-        # arguments, which cost about 25 us a call, a quarter of the paper's closed loop (README,
+        # arguments, which cost about 25 us a call, a quarter of the paper's closed loop (docs/model.md,
         # "Inside MuJoCo's step"). Guarded by _fast_rollout: another binding takes the public path.
         _, bufs, records = known
         rollout, check = self._fast

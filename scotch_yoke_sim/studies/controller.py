@@ -6,7 +6,7 @@ sweep path (`sweep.run_batch`, or `distributed.run_distributed` on Dask):
 
 - "performance": T = T_P = T_R swept (log-spaced), one line per (mode, controller rate, encoder
   counts): speed dip, time back within 1 % and 0.1 %, RMS ripple over the last second and peak
-  torque, next to README's rule of thumb, dip = c T D / Delta_min, with c from the paper's
+  torque, next to the rule of thumb (docs/controller.md), dip = c T D / Delta_min, with c from the paper's
   continuous loop (linear_loop.dip_coefficient), D the friction torque of eq. 20-21 at the
   closed-form reactions and Delta_min = Delta(pi/2) (the bracket c T D / Delta_max beside it);
 - "rate": the computed-torque modes over a grid of T and controller rate;
@@ -45,7 +45,7 @@ SIM_STABILITY = {"settled": "stable", "diverged": "unstable", "oscillating": "un
 
 
 declare(Figure("pole_radius", "1", "largest pole radius of the linearised sampled loop (< 1: stable)"),
-        Figure("speed_dip_rule", "rad/s", "README's rule of thumb for the speed dip, c T D / Delta_min"),
+        Figure("speed_dip_rule", "rad/s", "the rule of thumb (docs/controller.md) for the speed dip, c T D / Delta_min"),
         Figure("speed_dip_bracket", "rad/s", "the rule of thumb on the largest inertia, c T D / Delta_max"),
         Figure("speed_dip_vs_rule_rel_error", "1", "speed_dip over speed_dip_rule, minus 1"))
 
@@ -98,7 +98,7 @@ def log_grid(lo: float, hi: float, n: int) -> tuple[float, ...]:
 
 
 def full_settings() -> StudySettings:
-    """The study as README shows it."""
+    """The study as docs/studies/controller-study.md shows it."""
     return StudySettings(
         T=log_grid(0.02, 1.0, 9),
         lines=(Line("torque-observer", 1000.0), Line("acceleration-observer", 1000.0),
@@ -184,7 +184,7 @@ class FirstPrinciples:
     critical_h_over_T: float
 
     def dip_rule(self, T: float) -> float:
-        """README's rule of thumb, c T D / Delta_min [rad/s] (the worst case: smallest inertia)."""
+        """the rule of thumb (docs/controller.md), c T D / Delta_min [rad/s] (the worst case: smallest inertia)."""
         return self.c * T * self.D / self.delta_min
 
     def dip_bracket(self, T: float) -> float:

@@ -6,7 +6,7 @@
   the crank turns at most pi / 5 (a fifth of Delta(phi)'s period) per controller period, w h <= pi/5.
   The other points and the other two modes are reported, not checked: the frozen-inertia
   linearisation leaves out the periodic inertia Delta(phi) that their simulations respond to
-  (README, "Controller study").
+  (docs/studies/controller-study.md).
 - the baseline line (torque-observer, exact angle, the lines' first rate) settles at every T;
 - rule of thumb: for that line the measured dip is above c T D / Delta_max at every T, and within
   RULE_TOLERANCE (below) to RULE_OVER (above) of the rule c T D / Delta_min at T >= pi / (2 w)

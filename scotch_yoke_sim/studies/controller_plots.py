@@ -1,6 +1,6 @@
 """The controller study's PNG plots: the figures against T, and the stability chart.
 
-`figures_vs_T`: speed dip (with README's rule of thumb c T D / Delta_min and its bracket on
+`figures_vs_T`: speed dip (with the rule of thumb (docs/controller.md) c T D / Delta_min and its bracket on
 Delta_max), time back within 1 % and 0.1 %, RMS speed ripple over the last second, peak torque;
 one line per (mode, rate, encoder). `stability_chart`: one panel per mode, the simulation's verdict
 as the marker (o settled, x diverged, ^ oscillating, s not settled), the linearised loop's verdict

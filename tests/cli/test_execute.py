@@ -41,9 +41,9 @@ def test_a_study_prints_one_headline_table_under_100_columns(tiny_study):
     lines = proc.stdout.splitlines()
     assert max(len(line) for line in lines if str(out) not in line) <= 100  # paths may be long
     head = next(i for i, line in enumerate(lines) if line.startswith("quantity"))
-    assert lines[head].split() == ["quantity", "unit", "paper", "closed", "form", "simulated"]
+    assert lines[head].split() == ["quantity", "unit", "paper", "closed", "form", "simulated", "note"]
     table = lines[head:lines.index("", head)]
-    assert any(line.startswith("unbalanced: input torque amplitude") and "24.7000" in line for line in table)
+    assert any(line.startswith("unbalanced: input torque amplitude") and " 24.7 " in line for line in table)  # as the paper writes it
     assert any(line.startswith("loop: torque, last s") for line in table)
     assert sum("design T_P = 0.1 s, T_R = 0.1 s" in line for line in lines) == 1
     assert f"full report: {out / 'report.md'}" in proc.stdout

@@ -1,7 +1,7 @@
 """The command line fuzzed: hypothesis over the commands, their options (taken from the real
 parsers) and hostile values and files, in this process through `cli.main.main`.
 
-The property, for every example: the command returns an exit code of README's table (0, 1, 2),
+The property, for every example: the command returns an exit code of the documented table (0, 1, 2),
 prints no traceback, writes nothing outside the folder it was given to write into (`--out`, a
 run folder given to `report` or `recover`), and changes nothing already there.
 

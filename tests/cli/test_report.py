@@ -47,7 +47,8 @@ def test_a_subset_of_constant_speed_cases_gets_its_report_and_figures(tiny_study
     assert "unbalanced: input torque amplitude (Fig. 2)" in md and "balanced: \\|F01\\| joint O, max" in md
     assert "reduction" not in md  # needs the balanced + friction case, which did not run
     assert "![fig6 reactions](fig6_reactions.png)" in md
-    assert "| params (derived) | k | 4934.802201 |" in md
+    assert "The mechanism is the paper's example (eq. 23)." in md  # no parameter table repeating the paper's
+    assert "| run | cases | unbalanced, balanced |" in md  # the settings, in full
     assert "| unbalanced | held | held | yes | yes |" in md
 
 

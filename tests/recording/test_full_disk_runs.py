@@ -73,7 +73,7 @@ def _run(out: Path, scenario: Path, preexec=None) -> subprocess.CompletedProcess
 
 
 def _assert_clean_failure(res: subprocess.CompletedProcess, reason: str) -> None:
-    """Exit 1 (README: 2 is bad input, nothing simulated; a full disk ends a run that was under way),
+    """Exit 1 (docs/commands.md: 2 is bad input, nothing simulated; a full disk ends a run that was under way),
     no traceback, the OS's reason in an error line."""
     assert res.returncode == 1, (res.returncode, res.stderr[-3000:])
     assert "Traceback" not in res.stdout and "Traceback" not in res.stderr, res.stderr[-3000:]

@@ -9,6 +9,8 @@ Also here: the size per simulated second of both files (MCAP + RRD).
 
 from __future__ import annotations
 
+import re
+
 import subprocess
 import sys
 from pathlib import Path
@@ -140,12 +142,15 @@ def test_blueprint_lays_out_the_papers_figures(controlled) -> None:
     assert rrd.blueprints
     assert {
         "Mechanism",
-        "Input torque τ (Fig. 2, 7)",
-        "Reactions, in-plane |F| (Fig. 6)",
-        "Crank speed φ' (Fig. 8)",
-        "Control u and disturbance d̂ (Fig. 9)",
+        "Input torque τ [N m] (Fig. 2, 7)",
+        "Reactions, in-plane |F| [N] (Fig. 6)",
+        "Crank speed φ' [rad/s] (Fig. 8)",
+        "Control torque τ and disturbance estimate D̂ [N m] (Fig. 9)",  # the paper's u and d, in N m here
+        "Controller's u and d̂ [rad/s²] (on the unit inertia)",
         "Run events",
     } <= rrd.view_names
+    plots = rrd.view_names - {"Mechanism", "Run events"}
+    assert all(re.search(r"\[[^]]+\]", name) for name in plots), plots  # every panel names its unit
 
 
 def test_complete_run_logs_its_status(controlled) -> None:
@@ -234,7 +239,7 @@ def test_a_closed_file_is_a_finished_rerun_file(controlled, tmp_path: Path) -> N
     assert len(tau) == 1  # compacted: the run's batches of 300 rows are one chunk again
     rrd = Rrd(path)
     np.testing.assert_array_equal(rrd.scalars("/plots/reactions/F01"), in_plane(tr["F01"]))
-    assert "Reactions, in-plane |F| (Fig. 6)" in rrd.view_names
+    assert "Reactions, in-plane |F| [N] (Fig. 6)" in rrd.view_names
 
 
 def test_the_file_streams_to_disk_as_the_run_goes(tmp_path: Path) -> None:

@@ -65,7 +65,7 @@ def test_papers_horizons_on_the_mujoco_plant(mode):
     result, f = run_closed_loop(Params(), ControllerSettings(mode=mode, T_P=1.0, T_R=1.0), LoopSettings())
     assert result.complete  # stable
     # the friction torque is an acceleration of 7 to 32 rad/s^2 on the real inertia, not 0.48:
-    # the speed dips by about a third and recovers slowly (README, "Controller")
+    # the speed dips by about a third and recovers slowly (docs/controller.md)
     assert 0.25 < f["speed_dip_rel"] < 0.45
     assert f["speed_settle_1pct"] > 5.0
     assert abs(f["speed_error_mean_last_s"]) < 0.2

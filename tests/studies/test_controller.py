@@ -43,7 +43,7 @@ def test_stability_boundary_from_simulation_agrees_with_the_poles_sign_change():
 
 def test_speed_dip_follows_the_rule_of_thumb():
     """At T = 0.1 and 0.2 s (baseline line) the dip lies above c T D / Delta_max and within -35 % to +5 %
-    of README's rule c T D / Delta_min (c and D from first principles; controller_checks states why)."""
+    of the docs' rule c T D / Delta_min (c and D from first principles; controller_checks states why)."""
     assert FP.c == pytest.approx(ll.dip_coefficient())
     assert FP.dip_rule(0.1) == pytest.approx(FP.c * 0.1 * FP.D / FP.delta_min)
     rows = _run([_variant(f"T{T}", "torque-observer", T, T, 1000.0, SETTINGS.friction_start + 1.2, part="performance")

@@ -40,7 +40,7 @@ def test_the_loop_matrix_steps_like_the_controller_on_a_frozen_inertia(mode, J, 
 
 def test_dip_coefficient_is_the_readme_rule_of_thumb():
     c = ll.dip_coefficient()
-    assert c == pytest.approx(0.45, abs=0.005)  # README: "0.45 measured on the ideal plant"
+    assert c == pytest.approx(0.45, abs=0.005)  # docs/controller.md: "0.45 measured on the ideal plant"
 
 
 def test_the_computed_torque_loop_depends_on_h_over_T_only():

@@ -1,0 +1,88 @@
+"""The docs site: it builds without a warning (`mkdocs build --strict`), its command reference
+comes from the parser, every Python block runs and shows what it says, every command line
+shown parses, and the notebook prints what the tutorial page says it prints."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from docs_blocks import DOCS, ROOT, command_lines, execute, fenced, pages
+from scotch_yoke_sim.cli import main
+
+NOTEBOOK = DOCS / "notebooks" / "first_hour.py"
+
+
+def test_site_builds_without_warnings(tmp_path: Path) -> None:
+    site = tmp_path / "site"
+    env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
+    done = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-f", str(ROOT / "mkdocs.yml"), "-d", str(site)],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)  # snippets: paths from the root
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "WARNING" not in done.stderr, done.stderr[-3000:]
+    reference = (site / "reference" / "commands" / "index.html").read_text(encoding="utf-8")
+    for command in main._commands():  # every command's own --help, from the parser
+        assert f"usage: scotch-yoke {command.name}" in reference, command.name
+    api = (site / "reference" / "api" / "index.html").read_text(encoding="utf-8")
+    assert "run_scenario" in api and "with_values" in api and "Params" in api  # from the docstrings
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["site"] and not (ROOT / "site").exists()  # only where told
+
+
+def test_every_page_is_in_the_navigation() -> None:
+    nav = (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
+    for page in pages():
+        assert page.relative_to(DOCS).as_posix() in nav, page
+
+
+def test_python_examples_run_and_show_what_they_say(tmp_path: Path) -> None:
+    _, sweep, closed_forms, compiled = fenced(DOCS / "python.md", "python")  # the first: test_readme
+    printed = execute(sweep, tmp_path, "python.md")
+    assert "'variant': 'T_P=0.1', 'verdict': 'settled'" in printed, printed  # as its comment says
+    assert "'variant': 'T_P=0.2', 'verdict': 'oscillating'" in printed, printed
+    [table] = (tmp_path / "logs" / "api-sweep").rglob("paper_closed_loop.parquet")
+    rows = pq.read_table(table).select(["variant", "verdict", "speed_dip"]).to_pylist()
+    assert str(rows) in printed, (rows, printed)  # the printed rows are the file's
+    printed = execute(closed_forms, tmp_path, "python.md")
+    assert "k = 4934.8 N/m" in printed and "g1 = 1.7321, g2 = 1.8612, K = 7.198, 21.408, 26.833" in printed, printed
+    assert "np.float64" not in printed, printed  # plain numbers
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    printed = execute(compiled, empty, "python.md")
+    assert printed.startswith("after 0.010 s: phi' = 31.41"), printed  # 10 pi rad/s, the run's start
+    assert list(empty.iterdir()) == []
+
+
+OTHER_EXAMPLES = [(page, i) for page in pages() if page.name != "python.md" for i, _ in enumerate(fenced(page, "python"))]
+
+
+@pytest.mark.parametrize(("page", "i"), OTHER_EXAMPLES, ids=lambda x: x.name if isinstance(x, Path) else str(x))
+def test_every_other_python_block_of_the_docs_runs(page: Path, i: int, tmp_path: Path) -> None:
+    execute(fenced(page, "python")[i], tmp_path, page.name)  # python.md's, above, with what each prints
+
+
+def test_notebook_prints_what_the_tutorial_shows(tmp_path: Path) -> None:
+    done = subprocess.run([sys.executable, str(NOTEBOOK)], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    [shown] = fenced(DOCS / "tutorial.md", "text")
+    assert done.stdout == shown, done.stdout  # the page shows exactly what it prints
+    assert list(tmp_path.iterdir()) == []  # in memory only
+    F01_sim = [float(x) for x in re.search(r"\|F01\| from ([\d.]+) to ([\d.]+) N", done.stdout).groups()]
+    F01_closed = float(re.search(r"closed form, balanced: \|F01\| = ([\d.]+) N", done.stdout).group(1))
+    assert all(abs(f / F01_closed - 1) < 1e-4 for f in F01_sim)
+    sim, closed = (float(x) for x in re.search(r"torque amplitude ([\d.]+) N m \(closed form ([\d.]+) N m\)", done.stdout).groups())
+    assert abs(sim / closed - 1) < 1e-3
+
+
+@pytest.mark.parametrize("page", pages(), ids=lambda p: p.relative_to(DOCS).as_posix())
+def test_command_lines_parse(page: Path) -> None:
+    for argv in command_lines(page):
+        try:
+            main._parser(argv).parse_args(argv)
+        except SystemExit as exc:
+            assert exc.code == 0, f"{page.name} shows `scotch-yoke {' '.join(argv)}`, which the parser refuses"
