@@ -46,7 +46,7 @@ def command_lines(path: Path) -> list[list[str]]:
             argv = shlex.split(command)
             if any(re.fullmatch(r"[A-Z][A-Z0-9_]*", word) for word in argv):
                 continue  # a synopsis
-            if len(argv) == 1 and argv[0] in COMMANDS:
+            if not code and len(argv) == 1 and argv[0] in COMMANDS:
                 continue  # a command named in the text ("`scotch-yoke run` on a study file"), not run as shown
             found.append(argv)
     return found

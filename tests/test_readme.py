@@ -62,3 +62,18 @@ def test_readme_command_lines_parse() -> None:
             main._parser(argv).parse_args(argv)
         except SystemExit as exc:
             assert exc.code == 0, f"README shows `scotch-yoke {' '.join(argv)}`, which the parser refuses"
+
+
+QUICK = {"list", "show", "gains", "check", "design"}  # the tour's commands that only print (seconds each)
+
+
+def test_readme_tour_commands_that_only_print_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.chdir(tmp_path)
+    ran = []
+    for argv in command_lines(README):
+        if argv[0] in QUICK:
+            assert main.main(argv) == 0, (argv, capsys.readouterr())
+            ran.append(argv[0])
+    assert set(ran) == QUICK, ran
+    assert list(tmp_path.iterdir()) == []  # they print; they write nothing
