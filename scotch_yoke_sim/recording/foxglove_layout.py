@@ -13,7 +13,7 @@ The panels follow `rerun_layout.build_blueprint`: left, the 3D view of the mecha
 world frame's x-y plane) over the current /joint_states message (where the blueprint has the
 run's events: those are in run.rrd and the MCAP's `run_status` metadata, on no channel); right,
 the paper's figures in a 2 x 2 grid (input torque Fig. 2/7, in-plane reactions Fig. 6, crank
-speed Fig. 8, control u and disturbance d_hat Fig. 9 or the friction torques) over a Tab panel
+speed Fig. 8, control torque and disturbance estimate D_hat [N m] Fig. 9 or the friction torques) over a Tab panel
 (spring forces, friction and its estimate, spring lengths, stroke, rail moment, slot and rail
 friction). The blueprint's tracking-error tab (phi - phi_ref, phi_hat - phi) has no panel here:
 it is a difference across /joint_states and /controller, which a Plot panel cannot take without
@@ -57,6 +57,7 @@ from typing import Any
 from ..model.trace import SPRING_NAMES
 from ..rundir.run_folder import atomic_write_bytes
 from .mcap_schema import WORLD_FRAME, channels
+from . import panels
 
 LAYOUT_NAME = "foxglove_layout.json"
 """The layout's file name, in a run folder beside run.mcap and in this package."""
@@ -79,8 +80,8 @@ def _friction(has_controller: bool) -> Plot:
     series = [("/friction", "fric_O", "friction torque at O", RED), ("/friction", "fric_A", "friction torque at A", BLUE),
               ("/friction", "fric_total", "friction torque MuJoCo applied", GREEN)]
     if not has_controller:
-        return "Plot!friction", "Friction torques", series
-    return "Plot!friction", "Friction and its estimate", series + [
+        return "Plot!friction", panels.FRICTION, series
+    return "Plot!friction", panels.FRICTION_ESTIMATE, series + [
         ("/controller", "observer.D_hat_torque", "D̂ disturbance estimate", ORANGE)]
 
 
@@ -90,16 +91,16 @@ def figures(has_controller: bool) -> list[Plot]:
     if has_controller:
         speed += [("/controller", "reference.dphi_ref", "φ_R' reference speed", GREY),
                   ("/controller", "observer.dphi_hat", "observer φ̂'", ORANGE)]
-    fourth = ("Plot!control", "Control u and disturbance d̂ (Fig. 9)",
-              [("/controller", "command.u", "u command", BLUE),
-               ("/controller", "observer.d_hat", "d̂ disturbance estimate", ORANGE)])
+    fourth = ("Plot!control", panels.CONTROL,
+              [("/actuator", "tau", "τ input torque", BLUE),
+               ("/controller", "observer.D_hat_torque", "D̂ disturbance estimate", ORANGE)])
     return [
-        ("Plot!torque", "Input torque τ (Fig. 2, 7)", [("/actuator", "tau", "τ input torque", BLUE)]),
-        ("Plot!reactions", "Reactions, in-plane |F| (Fig. 6)",
+        ("Plot!torque", panels.TORQUE, [("/actuator", "tau", "τ input torque", BLUE)]),
+        ("Plot!reactions", panels.REACTIONS,
          [("/reactions", f"{joint}.magnitude_xy", f"|{col}| {where}", colour) for joint, col, where, colour in (
              ("O", "F01", "joint O", RED), ("A", "F21", "joint A", BLUE), ("slot", "F23", "slot", GREEN),
              ("rail", "F03", "rail", PURPLE))]),
-        ("Plot!speed", "Crank speed φ' (Fig. 8)", speed),
+        ("Plot!speed", panels.SPEED, speed),
         fourth if has_controller else _friction(False),
     ]
 
@@ -107,19 +108,22 @@ def figures(has_controller: bool) -> list[Plot]:
 def tabs(has_controller: bool) -> list[Plot]:
     """The Tab panel's plots, in the blueprint's order."""
     out: list[Plot] = [
-        ("Plot!springforces", "Spring forces",
+        ("Plot!springforces", panels.SPRING_FORCES,
          [("/springs", f"{n}.force", f"{n} force", c) for n, c in zip(SPRING_NAMES, SPRING_COLOURS)]),
-        ("Plot!springlengths", "Spring lengths",
+        ("Plot!springlengths", panels.SPRING_LENGTHS,
          [("/springs", f"{n}.length", f"{n} length", c) for n, c in zip(SPRING_NAMES, SPRING_COLOURS)]),
-        ("Plot!stroke", "Stroke", [("/joint_states", "rail.position", "s yoke displacement", BLUE),
+        ("Plot!stroke", panels.STROKE, [("/joint_states", "rail.position", "s yoke displacement", BLUE),
                                    ("/joint_states", "slot.position", "block position in the slot", GREEN)]),
-        ("Plot!railmoment", "Rail moment", [("/reactions", "rail.moment_z", "M03 rail moment", PURPLE)]),
-        ("Plot!prismaticfriction", "Slot and rail friction",
+        ("Plot!railmoment", panels.RAIL_MOMENT, [("/reactions", "rail.moment_z", "M03 rail moment", PURPLE)]),
+        ("Plot!prismaticfriction", panels.PRISMATIC_FRICTION,
          [("/friction", "fric_slot", "Coulomb friction in the slot", RED),
           ("/friction", "fric_rail", "Coulomb friction on the rail", BLUE)]),
     ]
     if has_controller:
         out.insert(1, _friction(True))
+        out.append(("Plot!controlinternals", panels.CONTROLLER_INTERNALS,
+                    [("/controller", "command.u", "u command", BLUE),
+                     ("/controller", "observer.d_hat", "d̂ disturbance estimate", ORANGE)]))
     return out
 
 

@@ -43,6 +43,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from ..model.trace import SPRING_NAMES, in_plane
+from . import panels
 
 TIMELINE = "sim_time"
 
@@ -139,26 +140,26 @@ def build_blueprint(has_controller: bool, *, view_distance: float = 0.8) -> rrb.
     """The layout: 3D mechanism and run events left, the paper's figures right, more in tabs;
     every panel names its unit."""
     figures: list[Any] = [
-        _plot("plots/torque", "Input torque τ [N m] (Fig. 2, 7)"),
-        _plot("plots/reactions", "Reactions, in-plane |F| [N] (Fig. 6)"),
-        _plot("plots/speed", "Crank speed φ' [rad/s] (Fig. 8)"),
+        _plot("plots/torque", panels.TORQUE),
+        _plot("plots/reactions", panels.REACTIONS),
+        _plot("plots/speed", panels.SPEED),
     ]
     if has_controller:  # Fig. 9 as the paper reads it on its unit inertia: control and disturbance, N m
-        figures.append(_plot("plots", "Control torque τ and disturbance estimate D̂ [N m] (Fig. 9)",
+        figures.append(_plot("plots", panels.CONTROL,
                              ["$origin/torque/tau", "$origin/friction/D_hat"]))
     else:
-        figures.append(_plot("plots/friction", "Friction torques [N m]"))
+        figures.append(_plot("plots/friction", panels.FRICTION))
     more: list[Any] = [
-        _plot("plots/springs/force", "Spring forces [N]"),
-        _plot("plots/springs/length", "Spring lengths [m]"),
-        _plot("plots/stroke", "Stroke [m]"),
-        _plot("plots/rail_moment", "Rail moment [N m]"),
-        _plot("plots/prismatic_friction", "Slot and rail friction [N]"),
+        _plot("plots/springs/force", panels.SPRING_FORCES),
+        _plot("plots/springs/length", panels.SPRING_LENGTHS),
+        _plot("plots/stroke", panels.STROKE),
+        _plot("plots/rail_moment", panels.RAIL_MOMENT),
+        _plot("plots/prismatic_friction", panels.PRISMATIC_FRICTION),
     ]
     if has_controller:
-        more.insert(1, _plot("plots/friction", "Friction and its estimate [N m]"))
-        more.append(_plot("plots/control", "Controller's u and d̂ [rad/s²] (on the unit inertia)"))
-        more.append(_plot("plots/tracking", "Tracking and observer errors [rad]"))
+        more.insert(1, _plot("plots/friction", panels.FRICTION_ESTIMATE))
+        more.append(_plot("plots/control", panels.CONTROLLER_INTERNALS))
+        more.append(_plot("plots/tracking", panels.TRACKING))
     view3d = rrb.Spatial3DView(
         origin="mechanism",
         name="Mechanism",

@@ -125,11 +125,12 @@ def test_the_layout_is_foxglove_layout_json_with_every_panel_placed_and_configur
 
 def test_the_panels_are_the_blueprints_figures_and_tabs():
     titles = {c.get("foxglovePanelTitle") for c in fl.build_layout(True)["configById"].values()}
-    assert {"Input torque τ (Fig. 2, 7)", "Reactions, in-plane |F| (Fig. 6)", "Crank speed φ' (Fig. 8)",
-            "Control u and disturbance d̂ (Fig. 9)", "Spring forces", "Spring lengths", "Stroke", "Rail moment",
-            "Friction and its estimate", "Mechanism"} <= titles
+    assert {"Input torque τ [N m] (Fig. 2, 7)", "Reactions, in-plane |F| [N] (Fig. 6)", "Crank speed φ' [rad/s] (Fig. 8)",
+            "Control torque τ and disturbance estimate D̂ [N m] (Fig. 9)", "Spring forces [N]", "Spring lengths [m]",
+            "Stroke [m]", "Rail moment [N m]", "Friction and its estimate [N m]",
+            "Controller's u and d̂ [rad/s²] (on the unit inertia)", "Mechanism"} <= titles
     tabs = [t["title"] for t in fl.build_layout(False)["configById"]["Tab!more"]["tabs"]]
-    assert tabs == ["Spring forces", "Spring lengths", "Stroke", "Rail moment", "Slot and rail friction"]
+    assert tabs == ["Spring forces [N]", "Spring lengths [m]", "Stroke [m]", "Rail moment [N m]", "Slot and rail friction [N]"]
     assert fl.message_path("/joint_states", "O.velocity") == '/joint_states.joints[:]{name=="O"}.velocity'
 
 
