@@ -55,6 +55,16 @@ def lookup(name: str) -> Figure | None:
     return _FIGURES.get(name)
 
 
+def split(name: str) -> tuple[str, str]:
+    """(prefix, figure) of a table column: "balanced.M03_max_sim" -> ("balanced", "M03_max_sim"),
+    "speed_dip" -> ("", "speed_dip"); the prefix is what `lookup` strips."""
+    prefix, rest = "", name
+    while rest not in _FIGURES and "." in rest:
+        head, rest = rest.split(".", 1)
+        prefix = f"{prefix}.{head}" if prefix else head
+    return (prefix, rest) if rest in _FIGURES else ("", name)
+
+
 def declared() -> dict[str, Figure]:
     """Every declared figure by name."""
     return dict(_FIGURES)
@@ -146,4 +156,34 @@ REDUCTIONS = tuple(
 
 declare(*CLOSED_LOOP, *CONSTANT_SPEED, *REDUCTIONS)
 
-__all__ = ["CLOSED_LOOP", "CONSTANT_SPEED", "REDUCTIONS", "TIME_BASES", "Figure", "declare", "declared", "lookup"]
+BY_KIND: dict[str, tuple[Figure, ...]] = {"closed-loop": CLOSED_LOOP, "constant-speed": CONSTANT_SPEED + REDUCTIONS}
+"""The figures a run of each scenario kind makes (a constant-speed one per case, as "<case>.<figure>",
+and its reductions as "reduction.<figure>")."""
+
+MAIN: dict[str, tuple[str, ...]] = {
+    "closed-loop": ("speed_dip", "speed_settle_1pct", "speed_error_mean_last_s", "speed_ripple_rms",
+                    "torque_mean_last_s", "torque_rms_last_s", "D_hat_mean_last_s"),
+    "constant-speed": ("unbalanced.torque_amplitude_sim", "balanced.torque_peak_sim", "balanced.F01_max_sim",
+                       "balanced.F21_max_sim", "balanced.M03_max_sim", "balanced_friction.torque_mean_sim",
+                       "reduction.input_torque_sim"),
+}
+"""A kind's main figures, as table columns name them: what a sweep's summary and report show for
+each variant and plot, and what every one-by-one results table has a row for
+(reports.comparison), so the batched and the one-by-one paths show the same figures. The rail
+moment M03 is a constant-speed figure: a closed-loop run does not measure it."""
+
+
+def main_figures(kind: str) -> tuple[str, ...]:
+    """The main figures of a scenario kind (MAIN), as table columns; KeyError naming the kinds."""
+    try:
+        return MAIN[kind]
+    except KeyError:
+        raise KeyError(f"kind {kind!r} is not allowed: must be one of {', '.join(MAIN)}") from None
+
+
+_undeclared = [n for names in MAIN.values() for n in names if lookup(n) is None]
+if _undeclared:  # a main figure must be a declared one (its unit, its description)
+    raise ValueError(f"main figures not declared in the catalogue: {_undeclared}")
+
+__all__ = ["BY_KIND", "CLOSED_LOOP", "CONSTANT_SPEED", "MAIN", "REDUCTIONS", "TIME_BASES", "Figure", "declare",
+           "declared", "lookup", "main_figures", "split"]

@@ -8,7 +8,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..metrics.catalogue import lookup
+from ..metrics.catalogue import lookup, main_figures, split
 from ..model import analytic, paper
 from ..model.params import Params
 from ..controllers import make_design, natural_frequencies, observer_poles, regulator_poles
@@ -38,58 +38,76 @@ def speed_label(w: float) -> str:
     return "10 pi" if math.isclose(w, 10 * math.pi, rel_tol=1e-12) else f"w = {w:.4g} rad/s"
 
 
+_CONSTANT_SPEED_ROWS: tuple[tuple[str, str, str, str | float | None, str | float | None, float], ...] = (
+    # (case, figure, label, analytic: a figure of the case or a number, paper: a key of paper.CONSTANT_SPEED
+    #  or a number, factor on the simulated value); "reduction" is the reductions' "case"
+    ("unbalanced", "torque_amplitude_sim", "unbalanced: input torque amplitude (Fig. 2)", "torque_amplitude_analytic", "torque_amplitude_unbalanced", 1),
+    ("unbalanced", "F01_max_sim", "unbalanced: peak |F01| joint O (Fig. 6)", "F01_max_analytic", None, 1),
+    ("unbalanced", "F21_max_sim", "unbalanced: peak |F21| joint A (Fig. 6)", "F21_max_analytic", None, 1),
+    ("unbalanced", "F23_max_sim", "unbalanced: peak |F23| slot", "F23_max_analytic", None, 1),
+    ("unbalanced", "M03_max_sim", "unbalanced: peak rail moment M03", "M03_max_analytic", None, 1),
+    ("unbalanced_friction", "friction_mean_sim", "unbalanced+friction: mean friction torque", "friction_mean_analytic", None, 1),
+    ("unbalanced_friction", "torque_peak_sim", "unbalanced+friction: peak input torque", "torque_peak_analytic", None, 1),
+    ("balanced", "F01_min_sim", "balanced: |F01| joint O, min", "F01_min_analytic", "F01_balanced", 1),
+    ("balanced", "F01_max_sim", "balanced: |F01| joint O, max", "F01_max_analytic", "F01_balanced", 1),
+    ("balanced", "F21_min_sim", "balanced: |F21| joint A, min", "F21_min_analytic", "F21_balanced", 1),
+    ("balanced", "F21_max_sim", "balanced: |F21| joint A, max", "F21_max_analytic", "F21_balanced", 1),
+    ("balanced", "F23_max_sim", "balanced: peak |F23| slot", 0.0, 0.0, 1),
+    ("balanced", "F03_max_sim", "balanced: peak |F03| rail", 0.0, 0.0, 1),
+    ("balanced", "torque_peak_sim", "balanced: peak input torque, no friction", 0.0, None, 1),
+    ("balanced_friction", "torque_mean_sim", "balanced+friction: input torque, mean (Fig. 7)", "torque_mean_analytic", "torque_balanced_friction", 1),
+    ("balanced_friction", "torque_amplitude_sim", "balanced+friction: input torque, max - min", 0.0, None, 2),
+    ("balanced", "spring_pair_force_max", "balanced: spring pair peak force", "spring_pair_force_max_analytic", None, 1),
+    ("balanced", "spring_x_max_error", "balanced: max |x - l sin(phi)| (Fig. 3)", 0.0, None, 1),
+    ("reduction", "joint_A_sim", "reduction of peak |F21|, joint A", "joint_A_analytic", "reduction_joint_A", 1),
+    ("reduction", "joint_O_sim", "reduction of peak |F01|, joint O", "joint_O_analytic", "reduction_joint_O", 1),
+    ("reduction", "input_torque_sim", "reduction of peak input torque", "input_torque_analytic", "reduction_input_torque", 1),
+)
+"""The constant-speed table's rows, in order; a main figure of the kind (metrics.catalogue.MAIN)
+that none of them shows gets a row of its own after its case's last (`with_main_figures`)."""
+
+
 def constant_speed_rows(figures: dict[str, dict[str, float]], reductions: dict[str, float] | None,
                         with_paper: bool = True) -> list[Row]:
     """The constant-speed table for whichever cases ran (`figures` by case name): simulated,
-    analytic and (for the paper's parameters, `with_paper`) the paper's value for each figure.
-    The reductions need the unbalanced, balanced and balanced_friction cases (else None)."""
-    P = paper.CONSTANT_SPEED if with_paper else {k: None for k in paper.CONSTANT_SPEED}
-    rows: list[Row] = []
-    if "unbalanced" in figures:
-        u = figures["unbalanced"]
-        rows += [
-            ("unbalanced: input torque amplitude (Fig. 2)", _unit("torque_amplitude_sim"), u["torque_amplitude_sim"], u["torque_amplitude_analytic"], P["torque_amplitude_unbalanced"]),
-            ("unbalanced: peak |F01| joint O (Fig. 6)", _unit("F01_max_sim"), u["F01_max_sim"], u["F01_max_analytic"], None),
-            ("unbalanced: peak |F21| joint A (Fig. 6)", _unit("F21_max_sim"), u["F21_max_sim"], u["F21_max_analytic"], None),
-            ("unbalanced: peak |F23| slot", _unit("F23_max_sim"), u["F23_max_sim"], u["F23_max_analytic"], None),
-            ("unbalanced: peak rail moment M03", _unit("M03_max_sim"), u["M03_max_sim"], u["M03_max_analytic"], None),
-        ]
-    if "unbalanced_friction" in figures:
-        uf = figures["unbalanced_friction"]
-        rows += [
-            ("unbalanced+friction: mean friction torque", _unit("friction_mean_sim"), uf["friction_mean_sim"], uf["friction_mean_analytic"], None),
-            ("unbalanced+friction: peak input torque", _unit("torque_peak_sim"), uf["torque_peak_sim"], uf["torque_peak_analytic"], None),
-        ]
-    if "balanced" in figures:
-        b = figures["balanced"]
-        rows += [
-            ("balanced: |F01| joint O, min", _unit("F01_min_sim"), b["F01_min_sim"], b["F01_min_analytic"], P["F01_balanced"]),
-            ("balanced: |F01| joint O, max", _unit("F01_max_sim"), b["F01_max_sim"], b["F01_max_analytic"], P["F01_balanced"]),
-            ("balanced: |F21| joint A, min", _unit("F21_min_sim"), b["F21_min_sim"], b["F21_min_analytic"], P["F21_balanced"]),
-            ("balanced: |F21| joint A, max", _unit("F21_max_sim"), b["F21_max_sim"], b["F21_max_analytic"], P["F21_balanced"]),
-            ("balanced: peak |F23| slot", _unit("F23_max_sim"), b["F23_max_sim"], 0.0, 0.0 if with_paper else None),
-            ("balanced: peak |F03| rail", _unit("F03_max_sim"), b["F03_max_sim"], 0.0, 0.0 if with_paper else None),
-            ("balanced: peak input torque, no friction", _unit("torque_peak_sim"), b["torque_peak_sim"], 0.0, None),
-        ]
-    if "balanced_friction" in figures:
-        bf = figures["balanced_friction"]
-        rows += [
-            ("balanced+friction: input torque, mean (Fig. 7)", _unit("torque_mean_sim"), bf["torque_mean_sim"], bf["torque_mean_analytic"], P["torque_balanced_friction"]),
-            ("balanced+friction: input torque, max - min", _unit("torque_amplitude_sim"), 2 * bf["torque_amplitude_sim"], 0.0, None),
-        ]
-    if "balanced" in figures:
-        b = figures["balanced"]
-        rows += [
-            ("balanced: spring pair peak force", _unit("spring_pair_force_max"), b["spring_pair_force_max"], b["spring_pair_force_max_analytic"], None),
-            ("balanced: max |x - l sin(phi)| (Fig. 3)", _unit("spring_x_max_error"), b["spring_x_max_error"], 0.0, None),
-        ]
-    if reductions is not None:
-        rows += [
-            ("reduction of peak |F21|, joint A", _unit("joint_A_sim"), reductions["joint_A_sim"], reductions["joint_A_analytic"], P["reduction_joint_A"]),
-            ("reduction of peak |F01|, joint O", _unit("joint_O_sim"), reductions["joint_O_sim"], reductions["joint_O_analytic"], P["reduction_joint_O"]),
-            ("reduction of peak input torque", _unit("input_torque_sim"), reductions["input_torque_sim"], reductions["input_torque_analytic"], P["reduction_input_torque"]),
-        ]
-    return rows
+    analytic and (for the paper's parameters, `with_paper`) the paper's value for each figure,
+    and a row for each main figure of the kind (catalogue.MAIN: the rail moment M03 of the
+    balanced case among them) that the table's own rows leave out. The reductions need the
+    unbalanced, balanced and balanced_friction cases (else None)."""
+    P = paper.CONSTANT_SPEED
+    by_case = dict(figures) | ({"reduction": reductions} if reductions is not None else {})
+    rows: list[tuple[str, str, Row]] = []
+    for case, figure, label, closed, ref, factor in _CONSTANT_SPEED_ROWS:
+        f = by_case.get(case)
+        if f is None:
+            continue
+        a = f[closed] if isinstance(closed, str) else closed
+        p = None if not with_paper else P[ref] if isinstance(ref, str) else ref
+        rows.append((case, figure, (label, _unit(figure), factor * f[figure], a, p)))
+    return with_main_figures(rows, by_case, "constant-speed")
+
+
+def with_main_figures(rows: list[tuple[str, str, Row]], by_case: Mapping[str, Mapping[str, float]], kind: str,
+                      prefix: str = "") -> list[Row]:
+    """The table's rows, given as (case, figure, row) ("" the case of a closed-loop run), with a
+    row added for each of the kind's main figures (catalogue.MAIN, "<case>.<figure>" or
+    "<figure>") that `by_case` has and no row shows, after its case's last row: labelled with
+    `prefix` and the catalogue's description, its closed form "<figure>_analytic" where the case
+    has one."""
+    out = list(rows)
+    shown = {(case, figure) for case, figure, _ in rows}
+    for name in main_figures(kind):
+        case, figure = split(name)
+        f = by_case.get(case)
+        if f is None or figure not in f or (case, figure) in shown:
+            continue
+        declared = lookup(name)
+        analytic = f.get(figure.removesuffix("_sim") + "_analytic") if figure.endswith("_sim") else None
+        label = prefix + (f"{case.replace('_friction', '+friction')}: " if case else "")
+        row: Row = (label + (declared.description if declared else figure), _unit(name), f[figure], analytic, None)
+        last = max((i for i, (c, _, _) in enumerate(out) if c == case), default=len(out) - 1)
+        out.insert(last + 1, (case, figure, row))
+    return [r for _, _, r in out]
 
 
 def _fmt(v: float | str | None) -> str:
@@ -104,8 +122,13 @@ def _fmt(v: float | str | None) -> str:
     return f"{v:.3e}"
 
 
+ZERO_TO_ROUNDING = 1e-12
+"""A closed form smaller than this [SI] is zero to rounding, its terms cancelling (a matched spring
+set's rail moment, 5e-15 N m): a relative error against it is not shown."""
+
+
 def _rel(sim: float | str, ref: float | None) -> str:
-    if ref is None or ref == 0 or isinstance(sim, str) or not math.isfinite(sim):
+    if ref is None or abs(ref) < ZERO_TO_ROUNDING or isinstance(sim, str) or not math.isfinite(sim):
         return "-"
     return f"{(sim - ref) / abs(ref):+.2e}"
 
@@ -196,7 +219,14 @@ def closed_loop_rows(name: str, f: dict[str, float], params: Params, ideal: bool
             (f"{name}: |F01| range, last second", _unit("F01_max_last_s"), f["F01_max_last_s"] - f["F01_min_last_s"], None, None),
             (f"{name}: |F21| range, last second", _unit("F21_max_last_s"), f["F21_max_last_s"] - f["F21_min_last_s"], None, None),
         ]
-    return rows
+    return with_main_figures([("", figure, row) for figure, row in zip(_CLOSED_LOOP_SHOWN, rows)], {"": f},
+                             "closed-loop", f"{name}: ")
+
+
+_CLOSED_LOOP_SHOWN = ("speed_dip", "speed_dip_rel", "speed_settle_1pct", "speed_settle_0.1pct", "speed_settle_0.01pct",
+                      "speed_error_mean_last_s", "speed_ripple_rms", "torque_mean_last_s", "torque_rms_last_s",
+                      "friction_mean_last_s", "D_hat_mean_last_s", "F01_max_last_s", "F21_max_last_s")
+"""The figure each row of closed_loop_rows shows, in its order."""
 
 
 def design_rows(T_P: float, T_R: float) -> list[Row]:
