@@ -34,16 +34,22 @@ STUDIES_DIR = "studies"
 (off-design-study, tolerance-study): shipped and found by name, not in the paper's study."""
 
 
+SWEEPS_DIR = "sweeps"
+"""Subfolder of the shipped scenarios holding example sweeps (scenarios with a [sweep], run
+batched by `scotch-yoke run NAME`): shipped and found by name, not in the paper's study."""
+
+
 def shipped_scenarios() -> dict[str, Path]:
     """Shipped scenario and study files by name (file stem) -> path: the paper's (top level),
-    then the design studies' (STUDIES_DIR). Names are unique across both (ValueError if not).
+    then the design studies' (STUDIES_DIR), then the example sweeps (SWEEPS_DIR). Names are
+    unique across all (ValueError if not).
 
     The paths stay valid while the package is installed as files (a wheel or a checkout), which
     is how pip installs it; a zipped install would need `scenarios_dir()` held open.
     """
     with scenarios_dir() as d:
-        found = sorted(d.glob("*.toml")) + sorted((d / STUDIES_DIR).glob("*.toml"))
+        found = [p for sub in ("", STUDIES_DIR, SWEEPS_DIR) for p in sorted((d / sub).glob("*.toml"))]
     out = {p.stem: p for p in found}
     if len(out) != len(found):
-        raise ValueError(f"shipped scenario names must be unique across {d} and {d / STUDIES_DIR}")
+        raise ValueError(f"shipped scenario names must be unique across {d}, {d / STUDIES_DIR} and {d / SWEEPS_DIR}")
     return out

@@ -20,3 +20,5 @@ def test_list_json_parses(capsys):
     assert items["paper_study"]["kind"] == "study" and "start_up" in items["paper_study"]["scenarios"]
     assert items["paper_ideal_plant"]["kind"] == "closed-loop"
     assert items["off_design"]["kind"] == "constant-speed" and "off_design" not in items["paper_study"]["scenarios"]
+    assert items["spring_mismatch"]["kind"] == "constant-speed"  # the example sweep (scenarios/sweeps/)
+    assert "spring_mismatch" not in items["paper_study"]["scenarios"] and "mismatch" in items["spring_mismatch"]["description"]

@@ -15,6 +15,7 @@ def test_a_shipped_name_resolves_with_or_without_toml(tmp_path, monkeypatch):
     assert resolve("paper_study.toml", "study") == shipped["paper_study"]
     assert resolve("off_design", "scenario") == shipped["off_design"]  # a design study's, in scenarios/studies/
     assert shipped["off_design"].parent.name == "studies" and shipped["tolerance"].parent.name == "studies"
+    assert resolve("spring_mismatch", "scenario") == shipped["spring_mismatch"] and shipped["spring_mismatch"].parent.name == "sweeps"
 
 
 def test_an_unknown_name_suggests_a_shipped_one(tmp_path, monkeypatch):
