@@ -43,6 +43,7 @@ from .config.files import resolve
 from .runner.distributed import check_scheduler, require_dask, run_distributed
 from .runner.sweep import run_batch
 from .runner.sweep_folder import CheckpointedSweep, ResumeError
+from .reports.sweep_report import write_sweep
 from .reports.sweep_table import Row
 from .recording.live import LiveRequest
 
@@ -175,8 +176,9 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
               log: Callable[[str], None] | None = None, resume: bool = False,
               trust_scheduler: bool = False) -> SweepResult:
     """Run a sweep's variants into one table, written to `out`/<scenario>/<scenario>.parquet
-    and .csv with its plots, as `scotch-yoke run SWEEP.toml --batched` (or --workers,
-    --scheduler) does; with `out` None the table is returned and nothing is written.
+    and .csv with its plots and report.md / report.html, as `scotch-yoke run SWEEP.toml
+    --batched` (or --workers, --scheduler) does; with `out` None the table is returned and
+    nothing is written.
 
     record_variants: run the variants one by one, each into its own recorded run folder (at
         most 1000), instead of batched with nothing recorded; `live` needs it (and `out`).
@@ -217,8 +219,7 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
             outcome = run_into_folders(sc, folder, record=True, log=log or _silent, live=live_url)
         rows = _rows(sc, outcome.runs)
         base = folder / sc.name
-        tables.write_table(rows, base, sc.name)
-        tables.write_plots(rows, base, sc.name, monte_carlo=sc.sweep.form == "monte-carlo")
+        write_sweep(rows, base, sc, ran="one by one, each variant recorded")  # table, plots, report.md
     return SweepResult(sc.name, sc.expected, base, tables.to_arrow(rows))
 
 

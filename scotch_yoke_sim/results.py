@@ -156,8 +156,9 @@ class SweepResult:
     Attributes:
         scenario: the sweep scenario's name.
         expected: the verdict its variants should get.
-        folder: out/<scenario>/, holding <scenario>.parquet and .csv, the plots, and with
-            recorded variants their run folders; None when run with `out=None`.
+        folder: out/<scenario>/, holding <scenario>.parquet and .csv, the plots, report.md and
+            report.html (reports.sweep_report), and with recorded variants their run folders;
+            None when run with `out=None`.
         table: one row per variant (pyarrow Table): `variant`, the varied fields ("params.
             yoke_mass", ...), `verdict`, `complete`, `reason`, every figure (float64, NaN where
             not measured); units in the schema's metadata (scotch_yoke_sim.reports.sweep_table).

@@ -120,6 +120,11 @@ def test_sweep_batched_and_recorded_give_the_same_table(tmp_path: Path) -> None:
             assert (math.isnan(v) and math.isnan(w)) or math.isclose(v, w, rel_tol=1e-9, abs_tol=1e-12), (name, k)
     assert {"paper_closed_loop.parquet", "paper_closed_loop.csv"} <= set(batched.paths)
     assert "T_P=0.1/run.rrd" in recorded.paths and not any(p.endswith(".rrd") for p in batched.paths)
+    for result, ran in ((batched, "run batched;"), (recorded, "run one by one, each variant recorded;")):
+        assert {"report.md", "report.html", "sweep.json", "paper_closed_loop-speed_dip.png"} <= set(result.paths)
+        md = (result.folder / "report.md").read_text()  # reports.sweep_report, either way
+        assert ran in md and md.index("## Answer") < md.index("## Plots")
+    assert "## Recorded variants" in (recorded.folder / "report.md").read_text()
     with pytest.raises(ValueError, match="record_variants"):
         sy.run_sweep(sweep, out=tmp_path / "l", live="127.0.0.1:9")
 

@@ -1,8 +1,10 @@
-"""`scotch-yoke report DIR`: re-render a finished run's, scenario's or study's figures and
-report from the files in its folder, without simulating.
+"""`scotch-yoke report DIR`: re-render a finished run's, scenario's, sweep's or study's figures
+and report from the files in its folder, without simulating.
 
 - a study folder (study.json): every scenario's, then the study's report.md and report.html;
 - a scenario folder (scenario.json and summary.json listing its runs): its figures and report;
+- a sweep folder (sweep.json and its table, reports.sweep_report): its plots from the table, its
+  recorded variants' figures, its report;
 - a run folder (summary.json of one run): its scenario folder's, the folder above.
 Figures are redrawn from each run's run.mcap (every column at the recording rate); a run
 recorded with --no-record keeps the figures it has. The tables come from the summary.json
@@ -28,6 +30,7 @@ from ..reports.folder import (
     write_scenario_report,
     write_study_report,
 )
+from ..reports.sweep_report import SWEEP_INDEX, is_sweep_folder, redraw_plots, write_sweep_report
 from ..rundir.find import folders_below
 from .console import Console
 
@@ -41,14 +44,17 @@ def scenario_dirs(folder: Path) -> tuple[list[Path], bool]:
         if _scenario_dir(d):
             return [d], False
     below = folders_below(folder, _scenario_dir, depth=1) if folder.is_dir() else []
-    if below:  # the folder a `run` printed: its scenarios' folders
+    if below:  # the folder a `run` printed: its scenarios' and sweeps' folders
         return below, False
-    raise ReportError(f"{folder} is not a finished run, scenario or study folder "
-                      f"(no {STUDY_INDEX}, and no scenario.json with a {SCENARIO_INDEX} listing runs)")
+    raise ReportError(f"{folder} is not a finished run, scenario, sweep or study folder "
+                      f"(no {STUDY_INDEX}, no {SWEEP_INDEX} with its table, and no scenario.json with a "
+                      f"{SCENARIO_INDEX} listing runs)")
 
 
 def _scenario_dir(d: Path) -> bool:
-    return (d / "scenario.json").is_file() and (d / SCENARIO_INDEX).is_file() and "runs" in _json(d / SCENARIO_INDEX)
+    """A scenario's folder, or a finished sweep's (which may hold recorded variants' runs too)."""
+    return is_sweep_folder(d) or (d / "scenario.json").is_file() and (d / SCENARIO_INDEX).is_file() \
+        and "runs" in _json(d / SCENARIO_INDEX)
 
 
 def _json(p: Path) -> dict:
@@ -86,6 +92,13 @@ def command(folder: Path, console: Console, figures: bool = True) -> int:
     try:
         dirs, study = scenario_dirs(folder)
         for d in dirs:
+            if is_sweep_folder(d):  # its plots from its table, its recorded variants' figures from run.mcap
+                recorded = (d / SCENARIO_INDEX).is_file()
+                drawn = (redraw_plots(d) + (redraw_figures(d) if recorded else [])) if figures else []
+                write_sweep_report(d)
+                console.info(f"{d}: report.md, report.html" + (f", {len(drawn)} plots from its table and run.mcap"
+                                                              if drawn else ""))
+                continue
             drawn = redraw_figures(d) if figures else []
             write_scenario_report(d)
             console.info(f"{d}: report.md, report.html" + (f", {len(drawn)} figures from run.mcap" if drawn else

@@ -5,9 +5,10 @@ step kernel, the controller over N variants), here or on a Dask cluster in chunk
 (scotch_yoke_sim.runner.distributed); nothing is written on the workers. The client keeps each
 finished batch's or chunk's rows as they come (runner.sweep_folder: out/<scenario>/<scenario>.rows/),
 and writes, under out/<scenario>/, `<scenario>.parquet` and `.csv` (one row per variant: its varied
-values, verdict, how it ended, every figure, the chunk and the worker it ran on) and the sweep's
-plots (PNG), then runs the variants chosen with --record-variants again as single runs with their
-recordings. The exit code follows the verdicts as for any run: 1 when a variant's verdict is not
+values, verdict, how it ended, every figure, the chunk and the worker it ran on), the sweep's
+plots (PNG, one per main figure) and report.md / report.html (reports.sweep_report: what is
+printed at the end, the plots, the recorded variants), then runs the variants chosen with
+--record-variants again as single runs with their recordings. The exit code follows the verdicts as for any run: 1 when a variant's verdict is not
 the expected one. A sweep that ends early (a signal: 130, 143, 129; a fault, a full disk, memory:
 1) keeps its finished rows in `<scenario>.partial.parquet` and `.csv`, says how many, and
 `run SWEEP.toml --resume out/<scenario>` runs only the missing variants. The output folder is
@@ -27,7 +28,9 @@ from ..runner.distributed import VersionMismatch, run_distributed
 from ..runner.folders import planned_seconds, run_into_folders
 from ..runner.sweep import run_batch
 from ..runner.sweep_folder import CheckpointedSweep, ResumeError
-from ..reports.sweep_summary import summary_table, verdict_counts
+from ..reports.folder import ReportError
+from ..reports.sweep_report import write_sweep_report
+from ..reports.sweep_summary import summary_table, variants_text, verdict_line
 from ..sim import interrupts as signals
 from .console import Console
 from .execute import start_live
@@ -123,11 +126,18 @@ def _sweeps(scenarios, out, console, workers, scheduler, chunk_size, threads, re
         failed += len(bad)
         for r in bad:
             console.warning(f"{s.name}/{r.name}: verdict {r.verdict}, expected {s.expected}")
+        console.result(f"{s.name}, its variants:\n{variants_text(table, s.kind)}")
         console.result(f"{s.name}, the extremes over its {len(table)} variants:\n{summary_table(table)}")
-        console.result(f"{s.name}: {len(table) - len(bad)} of {len(table)} variants {s.expected} ({verdict_counts(table)}); "
-                       f"table {parquet} and {csv.name}")
+        console.result(f"{s.name}: {verdict_line(table, s.expected)}; table {parquet} and {csv.name}")
         if record.get(s.name):
             _record(s, record[s.name], out, console, live_url)
+            try:  # the report again, with the recorded variants' results
+                with signals.deferred_interrupts():
+                    write_sweep_report(sweep.folder)
+            except (RecordingError, ReportError) as exc:
+                console.error(f"{s.name}: its report could not be written again with the recorded variants: {exc}")
+                return 1
+        console.info(f"{s.name}: report {sweep.folder / 'report.md'} (and report.html beside it)")
     return 1 if failed else 0
 
 

@@ -151,7 +151,8 @@ def load_scenario(sc_dir: Path) -> ScenarioView:
 
 # --- blocks: one model of the report, two renderings --------------------------------------
 
-def _param_rows(resolved: dict[str, Any]) -> list[list[str]]:
+def param_rows(resolved: dict[str, Any]) -> list[list[str]]:
+    """A resolved scenario's settings as [table, field, value] rows (the Parameters table)."""
     rows = []
     params = dict(resolved["params"])
     derived = params.pop("derived", {})
@@ -215,7 +216,7 @@ def scenario_blocks(view: ScenarioView, level: int = 1, rel_to: Path | None = No
         blocks.append(("table", head, body, 2))
     blocks.append(("h", level + 1, "Parameters"))
     blocks.append(("p", f"Source: `{r.get('source', '-')}`; kind {r['kind']}; expected verdict {r.get('expected')}."))
-    blocks.append(("table", ["table", "field", "value"], _param_rows(r), 99))
+    blocks.append(("table", ["table", "field", "value"], param_rows(r), 99))
     return blocks
 
 

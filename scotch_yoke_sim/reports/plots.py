@@ -160,9 +160,11 @@ def _prismatic_figure(f: _CycleFigures) -> Path | None:
 
 def save_png(fig, path: Path, plt) -> Path:
     """Draw `fig` as PNG into memory and write it atomically (`<name>.part`, fsync, rename):
-    a full disk gives RecordingError and no PNG under its final name."""
+    a full disk gives RecordingError and no PNG under its final name. A figure made without a
+    layout engine is laid out tight first; one made with its own (constrained) keeps it."""
 
-    fig.tight_layout()
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
     buf = io.BytesIO()
     try:
         fig.savefig(buf, format="png", dpi=110)

@@ -1,4 +1,4 @@
-"""A sweep's results: one table, one row per variant, as Parquet and CSV, and its plots.
+"""A sweep's results: one table, one row per variant, as Parquet and CSV (its plots: reports.sweep_plots).
 
 Columns, in this order:
 
@@ -33,7 +33,6 @@ from ..config.limits import NAME_RULE, safe_name
 from ..rundir.run_folder import atomic_write_bytes
 from ..config.sweep_spec import unit as field_unit
 from ..metrics.catalogue import lookup
-from .plots import pyplot, save_png  # matplotlib's Agg backend, PNG via BytesIO + atomic rename
 
 
 @dataclass(frozen=True)
@@ -121,6 +120,19 @@ def read_table(path: Path | str) -> pa.Table:
     return pacsv.read_csv(path, convert_options=options)
 
 
+def read_rows(path: Path | str, extra: Sequence[str] = ()) -> list[Row]:
+    """The Rows of a table written by `write_table` (.parquet or .csv): the varied fields are the
+    columns between "variant" and "verdict", the figures those after "reason" but `extra` (the
+    plain columns the rows had). A figure a row did not have reads as NaN."""
+    table = read_table(path)
+    names = table.column_names
+    varied = names[1:names.index("verdict")]
+    figures = [n for n in names[names.index("reason") + 1:] if n not in extra]
+    return [Row(r["variant"], {k: r[k] for k in varied}, r["verdict"], bool(r["complete"]), r["reason"],
+                {k: math.nan if r[k] is None else r[k] for k in figures}, {k: r[k] for k in extra if k in r})
+            for r in table.to_pylist()]
+
+
 def units(table: pa.Table) -> dict[str, str]:
     """Column -> unit, from a table read from Parquet."""
     return {f.name: (f.metadata or {}).get(b"unit", b"").decode() for f in table.schema}
@@ -146,112 +158,3 @@ def _plain(values: Sequence[Any]) -> pa.Array:
         except (pa.ArrowInvalid, pa.ArrowTypeError, OverflowError):
             pass
     return pa.array([None if v is None else str(v) for v in values], pa.string())
-
-
-# Plots ---------------------------------------------------------------------------------------------
-HEADLINE = ("speed_dip", "speed_settle_1pct", "speed_steady_state_error", "torque_rms_last_s", "torque_peak_abs",
-            "D_hat_vs_friction", "torque_amplitude_sim", "torque_mean_sim", "F01_max_sim", "F21_max_sim",
-            "friction_mean_sim")
-"""The figures plotted by default, when present (also as "<case>.<figure>"), at most MAX_PANELS."""
-MAX_PANELS = 6
-MAX_PLOT_FIELDS = 8
-"""Varied fields that get a plot each (the first ones, in column order)."""
-MAX_LINES = 8
-"""A grid draws one line per combination of the other fields up to this many, else points."""
-
-
-def write_plots(rows: Iterable[Row | Mapping[str, Any]], folder: Path | str, name: str, monte_carlo: bool,
-                figures: Sequence[str] | None = None) -> list[Path]:
-    """The sweep's PNG plots, each written atomically; returns the files.
-
-    One file per varied field, folder/<name>-<field>.png, with one panel per figure against that
-    field (a grid: lines over the other fields' combinations, or points; Monte Carlo: points),
-    incomplete variants as red crosses; for Monte Carlo also folder/<name>-histograms.png, one
-    histogram per figure. `figures`: which ones (default: HEADLINE's that the rows have)."""
-    rows = _rows(rows)
-    all_figures = _union(r.figures for r in rows)
-    if figures is None:
-        figures = [f for h in HEADLINE for f in all_figures if f == h or f.endswith("." + h)] or all_figures
-    figures = list(figures)[:MAX_PANELS]
-    fields = _union(r.varied for r in rows)[:MAX_PLOT_FIELDS]
-    if not rows or not figures:
-        return []
-
-    plt, folder = pyplot(), Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = [save_png(_against(plt, rows, x, fields, figures, monte_carlo, name), folder / f"{name}-{x}.png", plt)
-             for x in fields]
-    if monte_carlo:
-        paths.append(save_png(_histograms(plt, rows, figures, name), folder / f"{name}-histograms.png", plt))
-    return paths
-
-
-def _panels(plt, n: int):
-    cols = min(n, 3)
-    rows = math.ceil(n / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.3 * rows), squeeze=False)
-    for ax in axes.flat[n:]:
-        ax.set_visible(False)
-    return fig, list(axes.flat[:n])
-
-
-def _label(name: str, unit: str) -> str:
-    return f"{name} [{unit}]" if unit and unit != "1" else name
-
-
-def _finite(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def _against(plt, rows: list[Row], x: str, fields: list[str], figures: list[str], monte_carlo: bool, name: str):
-    """One varied field x on the horizontal axis, one panel per figure: a grid draws a line per
-    combination of the other fields (up to MAX_LINES), otherwise all variants are points."""
-    values = [r.varied.get(x) for r in rows]
-    numeric = all(_finite(v) for v in values)
-    ticks = {repr(v): str(v) for v in values}  # names and flags: one position each, in order of appearance
-    xs = [v if numeric else list(ticks).index(repr(v)) for v in values]
-    others = [f for f in fields if f != x]
-    groups: dict[tuple, list[int]] = {}
-    for i, r in enumerate(rows):
-        groups.setdefault(tuple(repr(r.varied.get(f)) for f in others), []).append(i)
-    lines = not monte_carlo and len(groups) <= MAX_LINES
-    fig, axes = _panels(plt, len(figures))
-    for ax, f in zip(axes, figures):
-        ys = [r.figures.get(f, math.nan) for r in rows]
-        if lines:
-            for key, idx in groups.items():
-                pts = sorted((xs[i], ys[i]) for i in idx if _finite(ys[i]))
-                label = ", ".join(f"{o.split('.', 1)[1]}={k}" for o, k in zip(others, key)) or None
-                ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, lw=1, label=label)
-        else:  # one call for all points: thousands of variants draw in a moment
-            pts = [(a, b) for a, b in zip(xs, ys) if _finite(b)]
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o", ms=2, alpha=0.5, color="C0")
-        bad = [(xs[i], ys[i]) for i, r in enumerate(rows) if not r.complete and _finite(ys[i])]
-        if bad:
-            ax.plot(*zip(*bad), "x", color="C3", label="incomplete")
-        lost = sum(not _finite(y) for y in ys)
-        ax.set(xlabel=_label(x, field_unit(x)), ylabel=_label(f, figure_unit(f)),
-               title=f"{f}" + (f" ({lost} not finite)" if lost else ""))
-        if not numeric:
-            ax.set_xticks(range(len(ticks)), list(ticks.values()), rotation=20, fontsize=7)
-        ax.grid(alpha=0.3)
-    if lines and others and len(groups) > 1 or any(not r.complete for r in rows):
-        axes[0].legend(fontsize=6)
-    fig.suptitle(f"{name}: figures against {x}")
-    return fig
-
-
-def _histograms(plt, rows: list[Row], figures: list[str], name: str):
-    fig, axes = _panels(plt, len(figures))
-    for ax, f in zip(axes, figures):
-        ys = [r.figures.get(f, math.nan) for r in rows]
-        good = [y for y in ys if _finite(y)]
-        bins = min(50, max(10, int(math.sqrt(len(good)))))
-        if good:
-            ax.hist(good, bins=bins, color="C0")
-        lost = len(ys) - len(good)
-        ax.set(xlabel=_label(f, figure_unit(f)), ylabel="variants",
-               title=f"{f}" + (f" ({lost} not finite)" if lost else ""))
-        ax.grid(alpha=0.3)
-    fig.suptitle(f"{name}: {len(rows)} samples")
-    return fig

@@ -6,8 +6,8 @@ table when the sweep ends early, and a resume that runs only what is missing.
         rows-000001.json ...       finished rows, one file per batch or chunk, each written atomically
     out/<name>/<name>.partial.parquet, .partial.csv
                                    an unfinished sweep's finished rows, in the variants' order
-    out/<name>/<name>.parquet, .csv and plots
-                                   a finished sweep (reports.sweep_table): the partial files go
+    out/<name>/<name>.parquet, .csv, plots, sweep.json, report.md, report.html
+                                   a finished sweep (reports.sweep_report): the partial files go
 
 The rows are kept as JSON (Python's float repr round-trips every float64 exactly, NaN and
 infinities included), so a resumed sweep's table equals an uninterrupted one's value for value:
@@ -33,6 +33,7 @@ from typing import Any
 from ..config.scenario import Scenario
 from ..errors import RecordingError
 from ..reports import sweep_table as tables
+from ..reports.sweep_report import write_sweep
 from ..reports.sweep_table import Row
 from ..rundir.run_folder import atomic_write_bytes
 
@@ -102,15 +103,13 @@ class CheckpointedSweep:
         return [self._kept[n] for n in self.variants if n in self._kept]
 
     def finish(self) -> tuple[Path, Path]:
-        """Every variant has its row: write the table (Parquet, CSV) and the plots, then remove
-        the checkpoint and any partial table. Returns the table's two paths."""
+        """Every variant has its row: write the plots, sweep.json, the table (Parquet, CSV) and
+        the report (reports.sweep_report.write_sweep), then remove the checkpoint and any partial
+        table. Returns the table's two paths."""
         missing = [n for n in self.variants if n not in self._kept]
         if missing:
             raise RuntimeError(f"{self.name}: {len(missing)} variants have no row (first: {missing[0]})")
-        rows = self.rows()
-        tables.write_plots(rows, self.folder, self.name, monte_carlo=self.scenario.sweep is not None
-                           and self.scenario.sweep.form == "monte-carlo")
-        parquet, csv = tables.write_table(rows, self.folder, self.name)  # last: a table says the sweep is whole
+        parquet, csv = write_sweep(self.rows(), self.folder, self.scenario)  # the checkpoint goes only once they are
         for p in self._partial_paths():
             p.unlink(missing_ok=True)
         shutil.rmtree(self.rows_dir, ignore_errors=True)

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Sequence
 
 from ..reports import sweep_table as tables
+from ..reports.sweep_plots import write_plots as write_sweep_plots
 from .tolerance import OUTPUTS, PERCENTILES, Sensitivity, ToleranceResult, centre_and_sigma, percentiles
 from ..config import sweep_spec
 from ..reports.plots import pyplot, save_png  # Agg backend; PNG written atomically
@@ -25,14 +26,14 @@ def _unit(field: str) -> str:
 
 
 def write_plots(result: ToleranceResult, items: Sequence[Sensitivity], folder: Path) -> list[Path]:
-    """tables.write_plots of the samples (each output against each drawn field, the costliest
-    tolerances first, and the histograms, tolerance-histograms.png) and
+    """reports.sweep_plots.write_plots of the samples (each output against each drawn field, the
+    costliest tolerances first, and the histograms, tolerance-histograms.png) and
     tolerance-sensitivity.png: each tolerance's one-at-a-time cost per output, as bars."""
 
     order = [s.field for s in items]
     rows = [tables.Row(r.name, {f: r.varied[f] for f in order if f in r.varied}, r.verdict, r.complete, r.reason,
                        r.figures) for r in result.samples]
-    paths = tables.write_plots(rows, folder, NAME, monte_carlo=True, figures=[f"{o}_sim" for o in OUTPUTS])
+    paths = write_sweep_plots(rows, folder, NAME, monte_carlo=True, figures=[f"{o}_sim" for o in OUTPUTS])
     plt = pyplot()
     fig, axes = plt.subplots(1, len(OUTPUTS), figsize=(3.3 * len(OUTPUTS), 0.45 * len(items) + 1.8), sharey=True)
     names = [s.field.split(".", 1)[1] for s in items]

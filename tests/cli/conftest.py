@@ -19,3 +19,18 @@ def tiny_study(tmp_path_factory):
                           capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert proc.returncode == 0, proc.stderr
     return out, proc
+
+
+@pytest.fixture(scope="session")
+def shipped_sweep(tmp_path_factory):
+    """(out folder, completed process, wall seconds) of `scotch-yoke run spring_mismatch --out out`
+    (the shipped sweep, batched), as a process without a terminal."""
+    import time
+
+    out = tmp_path_factory.mktemp("sweep") / "out"
+    start = time.monotonic()
+    proc = subprocess.run([sys.executable, "-m", "scotch_yoke_sim", "run", "spring_mismatch", "--out", str(out)],
+                          capture_output=True, text=True, cwd=ROOT, timeout=600)
+    wall = time.monotonic() - start
+    assert proc.returncode == 0, proc.stderr
+    return out, proc, wall

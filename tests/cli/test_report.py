@@ -56,3 +56,35 @@ def test_report_html_is_self_contained(tiny_study):
     page = (out / "report.html").read_text()
     assert page.count("data:image/png;base64,") == len(list(out.rglob("*.png")))
     assert 'src="' not in page.replace('src="data:', "")
+
+
+def test_report_on_a_sweep_folder_redraws_its_plots_and_rewrites_its_report_byte_for_byte(shipped_sweep, tmp_path):
+    """A finished sweep's folder, the folder its command printed, or --no-figures: the same
+    report.md and report.html again, from its table and sweep.json alone."""
+    out, _, _ = shipped_sweep
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    sweep = copy / "spring_mismatch"
+    before = {name: (sweep / name).read_bytes() for name in ("report.md", "report.html")}
+    pngs = sorted(sweep.glob("*.png"))
+    for p in pngs + [sweep / "report.md", sweep / "report.html"]:
+        p.unlink()
+    assert main(["report", str(sweep)]) == 0
+    assert sorted(sweep.glob("*.png")) == pngs  # every plot drawn again from the table
+    assert {name: (sweep / name).read_bytes() for name in before} == before
+    assert main(["report", str(copy), "--no-figures"]) == 0  # the folder the run printed: its sweeps
+    assert (sweep / "report.md").read_bytes() == before["report.md"]
+
+
+def test_report_on_a_sweep_folder_with_a_broken_index_exits_2_writing_nothing(shipped_sweep, tmp_path, capsys):
+    out, _, _ = shipped_sweep
+    copy = tmp_path / "copy"
+    shutil.copytree(out / "spring_mismatch", copy)
+    for broken in ("{", '{"table": "spring_mismatch.parquet", "extra": []}'):
+        (copy / "sweep.json").write_text(broken)
+        (copy / "report.md").unlink(missing_ok=True)
+        listing = {p.name: p.stat().st_mtime_ns for p in copy.iterdir()}
+        assert main(["report", str(copy)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "sweep" in err[0], err
+        assert {p.name: p.stat().st_mtime_ns for p in copy.iterdir()} == listing  # nothing written

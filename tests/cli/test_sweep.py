@@ -97,7 +97,8 @@ def test_a_sweep_runs_batched_by_itself_and_records_the_chosen_variants(tmp_path
     assert "small, the extremes over its 3 variants:" in printed  # each figure's smallest and largest variant
     dips = {name: r["speed_dip"] for name, r in rows.items()}
     low, high = min(dips, key=dips.get), max(dips, key=dips.get)
-    [line] = [x for x in printed.splitlines() if x.split()[:2] == ["speed_dip", "rad/s"]]
+    extremes = printed[printed.index("small, the extremes over its 3 variants:"):]  # (its variants' table is above)
+    [line] = [x for x in extremes.splitlines() if x.split()[:2] == ["speed_dip", "rad/s"]]
     assert line.split()[3] == low and line.split()[5] == high, line  # the table's own extremes
     printed_figures = {x.split()[0] for x in printed.splitlines() if x.split()}
     finite = {k for r in rows.values() for k, v in r.items() if isinstance(v, float) and math.isfinite(v)}
@@ -105,6 +106,14 @@ def test_a_sweep_runs_batched_by_itself_and_records_the_chosen_variants(tmp_path
     counts = ", ".join(f"{n} {v}" for v, n in __import__("collections").Counter(
         r["verdict"] for r in rows.values()).most_common())
     assert f"({counts}); table" in printed
+    report = (out / "small" / "report.md").read_bytes()  # the sweep's, with the recorded variants' results
+    md = report.decode()
+    assert md.index("## Answer") < md.index("## Plots") < md.index("## Recorded variants") < md.index("## Parameters")
+    assert "### Results: yoke_mass=4.5" in md and "### Results: yoke_mass=5.5" in md and "yoke_mass=5.0" in md
+    assert "balanced.M03_max_sim [N m]" in md and "no plot is drawn for them" in md  # a closed-loop run has no M03
+    assert not list((out / "small").glob("*M03*.png"))
+    assert main(["report", str(out / "small" / "yoke_mass=4.5"), "--no-figures"]) == 0  # from a recorded run's folder
+    assert (out / "small" / "report.md").read_bytes() == report
 
 
 @pytest.mark.parametrize("spec, message", [
@@ -327,3 +336,90 @@ def test_a_sweep_whose_table_does_not_fit_keeps_its_rows_and_resumes_once_there_
         said = capsys.readouterr()
         assert "0 variants (3 kept from before)" in said.out + said.err
         assert tables.read_table(out / "steps" / "steps.parquet").num_rows == 3
+
+
+def _md_tables(md: str) -> list[list[list[str]]]:
+    """The Markdown tables of a report, each as rows of cells (the header first, no rule line)."""
+    tables_found: list[list[list[str]]] = []
+    current: list[list[str]] = []
+    for line in md.splitlines() + [""]:
+        if line.startswith("|"):
+            if not set(line) <= set("|-: "):
+                current.append([c.strip() for c in line.strip()[1:-1].split(" | ")])
+        elif current:
+            tables_found.append(current)
+            current = []
+    return tables_found
+
+
+def _printed_block(printed: str, start: str) -> list[list[str]]:
+    """The whitespace-split lines of the table printed after the line ending in `start`."""
+    lines = printed.splitlines()
+    i = next(k for k, line in enumerate(lines) if line.endswith(start))
+    block = []
+    for line in lines[i + 1:]:
+        if line.startswith("spring_mismatch"):
+            break
+        if line.strip() and not set(line) <= set("- "):
+            block.append(line.split())
+    return block
+
+
+def test_the_shipped_sweep_reports_what_it_printed_with_a_plot_per_figure(shipped_sweep):
+    """`scotch-yoke run spring_mismatch`: report.md and report.html open with the printed summary
+    (the verdicts, the variants with their main figures, every figure's extremes), then a plot per
+    main figure of a constant-speed run, the rail moment M03 among them, each PNG there."""
+    import re
+
+    from scotch_yoke_sim.metrics.catalogue import MAIN
+    from scotch_yoke_sim.reports.sweep_table import read_rows
+
+    out, proc, wall = shipped_sweep
+    folder = out / "spring_mismatch"
+    md = (folder / "report.md").read_text()
+    printed = proc.stdout
+    assert "spring_mismatch: 3 of 3 variants held (3 held); table" in printed and "\n\n3 of 3 variants held (3 held).\n\n" in md
+    assert f"report {folder / 'report.md'}" in printed + proc.stderr
+    variants, extremes = [t for t in _md_tables(md) if t[0][0] in ("quantity", "figure")][:2]
+    assert variants[0] == ["quantity", "unit", "grid-0000", "grid-0001", "grid-0002"]
+    split = lambda table: [[row[0], *row[1].split(), *row[2:]] for row in table]  # noqa: E731  (units: "N m")
+    assert split(variants) == _printed_block(printed, ", its variants:")  # the same tables, cell for cell
+    assert split(extremes) == _printed_block(printed, ", the extremes over its 3 variants:")
+    assert len(extremes) > 90  # every figure of every case
+    m03 = next(row for row in variants if row[0] == "balanced.M03_max_sim")
+    rows = {r.name: r for r in read_rows(folder / "spring_mismatch.parquet")}
+    assert m03[2:] == [f"{rows[v].figures['balanced.M03_max_sim']:.6g}" for v in ("grid-0000", "grid-0001", "grid-0002")]
+    assert rows["grid-0000"].figures["balanced.M03_max_sim"] < 1e-4  # a perfect set: nothing on the rail
+    assert rows["grid-0002"].figures["balanced.M03_max_sim"] == pytest.approx(0.05 * 4934.802 / 2 * 0.1 * 0.1, rel=0.01)
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
+    assert images == [f"spring_mismatch-{f}.png" for f in MAIN["constant-speed"]]  # every main figure, M03 among them
+    assert "spring_mismatch-balanced.M03_max_sim.png" in images and all((folder / p).is_file() for p in images)
+    page = (folder / "report.html").read_text()
+    assert page.count("data:image/png;base64,") == len(images) and 'src="' not in page.replace('src="data:', "")
+    assert "balanced.M03_max_sim" in page and "3 of 3 variants held" in page
+    assert sorted(p.name for p in folder.glob("*.png")) == sorted(images)  # no other plot, none left half-written
+    assert wall < 60, f"the shipped sweep took {wall:.1f} s"  # (about 6 s here: 3.6 s simulated, batched)
+
+
+def test_the_one_by_one_table_shows_the_rail_moment_the_batched_table_has(shipped_sweep, tmp_path, capsys):
+    """`--one-by-one`: its table has a row for every main figure of the kind, with the batched
+    table's values (one figure list for both paths): the 5 % mismatch's rail moment is not the
+    perfect set's."""
+    from scotch_yoke_sim.metrics.catalogue import MAIN
+    from scotch_yoke_sim.reports.comparison import fmt
+    from scotch_yoke_sim.reports.sweep_table import read_rows
+
+    out, _, _ = shipped_sweep
+    batched = {r.name: r for r in read_rows(out / "spring_mismatch" / "spring_mismatch.parquet")}
+    assert main(["run", "spring_mismatch", "--one-by-one", "--no-record", "--out", str(tmp_path / "one")]) == 0
+    printed = capsys.readouterr().out
+    lines = printed.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("quantity (simulated)"))
+    assert lines[start].split()[-3:] == ["grid-0000", "grid-0001", "grid-0002"]
+    cells = [line.split()[-3:] for line in lines[start + 2:] if line.strip()]
+    for figure in MAIN["constant-speed"]:
+        want = [fmt(batched[v].figures[figure]) for v in ("grid-0000", "grid-0001", "grid-0002")]
+        assert want in cells, (figure, want)
+    [m03] = [line for line in lines if "|M03|" in line and line.startswith("balanced")]
+    assert m03.split()[-3:] == ["2.029e-05", "0.4935", "1.2337"], m03
+    assert "largest \\|M03\\|" in (tmp_path / "one" / "spring_mismatch" / "report.md").read_text()

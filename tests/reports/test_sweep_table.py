@@ -1,11 +1,11 @@
 """Results tables: Parquet and CSV written atomically and read back equal (NaN and inf included),
-units in the Parquet schema, every figure a run produces has a unit; the sweep's PNG plots."""
+units in the Parquet schema, every figure a run produces has a unit; the rows read back (the
+sweep's plots: test_sweep_plots.py)."""
 
 import csv
 import json
 import math
 
-import matplotlib.image
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
@@ -16,7 +16,7 @@ from scotch_yoke_sim.config.settings import ControllerSettings, LoopSettings
 from scotch_yoke_sim.runner.constant_speed import run_case
 from scotch_yoke_sim.config.settings import CASES
 from scotch_yoke_sim.model.params import Params
-from scotch_yoke_sim.reports.sweep_table import Row, figure_unit, read_table, write_plots, write_table
+from scotch_yoke_sim.reports.sweep_table import Row, figure_unit, read_rows, read_table, write_table
 
 FIGURES = {"speed_dip": 0.125, "speed_settle_1pct": math.inf, "torque_rms_last_s": math.nan,
            "F01_max_last_s": 197.39116283919113, "D_hat_vs_friction": -1e-17, "t_end": 20.0}
@@ -118,14 +118,18 @@ def test_every_figure_a_run_produces_has_a_unit():
     assert figure_unit("spring_pair_force_max") == "N" and figure_unit("spring_x_max_error") == "m"
 
 
-def test_plots_one_png_per_varied_field_and_histograms_for_monte_carlo(tmp_path):
-    grid = write_plots(rows(), tmp_path / "grid", "sweep", monte_carlo=False)
-    assert [p.name for p in grid] == ["sweep-params.yoke_mass.png", "sweep-controller.mode.png", "sweep-controller.seed.png"]
-    mc_rows = [Row(f"mc-{i:04d}", {"params.yoke_mass": 5 + 0.01 * math.sin(i)}, "settled", True, None,
-                   {"speed_dip": 0.1 + 0.001 * math.cos(i), "torque_rms_last_s": 0.5 + 0.01 * i}) for i in range(300)]
-    mc = write_plots(mc_rows, tmp_path / "mc", "mc", monte_carlo=True, figures=["speed_dip", "torque_rms_last_s"])
-    assert [p.name for p in mc] == ["mc-params.yoke_mass.png", "mc-histograms.png"]
-    for p in grid + mc:
-        image = matplotlib.image.imread(p)  # a real PNG
-        assert image.shape[0] > 100 and image.shape[1] > 100
-    assert not list(tmp_path.rglob("*.part"))
+def test_rows_read_back_from_the_table_equal_the_rows_written(tmp_path):
+    """What a sweep's report is made from (reports.sweep_report): the Rows again, varied fields,
+    extra columns and figures apart; a figure a row did not have reads as NaN."""
+    written = rows()
+    written.append(Row("grid-0003", {"params.yoke_mass": 7.0, "controller.mode": "torque-observer", "controller.seed": 3},
+                       "diverged", False, "diverged: early", {}, {"worker": "tcp://10.0.0.3:8786"}))
+    parquet, csv_path = write_table(written, tmp_path, "sweep")
+    for path in (parquet, csv_path):
+        back = read_rows(path, extra=["worker"])
+        assert [r.name for r in back] == [r.name for r in written]
+        for got, want in zip(back, written):
+            assert got.varied == want.varied and got.extra == want.extra
+            assert (got.verdict, got.complete, got.reason) == (want.verdict, want.complete, want.reason)
+            assert list(got.figures) == list(FIGURES)
+            assert all(same(got.figures[k], want.figures.get(k, math.nan)) for k in FIGURES), (got, want)
