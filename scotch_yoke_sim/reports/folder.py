@@ -227,14 +227,22 @@ def scenario_blocks(view: ScenarioView, level: int = 1, rel_to: Path | None = No
         blocks.append(("table", head, body, 2))
     blocks.append(("h", level + 1, "Parameters"))
     blocks.append(("p", f"Source: `{r.get('source', '-')}`; kind {r['kind']}; expected verdict {r.get('expected')}."))
-    changed = _param_rows(r)
+    blocks += parameter_blocks(r)
+    return blocks
+
+
+def parameter_blocks(resolved: dict[str, Any]) -> list[Block]:
+    """The Parameters section's body: the mechanism where it differs from the paper's example,
+    then every setting, collapsed in HTML."""
+    changed = _param_rows(resolved)
     if changed:
-        blocks.append(("p", "Where the mechanism differs from the paper's example (eq. 23); every other parameter is the paper's:"))
-        blocks.append(("table", ["table", "field", "value", "paper's example"], changed, 99))
+        blocks: list[Block] = [("p", "Where the mechanism differs from the paper's example (eq. 23); every other "
+                                     "parameter is the paper's:"),
+                               ("table", ["table", "field", "value", "paper's example"], changed, 99)]
     else:
-        blocks.append(("p", "The mechanism is the paper's example (eq. 23)."))
-    blocks.append(("details", "Settings: numerics, run, controller, verdict",
-                   ("table", ["table", "field", "value"], _setting_rows(r), 99)))
+        blocks = [("p", "The mechanism is the paper's example (eq. 23).")]
+    blocks.append(("details", "Settings: numerics, run, controller, verdict" + (", sweep" if "sweep" in resolved else ""),
+                   ("table", ["table", "field", "value"], _setting_rows(resolved), 99)))
     return blocks
 
 
