@@ -59,20 +59,34 @@ def _toml_value(v: Any) -> str:
         return json.dumps(v)  # a TOML basic string: JSON's escapes are TOML's
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):  # an inline table (a Monte Carlo field's distribution)
+        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
     raise TypeError(f"cannot write {v!r} as TOML")
+
+
+def _sweep_tables(s: Scenario) -> dict[str, dict[str, Any]]:
+    """The sweep as a scenario file writes it, in each of its forms: [sweep] field and values;
+    [sweep.product] and [sweep.zip]; [sweep] samples and seed with [sweep.random]."""
+    if s.sweep is None:
+        return {}
+    if s.sweep_field:
+        return {"sweep": {"field": s.sweep_field, "values": list(s.sweep_values)}}
+    spec = s.sweep.spec
+    if s.sweep.form == "monte-carlo":  # a relative spread is written as given, not as the std it resolves to
+        random = {f: {k: v for k, v in d.items() if not (k == "std" and "rel_std" in d)} for f, d in spec["random"].items()}
+        return {"sweep": {"samples": spec["samples"], "seed": spec["seed"]}, "sweep.random": random}
+    return {f"sweep.{form}": spec[form] for form in ("product", "zip") if spec.get(form)}
 
 
 def as_toml(s: Scenario) -> str:
     """The scenario as a TOML file that `scenario.load` reads back to the same scenario."""
-    raw = as_tables(s)
-    if s.sweep_field:
-        raw["sweep"] = {"field": s.sweep_field, "values": list(s.sweep_values)}
+    raw = as_tables(s) | _sweep_tables(s)
     lines = [f"# {s.name}, resolved from {s.source} by `scotch-yoke show`: every field, defaults included"]
     derived = s.params.resolved()["derived"]
     for table, values in raw.items():
         lines.append(f"\n[{table}]")
         for k, v in values.items():
-            lines.append(f"{k} = {_toml_value(v)}")
+            lines.append(f"{json.dumps(k) if '.' in k else k} = {_toml_value(v)}")  # "table.key" fields quoted
         if table == "params":
             lines.append("# derived: " + ", ".join(f"{k} = {v:.10g}" for k, v in derived.items())
                          + "  (k [N/m] by eq. 14 unless spring_stiffness is given; r_S1 [m], I_S1 [kg m^2], x_max [m])")

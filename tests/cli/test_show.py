@@ -33,6 +33,22 @@ def test_show_round_trips_a_sweep_of_a_custom_file(tmp_path, capsys):
     assert load(f) == dataclasses.replace(load(src), source=str(f))
 
 
+@pytest.mark.parametrize("sweep", [
+    '[sweep.product]\n"params.yoke_mass" = [4.0, 5.0]\n"params.design_speed" = [25.0, 31.4]\n'
+    '[sweep.zip]\n"params.spring_factor_upper_left" = [1.0, 1.02]\n"params.spring_factor_upper_right" = [1.0, 0.98]\n',
+    '[sweep]\nsamples = 4\nseed = 7\n[sweep.random]\n"params.yoke_mass" = { distribution = "normal", rel_std = 0.02 }\n'
+    '"params.block_mass" = { distribution = "uniform", low = 0.4, high = 0.6 }\n',
+], ids=["grid", "monte-carlo"])
+def test_show_round_trips_every_form_of_sweep(sweep, tmp_path, capsys):
+    src = tmp_path / "s.toml"
+    src.write_text('[scenario]\nname = "m"\nkind = "constant-speed"\n' + sweep)
+    assert main(["show", str(src)]) == 0
+    f = tmp_path / "shown.toml"
+    f.write_text(capsys.readouterr().out)
+    assert load(f) == dataclasses.replace(load(src), source=str(f))
+    assert load(f).sweep.rows == load(src).sweep.rows  # the same variants, drawn values included
+
+
 def test_show_json_holds_derived_values_and_the_design(capsys):
     assert main(["show", "paper_ideal_plant", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
