@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import reprlib
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 
@@ -39,7 +40,7 @@ from .config.scenario import Scenario, ScenarioError, check_command, from_dict, 
 from .config.tables import check_nesting
 from .config.changes import with_changes
 from .runner.preflight import check_runnable
-from .config.files import resolve
+from .config.files import resolve, shown
 from .runner.distributed import check_scheduler, require_dask, run_distributed
 from .runner.sweep import run_batch
 from .runner.sweep_folder import CheckpointedSweep, ResumeError
@@ -80,7 +81,15 @@ def with_values(scenario: Scenario | str | Path | Mapping[str, Any], changes: Ma
         raise TypeError(f"changes = {changes!r:.80} is not allowed: must be a mapping {{'table.key': value}}, "
                         "e.g. {'params.yoke_mass': 7.0}")
     scenario = load_scenario(scenario)
-    return with_changes(scenario, changes, source=f"with_values({scenario.name!r}, ...) on {scenario.source}")
+    return with_changes(scenario, changes, source=_call("with_values", scenario, changes))
+
+
+def _call(function: str, scenario: Scenario, changes: Mapping[str, Any]) -> str:
+    """How an error names an API call as its source: `with_values('paper_closed_loop', {...})`,
+    the scenario by its shipped name or its own source (a file, "<dict>"), the changes shortened."""
+    short = reprlib.Repr()
+    short.maxdict, short.maxstring, short.maxother, short.maxlevel = 6, 60, 60, 3
+    return f"{function}({shown(scenario.source)!r}, {short.repr(dict(changes))})"
 
 
 def compile_model(scenario: Scenario | str | Path | Mapping[str, Any], case: str | None = None) -> mujoco.MjModel:
@@ -108,12 +117,12 @@ def compile_model(scenario: Scenario | str | Path | Mapping[str, Any], case: str
     if sc.kind == "constant-speed":
         name = sc.cases[0] if case is None else case
         if name not in sc.cases:
-            raise ScenarioError(f"{sc.source}: case = {name!r} is not allowed: must be one of {list(sc.cases)}")
+            raise ScenarioError(f"{shown(sc.source)}: case = {name!r} is not allowed: must be one of {list(sc.cases)}")
         chosen = next(c for c in CASES if c.name == name)
         params, friction_start = params.replace(springs=chosen.springs), 0.0 if chosen.friction else None
         speed = params.design_speed
     elif case is not None:
-        raise ScenarioError(f"{sc.source}: case = {case!r}: a closed-loop scenario has no cases")
+        raise ScenarioError(f"{shown(sc.source)}: case = {case!r}: a closed-loop scenario has no cases")
     plant = Plant(params, sc.numerics)  # the run's own start, on the run's own model
     plant.start(0.0, speed if speed is not None else reference(params, sc.loop)[1], speed)
     spec = build_spec(params, sc.numerics)
@@ -149,7 +158,7 @@ def run_scenario(scenario: Scenario | str | Path | Mapping[str, Any], *, out: st
     _check_flags(record=record)
     sc = load_scenario(scenario)
     if sc.sweep is not None:
-        raise ScenarioError(f"{sc.source}: [sweep] {sc.name} is a sweep of {len(sc.sweep)} variants: run it with "
+        raise ScenarioError(f"{shown(sc.source)}: [sweep] {sc.name} is a sweep of {len(sc.sweep)} variants: run it with "
                             "run_sweep(), or drop the sweep with with_values(scenario, {'sweep': None})")
     if out is None:
         if live:
@@ -197,7 +206,7 @@ def run_sweep(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str |
     _check_flags(record_variants=record_variants)
     sc = load_scenario(scenario)
     if sc.sweep is None:
-        raise ScenarioError(f"{sc.source}: [sweep] {sc.name} has no sweep: run it with run_scenario()")
+        raise ScenarioError(f"{shown(sc.source)}: [sweep] {sc.name} has no sweep: run it with run_scenario()")
     dask = _check_sweep_options(workers, scheduler, client, chunk_size, threads, record_variants, live, resume, out)
     if dask:
         require_dask()  # DaskMissing (an ImportError) naming the extra, before anything is checked or written
@@ -248,8 +257,8 @@ def _checkpointed_sweep(sc: Scenario, folder: Path, resume: bool, threads: int, 
     as the command does: an exception leaves the partial table and the rows for `resume=True`."""
     try:
         sweep = CheckpointedSweep(sc, folder, resume=resume)
-    except ResumeError as exc:
-        raise OutputError(str(exc)) from None
+    except ResumeError as exc:  # said for --resume; here it is resume=True, out=
+        raise OutputError(str(exc).replace("--resume ", "resume=True, out=", 1).replace("--out", "out=")) from None
     try:
         _sweep_rows(sc, sweep.todo, threads, workers, scheduler, client, chunk_size, log, sweep.add)
     except BaseException:
@@ -301,7 +310,7 @@ def _claim(folder: Path, names: list[str]) -> Iterator[None]:
     if why:
         raise OutputError(why)
     try:
-        lock = claim(folder, names, "the Python API (scotch_yoke_sim.api)")
+        lock = claim(folder, names, "the Python API (scotch_yoke_sim.api)", option="out=")
     except FolderRefused as exc:
         raise OutputError(str(exc)) from None
     try:

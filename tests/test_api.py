@@ -69,6 +69,20 @@ def test_with_values_validates_and_derives_again() -> None:
         sy.load_scenario("no_such_scenario")
 
 
+def test_errors_name_the_api_call_and_its_arguments_not_the_shipped_file_or_the_commands_options(tmp_path: Path) -> None:
+    with pytest.raises(sy.ScenarioError) as exc:
+        sy.with_values("paper_closed_loop", {"run.duration": -1})
+    said = str(exc.value)
+    assert said.startswith("with_values('paper_closed_loop', {'run.duration': -1}): [run] duration = -1 is not allowed")
+    assert ".toml" not in said
+    with pytest.raises(sy.ScenarioError, match=r"^paper_constant_speed: case = 'x' is not allowed"):
+        sy.compile_model("paper_constant_speed", "x")
+    (tmp_path / "out" / "paper_closed_loop").mkdir(parents=True)
+    with pytest.raises(sy.OutputError) as exc:
+        sy.run_scenario(sy.with_values("paper_closed_loop", SHORT), out=tmp_path / "out", record=False)
+    assert str(exc.value).endswith("choose another out=") and "--out" not in str(exc.value)
+
+
 def test_run_result_equals_the_files_it_wrote(tmp_path: Path) -> None:
     result = sy.run_scenario(sy.with_values("paper_closed_loop", SHORT), out=tmp_path / "out")
     run = result.run

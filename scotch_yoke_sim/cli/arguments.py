@@ -55,30 +55,34 @@ def run(p: argparse.ArgumentParser) -> None:
 
 
 def listing(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--json", action="store_true", help="as JSON")
+    """No options but --json, -q, -v (--json: the list as JSON; -v: with each file's path)."""
 
 
 def show(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", metavar="SCENARIO", help="scenario file, or the name of a shipped scenario")
-    p.add_argument("--json", action="store_true", help="as JSON (scenario.json's content and the design) instead of TOML")
     change_options(p)
 
 
 def check(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--json", action="store_true", help="the checks as JSON")
+    change_options(p, "of the checked scenarios that has it (paper_constant_speed, paper_ideal_plant)")
 
 
 def report(p: argparse.ArgumentParser) -> None:
-    p.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a study, scenario or run folder of a finished run")
+    p.add_argument("run_dir", metavar="RUN_DIR", type=Path,
+                   help="a finished run's folder, or any folder above runs (a scenario's, a study's, the one a command printed)")
     p.add_argument("--no-figures", action="store_true", help="rewrite the reports only, keep the figures")
 
 
 def view(p: argparse.ArgumentParser) -> None:
-    p.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a run folder (holding run.rrd)")
+    p.add_argument("run_dir", metavar="RUN_DIR", type=Path,
+                   help="a run's folder (holding run.rrd), or a folder above runs: the one run inside, or their list")
+    p.add_argument("--no-spawn", action="store_true",
+                   help="find the run's recording and say how to open it, without starting a viewer")
 
 
 def recover(p: argparse.ArgumentParser) -> None:
-    p.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="the killed run's folder")
+    p.add_argument("run_dir", metavar="RUN_DIR", type=Path,
+                   help="the killed run's folder, or a folder above it: the one killed run inside, or their list")
 
 
 def design(p: argparse.ArgumentParser) -> None:
@@ -96,7 +100,6 @@ def design(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cycles", type=int, default=2, help="crank revolutions per verification run (the last analysed)")
     p.add_argument("--no-verify", action="store_true", help="print the closed-form design only, simulate nothing")
     p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of the batched verification (0: all CPUs)")
-    p.add_argument("--json", action="store_true", help="the design and its verification as one JSON document")
 
 
 def gains(p: argparse.ArgumentParser) -> None:

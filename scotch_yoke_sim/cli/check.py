@@ -15,6 +15,9 @@ Tolerances:
 - a closed form holds to the accuracy the numerics reach (README, "Numerical settings"):
   relative 1e-4 for the reactions and torques, 0.05 percentage points for the reductions;
   design identities to 1e-9.
+`--set FIELD=VALUE` and `--duration` change the checked scenarios as they change a run's
+(`scenarios` says which scenario takes which field); the paper's numbers then need not hold.
+
 The paper's "approaches at t = 12 s" is read off a curve with no band, so it is printed by the
 study but not checked here. Reference values are read from `scotch_yoke_sim.model.paper` when the
 check runs (`paper_values` replaces them), never used as results.
@@ -23,12 +26,13 @@ check runs (`paper_values` replaces them), never used as results.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from dataclasses import asdict, dataclass
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
-from ..config.scenario import load
+from ..config.changes import apply_settings, parse_setting
+from ..config.scenario import Scenario, ScenarioError, load
+from ..config.tables import RUN_KEYS
 from ..config.settings import CASES
 from ..controllers import make_design
 from ..model import plugin
@@ -63,22 +67,53 @@ class Check:
         return math.isfinite(self.measured) and abs(self.measured - self.reference) <= self.limit
 
 
-def measure() -> dict[str, Any]:
-    """Run what the check needs (see the module docstring); return the figures by source."""
-
+def scenarios(settings: Sequence[str] = (), duration: float | None = None) -> tuple[Scenario, Scenario]:
+    """The checked scenarios (SCENARIOS), each with the --set changes it has the field of
+    (params, numerics and verdict: both; run: the one whose kind has the key; controller: the
+    closed loop) and --duration (the closed loop's [run] duration [s]). ScenarioError naming the
+    option for a field neither has, or a value the scenario does not allow."""
     shipped = resources.shipped_scenarios()
-    cs = load(shipped["paper_constant_speed"])
+    cs, ideal = (load(shipped[n]) for n in SCENARIOS)
+    mine: dict[str, list[str]] = {cs.name: [], ideal.name: []}
+    for text in settings:
+        target, _ = parse_setting(text)
+        takers = [s.name for s in (cs, ideal) if _has_field(s, target)]
+        if not takers:
+            raise ScenarioError(f"--set {text!r} is not allowed: {target} is a field of neither scenario check runs; "
+                                f"allowed: params.*, numerics.*, verdict.*, "
+                                f"{', '.join('run.' + k for k in RUN_KEYS['constant-speed'])} ({cs.name}), "
+                                f"{', '.join('run.' + k for k in RUN_KEYS['closed-loop'])}, controller.* ({ideal.name})")
+        for name in takers:
+            mine[name].append(text)
+    return apply_settings(cs, mine[cs.name]), apply_settings(ideal, mine[ideal.name], duration)
+
+
+def _has_field(s: Scenario, target: str) -> bool:
+    """Whether `target` ("table.key") is a field a scenario of s's kind has."""
+    table, _, key = target.partition(".")
+    if table in ("params", "numerics", "verdict"):
+        return True
+    if table == "run":
+        return key in RUN_KEYS[s.kind]
+    return table == "controller" and s.kind == "closed-loop"
+
+
+def measure(checked: tuple[Scenario, Scenario] | None = None) -> dict[str, Any]:
+    """Run what the check needs (see the module docstring) on the checked scenarios (default the
+    shipped ones, see `scenarios`); return the figures by source."""
+
+    cs, ideal = scenarios() if checked is None else checked
     cases, verdicts = {}, {}
     for case in CASES:
         if case.name in cs.cases:
             _, result, figures = run_case(case, cs.params, cs.numerics, cs.cycles, record_rate_hz=None,
                                           verdict=cs.verdict)
             cases[case.name], verdicts[case.name] = figures, result.verdict
-    ideal = load(shipped["paper_ideal_plant"])
     result, ideal_figs = run_closed_loop(ideal.params, ideal.controller, ideal.loop, ideal.numerics, verdict=ideal.verdict)
     verdicts["paper_ideal_plant"] = result.verdict
     return {"params": cs.params, "cases": cases, "reductions": reductions(cases), "ideal": ideal_figs,
-            "ideal_params": ideal.params, "design": make_design(1.0, 1.0), "verdicts": verdicts}
+            "ideal_params": ideal.params, "design": make_design(1.0, 1.0), "verdicts": verdicts,
+            "duration": ideal.loop.duration}
 
 
 def checks(m: Mapping[str, Any], paper_values: Mapping[str, float] | None = None) -> list[Check]:
@@ -105,7 +140,7 @@ def checks(m: Mapping[str, Any], paper_values: Mapping[str, float] | None = None
         Check("observer k2 = c2, T_R = 1 s", "1/s^2", float(d.K[1]), P["c2"], 0.0005, False, "paper"),
         Check("observer k3 = c3, T_R = 1 s", "1/s^3", float(d.K[2]), P["c3"], 0.005, False, "paper"),
         Check("ideal plant: disturbance d = -friction", "N m", -friction, P["disturbance"], 0.005, False, "paper"),
-        Check("ideal plant: u at t = 20 s (Fig. 9)", "N m", ideal["u_final"], P["u_final"], 0.005, False, "paper"),
+        Check(f"ideal plant: u at t = {m['duration']:g} s (Fig. 9)", "N m", ideal["u_final"], P["u_final"], 0.005, False, "paper"),
         # the closed forms: the accuracy of the numerics
         Check("input torque amplitude, unbalanced vs eq. 6", "N m", u["torque_amplitude_sim"], u["torque_amplitude_analytic"], 1e-4, True, "closed form"),
         Check("peak |F01|, unbalanced", "N", u["F01_max_sim"], u["F01_max_analytic"], 1e-4, True, "closed form"),
@@ -128,7 +163,7 @@ def checks(m: Mapping[str, Any], paper_values: Mapping[str, float] | None = None
         Check("g2 = sqrt(2 sqrt(3)) / T_P", "1/s", d.g2, math.sqrt(2 * math.sqrt(3.0)), 1e-9, True, "closed form"),
         Check("c3 = 12 sqrt(5) / T_R^3 (paper)", "1/s^3", float(d.K[2]), 12 * math.sqrt(5.0), 1e-9, True, "closed form"),
         Check("c1^2 - 2 c2 = 9 / T_R^2 (paper)", "1/s^2", float(d.K[0] ** 2 - 2 * d.K[1]), 9.0, 1e-9, True, "closed form"),
-        Check("ideal plant: u at t = 20 s vs friction", "N m", ideal["u_final"], friction, 1e-3, True, "closed form"),
+        Check(f"ideal plant: u at t = {m['duration']:g} s vs friction", "N m", ideal["u_final"], friction, 1e-3, True, "closed form"),
         Check("ideal plant: D_hat, last second vs -friction", "N m", ideal["D_hat_mean_last_s"], -friction, 1e-3, True, "closed form"),
     ]
     return out
@@ -144,29 +179,38 @@ def table(rows: list[Check]) -> str:
     return grid_table(["check", "unit", "measured", "reference", "+-", "against", "result"], body)
 
 
-def command(console: Console, as_json: bool = False, paper_values: Mapping[str, float] | None = None) -> int:
-    m = measure()
+def command(console: Console, paper_values: Mapping[str, float] | None = None, settings: Sequence[str] = (),
+            duration: float | None = None) -> int:
+    """The check (see the module docstring) with the scenarios changed by --set / --duration; its exit code."""
+    try:
+        checked = scenarios(settings, duration)
+    except ScenarioError as exc:
+        console.error(str(exc))
+        return 2
+    changes = [f"--set {t}" for t in settings] + ([f"--duration {duration:g}"] if duration is not None else [])
+    if changes:
+        console.info(f"note: {' '.join(changes)} changed the checked scenarios: the paper's numbers are for its own "
+                     "mechanism and runs, so checks against the paper may fail; the closed forms follow the changes")
+    console.info(f"measuring {', '.join(SCENARIOS)} (no recordings, nothing written) ...")
+    m = measure(checked)
     rows = checks(m, paper_values)
     failed = [r for r in rows if not r.passed]
     bad_verdicts = {k: v for k, v in m["verdicts"].items() if v not in ("held", "settled")}
-    if as_json:
-        console.document(json.dumps({"scenarios": list(SCENARIOS), "verdicts": m["verdicts"],
-                                     "checks": [asdict(r) | {"passed": r.passed} for r in rows],
-                                     "friction_plugin": {"in_use": plugin.available(), "why_not": plugin.why_not()},
-                                     "passed": not failed and not bad_verdicts}, indent=2))
-    else:
-        console.document(f"the paper's numbers and the closed forms against scenarios {', '.join(SCENARIOS)}\n"
-                         f"(no recordings) and the controller design for T_P = T_R = 1 s:\n")
-        console.document(table(rows))
-        verdicts = ", ".join(f"{k} {v}" for k, v in m["verdicts"].items())
-        console.document(f"\nruns: {verdicts}")
-        console.document(plugin.status())
-        console.document(f"{len(rows) - len(failed)} of {len(rows)} checks hold" + ("" if not failed else
-                         ": FAILED " + "; ".join(f"{r.label} ({r.against})" for r in failed)))
+    console.document({"scenarios": list(SCENARIOS), "changes": changes, "verdicts": m["verdicts"],
+                      "checks": [asdict(r) | {"passed": r.passed} for r in rows],
+                      "friction_plugin": {"in_use": plugin.available(), "why_not": plugin.why_not()},
+                      "passed": not failed and not bad_verdicts})
+    console.result(f"the paper's numbers and the closed forms against scenarios {', '.join(SCENARIOS)}\n"
+                   f"(no recordings) and the controller design for T_P = T_R = 1 s:\n")
+    console.result(table(rows))
+    console.result(f"\nruns: {', '.join(f'{k} {v}' for k, v in m['verdicts'].items())}")
+    console.result(plugin.status())
     for k, v in bad_verdicts.items():
         console.error(f"check: run {k} got the verdict {v}")
+    console.final(f"{len(rows) - len(failed)} of {len(rows)} checks hold" + ("" if not failed else
+                  ": FAILED " + "; ".join(f"{r.label} ({r.against})" for r in failed)))
     return 1 if failed or bad_verdicts else 0
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
-    return command(console, args.json)
+    return command(console, settings=args.settings, duration=args.duration)

@@ -1,8 +1,10 @@
 """What the command prints, and how: levels, progress bars, a closed pipe.
 
-- Levels: `quiet` prints errors only; `normal` a line per run and short tables; `verbose` every
-  table in full; `json` prints one JSON document on stdout at the end and sends the lines of
-  `normal` to stderr.
+- Levels (the commands' --json, -q, -v; cli.options.LEVEL_HELP): `quiet` prints errors and the
+  command's final line only; `normal` status lines, short tables and the final line; `verbose`
+  every table in full and each step too; `json` prints one JSON document on stdout at the end
+  (`document` collects it, `flush` prints it) and nothing else there: the status lines, warnings,
+  errors and the final line go to stderr. A document's numbers that are not finite are null.
 - Progress: on a terminal (stderr), tqdm bars for a study (all of its simulated seconds) and for
   each run that takes longer than a second, with simulated seconds per wall second and the time
   left. Without a terminal no bar and no control character: a plain progress line at most every
@@ -15,10 +17,12 @@
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import sys
 import time
-from typing import IO
+from typing import IO, Any
 
 from tqdm import tqdm
 
@@ -53,6 +57,7 @@ class Console:
         self.err = err if err is not None else sys.stderr
         self.closed = False
         self.bars_active = 0  # tqdm bars on screen: lines go through tqdm.write
+        self._document: Any = None  # the --json document so far (`document`)
 
     # --- writing ---------------------------------------------------------------------
     def _write(self, stream: IO[str], text: str) -> None:
@@ -82,6 +87,11 @@ class Console:
         if self.level != "quiet":
             self._write(self.lines, text)
 
+    @property
+    def json(self) -> bool:
+        """The command prints a JSON document (--json) instead of its text."""
+        return self.level == "json"
+
     def result(self, text: str) -> None:
         """A table or result (normal, verbose; not under --json, whose result is the document)."""
         if self.level in ("normal", "verbose"):
@@ -92,15 +102,33 @@ class Console:
         if self.level == "verbose":
             self._write(self.out, text)
 
-    def document(self, text: str) -> None:
-        """The --json document on stdout."""
-        self._write(self.out, text)
+    def final(self, text: str) -> None:
+        """The command's final line, which says how it ended: at every level (-q too; on stderr under --json)."""
+        self._write(self.lines, text)
+
+    def document(self, data: Any) -> None:
+        """The --json document, or a part of it: dicts given in turn are merged (a command that runs
+        scenarios and sweeps gives one document). Printed by `flush`, once, at the command's end."""
+        if self._document is None:
+            self._document = data
+        elif isinstance(self._document, dict) and isinstance(data, dict):
+            self._document = {**self._document, **data}
+        else:
+            raise TypeError("a --json document is one value: only dicts can be merged")
+
+    def flush(self) -> None:
+        """Print the --json document on stdout (nothing when there is none: a refused command)."""
+        if self.level == "json" and self._document is not None:
+            self._write(self.out, json.dumps(_plain(self._document), indent=2, allow_nan=False))
+            self._document = None
 
     def error(self, text: str) -> None:
         self._write(self.err, f"scotch-yoke: error: {text}")
 
     def warning(self, text: str) -> None:
-        self._write(self.err, f"scotch-yoke: warning: {text}")
+        """A warning (on stderr; not under -q, which prints errors and the final line only)."""
+        if self.level != "quiet":
+            self._write(self.err, f"scotch-yoke: warning: {text}")
 
     def log(self, text: str) -> None:
         """runner.folders.run_into_folders' log lines, as status lines."""
@@ -109,6 +137,22 @@ class Console:
     # --- progress --------------------------------------------------------------------
     def progress(self, title: str | None = None, total_seconds: float | None = None) -> "Progress":
         return Progress(self, title, total_seconds)
+
+
+def _plain(value: Any) -> Any:
+    """`value` for JSON: floats that are not finite (NaN: not measured, inf: never reached) as null,
+    tuples as lists, paths and other objects as text."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if value is None or isinstance(value, (bool, int, str)):
+        return value
+    if hasattr(value, "item"):  # a numpy scalar
+        return _plain(value.item())
+    return str(value)
 
 
 def _size(stream: IO[str]) -> dict[str, int]:

@@ -12,7 +12,6 @@ max(REL_TOL |closed form|, ABS_TOL) of it, 1 when one is not, 2 for bad input (n
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from dataclasses import asdict
 from typing import Any, Sequence
@@ -165,11 +164,10 @@ def prepare(scenario: str | None, params: Sequence[str], speed: float | None, w_
 
 def command(console: Console, scenario: str | None, params: Sequence[str], speed: float | None,
             w_range: Sequence[float] | None, band: Sequence[float] | None, points: int, cycles: int,
-            verify: bool, as_json: bool, threads: int = 0) -> int:
-    """The command (see the module docstring); returns its exit code."""
+            verify: bool, threads: int = 0) -> int:
+    """The command (see the module docstring); returns its exit code. --json: the design and its
+    verification as one document."""
 
-    if as_json and console.level in ("normal", "verbose"):  # status lines to stderr, the document alone on stdout
-        console = Console("json", console.out, console.err)
     try:
         source, d, speeds = prepare(scenario, params, speed, w_range, band, points, cycles, threads)
     except (ScenarioError, ParameterError, InputError) as exc:
@@ -177,35 +175,36 @@ def command(console: Console, scenario: str | None, params: Sequence[str], speed
         return 2
     p = d.params
     doc: dict[str, Any] = {"mechanism": source, "params": p.resolved(), "design": d.as_data()}
-    if not as_json:
-        console.result(f"spring design for {source}\n")
-        console.result(design_tables(d))
+    console.result(f"spring design for {source}\n")
+    console.result(design_tables(d))
     failed = []
-    if verify:
-        console.info(f"\nverifying: {len(speeds)} speeds x {3 if not d.single_speed else 2} mechanisms, "
-                     f"{cycles} revolutions each (the last analysed), batched ...")
-        comparisons = simulate(d, speeds, cycles=cycles, nthread=threads)
-        failed = [c for c in comparisons if not ok(c)]
-        doc["verification"] = {"speeds": speeds, "cycles": cycles, "rel_tol": REL_TOL, "abs_tol": ABS_TOL,
-                               "passed": not failed,
-                               "figures": [{"mechanism": c.mechanism, "speed": c.speed, "figure": c.figure,
-                                            "unit": c.unit, "simulated": c.simulated, "closed_form": c.closed_form,
-                                            "abs_error": c.abs_error,
-                                            "rel_error": None if math.isnan(c.rel_error) else c.rel_error,
-                                            "passed": ok(c)} for c in comparisons]}
-        if not as_json:
-            console.result("\nverification (batched MuJoCo runs at constant speed vs closed form):\n")
-            console.result(verification_table(comparisons))
-            console.result(f"\n{len(comparisons) - len(failed)} of {len(comparisons)} figures within "
-                           f"max({REL_TOL:g} relative, {ABS_TOL:g} absolute) of their closed forms" + _largest(comparisons))
-    if as_json:
-        console.document(json.dumps(doc, indent=2))
+    if not verify:
+        console.document(doc)
+        console.final(f"k* = {_n(d.k_opt)} N/m for {d.w_min:.6g} to {d.w_max:.6g} rad/s (closed form; --no-verify: "
+                      "nothing simulated)")
+        return 0
+    console.info(f"\nverifying: {len(speeds)} speeds x {3 if not d.single_speed else 2} mechanisms, "
+                 f"{cycles} revolutions each (the last analysed), batched ...")
+    comparisons = simulate(d, speeds, cycles=cycles, nthread=threads)
+    failed = [c for c in comparisons if not ok(c)]
+    doc["verification"] = {"speeds": speeds, "cycles": cycles, "rel_tol": REL_TOL, "abs_tol": ABS_TOL,
+                           "passed": not failed,
+                           "figures": [{"mechanism": c.mechanism, "speed": c.speed, "figure": c.figure,
+                                        "unit": c.unit, "simulated": c.simulated, "closed_form": c.closed_form,
+                                        "abs_error": c.abs_error,
+                                        "rel_error": None if math.isnan(c.rel_error) else c.rel_error,
+                                        "passed": ok(c)} for c in comparisons]}
+    console.document(doc)
+    console.result("\nverification (batched MuJoCo runs at constant speed vs closed form):\n")
+    console.result(verification_table(comparisons))
     for c in failed:
         console.error(f"design: {_MECH[c.mechanism]} at w = {c.speed:.5g} rad/s: {_LABELS[c.figure]} simulated "
                       f"{c.simulated:.6g}, closed form {c.closed_form:.6g} {c.unit}")
+    console.final(f"k* = {_n(d.k_opt)} N/m: {len(comparisons) - len(failed)} of {len(comparisons)} figures within "
+                  f"max({REL_TOL:g} relative, {ABS_TOL:g} absolute) of their closed forms" + _largest(comparisons))
     return 1 if failed else 0
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
     return command(console, args.scenario, args.param, args.speed, args.w_range, args.band,
-                   args.points, args.cycles, not args.no_verify, args.json, args.threads)
+                   args.points, args.cycles, not args.no_verify, args.threads)

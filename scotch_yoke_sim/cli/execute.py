@@ -11,7 +11,6 @@ column per value; each controller design once. `--verbose` prints every table in
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import cast
 
@@ -139,9 +138,7 @@ def _views(outcomes):
 
 def _print_results(name: str, outcomes, out: Path, console: Console, several: bool) -> None:
     views = _views(outcomes)
-    if console.level == "json":
-        console.document(json.dumps(json_document(name, out, views), indent=2, sort_keys=True))
-        return
+    console.document(json_document(name, out, views))
     if console.level == "verbose":
         for v in views:
             console.detail("\n" + _title(v))
@@ -158,7 +155,11 @@ def _print_results(name: str, outcomes, out: Path, console: Console, several: bo
     if designs and console.level != "verbose":
         console.result("\n" + "\n".join(design_line(*d) for d in designs))
     target = out / "report.md" if several else (views[0].dir / "report.md" if views else out)
-    console.info(f"\nfull report: {target} (and report.html beside it); results in {out}")
+    runs = [r for o in outcomes for r in o.runs]
+    expected = sum(r.as_expected for r in runs)
+    console.result("")
+    console.final(f"{expected} of {len(runs)} run{'s' * (len(runs) != 1)} as expected; full report: {target} "
+                  f"(and report.html beside it); results in {out}")
 
 
 def _title(view) -> str:

@@ -15,7 +15,6 @@ from ..controllers import (
 )
 from ..config import limits
 from .console import Console
-from .options import err
 
 
 def horizon_problem(option: str, field: str, value: float) -> str | None:
@@ -29,22 +28,27 @@ def horizon_problem(option: str, field: str, value: float) -> str | None:
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
-    """The gains, polynomials and poles of the design for T_P, T_R; exit 2 for horizons out of range."""
+    """The gains, polynomials and poles of the design for T_P, T_R (--json: show.design's data);
+    exit 2 for horizons out of range. The final line has the gains."""
     tp, tr = args.tp, args.tr
     for option, field, value in (("--tp", "T_P", tp), ("--tr", "T_R", tr)):
         problem = horizon_problem(option, field, value)
         if problem:
-            err(problem)
+            console.error(problem)
             return 2
     try:
         d = make_design(tp, tr)
     except ControllerConfigError as exc:
-        err(str(exc))
+        console.error(str(exc))
         return 2
-    print(f"T_P = {tp:g} s: G = [g1, g2] = [{d.g1:.4f}, {d.g2:.4f}]  (L = {d.L:.4g})")
-    print(f"T_R = {tr:g} s: K = [k1, k2, k3] = [{d.K[0]:.4f}, {d.K[1]:.4f}, {d.K[2]:.4f}]")
-    print("observer polynomial s^3 + " + " + ".join(f"{c:.4f} s^{2 - i}" for i, c in enumerate(observer_polynomial(d)[1:])))
+    from .show import design  # the same data as `show --json` gives a scenario's design
+
+    console.document(design(tp, tr))
+    console.result("observer polynomial s^3 + " + " + ".join(f"{c:.4f} s^{2 - i}" for i, c in enumerate(observer_polynomial(d)[1:])))
     for label, poles in (("regulator", regulator_poles(d)), ("observer", observer_poles(d))):
         nf = ", ".join(f"w_n = {w:.4f} rad/s, zeta = {z:.4f}" for w, z in natural_frequencies(poles))
-        print(f"{label} poles: {', '.join(f'{p:.4f}' for p in poles)}  ({nf})")
+        console.result(f"{label} poles: {', '.join(f'{p:.4f}' for p in poles)}  ({nf})")
+    console.detail(f"L = {d.L:.6g}")
+    console.final(f"T_P = {tp:g} s: G = [g1, g2] = [{d.g1:.4f}, {d.g2:.4f}]; "
+                  f"T_R = {tr:g} s: K = [k1, k2, k3] = [{d.K[0]:.4f}, {d.K[1]:.4f}, {d.K[2]:.4f}]")
     return 0

@@ -1,9 +1,9 @@
-"""`scotch-yoke list`: the shipped scenarios and studies, with their descriptions."""
+"""`scotch-yoke list`: the shipped scenarios and studies, with their descriptions (-v: their
+files; --json: the list as JSON)."""
 
 from __future__ import annotations
 
 import argparse
-import json
 import tomllib
 
 from ..model import resources
@@ -26,18 +26,19 @@ def shipped() -> list[dict]:
     return out
 
 
-def command(console: Console, as_json: bool = False) -> int:
+def command(console: Console) -> int:
     items = shipped()
-    if as_json:
-        console.document(json.dumps(items, indent=2))
-        return 0
+    console.document(items)
     width = max(len(i["name"]) for i in items)
     kind_w = max(len(i["kind"]) for i in items)
-    console.document("shipped scenarios and studies (run one by name: scotch-yoke run NAME, scotch-yoke study NAME):")
+    console.result("shipped scenarios and studies (run one by name: scotch-yoke run NAME, scotch-yoke study NAME):")
     for i in items:
-        console.document(f"  {i['name']:<{width}}  {i['kind']:<{kind_w}}  {i['description']}")
+        console.result(f"  {i['name']:<{width}}  {i['kind']:<{kind_w}}  {i['description']}")
+        console.detail(f"  {'':<{width}}  {'':<{kind_w}}  {i['path']}")
+    studies = sum(i["kind"] == "study" for i in items)
+    console.final(f"{len(items) - studies} scenarios and {studies} stud{'y' if studies == 1 else 'ies'} shipped")
     return 0
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
-    return command(console, args.json)
+    return command(console)

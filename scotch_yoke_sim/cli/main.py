@@ -45,7 +45,8 @@ from ..sim import interrupts
 from ..studies.registry import STUDIES, StudyType
 from . import arguments
 from .console import Console, guard
-from .options import EXIT_CODES, EXIT_CODES_STUDY, Formatter, output_options
+from . import options as cli_options
+from .options import EXIT_CODES, Formatter, level_options, output_options
 
 DEFAULT_STUDY = resources.shipped_scenarios()["paper_study"]
 
@@ -53,8 +54,9 @@ DEFAULT_STUDY = resources.shipped_scenarios()["paper_study"]
 @dataclass(frozen=True)
 class Command:
     """One subcommand: its name, the module of this folder that implements it, its one-line help,
-    its exit-code list, whether it may step MuJoCo (then MuJoCo's log goes to the console), and
-    the function that adds its options (cli.arguments).
+    its exit codes (lines of cli.options), the files it writes (patterns; none: it prints only),
+    whether it may step MuJoCo (then MuJoCo's log goes to the console), and the function that adds
+    its options (cli.arguments). Every command also gets --json, -q and -v (cli.options.level_options).
 
     The module defines `run(args, console) -> int`; it is imported only when its command runs, so
     `--help`, `COMMAND --help` and the light commands load nothing heavy. Its options come from
@@ -64,38 +66,46 @@ class Command:
     name: str
     module: str
     help: str
-    epilog: str | None = None
+    codes: tuple[str, ...] = cli_options.PRINTS
+    writes: tuple[str, ...] = ()
     simulates: bool = False
     study: StudyType | None = None  # a registered study, run by cli.study_command
     options: Callable[[argparse.ArgumentParser], None] | None = None
 
+    @property
+    def epilog(self) -> str:
+        """--help's closing text: what the command writes, and its exit codes."""
+        return cli_options.epilog(self.codes, self.writes)
+
 
 COMMANDS: tuple[Command, ...] = (
-    Command("study", "study", "run a study file (default: the paper's study)", EXIT_CODES, True, options=arguments.study),
-    Command("run", "run", "run scenario files or shipped scenarios by name", EXIT_CODES, True, options=arguments.run),
+    Command("study", "study", "run a study file (default: the paper's study)", cli_options.RUNS, cli_options.WRITES_RUNS,
+            True, options=arguments.study),
+    Command("run", "run", "run scenario files or shipped scenarios by name", cli_options.RUNS, cli_options.WRITES_RUNS, True,
+            options=arguments.run),
     Command("list", "listing", "list the shipped scenarios and studies with their descriptions",
             options=arguments.listing),
     Command("show", "show", "print a scenario resolved: every parameter, derived ones, the controller design",
             options=arguments.show),
-    Command("check", "check", "check the paper's numbers and the closed forms against the simulation", EXIT_CODES, True,
-            options=arguments.check),
+    Command("check", "check", "check the paper's numbers and the closed forms against the simulation", cli_options.CHECK,
+            simulates=True, options=arguments.check),
     Command("report", "report", "re-render a finished folder's figures and report.md/html, without simulating",
-            options=arguments.report),
-    Command("view", "view", "open a run folder's run.rrd in the Rerun viewer", options=arguments.view),
+            cli_options.REPORT, cli_options.WRITES_REPORT, options=arguments.report),
+    Command("view", "view", "open a run folder's run.rrd in the Rerun viewer", cli_options.VIEW, options=arguments.view),
     Command("recover", "recover", "repair the folder of a killed run (run.mcap.part left, no summary.json)",
-            simulates=True, options=arguments.recover),
+            cli_options.RECOVER, cli_options.WRITES_RECOVER, simulates=True, options=arguments.recover),
     Command("design", "design", "size the springs for a speed range and check the design by simulation",
-            EXIT_CODES, True, options=arguments.design),
+            cli_options.DESIGN, simulates=True, options=arguments.design),
     Command("gains", "gains", "print the controller design for T_P and T_R", options=arguments.gains),
 )
 """The command registry: a new command is a module in this folder and one line here. The studies
 (studies.registry) are commands too, after these, each run by cli.study_command."""
 
-def _commands() -> tuple[Command, ...]:
-    studies = tuple(Command(s.name, "study_command", s.help, EXIT_CODES_STUDY if s.exit_codes == "closed-form"
-                            else EXIT_CODES, True, study=s) for s in STUDIES)
-    return COMMANDS + studies
 
+def _commands() -> tuple[Command, ...]:
+    studies = tuple(Command(s.name, "study_command", s.help, cli_options.STUDY_CLOSED_FORM if s.exit_codes == "closed-form"
+                            else cli_options.STUDY_CHECKS, cli_options.WRITES_STUDY, True, study=s) for s in STUDIES)
+    return COMMANDS + studies
 
 
 def _module(command: Command):
@@ -112,6 +122,7 @@ def _add_arguments(command: Command, parser: argparse.ArgumentParser) -> None:
         command.options(parser)
     else:
         _module(command).add_arguments(parser)
+    level_options(parser)
 
 class _ProbeError(Exception):
     pass
@@ -129,6 +140,7 @@ def _chosen(argv: list[str] | None) -> str | None:
     """The command named in argv (the first word after the global options), or None."""
     probe = _Probe(add_help=False)
     output_options(probe)
+    level_options(probe)
     try:
         _, rest = probe.parse_known_args(sys.argv[1:] if argv is None else argv)
     except _ProbeError:
@@ -145,12 +157,27 @@ def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     output_options(ap)  # for the bare command, which runs the paper's study
+    level_options(ap)  # and for every command, given before it
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
     for command in _commands():
         p = sub.add_parser(command.name, help=command.help, formatter_class=Formatter, epilog=command.epilog)
         if command.name == chosen:
             _add_arguments(command, p)
     return ap
+
+
+def _global_options_not_taken(parser: argparse.ArgumentParser, args: argparse.Namespace) -> str | None:
+    """Why an option given before the command is not one the command takes (`scotch-yoke --out D
+    list`), or None: such an option would otherwise be dropped without a word."""
+    if not args.command:
+        return None
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    taken = {a.dest for a in sub.choices[args.command]._actions}
+    for action in parser._actions:
+        if action.default is argparse.SUPPRESS and action.dest not in taken and hasattr(args, action.dest):
+            return (f"{'/'.join(action.option_strings)} is not an option of `scotch-yoke {args.command}` "
+                    f"(see `scotch-yoke {args.command} --help`)")
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -183,8 +210,13 @@ def _plain_rerun_logs() -> None:
 
 
 def _main(argv: list[str] | None) -> int:
-    args = _parser(argv).parse_args(argv)
+    parser = _parser(argv)
+    args = parser.parse_args(argv)
     console = Console(getattr(args, "level", "normal"))
+    misplaced = _global_options_not_taken(parser, args)
+    if misplaced:
+        console.error(misplaced)
+        return 2
     too_long = out_problem(args.out) if getattr(args, "out", None) is not None else None
     if too_long is None and getattr(args, "run_dir", None) is not None:  # report, view, recover: RUN_DIR
         too_long = out_problem(args.run_dir, "RUN_DIR")
@@ -196,14 +228,22 @@ def _main(argv: list[str] | None) -> int:
     if command.study is not None:
         run = functools.partial(run, command.study)
     if not command.simulates:
-        return guard(run, args, console)
+        return guard(_then_document, run, args, console)
     from ..model import plugin  # MuJoCo: loaded here, for the commands that step it
     from ..sim import mujoco_log
 
     if not plugin.available():  # said first: every run of this command steps its friction in Python
         console.warning(plugin.status())
     with mujoco_log.nowhere_but_console():  # no MUJOCO_LOG.TXT in the user's folder; runs log to theirs
-        return guard(run, args, console)
+        return guard(_then_document, run, args, console)
+
+
+def _then_document(run: Callable[[argparse.Namespace, Console], int], args: argparse.Namespace,
+                   console: Console) -> int:
+    """The command, then its --json document (one, at its end)."""
+    code = run(args, console)
+    console.flush()
+    return code
 
 
 if __name__ == "__main__":

@@ -1,7 +1,13 @@
-"""What the commands share on the command line: exit-code lists, the help formatter, the output
-options of `run` and `study` (and the bare command), and the live-viewer request they make.
+"""What the commands share on the command line: the output-level options every command has
+(--json, -q, -v), each command's exit-code list and the files it writes, the help formatter, the
+output options of `run` and `study` (and the bare command), and the live-viewer request they make.
 
 Light on purpose: the command registry (cli.main) imports it before it knows which command runs.
+
+The convention (README, "Command line"): `--json` prints one JSON document on stdout and nothing
+else there (status lines, warnings and errors go to stderr); `-q` prints only errors and the
+command's final line; `-v` prints more (every table in full, each step); all three are accepted
+before the command too (`scotch-yoke --json list`).
 """
 
 from __future__ import annotations
@@ -12,31 +18,96 @@ from pathlib import Path
 
 from .console import Console
 
-EXIT_CODES = """exit codes:
-  0    every run got the verdict its scenario expects, or every check holds
-  1    a run did not (its summary.json says why), or a check failed
-  2    bad input (nothing simulated), or an output folder that cannot be written
-  129  SIGHUP (the terminal closed), after the run under way is closed and summarised
-  130  interrupted (Ctrl-C), likewise
-  141  the output pipe was closed (e.g. | head)
-  143  terminated (SIGTERM), likewise"""
+LEVEL_HELP = {
+    "json": "print one JSON document on stdout and nothing else there (status lines, warnings and errors go to stderr)",
+    "quiet": "print only errors and the final line",
+    "verbose": "print more: every table in full, each step as it goes",
+}
+"""The help of the output-level options, one text for every command (tests/cli check it)."""
 
-EXIT_CODES_STUDY = """exit codes:
-  0    every simulated figure within its tolerance of the closed form
-  1    one is not (report.md and the table say which)
-  2    bad input: nothing simulated, nothing written
-  130  interrupted (Ctrl-C); 143 terminated (SIGTERM); 129 SIGHUP"""
+SIGNALS = ("129  SIGHUP (the terminal closed), after the run under way is closed and summarised",
+           "130  interrupted (Ctrl-C), likewise", "143  terminated (SIGTERM), likewise")
+"""Exit codes of a signal for a command that writes runs: 128 + the signal number."""
+SIGNALS_PLAIN = ("129  SIGHUP (the terminal closed)", "130  interrupted (Ctrl-C)", "143  terminated (SIGTERM)")
+"""Exit codes of a signal for a command that writes no run."""
+PIPE = "141  the output pipe was closed (e.g. | head)"
+
+RUNS = ("0    every run got the verdict its scenario expects",
+        "1    a run did not (its summary.json says why), or its files could not be written once runs had started",
+        "2    bad input (nothing simulated), or an output folder that cannot be written", *SIGNALS, PIPE)
+PRINTS = ("0    printed", "2    bad input (the message names the option or field)", *SIGNALS_PLAIN, PIPE)
+CHECK = ("0    every check holds", "1    a check failed, or a run of the check did not get its verdict (the table "
+         "says which)", "2    bad input (nothing simulated)", *SIGNALS_PLAIN, PIPE)
+DESIGN = ("0    every simulated figure within its tolerance of the closed form (or --no-verify: the design printed)",
+          "1    one is not (the verification table says which)", "2    bad input (nothing simulated)",
+          *SIGNALS_PLAIN, PIPE)
+REPORT = ("0    the reports (and figures) rewritten",
+          "2    not a finished run, scenario or study folder, or a run's recording that cannot be read (the message "
+          "says which)", *SIGNALS_PLAIN, PIPE)
+VIEW = ("0    the viewer started (with --no-spawn: the recording found)",
+        "1    no display here (the message says how to view the files elsewhere)",
+        "2    no such folder, no recording in it, or several runs inside (the message lists them)",
+        "3    the viewer could not be started", *SIGNALS_PLAIN, PIPE)
+RECOVER = ("0    recovered: run.mcap, run.rrd and summary.json written (complete: false)",
+           "1    nothing to recover, or the recovery failed", "2    no such folder, or several killed runs inside "
+           "(the message lists them)", *SIGNALS, PIPE)
+STUDY_CLOSED_FORM = ("0    every simulated figure within its tolerance of the closed form",
+                     "1    one is not (report.md and the table say which), or the files could not be written",
+                     "2    bad input: nothing simulated, nothing written", *SIGNALS_PLAIN, PIPE)
+STUDY_CHECKS = ("0    every check holds", "1    a check failed (report.md says which), or the files could not be "
+                "written", "2    bad input: nothing simulated, nothing written", *SIGNALS_PLAIN, PIPE)
+
+WRITES_RUNS = ("scenario.json", "model.xml", "summary.json", "run.mcap", "run.rrd", "foxglove_layout.json",
+               "mujoco.log", "*.png", "report.md", "report.html", "study.json", "*.parquet", "*.csv")
+WRITES_REPORT = ("report.md", "report.html", "*.png")
+WRITES_RECOVER = ("run.mcap", "run.rrd", "summary.json", "*.png")
+WRITES_STUDY = ("report.md", "*.parquet", "*.csv", "*.png", "*.json")
 
 
-class Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
-    """Defaults shown, the exit-code list kept as written."""
+def epilog(codes: tuple[str, ...], writes: tuple[str, ...]) -> str:
+    """A command's --help epilog: the files it writes (none: it prints only), then its exit codes."""
+    files = f"writes (into its folder): {', '.join(writes)}" if writes else "writes no file: it prints only"
+    ordered = sorted(codes, key=lambda line: int(line.split()[0]))
+    return files + "\n\nexit codes:\n" + "\n".join(f"  {line}" for line in ordered)
 
 
-def change_options(p: argparse.ArgumentParser) -> None:
-    """--set FIELD=VALUE (repeatable) and --duration: one value changed without a copied file."""
+EXIT_CODES = epilog(RUNS, WRITES_RUNS)
+"""The bare command's (the paper's study) epilog."""
+
+
+class Formatter(argparse.RawDescriptionHelpFormatter):
+    """The epilog kept as written; an option's default shown once, where its help does not say it
+    already and it is a value (not None, False or an empty list)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        shown = default is not argparse.SUPPRESS and default is not None and default is not False and default != []
+        optional = bool(action.option_strings) or action.nargs in ("?", "*")  # a positional's is its absence
+        if "default" in text or not shown or not optional:
+            return text
+        return text + " (default: %(default)s)"
+
+
+def level_options(p: argparse.ArgumentParser) -> None:
+    """--json, -q, -v: the output level of every command, one meaning for all (LEVEL_HELP). Given
+    before the command they are kept (SUPPRESS: the command's parser does not reset them)."""
+    level = p.add_mutually_exclusive_group()
+    level.add_argument("--json", dest="level", action="store_const", const="json", default=argparse.SUPPRESS,
+                       help=LEVEL_HELP["json"])
+    level.add_argument("-q", "--quiet", dest="level", action="store_const", const="quiet", default=argparse.SUPPRESS,
+                       help=LEVEL_HELP["quiet"])
+    level.add_argument("-v", "--verbose", dest="level", action="store_const", const="verbose",
+                       default=argparse.SUPPRESS, help=LEVEL_HELP["verbose"])
+
+
+def change_options(p: argparse.ArgumentParser, which: str = "") -> None:
+    """--set FIELD=VALUE (repeatable) and --duration: one value changed without a copied file;
+    `which` says which scenario the change goes to where the command has several ("of the ...")."""
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", dest="settings",
-                   help="change a field of the scenario, named as its file names it (table.key), validated as "
-                        "the file would be: --set params.yoke_mass=6 --set controller.mode=paper; repeatable")
+                   help=f"change a field of the scenario{' ' + which if which else ''}, named as its file names it "
+                        "(table.key), validated as the file would be: --set params.yoke_mass=6 "
+                        "--set controller.mode=paper; repeatable")
     p.add_argument("--duration", type=float, metavar="SECONDS", default=None,
                    help="the same as --set run.duration=SECONDS [s]")
 
@@ -57,13 +128,6 @@ def output_options(p: argparse.ArgumentParser) -> None:
                    help="gRPC port of the viewer or server --live starts on 127.0.0.1 (default 9876)")
     p.add_argument("--web-port", type=int, metavar="PORT", default=argparse.SUPPRESS,
                    help="port of the web viewer --live serves where there is no display (default 9090)")
-    level = p.add_mutually_exclusive_group()
-    level.add_argument("-q", "--quiet", dest="level", action="store_const", const="quiet", default=argparse.SUPPRESS,
-                       help="print errors only")
-    level.add_argument("-v", "--verbose", dest="level", action="store_const", const="verbose", default=argparse.SUPPRESS,
-                       help="print every table in full")
-    level.add_argument("--json", dest="level", action="store_const", const="json", default=argparse.SUPPRESS,
-                       help="print the runs' summaries as one JSON document on stdout (status lines on stderr)")
 
 
 def live_request(args: argparse.Namespace, console: Console):
@@ -98,4 +162,4 @@ def err(msg: str) -> None:
     print(f"scotch-yoke: error: {msg}", file=sys.stderr)
 
 
-__all__ = ["EXIT_CODES", "EXIT_CODES_STUDY", "Formatter", "err", "live_request", "output_options"]
+__all__ = ["EXIT_CODES", "Formatter", "LEVEL_HELP", "epilog", "err", "level_options", "live_request", "output_options"]

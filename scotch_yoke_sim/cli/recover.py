@@ -13,7 +13,6 @@ from ..rundir.find import folders_below, listing
 from ..rundir.run_folder import MCAP_NAME
 from ..rundir.summary import read_summary
 from .console import Console
-from .options import err
 
 
 def _killed(folder) -> bool:
@@ -23,18 +22,19 @@ def _killed(folder) -> bool:
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
-    """Exit 0 recovered, 1 nothing to recover or the recovery failed, 2 no such folder."""
+    """Exit 0 recovered, 1 nothing to recover or the recovery failed, 2 no such folder (or several
+    killed runs inside, listed)."""
     run_dir = args.run_dir
     if not run_dir.is_dir():
-        err(f"{run_dir} is not a run folder (no such directory)")
+        console.error(f"{run_dir} is not a run folder (no such directory)")
         return 2
     if not _killed(run_dir):
         killed = folders_below(run_dir, _killed)  # a folder above runs: the killed one inside
         if len(killed) > 1:
-            err(listing(run_dir, killed, "killed runs"))
+            console.error(listing(run_dir, killed, "killed runs"))
             return 2
         if len(killed) == 1:
-            print(f"{run_dir}: the killed run in {killed[0]}")
+            console.info(f"{run_dir}: the killed run in {killed[0]}")
             run_dir = killed[0]
 
     def figures(columns):  # the figures of what was recorded, from the run's own scenario.json
@@ -43,14 +43,16 @@ def run(args: argparse.Namespace, console: Console) -> int:
     try:
         recover(run_dir, figures_from_columns=figures)
     except NothingToRecover as exc:
-        err(str(exc))
+        console.error(str(exc))
         return 1
     except RecordingError as exc:
-        err(f"recovery of {run_dir} failed: {exc}")
+        console.error(f"recovery of {run_dir} failed: {exc}")
         return 1
     summary = read_summary(run_dir)
     rec = summary["recorded"]
-    print(f"{run_dir}: {summary['reason']}")
-    print(f"  recovered {rec['rows']} rows, t = {rec['t_start_s']} to {rec['t_end_s']} s; "
-          "wrote run.mcap, run.rrd and summary.json (complete: false)")
+    console.document({"run_dir": str(run_dir), "reason": summary["reason"], "recorded": rec,
+                      "written": ["run.mcap", "run.rrd", "summary.json"], "summary": summary})
+    console.info(f"{run_dir}: {summary['reason']}")
+    console.final(f"recovered {rec['rows']} rows of {run_dir}, t = {rec['t_start_s']} to {rec['t_end_s']} s; "
+                  "wrote run.mcap, run.rrd and summary.json (complete: false)")
     return 0

@@ -83,15 +83,25 @@ def redraw_figures(sc_dir: Path) -> list[Path]:
 
 
 def command(folder: Path, console: Console, figures: bool = True) -> int:
+    """Re-render the folder's reports (and figures): a line per scenario folder, the study's, then
+    the final line; --json: the folders and files rewritten."""
+    written: list[dict] = []
     try:
         dirs, study = scenario_dirs(folder)
+        if len(dirs) > 1 and not study:
+            console.info(f"{folder} holds {len(dirs)} scenario folders: " + ", ".join(_rel(d, folder) for d in dirs))
         for d in dirs:
             drawn = redraw_figures(d) if figures else []
             write_scenario_report(d)
+            written.append({"folder": str(d), "files": ["report.md", "report.html"],
+                            "figures": [_rel(f, d) for f in drawn]})
             console.info(f"{d}: report.md, report.html" + (f", {len(drawn)} figures from run.mcap" if drawn else
                                                           " (no run.mcap: figures kept as they were)" if figures else ""))
+            for f in drawn:
+                console.detail(f"  {f}")
         if study:
             write_study_report(folder)
+            written.append({"folder": str(folder), "files": ["report.md", "report.html"], "figures": []})
             console.info(f"{folder}: report.md, report.html")
     except ReportError as exc:
         console.error(str(exc))
@@ -99,7 +109,18 @@ def command(folder: Path, console: Console, figures: bool = True) -> int:
     except RecordingError as exc:  # a run.mcap cut short or altered: its figures cannot be redrawn
         console.error(f"{exc}; `scotch-yoke report --no-figures {folder}` rewrites the reports and keeps the figures")
         return 2
+    console.document({"folder": str(folder), "study": study, "written": written})
+    n_figures = sum(len(w["figures"]) for w in written)
+    console.final(f"{folder}: {len(written)} report{'s' * (len(written) != 1)} rewritten"
+                  + (f", {n_figures} figures redrawn" if figures else ", figures kept (--no-figures)"))
     return 0
+
+
+def _rel(path: Path, folder: Path) -> str:
+    try:
+        return path.relative_to(folder).as_posix() or "."
+    except ValueError:
+        return str(path)
 
 
 def run(args: argparse.Namespace, console: Console) -> int:

@@ -1,5 +1,5 @@
 """`scotch-yoke show SCENARIO`: the scenario resolved, as TOML (loads back to the same
-scenario) or as JSON, every parameter included, with the derived values (k, r_S1, I_S1,
+scenario) or as JSON (--json), every parameter included, with the derived values (k, r_S1, I_S1,
 x_max) and, for closed loop, the controller design (gains, observer coefficients, poles).
 
 In the TOML the derived values and the design are comments: they follow from the fields, and
@@ -87,9 +87,25 @@ def as_toml(s: Scenario) -> str:
     return "\n".join(lines) + "\n"
 
 
-def command(s: Scenario, console: Console, as_json: bool = False) -> int:
-    console.document(json.dumps(as_data(s), indent=2, sort_keys=True) if as_json else as_toml(s).rstrip("\n"))
+def command(s: Scenario, console: Console) -> int:
+    """Print the scenario: TOML (-v: each sweep variant's values too, as comments), or its data
+    under --json; the final line, a TOML comment, says it is valid and what it runs."""
+    console.document(as_data(s))
+    console.result(as_toml(s).rstrip("\n"))
+    if s.sweep:
+        for name, varied in zip((n for n, _ in s.variants()), s.sweep_table()):
+            console.detail(f"# variant {name}: " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in varied.items()))
+    console.final(f"# {s.name}: a valid {s.kind} scenario, {_runs(s)}")
     return 0
+
+
+def _runs(s: Scenario) -> str:
+    """What the scenario runs, in words: its runs and their simulated time [s]."""
+    variants = len(s.variants()) if s.sweep else 1
+    if s.kind == "constant-speed":
+        n = variants * len(s.cases)
+        return f"{n} run{'s' * (n != 1)} of {s.cycles} revolutions at {s.params.design_speed:g} rad/s"
+    return f"{variants} run{'s' * (variants != 1)} of {s.loop.duration:g} s"
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
@@ -99,4 +115,4 @@ def run(args: argparse.Namespace, console: Console) -> int:
     except ScenarioError as exc:
         console.error(str(exc))
         return 2
-    return command(scenario, console, args.json)
+    return command(scenario, console)

@@ -62,8 +62,18 @@ def _simulate_and_write(study: StudyType, plan, console: Console) -> int:
     except (OSError, RecordingError) as exc:  # simulated, but its folder cannot take the files
         console.error(f"{study.name}: could not write its table, plots and report into {plan.out}: {exc}")
         return 1
-    for level, text in outcome.lines:
+    results = [i for i, (level, _) in enumerate(outcome.lines) if level == "result"]
+    last = results[-1] if results else None  # the final line: the study's last result (its count)
+    for i, (level, text) in enumerate(outcome.lines):
+        if i == last:
+            continue
         {"result": console.result, "warning": console.warning, "error": console.error}[level](text)
+    console.document({"study": study.name, "out": str(plan.out), "passed": outcome.ok,
+                      "messages": [{"level": level, "text": text} for level, text in outcome.lines],
+                      "files": sorted(p.relative_to(plan.out).as_posix() for p in plan.out.rglob("*")
+                                      if p.is_file() and not p.name.startswith("."))})
+    if last is not None:
+        console.final(outcome.lines[last][1])
     return 0 if outcome.ok else 1
 
 

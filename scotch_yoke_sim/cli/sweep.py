@@ -101,6 +101,7 @@ def _sweeps(scenarios, out, console, workers, scheduler, chunk_size, threads, re
     if no_live:
         return 2
     failed = 0
+    done: list[dict] = []  # the --json document's sweeps
     for s in scenarios:
         check_path_name(s.name, "scenario name")
         try:
@@ -124,10 +125,14 @@ def _sweeps(scenarios, out, console, workers, scheduler, chunk_size, threads, re
         for r in bad:
             console.warning(f"{s.name}/{r.name}: verdict {r.verdict}, expected {s.expected}")
         console.result(f"{s.name}, the extremes over its {len(table)} variants:\n{summary_table(table)}")
-        console.result(f"{s.name}: {len(table) - len(bad)} of {len(table)} variants {s.expected} ({verdict_counts(table)}); "
-                       f"table {parquet} and {csv.name}")
+        console.final(f"{s.name}: {len(table) - len(bad)} of {len(table)} variants {s.expected} ({verdict_counts(table)}); "
+                      f"table {parquet} and {csv.name}")
+        done.append({"name": s.name, "dir": str(sweep.folder), "table": str(parquet), "csv": str(csv),
+                     "expected": s.expected, "variants": len(table), "as_expected": len(table) - len(bad),
+                     "verdicts": {r.name: r.verdict for r in table}})
         if record.get(s.name):
             _record(s, record[s.name], out, console, live_url)
+    console.document({"out": str(out), "sweeps": done})
     return 1 if failed else 0
 
 

@@ -8,6 +8,7 @@ import copy
 import tomllib
 from typing import Any, Mapping, Sequence
 
+from .files import shown
 from .scenario import Scenario, ScenarioError, from_dict
 from .tables import check_nesting
 
@@ -64,7 +65,7 @@ def parse_setting(text: str) -> tuple[str, Any]:
 
 def apply_settings(scenario: Scenario, settings: Sequence[str], duration: float | None = None) -> Scenario:
     """The scenario with the commands' `--set` assignments (in order) and `--duration` applied;
-    unchanged without them. Errors name the file and the options."""
+    unchanged without them. Errors name the file (a shipped one by its name) and the options."""
     changes = dict(parse_setting(s) for s in settings)
     said = [f"--set {s}" for s in settings]
     if duration is not None:
@@ -72,7 +73,7 @@ def apply_settings(scenario: Scenario, settings: Sequence[str], duration: float 
         said.append(f"--duration {duration:g}")
     if not changes:
         return scenario
-    return with_changes(scenario, changes, source=f"{scenario.source} with {' '.join(said)}")
+    return with_changes(scenario, changes, source=f"{shown(scenario.source)} with {' '.join(said)}")
 
 
 __all__ = ["apply_settings", "parse_setting", "with_changes"]

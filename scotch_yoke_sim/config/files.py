@@ -27,6 +27,15 @@ def file_kind(path: Path) -> str | None:
     return "scenario" if "scenario" in raw else None
 
 
+def shown(source: str) -> str:
+    """A scenario's source as its user names it: a shipped file by its name (what the user typed:
+    `paper_closed_loop`, not the package's path to it), any other source as given."""
+    for name, path in resources.shipped_scenarios().items():
+        if str(path) == source:
+            return name
+    return source
+
+
 def resolve(arg: str | Path, want: str) -> Path:
     """The file `arg` names: a path, else a shipped scenario or study by name (with or without
     .toml). Raises ScenarioError saying what exists, or which command takes the file."""

@@ -145,7 +145,8 @@ def _flat(table: Any) -> dict[str, Any]:
 def _check_field(name: Any, kind: str, where: str) -> str:
     allowed = allowed_fields(kind)
     if name not in allowed:
-        why = ("not varied by a sweep (see sweep_spec.FIELDS)" if name in ("run.cases", "run.plant")
+        why = ("not varied by a sweep (a sweep varies values, not which cases run or which plant)"
+               if name in ("run.cases", "run.plant")
                else f"not a field of a {kind} scenario" if name in FIELDS else "unknown")
         raise SweepError(f"{where} {name!r} is not allowed: {why}; allowed: {', '.join(allowed)}")
     return name

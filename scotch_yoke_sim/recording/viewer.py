@@ -82,6 +82,7 @@ def view(
     env: Mapping[str, str] | None = None,
     startup_wait_s: float = 3.0,
     out: TextIO | None = None,
+    spawn: bool = True,
 ) -> int:
     """Open `run_dir/run.rrd` (or, if it was never finished, its segments) in the Rerun viewer;
     returns an exit code (0 = viewer started).
@@ -89,7 +90,8 @@ def view(
     Messages go to `out` (default stderr). `env` defaults to os.environ; it is
     both what the display check reads and the viewer's environment. The
     viewer is detached (own session) and left running; this call waits at most
-    `startup_wait_s` to catch a viewer that fails at start-up.
+    `startup_wait_s` to catch a viewer that fails at start-up. `spawn` False: the
+    recording is found and how to open it said, no viewer started (EXIT_OK).
     """
     out = sys.stderr if out is None else out
     env = dict(os.environ if env is None else env)
@@ -101,6 +103,10 @@ def view(
     target = rrd if rrd.is_file() else _unfinished(run_dir, rrd, out)
     if target is None:
         return EXIT_MISSING
+    if not spawn:
+        print(elsewhere_message(run_dir, target), file=out)
+        print(f"The recording is {target} (no viewer started: --no-spawn).", file=out)
+        return EXIT_OK
     if not has_display(env):
         print(NO_DISPLAY, file=out)
         print(elsewhere_message(run_dir, target), file=out)

@@ -40,8 +40,9 @@ class FolderTaken(FolderRefused):
 class OutputLock:
     """The lock of output folder `out`, for `command` (text for the refusal message)."""
 
-    def __init__(self, out: Path, command: str) -> None:
+    def __init__(self, out: Path, command: str, option: str = "--out") -> None:
         self.out = Path(out)
+        self.option = option  # how the caller names the folder ("--out", the API's "out=")
         self.path = self.out / LOCK_NAME
         self.command = command
         self._fd: int | None = None
@@ -112,7 +113,7 @@ class OutputLock:
         except (OSError, ValueError, KeyError, TypeError):
             who = "a process that has not said which yet"
         return (f"output folder {self.out} is in use by another scotch-yoke command ({who}): "
-                "wait for it to end, or choose another --out")
+                f"wait for it to end, or choose another {self.option}")
 
     def _remove_made_out(self) -> None:
         if self._made_out:
@@ -123,17 +124,18 @@ class OutputLock:
             self._made_out = False
 
 
-def claim(out: Path, names: list[str], command: str) -> OutputLock:
+def claim(out: Path, names: list[str], command: str, option: str = "--out") -> OutputLock:
     """The held lock of `out` for a command writing scenarios `names` into it; FolderRefused
     (with preflight's reason, or FolderTaken) when it cannot have it. The folder is checked
     before the lock is taken (a folder that cannot be used is not created) and again under it
-    (a command that finished meanwhile may have written one of `names`)."""
-    why = preflight(out, names)
+    (a command that finished meanwhile may have written one of `names`). `option`: how the
+    caller names the folder in its messages ("--out", the API's "out=")."""
+    why = preflight(out, names, option)
     if why:
         raise FolderRefused(why, out)
-    lock = OutputLock(out, command)
+    lock = OutputLock(out, command, option)
     lock.acquire()
-    why = preflight(out, names)
+    why = preflight(out, names, option)
     if why:
         lock.release()
         raise FolderRefused(why, out)

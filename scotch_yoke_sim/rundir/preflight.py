@@ -53,9 +53,10 @@ def _short(text: str) -> str:
     return repr(text if len(text) <= 60 else f"{text[:28]}...{text[-28:]}")
 
 
-def preflight(out: Path, names: list[str]) -> str | None:
-    """Why `out` cannot take these scenarios, or None. Nothing is created."""
-    too_long = out_problem(out)
+def preflight(out: Path, names: list[str], option: str = "--out") -> str | None:
+    """Why `out` cannot take these scenarios, or None. Nothing is created. `option`: how the caller
+    names the folder in what it says ("--out", or the Python API's "out=")."""
+    too_long = out_problem(out, option)
     if too_long:
         return too_long
     seen = set()
@@ -64,7 +65,7 @@ def preflight(out: Path, names: list[str]) -> str | None:
             return f"two scenarios are named {n!r}: they would share the folder {out / n}; rename one"
         seen.add(n)
         if (out / n).exists():
-            return f"output folder {out} already holds {n}/ (from an earlier run): choose another --out"
+            return f"output folder {out} already holds {n}/ (from an earlier run): choose another {option}"
     probe = out
     while not probe.exists():
         if probe.parent == probe:

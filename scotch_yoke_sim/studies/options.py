@@ -95,8 +95,6 @@ def controller(cs: argparse.ArgumentParser) -> None:
     cs.add_argument("--workers", type=int, default=None, metavar="N",
                     help="run on a Dask LocalCluster of N worker processes instead (distributed.run_distributed; "
                          f"needs Dask: {DASK_EXTRA})")
-    cs.add_argument("-q", "--quiet", dest="level", action="store_const", const="quiet", default=argparse.SUPPRESS,
-                    help="print errors only")
 
 
 __all__ = ["DEFAULT_BAND", "DEFAULT_POINTS", "DEFAULT_SAMPLES", "DEFAULT_SEED", "DEFAULT_SPEEDS", "OFF",

@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from scotch_yoke_sim.model import paper
 from scotch_yoke_sim.cli.main import main
 from scotch_yoke_sim.cli.check import checks, measure
@@ -49,3 +51,28 @@ def test_without_the_plugin_every_simulating_command_says_so_first_and_check_sti
     data = json.loads(out.stdout)
     assert data["passed"] and data["friction_plugin"] == {"in_use": False, "why_not": "turned off by SCOTCH_YOKE_PLUGIN=0"}
     assert list(tmp_path.iterdir()) == []
+
+
+def test_set_changes_the_checked_scenarios_the_closed_forms_follow_and_the_papers_numbers_need_not(capsys):
+    assert main(["check", "--json", "--set", "params.yoke_mass=6"]) == 1  # the paper's numbers are for 5 kg
+    said = capsys.readouterr()
+    doc = json.loads(said.out)
+    assert doc["changes"] == ["--set params.yoke_mass=6"] and doc["passed"] is False
+    assert all(c["passed"] for c in doc["checks"] if c["against"] == "closed form")
+    failed = {c["label"] for c in doc["checks"] if not c["passed"]}
+    assert "spring stiffness k of a pair (eq. 14)" in failed and "gain g1, T_P = 1 s" not in failed
+    assert "note: --set params.yoke_mass=6 changed the checked scenarios" in said.err
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--set", "run.foo=1"], "--set 'run.foo=1' is not allowed: run.foo is a field of neither scenario check runs"),
+    (["--set", "controller.T_P=abc"], "paper_ideal_plant with --set controller.T_P=abc: [controller] T_P = 'abc' is "
+                                      "not allowed"),
+    (["--set", "run.cycles=0"], "paper_constant_speed with --set run.cycles=0: [run] cycles = 0 is not allowed"),
+    (["--duration", "-1"], "paper_ideal_plant with --duration -1: [run] duration = -1.0 is not allowed"),
+    (["--set", "yoke_mass=6"], "--set 'yoke_mass=6' is not allowed: must be FIELD=VALUE"),
+])
+def test_a_bad_set_or_duration_exits_2_naming_the_scenario_option_and_field(args, message, capsys):
+    assert main(["check", *args]) == 2
+    said = capsys.readouterr()
+    assert message in said.err and said.out == "" and len(said.err.splitlines()) == 1, said.err

@@ -64,8 +64,9 @@ def test_a_sweep_one_by_one_prints_one_table_with_a_column_per_value(tmp_path, c
         assert "not settled" in text
 
 
-def test_quiet_prints_nothing_but_errors(tmp_path, capsys):
+def test_quiet_prints_nothing_but_errors_and_the_final_line(tmp_path, capsys):
     (tmp_path / "s.toml").write_text(SHORT)
     assert main(["run", str(tmp_path / "s.toml"), "--quiet", "--no-record", "--out", str(tmp_path / "o")]) == 0
     captured = capsys.readouterr()
-    assert captured.out == "" and captured.err == ""
+    assert captured.out == f"1 of 1 run as expected; full report: {tmp_path / 'o' / 'short' / 'report.md'} (and " \
+                           f"report.html beside it); results in {tmp_path / 'o'}\n" and captured.err == ""

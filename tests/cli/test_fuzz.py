@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -156,6 +157,28 @@ def _allowed(args: list[str], out: Path, root: Path) -> list[Path]:
     return allowed
 
 
+INTERNAL = re.compile(r"\b(scotch_yoke_sim|limits|sweep_spec|config|runner|rundir|metrics|recording|reports|studies|cli"
+                      r"|sim|model|analytic|spring_design|interrupts|plugin|tables|settings)\.([A-Za-z_]\w*)")
+REPRS = re.compile(r"\b(?:PosixPath|WindowsPath|Params|Numerics|LoopSettings|ControllerSettings|VerdictSettings|Scenario)\(")
+FILE_SUFFIXES = {"json", "md", "html", "mcap", "rrd", "xml", "log", "png", "csv", "parquet", "toml", "part", "rows", "lock"}
+
+
+def internal_names(text: str) -> list[str]:
+    """Python-ish internal names in what a command said: a module's attribute (limits.X,
+    sweep_spec.FIELDS, scotch_yoke_sim.runner...) or an object's repr (PosixPath('...')), where a
+    user should read fields and options as they write them (params.yoke_mass, --out). File names
+    (model.xml, run.mcap) are not internal names."""
+    found = [m.group(0) for m in INTERNAL.finditer(text) if m.group(2) not in FILE_SUFFIXES]
+    return found + REPRS.findall(text)
+
+
+def test_the_leak_check_sees_internal_names_and_passes_what_users_write() -> None:
+    assert internal_names("must be in [0.001, 10] s (limits.HORIZON_RANGE_S)") == ["limits.HORIZON_RANGE_S"]
+    assert internal_names("not varied by a sweep (see sweep_spec.FIELDS)") == ["sweep_spec.FIELDS"]
+    assert internal_names("cannot write PosixPath('/x')") == ["PosixPath("]
+    assert internal_names("--set params.yoke_mass=6: [run] duration, run.mcap, model.xml, controller.T_P") == []
+
+
 def _check(sandbox: Path, capsys, example: tuple[list[str], Path]) -> None:
     args, out = example
     allowed = _allowed(args, out, sandbox)
@@ -173,7 +196,8 @@ def _check(sandbox: Path, capsys, example: tuple[list[str], Path]) -> None:
     event(f"{args[0]} exit {code}")  # pytest --hypothesis-show-statistics: how the examples ended
     assert code in EXIT_CODES, (args, code, said.err[-1000:])
     assert "Traceback" not in said.err + said.out, (args, said.err[-3000:])
-    assert "(limits." not in said.err, (args, said.err[-1000:])  # fields and options as a user writes them
+    leaked = internal_names(said.err + said.out)
+    assert not leaked, (args, leaked, said.err[-1000:])  # fields and options as a user writes them
     assert _tree(sandbox, allowed) == before, (args, "wrote or changed files outside its folder")
 
 

@@ -57,4 +57,4 @@ def test_show_with_set_prints_the_changed_scenario_which_loads_back(tmp_path, ca
 def test_show_with_a_bad_set_exits_2_naming_the_file_and_the_option(capsys):
     assert main(["show", "paper_closed_loop", "--set", "run.duration=abc"]) == 2
     err = capsys.readouterr().err
-    assert "paper_closed_loop.toml with --set run.duration=abc: [run] duration = 'abc' is not allowed" in err
+    assert "error: paper_closed_loop with --set run.duration=abc: [run] duration = 'abc' is not allowed" in err
