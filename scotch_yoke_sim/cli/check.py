@@ -191,6 +191,9 @@ def command(console: Console, paper_values: Mapping[str, float] | None = None, s
     if changes:
         console.info(f"note: {' '.join(changes)} changed the checked scenarios: the paper's numbers are for its own "
                      "mechanism and runs, so checks against the paper may fail; the closed forms follow the changes")
+    for sc in checked:
+        for note in sc.notes:
+            console.warning(f"{sc.name}: {note}")
     console.info(f"measuring {', '.join(SCENARIOS)} (no recordings, nothing written) ...")
     m = measure(checked)
     rows = checks(m, paper_values)

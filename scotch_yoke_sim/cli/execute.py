@@ -4,6 +4,11 @@ Before anything runs: every file is validated, the output folder is checked (a f
 already holds one of the scenarios is refused: choose another --out; one that cannot be made
 is refused naming the path). Then a line per run, the tables, and where the full report is.
 
+Folders: one scenario (`run NAME`) is written into the output folder itself, a scenario of one
+run (a closed loop) with that run's files right there, and one of several runs with a folder per
+run (a case, a sweep variant); a study, or several scenarios, gets a folder per scenario, each
+holding a folder per run (runner.folders).
+
 Printed tables: a study (or several scenarios) prints one headline table (paper, closed form,
 simulated, in under 100 columns); one scenario prints its table, a sweep as one table with a
 column per value; each controller design once. `--verbose` prints every table in full.
@@ -59,18 +64,27 @@ def execute(name: str, scenarios, out: Path | None, record: bool, console: Conso
     anything runs (exit 2 if it cannot be used); every run's Rerun recording streams to it."""
 
     out = out or default_out(name)
+    own = not study and len(scenarios) == 1  # one scenario: its files in `out` itself
     try:
-        lock = claim(out, [sc.name for sc in scenarios], f"run {name}")
+        lock = claim(out, [] if own else [sc.name for sc in scenarios], f"run {name}", own=own)
     except FolderRefused as exc:
         console.error(str(exc))
         return 2
     try:
-        return _execute(name, scenarios, out, record, console, study, live)
+        return _execute(name, scenarios, out, record, console, study, live, own)
     finally:
         lock.release()
 
 
-def _execute(name: str, scenarios, out: Path, record: bool, console: Console, study: bool, live) -> int:
+def say_notes(scenarios, console: Console) -> None:
+    """Each scenario's notes (config.scenario.Scenario.notes: a friction starting after the end), as warnings."""
+    for sc in scenarios:
+        for note in sc.notes:
+            console.warning(f"{sc.name}: {note}")
+
+
+def _execute(name: str, scenarios, out: Path, record: bool, console: Console, study: bool, live, own: bool) -> int:
+    say_notes(scenarios, console)
     live_url, no_live = start_live(live, console)
     if no_live:
         return 2
@@ -80,7 +94,7 @@ def _execute(name: str, scenarios, out: Path, record: bool, console: Console, st
                  f"{total:.1f} s simulated; writing to {out}")
     several = study or len(scenarios) > 1
     outcomes: list = []
-    code = _run_all(name, scenarios, out, record, console, live_url, several, total, outcomes)
+    code = _run_all(name, scenarios, out, record, console, live_url, several, total, outcomes, own)
     if code is not None:
         return code
     try:
@@ -92,7 +106,8 @@ def _execute(name: str, scenarios, out: Path, record: bool, console: Console, st
                     continue
                 failed = True
                 ended = "" if r.complete else f", ended early: {str(r.reason).splitlines()[0]}"
-                console.error(f"{o.scenario.name}/{r.name}: verdict {r.verdict}, expected {o.scenario.expected}"
+                label = o.scenario.name if r.name == o.scenario.name else f"{o.scenario.name}/{r.name}"
+                console.error(f"{label}: verdict {r.verdict}, expected {o.scenario.expected}"
                               f"{ended} (see {cast(Path, r.dir) / SUMMARY_NAME})")
     except PipeClosed:
         return EXIT_PIPE
@@ -100,7 +115,7 @@ def _execute(name: str, scenarios, out: Path, record: bool, console: Console, st
 
 
 def _run_all(name: str, scenarios, out: Path, record: bool, console: Console, live_url: str | None, several: bool,
-             total: float, outcomes: list) -> int | None:
+             total: float, outcomes: list, own: bool = False) -> int | None:
     """Run the scenarios into `out`, appending their outcomes; None when every run ended, else the
     exit code: 1 for a folder or file that could not be written once a run had started (a full
     disk: README's 2 means nothing was simulated), 2 before; 128 + n for a signal; 141 a closed pipe."""
@@ -108,7 +123,8 @@ def _run_all(name: str, scenarios, out: Path, record: bool, console: Console, li
     code = None
     try:
         for sc in scenarios:
-            outcomes.append(run_into_folders(sc, out, record=record, log=console.log, progress=progress, live=live_url))
+            outcomes.append(run_into_folders(sc, out, record=record, log=console.log, progress=progress, live=live_url,
+                                             own_folder=own))
     except RecordingError as exc:
         code = 1 if progress.runs_started else 2
         progress.close()

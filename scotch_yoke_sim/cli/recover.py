@@ -21,6 +21,14 @@ def _killed(folder) -> bool:
             and ((folder / (MCAP_NAME + ".part")).exists() or (folder / MCAP_NAME).exists()))
 
 
+def _run(folder) -> bool:
+    """A run's own folder that ended: its summary.json is a run's (it names the run)."""
+    try:
+        return "run" in read_summary(folder)
+    except (OSError, ValueError):
+        return False
+
+
 def run(args: argparse.Namespace, console: Console) -> int:
     """Exit 0 recovered, 1 nothing to recover or the recovery failed, 2 no such folder (or several
     killed runs inside, listed)."""
@@ -36,6 +44,13 @@ def run(args: argparse.Namespace, console: Console) -> int:
         if len(killed) == 1:
             console.info(f"{run_dir}: the killed run in {killed[0]}")
             run_dir = killed[0]
+        elif not _run(run_dir):  # a folder above runs, none of them killed: say which it holds
+            ended = folders_below(run_dir, _run)
+            if ended:
+                shown = "\n".join(f"  {r}" for r in ended[:20]) + (f"\n  ... and {len(ended) - 20} more" if len(ended) > 20 else "")
+                console.error(f"{run_dir} holds no killed run: the {len(ended)} run{'s' * (len(ended) != 1)} inside "
+                              f"ended (each has its summary.json):\n{shown}")
+                return 1
 
     def figures(columns):  # the figures of what was recorded, from the run's own scenario.json
         return figures_from_recording(columns, json.loads((run_dir / "scenario.json").read_text(encoding="utf-8")))

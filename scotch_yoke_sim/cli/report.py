@@ -2,8 +2,10 @@
 report from the files in its folder, without simulating.
 
 - a study folder (study.json): every scenario's, then the study's report.md and report.html;
-- a scenario folder (scenario.json and summary.json listing its runs): its figures and report;
-- a run folder (summary.json of one run): its scenario folder's, the folder above.
+- a scenario folder (scenario.json and summary.json listing its runs): its figures and report
+  (the folder `run NAME` printed is one; a closed loop's holds its one run too);
+- a run folder (summary.json of one run): its scenario folder's, the folder above;
+- a folder above them (logs/, or one holding several): every study and scenario inside, said.
 Figures are redrawn from each run's run.mcap (every column at the recording rate); a run
 recorded with --no-record keeps the figures it has. The tables come from the summary.json
 figures through the same functions the run used, so an unchanged folder gets its report.md
@@ -28,23 +30,36 @@ from ..reports.folder import (
     write_scenario_report,
     write_study_report,
 )
-from ..rundir.find import folders_below
+from ..rundir.find import top_folders_below
 from .console import Console
 
 
-def scenario_dirs(folder: Path) -> tuple[list[Path], bool]:
-    """The scenario folders to re-render, and whether `folder` is a study."""
-    if (folder / STUDY_INDEX).is_file():
-        index = json.loads((folder / STUDY_INDEX).read_text(encoding="utf-8"))
-        return [folder / n for n in index["scenarios"]], True
+def targets(folder: Path) -> list[Path]:
+    """The study and scenario folders to re-render for `folder`: itself (a study or a scenario),
+    the scenario of a run folder (the folder above, or the one above that), or every study and
+    scenario folder below it (not those within a study, which it re-renders)."""
+    if _study_dir(folder):
+        return [folder]
     for d in (folder, folder.parent, folder.parent.parent):
         if _scenario_dir(d):
-            return [d], False
-    below = folders_below(folder, _scenario_dir, depth=1) if folder.is_dir() else []
-    if below:  # the folder a `run` printed: its scenarios' folders
-        return below, False
-    raise ReportError(f"{folder} is not a finished run, scenario or study folder "
+            return [d]
+    below = top_folders_below(folder, lambda d: _study_dir(d) or _scenario_dir(d)) if folder.is_dir() else []
+    if below:
+        return below
+    raise ReportError(f"{folder} is not a finished run, scenario or study folder, and holds none "
                       f"(no {STUDY_INDEX}, and no scenario.json with a {SCENARIO_INDEX} listing runs)")
+
+
+def scenario_dirs(folder: Path) -> tuple[list[Path], bool]:
+    """The scenario folders of a study or scenario folder (`targets`), and whether it is a study."""
+    if _study_dir(folder):
+        index = json.loads((folder / STUDY_INDEX).read_text(encoding="utf-8"))
+        return [folder / n for n in index["scenarios"]], True
+    return [folder], False
+
+
+def _study_dir(d: Path) -> bool:
+    return (d / STUDY_INDEX).is_file()
 
 
 def _scenario_dir(d: Path) -> bool:
@@ -87,33 +102,42 @@ def command(folder: Path, console: Console, figures: bool = True) -> int:
     the final line; --json: the folders and files rewritten."""
     written: list[dict] = []
     try:
-        dirs, study = scenario_dirs(folder)
-        if len(dirs) > 1 and not study:
-            console.info(f"{folder} holds {len(dirs)} scenario folders: " + ", ".join(_rel(d, folder) for d in dirs))
-        for d in dirs:
-            drawn = redraw_figures(d) if figures else []
-            write_scenario_report(d)
-            written.append({"folder": str(d), "files": ["report.md", "report.html"],
-                            "figures": [_rel(f, d) for f in drawn]})
-            console.info(f"{d}: report.md, report.html" + (f", {len(drawn)} figures from run.mcap" if drawn else
-                                                          " (no run.mcap: figures kept as they were)" if figures else ""))
-            for f in drawn:
-                console.detail(f"  {f}")
-        if study:
-            write_study_report(folder)
-            written.append({"folder": str(folder), "files": ["report.md", "report.html"], "figures": []})
-            console.info(f"{folder}: report.md, report.html")
+        found = targets(folder)
+        if found[0] != folder and found[0] not in folder.parents:  # a folder above them: say what is inside
+            console.info(f"{folder} holds {len(found)} finished folder{'s' * (len(found) != 1)}: "
+                         + ", ".join(_rel(d, folder) for d in found))
+        for target in found:
+            written += _render(target, console, figures)
     except ReportError as exc:
         console.error(str(exc))
         return 2
     except RecordingError as exc:  # a run.mcap cut short or altered: its figures cannot be redrawn
         console.error(f"{exc}; `scotch-yoke report --no-figures {folder}` rewrites the reports and keeps the figures")
         return 2
-    console.document({"folder": str(folder), "study": study, "written": written})
+    console.document({"folder": str(folder), "written": written})
     n_figures = sum(len(w["figures"]) for w in written)
     console.final(f"{folder}: {len(written)} report{'s' * (len(written) != 1)} rewritten"
                   + (f", {n_figures} figures redrawn" if figures else ", figures kept (--no-figures)"))
     return 0
+
+
+def _render(target: Path, console: Console, figures: bool) -> list[dict]:
+    """Re-render a study or scenario folder; what was written, per folder."""
+    dirs, study = scenario_dirs(target)
+    written = []
+    for d in dirs:
+        drawn = redraw_figures(d) if figures else []
+        write_scenario_report(d)
+        written.append({"folder": str(d), "files": ["report.md", "report.html"], "figures": [_rel(f, d) for f in drawn]})
+        console.info(f"{d}: report.md, report.html" + (f", {len(drawn)} figures from run.mcap" if drawn else
+                                                      " (no run.mcap: figures kept as they were)" if figures else ""))
+        for f in drawn:
+            console.detail(f"  {f}")
+    if study:
+        write_study_report(target)
+        written.append({"folder": str(target), "files": ["report.md", "report.html"], "figures": []})
+        console.info(f"{target}: report.md, report.html")
+    return written
 
 
 def _rel(path: Path, folder: Path) -> str:

@@ -14,7 +14,7 @@ from ..runner.preflight import check_runnable
 from ..rundir.preflight import default_out
 from . import sweep
 from .console import Console
-from .execute import execute
+from .execute import execute, say_notes
 from .options import live_request
 
 
@@ -98,6 +98,7 @@ def _run_batched(args, console, live=None) -> int:
             return 2
         out = args.resume.parent
     code = 0
+    say_notes(sweeps, console)  # the single runs' are said by execute
     if singles:
         code = execute(name, singles, out, not no_record, console, live=live)
         if code not in (0, 1):  # refused, interrupted, a full disk: the sweeps do not start

@@ -68,6 +68,7 @@ def as_toml(s: Scenario) -> str:
     if s.sweep_field:
         raw["sweep"] = {"field": s.sweep_field, "values": list(s.sweep_values)}
     lines = [f"# {s.name}, resolved from {s.source} by `scotch-yoke show`: every field, defaults included"]
+    lines += [f"# note: {note}" for note in s.notes]
     derived = s.params.resolved()["derived"]
     for table, values in raw.items():
         lines.append(f"\n[{table}]")

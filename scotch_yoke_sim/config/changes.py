@@ -19,8 +19,13 @@ def with_changes(scenario: Scenario, changes: Mapping[str, Any], source: str | N
 
     `changes`: {"table.key": value}, e.g. {"params.yoke_mass": 7.0, "run.duration": 0.5}; a value
     None removes the field (back to its default); a key without a dot replaces or, with None,
-    removes a whole table ({"sweep": None}: no sweep)."""
+    removes a whole table ({"sweep": None}: no sweep).
+
+    A shortened run.duration that leaves friction_start (the file's, or the default 4 s) at or
+    after the new end is not refused: that run has no friction, and the scenario's `notes` say
+    so (config.tables.parse_loop); a friction_start changed here too must be before the end."""
     source = scenario.source if source is None else source
+    late = "run.friction_start" not in changes and ("run.duration" in changes or scenario.friction_cut is not None)
     raw = scenario.tables()
     for target, value in changes.items():
         if not isinstance(target, str) or not target or target.startswith(".") or target.endswith("."):
@@ -40,7 +45,7 @@ def with_changes(scenario: Scenario, changes: Mapping[str, Any], source: str | N
             entries.pop(key, None)
         else:
             entries[key] = copy.deepcopy(value)
-    return from_dict(raw, source=source, batched=True)
+    return from_dict(raw, source=source, batched=True, late_friction=late)
 
 
 def parse_setting(text: str) -> tuple[str, Any]:

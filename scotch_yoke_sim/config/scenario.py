@@ -73,14 +73,17 @@ from ..metrics.verdict import (
     settings_from_table,
 )
 from ..model.numerics import Numerics
-from ..model.params import FIELD_NAMES, Params
+from ..model.params import Params
 from . import limits, sweep_spec
 from .controllers import ControllerTableError, controller_table, is_whole, parse_controller
 from .limits import NAME_RULE, safe_name
 from .settings import CASES, ControllerSettings, LoopSettings, RunConfigError, record_every
+from .as_file import as_tables
 from .sweep_spec import Sweep
 from .tables import (
     RUN_KEYS,
+    friction_cut,
+    late_friction_note,
     ScenarioError,
     check_keys,
     check_nesting,
@@ -126,6 +129,16 @@ class Scenario:
     sweep_variants: tuple[tuple[str, "Scenario"], ...] | None = field(default=None, repr=False, compare=False)
     # the tables it was validated from (from_dict), for a copy with some fields changed (api.with_values)
     given: dict[str, Any] | None = field(default=None, repr=False, compare=False)
+    # a friction_start [s] at or after the end of a shortened run, dropped (config.tables.parse_loop)
+    friction_cut: float | None = field(default=None, compare=False)
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """What a user should know of this scenario before it runs (its friction starting after
+        its end); written into scenario.json and each run's summary.json too."""
+        if self.friction_cut is None:
+            return ()
+        return (late_friction_note(self.friction_cut, self.loop.duration),)
 
     @property
     def sweep_field(self) -> str | None:
@@ -152,6 +165,8 @@ class Scenario:
             out["sweep"] = self.sweep.spec
         if self.varied:
             out["varied"] = dict(self.varied)
+        if self.notes:
+            out["notes"] = list(self.notes)
         return out
 
     def tables(self) -> dict[str, Any]:
@@ -164,7 +179,7 @@ class Scenario:
         if not self.sweep:
             return [(self.name, self)]
         if self.sweep_variants is None:
-            return list(_build_variants(as_tables(self), self.source, self.sweep))
+            return list(_build_variants(as_tables(self), self.source, self.sweep, self.friction_cut is not None))
         return list(self.sweep_variants)
 
     def only(self, names: Sequence[str]) -> "Scenario":
@@ -233,14 +248,18 @@ def _check_disk(scenarios: Sequence[Scenario]) -> None:
                                      "record_rate_hz, shorten the run, or run with --no-record")
 
 
-def from_dict(raw: dict[str, Any], source: str = "<scenario>", batched: bool = False) -> Scenario:
-    """Validate a scenario given as nested tables (what a TOML file parses to); `batched` as in `load`."""
+def from_dict(raw: dict[str, Any], source: str = "<scenario>", batched: bool = False,
+              late_friction: bool = False) -> Scenario:
+    """Validate a scenario given as nested tables (what a TOML file parses to); `batched` as in
+    `load`; `late_friction`: a stated friction_start at or after the run's end is dropped with a
+    note instead of refused (the duration was shortened by a change: config.changes)."""
     check_nesting(raw, source)
-    return _build(raw, source, allow_sweep=True, batched=batched, given=copy.deepcopy(raw))
+    return _build(raw, source, allow_sweep=True, batched=batched, given=copy.deepcopy(raw), late_friction=late_friction)
 
 
 def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = False,
-           varied: dict[str, Any] | None = None, given: dict[str, Any] | None = None) -> Scenario:
+           varied: dict[str, Any] | None = None, given: dict[str, Any] | None = None,
+           late_friction: bool = False) -> Scenario:
     unknown = sorted(set(raw) - set(_TABLES))
     if unknown:
         hint = "".join(did_you_mean(u, _TABLES) for u in unknown[:1])
@@ -249,7 +268,7 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = 
     numerics = parse_numerics(table_of(raw, "numerics", source), source)
     scenario = Scenario(**head, params=parse_params(table_of(raw, "params", source), source), numerics=numerics,
                         source=source, varied=varied or {}, given=given,
-                        **_run_tables(raw, head["kind"], numerics, source))
+                        **_run_tables(raw, head["kind"], numerics, source, late_friction))
     sweep_table = table_of(raw, "sweep", source)
     if not sweep_table:
         _check_duration(scenario)
@@ -261,7 +280,7 @@ def _build(raw: dict[str, Any], source: str, allow_sweep: bool, batched: bool = 
     if not batched:  # a sweep too large to run one by one is refused before its variants are built
         _check_run_count([scenario])
     # every variant must be valid before anything runs; keep them for variants()
-    return dataclasses.replace(scenario, sweep_variants=_build_variants(raw, source, sweep))
+    return dataclasses.replace(scenario, sweep_variants=_build_variants(raw, source, sweep, late_friction))
 
 
 def _head(raw: dict[str, Any], source: str) -> dict[str, Any]:
@@ -288,7 +307,8 @@ def _head(raw: dict[str, Any], source: str) -> dict[str, Any]:
     return {"name": name, "kind": kind, "description": description, "expected": expected, "verdict": verdict}
 
 
-def _run_tables(raw: dict[str, Any], kind: str, numerics: Numerics, source: str) -> dict[str, Any]:
+def _run_tables(raw: dict[str, Any], kind: str, numerics: Numerics, source: str,
+                late_friction: bool = False) -> dict[str, Any]:
     """The [run] table, and [controller] for a closed loop: the Scenario fields they give."""
     run_raw = table_of(raw, "run", source)
     check_keys(run_raw, RUN_KEYS[kind], source, "run")
@@ -299,7 +319,7 @@ def _run_tables(raw: dict[str, Any], kind: str, numerics: Numerics, source: str)
         except RunConfigError as exc:
             raise fail(source, "run", str(exc)) from None
     if kind == "closed-loop":
-        loop = parse_loop(run_raw, rate, numerics.timestep, source)
+        loop = parse_loop(run_raw, rate, numerics.timestep, source, late_friction)
         try:
             controller = parse_controller(table_of(raw, "controller", source), numerics, loop.plant)
         except ControllerTableError as exc:
@@ -307,7 +327,7 @@ def _run_tables(raw: dict[str, Any], kind: str, numerics: Numerics, source: str)
         if loop.duration < 1.0 / controller.rate_hz:
             raise fail(source, "run", f"duration = {loop.duration!r} is not allowed: must last at least one controller "
                                        f"period 1 / rate_hz = {1.0 / controller.rate_hz:g} s")
-        return {"loop": loop, "controller": controller}
+        return {"loop": loop, "controller": controller, "friction_cut": friction_cut(run_raw, loop)}
     if "controller" in raw:
         raise fail(source, "controller", "is not allowed in a constant-speed scenario (the crank motion is prescribed)")
     cases = run_raw.get("cases", list(CASE_NAMES))
@@ -322,7 +342,8 @@ def _run_tables(raw: dict[str, Any], kind: str, numerics: Numerics, source: str)
     return {"cases": tuple(cases), "cycles": cycles, "loop": LoopSettings(record_rate_hz=rate)}
 
 
-def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep) -> tuple[tuple[str, Scenario], ...]:
+def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep,
+                    late_friction: bool = False) -> tuple[tuple[str, Scenario], ...]:
     """Each variant of `sweep` validated as a scenario of its own (tables `raw` with its values)."""
     base = {k: v for k, v in raw.items() if k != "sweep"}
     out = []
@@ -332,7 +353,8 @@ def _build_variants(raw: dict[str, Any], source: str, sweep: Sweep) -> tuple[tup
             table, key = target.split(".", 1)
             variant[table] = {**variant.get(table, {}), key: value}
         try:
-            scenario = _build(variant, source, allow_sweep=False, varied=varied, given=variant)
+            scenario = _build(variant, source, allow_sweep=False, varied=varied, given=variant,
+                              late_friction=late_friction)
         except ScenarioError as exc:
             given = ", ".join(f"{k} = {v!r}" for k, v in varied.items())
             hint = (" (a drawn value can leave the field's allowed range: narrow the normal's std, or keep a "
@@ -372,24 +394,3 @@ def _check_duration(s: Scenario) -> None:
         raise fail(s.source, "run", f"cycles = {s.cycles} at design_speed = {s.params.design_speed:g} rad/s last "
                                      f"{duration:.4g} s, more than {limits.DURATION_MAX_S:g} s: "
                                      "use fewer cycles or a higher [params] design_speed")
-
-
-def as_tables(s: Scenario) -> dict[str, Any]:
-    """Every field of `s` written out as a scenario file's tables, defaults included (its sweep left out)."""
-    out: dict[str, Any] = {"scenario": {"name": s.name, "kind": s.kind, "description": s.description,
-                                        "expected": s.expected},
-                           "verdict": asdict(s.verdict),
-                           "params": {k: getattr(s.params, k) for k in FIELD_NAMES},
-                           "numerics": asdict(s.numerics)}
-    rate = s.loop.record_rate_hz if s.loop.record_rate_hz is not None else False
-    if s.kind == "constant-speed":
-        out["run"] = {"cases": list(s.cases), "cycles": s.cycles, "record_rate_hz": rate}
-    else:
-        loop = asdict(s.loop) | {"record_rate_hz": rate}
-        loop["friction_start"] = loop["friction_start"] if loop["friction_start"] is not None else False
-        out["run"] = loop
-        out["controller"] = controller_table(s.controller)
-    out["params"] = {k: v for k, v in out["params"].items() if v is not None}
-    return out
-
-

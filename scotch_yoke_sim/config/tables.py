@@ -118,7 +118,12 @@ def record_rate(run_raw: dict[str, Any], source: str) -> float | None:
     return float(rate)
 
 
-def parse_loop(run_raw: dict[str, Any], rate: float | None, timestep: float, source: str) -> LoopSettings:
+def parse_loop(run_raw: dict[str, Any], rate: float | None, timestep: float, source: str,
+               late_friction: bool = False) -> LoopSettings:
+    """The closed loop's [run] settings. A friction_start at or after the run's end is refused when
+    the table states it, unless `late_friction` (the duration was shortened by a change, --duration
+    or with_values, that left friction_start as it was); then, as when the table leaves it out (its
+    default 4 s), the run has no friction (friction_start None; `friction_cut` says what it was)."""
     def number(key: str, default: float, low: float, allowed: str) -> float:
         v = run_raw.get(key, default)
         if not finite(v) or v < low or v > limits.DURATION_MAX_S or (low == 0 and key != "friction_start" and v == 0):
@@ -142,11 +147,29 @@ def parse_loop(run_raw: dict[str, Any], rate: float | None, timestep: float, sou
     if plant == "ideal" and reference != "constant":
         raise fail(source, "run", "plant = 'ideal' runs the paper's constant reference only: set reference = 'constant'")
     if friction_start is not None and friction_start >= duration:
-        raise fail(source, "run", f"friction_start = {friction_start!r} is not allowed: must be before the end of "
-                                   f"the run (duration = {duration!r} s), or false for no friction")
+        if "friction_start" in run_raw and not late_friction:
+            raise fail(source, "run", f"friction_start = {friction_start!r} is not allowed: must be before the end of "
+                                       f"the run (duration = {duration!r} s), or false for no friction")
+        friction_start = None  # it would start after the end: this run has none (friction_cut, the note)
     return LoopSettings(duration=duration, friction_start=friction_start, reference=reference,
                         ramp_time=ramp, record_rate_hz=rate, plant=plant)
 
 
-__all__ = ["RUN_KEYS", "read_toml", "ScenarioError", "check_keys", "check_nesting", "fail", "parse_loop", "parse_numerics", "parse_params",
+def friction_cut(run_raw: dict[str, Any], loop: LoopSettings) -> float | None:
+    """The friction_start [s] (stated, or the default 4 s) that parse_loop dropped because it is at
+    or after the run's end, or None."""
+    fs = run_raw.get("friction_start", 4.0)
+    return float(fs) if loop.friction_start is None and fs is not False and finite(fs) and fs >= loop.duration else None
+
+
+def late_friction_note(friction_start: float, duration: float) -> str:
+    """What a user is told of a run whose friction would start after its end (both in [s])."""
+    earlier = duration / 2
+    return (f"the bearing friction would start at friction_start = {friction_start:g} s, after the run's end "
+            f"(duration = {duration:g} s): this run has none, and its figures and verdict are those of a run "
+            f"without friction; to have it, start it earlier: [run] friction_start = {earlier:g} "
+            f"(--set run.friction_start={earlier:g})")
+
+
+__all__ = ["RUN_KEYS", "friction_cut", "late_friction_note", "read_toml", "ScenarioError", "check_keys", "check_nesting", "fail", "parse_loop", "parse_numerics", "parse_params",
            "record_rate", "table_of"]

@@ -22,9 +22,27 @@ import numpy as np
 from ..model.trace import in_plane
 from .streaming import BandExit, Crossings, Extrema, Moments
 
+EVENT_FIGURES = ("speed_dip", "speed_dip_rel", "speed_t_dip", "speed_settle_1pct", "speed_settle_0.1pct",
+                 "speed_settle_0.01pct", "speed_settle_verdict_band")
+"""The figures of the samples at or after t_event (NaN when the run has none)."""
 BANDS = {"speed_settle_1pct": 0.01, "speed_settle_0.1pct": 0.001, "speed_settle_0.01pct": 1e-4}
 """Settling bands reported for every closed-loop run, relative to |phi_R'|."""
 _MEANS = ("dphi", "tau", "fric_total", "D_hat", "d_hat", "u")
+
+
+def why_null(figures: Mapping[str, float], window: float = 1.0) -> dict[str, str]:
+    """Why a closed-loop figure is NaN (then null in summary.json) because its window held no
+    sample: {name: reason}; empty for a run whose windows all had samples. `window` [s]."""
+    t_event, t_end = figures.get("t_event", math.nan), figures.get("t_end", math.nan)
+    out = {}
+    if t_event > t_end:
+        for name in EVENT_FIGURES:
+            out[name] = (f"no sample at or after t_event = {t_event:g} s (the friction's start, or the end of a start-up ramp): "
+                         f"the run ends at t = {t_end:g} s")
+    if t_event > 0 and t_event - window > t_end:
+        out["speed_ripple_rms_before_event"] = (f"no sample in the second before t_event = {t_event:g} s: "
+                                                f"the run ends at t = {t_end:g} s")
+    return {k: v for k, v in out.items() if k in figures and math.isnan(figures[k])}
 
 
 class ClosedLoopFigures:

@@ -38,7 +38,7 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from .mcap_reader import read_columns, read_file_records
-from ..rundir.summary import SUMMARY_NAME, index_recovered_run, run_summary, write_run_summary
+from ..rundir.summary import SUMMARY_NAME, index_recovered_run, recovered_run_name, run_summary, write_run_summary
 from ..rundir.run_folder import PART_SUFFIX, RecordingError, RunFolder, commit_part, part_path, recording_error
 from .rerun_recorder import RerunRecorder
 from .rrd_segments import finished_part, remove_segments, segments_folder
@@ -228,7 +228,7 @@ def recover(run_dir: Path | str, figures_from_columns: FiguresFromColumns | None
     recorded = {"t_start_s": float(t[0]) if len(t) else None, "t_end_s": float(t[-1]) if len(t) else None,
                 "rows": int(len(t)), "messages": stats["messages"]}
     summary = run_summary(
-        scenario=scenario.get("name"), run=run_dir.name, complete=False, reason=stats["reason"], verdict="incomplete",
+        scenario=scenario.get("name"), run=recovered_run_name(run_dir, scenario.get("name")), complete=False, reason=stats["reason"], verdict="incomplete",
         expected=scenario.get("expected"), as_expected=False,  # a killed run is never what was expected
         figures=figures, recorded=recorded, figures_error=figures_error)
     write_run_summary(folder, summary)

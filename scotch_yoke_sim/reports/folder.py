@@ -192,6 +192,8 @@ def scenario_blocks(view: ScenarioView, level: int = 1, rel_to: Path | None = No
     blocks: list[Block] = [("h", level, view.name)]
     if r.get("description"):
         blocks.append(("p", r["description"]))
+    for note in r.get("notes", []):  # e.g. a friction that would start after the run's end
+        blocks.append(("p", f"Note: {note}"))
     blocks.append(("h", level + 1, "Verdicts"))
     vrows = []
     for run in view.runs:

@@ -124,18 +124,19 @@ class OutputLock:
             self._made_out = False
 
 
-def claim(out: Path, names: list[str], command: str, option: str = "--out") -> OutputLock:
+def claim(out: Path, names: list[str], command: str, option: str = "--out", own: bool = False) -> OutputLock:
     """The held lock of `out` for a command writing scenarios `names` into it; FolderRefused
     (with preflight's reason, or FolderTaken) when it cannot have it. The folder is checked
     before the lock is taken (a folder that cannot be used is not created) and again under it
     (a command that finished meanwhile may have written one of `names`). `option`: how the
-    caller names the folder in its messages ("--out", the API's "out=")."""
-    why = preflight(out, names, option)
+    caller names the folder in its messages ("--out", the API's "out="); `own`: the one
+    scenario's files go into `out` itself (preflight)."""
+    why = preflight(out, names, option, own)
     if why:
         raise FolderRefused(why, out)
     lock = OutputLock(out, command, option)
     lock.acquire()
-    why = preflight(out, names, option)
+    why = preflight(out, names, option, own)
     if why:
         lock.release()
         raise FolderRefused(why, out)

@@ -53,12 +53,23 @@ def _short(text: str) -> str:
     return repr(text if len(text) <= 60 else f"{text[:28]}...{text[-28:]}")
 
 
-def preflight(out: Path, names: list[str], option: str = "--out") -> str | None:
+def preflight(out: Path, names: list[str], option: str = "--out", own: bool = False) -> str | None:
     """Why `out` cannot take these scenarios, or None. Nothing is created. `option`: how the caller
-    names the folder in what it says ("--out", or the Python API's "out=")."""
+    names the folder in what it says ("--out", or the Python API's "out="). `own`: one scenario
+    whose files go into `out` itself (a command's single scenario), so `out` must be new or empty
+    (hidden files, such as the command's lock, aside)."""
     too_long = out_problem(out, option)
     if too_long:
         return too_long
+    if own and out.is_dir():
+        try:
+            held = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+        except OSError as exc:
+            return f"cannot read the output folder {out}: {exc.strerror or exc}"
+        if held:
+            shown = ", ".join(held[:3]) + (f" and {len(held) - 3} more" if len(held) > 3 else "")
+            return (f"output folder {out} is not empty (it holds {shown}): one scenario writes its files into "
+                    f"{option} itself; choose a new or empty folder")
     seen = set()
     for n in names:
         if n in seen:

@@ -8,6 +8,8 @@ most the `.part` file behind, never a file under its final name.
 
 `RunFolder.create` checks up front that the run folder can be made and written
 to, and leaves nothing behind when it cannot (not even the run folder).
+`RunFolder.own` makes a command's output folder itself the run's folder (a
+single run: its files where the command says they are), on the same terms.
 
 Names of run folders and of the files in them are single, plain path components
 (`check_path_name`: no separators, no '.' or '..', no control or bidi
@@ -264,6 +266,27 @@ class RunFolder:
                     pass
             raise
         return cls(run_dir)
+
+    @classmethod
+    def own(cls, folder: Path | str) -> RunFolder:
+        """`folder` itself as the run's folder: a command's output folder that holds one run
+        (made if missing, as `create` makes `out_dir`). RecordingError naming the path when it
+        is not a folder, is not writable, or holds a run already (its scenario.json, summary.json
+        or a recording); what this call made is removed again then."""
+        folder = Path(folder)
+        made = _make_dirs(folder)
+        held = [n for n in ("scenario.json", "summary.json", MCAP_NAME, RRD_NAME) if (folder / n).exists()]
+        try:
+            if held:
+                raise RecordingError(f"output folder {folder} holds a run already ({', '.join(held)})", folder)
+            try:
+                _probe_writable(folder)
+            except OSError as exc:
+                raise recording_error("cannot write in the output folder", folder, exc) from exc
+        except RecordingError:
+            _rmdirs(made)
+            raise
+        return cls(folder)
 
     def write_json(self, name: str, obj: Any) -> Path:
         """Write `obj` as JSON to `name` in the run folder, atomically. Returns the path."""

@@ -9,6 +9,11 @@ Layout of one invocation (`out` defaults to logs/<date-time>-<study or scenario 
                              its runs (constant speed; a swept one has them per variant folder)
     out/study.json, out/report.md, out/report.html   a study: its scenarios in order, every report
 
+With `own_folder` (a command's one scenario: `scotch-yoke run NAME`) `out` is the scenario's
+folder (out/<run>/ for each run), and a scenario of one run (a closed loop without a sweep) has
+its run's files in `out` itself, whose summary.json is then the run's and the scenario's
+(rundir.summary).
+
 A constant-speed scenario has one run per case, a closed-loop scenario one per sweep value.
 Reports are written from these files only (`folder_report`), as `scotch-yoke report` redoes them.
 """
@@ -20,6 +25,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, cast
 
+from ..metrics.closed_loop import why_null
 from ..sim import mujoco_log, interrupts as signals
 from ..reports import comparison as report
 from ..reports import plots
@@ -88,12 +94,13 @@ def _recorders(folder: RunFolder, record: bool, live: str | None = None):
     return tuple(make_recorders(folder, live)) if record else ()
 
 
-def _summary(folder: RunFolder, scenario: Scenario, run_name: str, result, figures: dict, as_expected: bool) -> None:
-    write_run_summary(folder, run_summary(
+def _summary(scenario: Scenario, run_name: str, result, figures: dict, as_expected: bool) -> dict[str, Any]:
+    return run_summary(
         scenario=scenario.name, run=run_name, complete=result.complete, reason=result.reason, verdict=result.verdict,
         expected=scenario.expected, as_expected=as_expected, figures=figures,
         ended={"verdict_settings": asdict(scenario.verdict), "t_end": result.t_end,
-               "samples_full_rate": result.steps, "wall_seconds": result.wall_seconds}))
+               "samples_full_rate": result.steps, "wall_seconds": result.wall_seconds},
+        why_null=why_null(figures) if scenario.kind == "closed-loop" else None, notes=scenario.notes)
 
 
 def _finish_run(folder: RunFolder, scenario: Scenario, run_name: str, label: str, result, figures: dict,
@@ -105,11 +112,14 @@ def _finish_run(folder: RunFolder, scenario: Scenario, run_name: str, label: str
     if result.mjcf_xml:  # the ideal plant has no MuJoCo model
         folder.write_text("model.xml", result.mjcf_xml)
     ok = result.verdict == scenario.expected
-    _summary(folder, scenario, run_name, result, figures, ok)
+    summary = _summary(scenario, run_name, result, figures, ok)
+    shared = folder.dir == outcome.dir  # the scenario's one run in its own folder: one summary.json for both
+    if not shared:
+        write_run_summary(folder, summary)
     outcome.runs.append(RunOutcome(label, folder.dir, result.complete, result.reason, figures,
                                    result.wall_seconds, ok, result.verdict, variant, case,
                                    result.trace if keep_signals else None))
-    _write_index(outcome)
+    _write_index(outcome, summary if shared else None)
     status = _status(result.complete, result.reason, result.verdict, scenario.expected)
     log(f"  {_run_label(outcome.scenario.name, label)}: {status} ({result.wall_seconds:.1f} s wall)")
     if not ok:
@@ -137,9 +147,11 @@ def planned_seconds(scenario: Scenario) -> float:
 
 @signals.deferred_interrupts()  # see the docstring: files under way are finished first
 def run_into_folders(scenario: Scenario, out: Path, record: bool = True, log=print, on_step=None,
-                 progress=None, live: str | None = None, keep_signals: bool = False) -> ScenarioOutcome:
-    """Run every case or variant of a scenario under out/<scenario name>/; write its index,
-    figures and report (report.md, report.html, through `folder_report`, from the files only).
+                     progress=None, live: str | None = None, keep_signals: bool = False,
+                     own_folder: bool = False) -> ScenarioOutcome:
+    """Run every case or variant of a scenario under out/<scenario name>/ (`own_folder`: under
+    `out` itself, a scenario of one run in `out` itself; see the module docstring); write its
+    index, figures and report (report.md, report.html, through `folder_report`, from the files only).
 
     A signal (Ctrl-C, SIGTERM, SIGHUP) ends the run loop under way; one arriving while files
     are written is held until they are, then stops the scenario before its next run or at its
@@ -150,7 +162,7 @@ def run_into_folders(scenario: Scenario, out: Path, record: bool = True, log=pri
     Rerun recording also streams to while it runs. `keep_signals`: each RunOutcome keeps its
     run's full-rate window (`signals`, bounded: the last second or revolution)."""
 
-    base = out / scenario.name
+    base = out if own_folder else out / scenario.name
     outcome = ScenarioOutcome(scenario, base)
     try:
         if scenario.kind == "constant-speed":
@@ -161,10 +173,11 @@ def run_into_folders(scenario: Scenario, out: Path, record: bool = True, log=pri
                                         outcome, record, log, on_step, progress, name if swept else None, live,
                                         keep_signals)
         else:
+            alone = own_folder and not scenario.sweep  # one run: its folder is the scenario's
             for name, variant in scenario.variants():
                 signals.check()  # a signal held while the last run's files were written stops here
-                folder = RunFolder.create(base, name)
-                if not outcome.runs:
+                folder = RunFolder.own(base) if alone else RunFolder.create(base, name)
+                if not outcome.runs and not alone:
                     atomic_write_bytes(base / "scenario.json", (to_json(scenario.resolved()) + "\n").encode())
                 run_json = variant.resolved()
                 folder.write_json("scenario.json", run_json)
@@ -203,13 +216,14 @@ def _end(progress) -> None:
         progress.end()
 
 
-def _write_index(outcome: ScenarioOutcome) -> None:
-    """<scenario>/summary.json: the runs so far, in order, with their folders and figures."""
+def _write_index(outcome: ScenarioOutcome, run: dict[str, Any] | None = None) -> None:
+    """<scenario>/summary.json: the runs so far, in order, with their folders and figures; `run`:
+    the summary of the scenario's one run, whose folder is the scenario's own (one file for both)."""
     runs = {r.name: {"order": i, "dir": cast(Path, r.dir).relative_to(outcome.dir).as_posix(), "variant": r.variant,
                      "case": r.case, "complete": r.complete, "reason": r.reason, "verdict": r.verdict,
                      "as_expected": r.as_expected, "figures": finite_or_none(r.figures)}
             for i, r in enumerate(outcome.runs)}
-    write_scenario_index(outcome.dir, outcome.scenario.name, outcome.scenario.kind, runs)
+    write_scenario_index(outcome.dir, outcome.scenario.name, outcome.scenario.kind, runs, run)
 
 
 def scenario_report(outcome: ScenarioOutcome) -> str:

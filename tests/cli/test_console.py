@@ -51,6 +51,6 @@ def test_a_closed_pipe_ends_the_command_quietly_with_the_runs_files_closed(tmp_p
     _, err = proc.communicate(timeout=600)
     assert proc.returncode in (0, 141), err
     assert b"Traceback" not in err and b"Error" not in err
-    run = out / "long" / "long"
+    run = out  # one scenario of one run: its files in --out itself
     assert (run / "summary.json").is_file() and (run / "run.mcap").is_file() and (run / "run.rrd").is_file()
     assert not list(Path(out).rglob("*.part"))

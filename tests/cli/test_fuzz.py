@@ -85,8 +85,8 @@ def sandbox(tmp_path_factory) -> Path:
         (root / name).write_bytes(text.encode("utf-8", "surrogateescape"))
     (root / "dir").mkdir()
     assert main(["run", str(root / "tiny.toml"), "--out", str(root / "done"), "-q"]) in (0, 1)
-    run_dir = root / "done" / "tiny" / "tiny"
-    cut = root / "cut" / "tiny" / "tiny"
+    run_dir = root / "done"  # one scenario of one run: its files in --out itself
+    cut = root / "cut"
     shutil.copytree(run_dir, cut)
     data = (cut / "run.mcap").read_bytes()
     (cut / "run.mcap").write_bytes(data[: len(data) // 2])
@@ -97,8 +97,7 @@ def sandbox(tmp_path_factory) -> Path:
 def _paths(root: Path) -> list[str]:
     return [str(root / n) for n in HOSTILE_FILES] + [
         str(root / "dir"), str(root / "missing.toml"), "/proc/x", "/proc/self/status", str(root / ("p" * 300)),
-        str(root / "done"), str(root / "done" / "tiny"), str(root / "done" / "tiny" / "tiny"),
-        str(root / "cut" / "tiny" / "tiny"), "tiny", "paper_nothing", "-", ""]
+        str(root / "done"), str(root / "cut"), str(root), "tiny", "paper_nothing", "-", ""]
 
 
 def _value(action: argparse.Action, root: Path) -> st.SearchStrategy[list[str]]:

@@ -27,7 +27,7 @@ SHORT = '[scenario]\nname = "short"\nkind = "constant-speed"\n[run]\ncases = ["b
 def test_run_writes_a_run_folder_and_prints_the_result(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["run", str(scenario(tmp_path, SHORT)), "--out", str(out)]) == 0
-    run = out / "short" / "balanced"
+    run = out / "balanced"  # one scenario: a folder per case in --out itself
     summary = json.loads((run / "summary.json").read_text())
     assert summary["complete"] is True
     assert summary["figures"]["F21_max_sim"] == pytest.approx(49.348, rel=1e-4)
@@ -66,13 +66,13 @@ def test_view_on_a_headless_machine_says_what_to_do(tmp_path, capsys, monkeypatc
     capsys.readouterr()
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    assert main(["view", str(out / "short" / "balanced")]) == 1
+    assert main(["view", str(out / "balanced")]) == 1
     captured = capsys.readouterr()
     assert "No display" in captured.err and "run.rrd" in captured.err
     assert main(["view", str(tmp_path / "nowhere")]) == 2
     assert main(["view", str(out)]) == 1  # the folder the command printed, holding the one run
     captured = capsys.readouterr()
-    assert f"the run in {out / 'short' / 'balanced'}" in captured.out and "No display" in captured.err
+    assert f"the run in {out / 'balanced'}" in captured.out and "No display" in captured.err
 
 
 def test_view_of_a_folder_of_several_runs_lists_them(tmp_path, capsys, monkeypatch):
@@ -85,7 +85,7 @@ def test_view_of_a_folder_of_several_runs_lists_them(tmp_path, capsys, monkeypat
     assert main(["view", str(out)]) == 2
     err = capsys.readouterr().err
     assert f"{out} holds 2 recorded runs: give one of them:" in err
-    assert str(out / "short" / "balanced") in err and str(out / "short" / "unbalanced") in err
+    assert str(out / "balanced") in err and str(out / "unbalanced") in err
 
 
 def test_gains_prints_the_papers_numbers(capsys):
@@ -103,7 +103,7 @@ def test_the_installed_command_runs_as_a_process(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "balanced: |F21| joint A, min" in proc.stdout  # one case: its own rows of the table
     assert "unbalanced:" not in proc.stdout and "reduction" not in proc.stdout
-    assert not list((tmp_path / "o" / "short" / "balanced").glob("run.*"))
+    assert not list((tmp_path / "o" / "balanced").glob("run.*"))
 
 
 def test_top_level_out_option_reaches_the_study(tmp_path):

@@ -5,6 +5,7 @@ says the run was recovered already."""
 
 from __future__ import annotations
 
+import json
 import shutil
 import signal
 import subprocess
@@ -49,7 +50,7 @@ def _killed_run(tmp_path: Path) -> Path:
     scenario.write_text(closed_loop_toml("killed", "closed loop, 8 s, killed by the test"))
     proc = subprocess.Popen([sys.executable, "-m", "scotch_yoke_sim", "run", str(scenario), "--out", str(tmp_path / "out")],
                             cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    run_dir = tmp_path / "out" / "killed" / "killed"
+    run_dir = tmp_path / "out"  # one scenario of one run: its files in --out itself
     part = run_dir / "run.mcap.part"
     try:
         while proc.poll() is None and not (part.is_file() and part.stat().st_size > 100_000):
@@ -63,17 +64,19 @@ def _killed_run(tmp_path: Path) -> Path:
 
 def test_a_recovered_run_is_reported_and_a_second_recover_says_it_was_recovered(tmp_path):
     run_dir = _killed_run(tmp_path)
-    res = scotch_yoke("recover", str(tmp_path / "out"), cwd=tmp_path)  # the folder the command printed
+    res = scotch_yoke("recover", str(tmp_path), cwd=tmp_path)  # a folder above it
     assert res.returncode == 0 and not errors(res), res.stderr[-3000:]
     assert f"the killed run in {run_dir}" in res.stdout
-    again = scotch_yoke("recover", str(run_dir), cwd=tmp_path)
+    again = scotch_yoke("recover", str(run_dir), cwd=tmp_path)  # the folder the command printed
     assert again.returncode == 1, again.stderr
     [line] = errors(again)
     assert "already recovered" in line and "ended normally" not in line, line
+    summary = json.loads((run_dir / "summary.json").read_text())  # the run's, and its scenario's index
+    assert summary["run"] == "killed" and summary["complete"] is False and summary["runs"]["killed"]["dir"] == "."
 
-    for folder in (run_dir, run_dir.parent, run_dir.parent.parent):  # the run's, the scenario's, the command's
+    for folder in (run_dir, tmp_path):  # the folder the command printed, and one above it
         res = scotch_yoke("report", str(folder), cwd=tmp_path)
         assert res.returncode == 0 and not errors(res), res.stderr[-3000:]
-    report = (run_dir.parent / "report.md").read_text()
+    report = (run_dir / "report.md").read_text()
     assert "recovered: the run was killed" in report, report
     assert (run_dir / "fig8_speed.png").is_file()  # drawn from the recovered run.mcap

@@ -8,7 +8,7 @@ from hypothesis import given, seed, settings
 from hypothesis import strategies as st
 
 from scotch_yoke_sim.config.changes import apply_settings, parse_setting, with_changes
-from scotch_yoke_sim.config.scenario import ScenarioError, load
+from scotch_yoke_sim.config.scenario import ScenarioError, from_dict, load
 from scotch_yoke_sim.model import resources
 
 CLOSED = load(resources.shipped_scenarios()["paper_closed_loop"])
@@ -42,14 +42,31 @@ def test_settings_apply_in_order_and_derive_again():
     assert apply_settings(CLOSED, []) is CLOSED
 
 
-def test_an_invalid_result_names_the_file_and_the_options():
+def test_an_invalid_result_names_the_shipped_scenario_by_its_name_and_the_options():
     with pytest.raises(ScenarioError) as err:
         apply_settings(CLOSED, ["run.duration=-1"])
-    assert str(err.value).startswith(f"{CLOSED.source} with --set run.duration=-1: [run] duration = -1 is not allowed")
-    with pytest.raises(ScenarioError, match=r"with --duration 2: \[run\] friction_start = 4.0 is not allowed"):
-        apply_settings(CLOSED, [], duration=2.0)
+    assert str(err.value).startswith("paper_closed_loop with --set run.duration=-1: [run] duration = -1 is not allowed")
+    with pytest.raises(ScenarioError, match=r"^paper_closed_loop with --set run.friction_start=3 --duration 2: \[run\] "
+                                            r"friction_start = 3.0 is not allowed: must be before the end"):
+        apply_settings(CLOSED, ["run.friction_start=3"], duration=2.0)  # stated with the change: refused
     with pytest.raises(ScenarioError, match=r'did you mean "yoke_mass"'):
         apply_settings(CLOSED, ["params.yoke_mas=6"])
+
+
+def test_a_duration_shortened_past_the_friction_start_runs_without_friction_and_says_so():
+    s = apply_settings(CLOSED, [], duration=2.0)
+    assert s.loop.duration == 2.0 and s.loop.friction_start is None and s.friction_cut == 4.0
+    (note,) = s.notes
+    assert "friction_start = 4 s, after the run's end (duration = 2 s): this run has none" in note
+    assert "--set run.friction_start=1" in note and s.resolved()["notes"] == [note]
+    assert with_changes(s, {"params.yoke_mass": 6.0}).notes == (note,)  # a further change keeps it
+    back = apply_settings(s, [], duration=20.0)  # long enough again: the file's friction is back
+    assert back.loop.friction_start == 4.0 and back.notes == () and "notes" not in back.resolved()
+    assert apply_settings(s, ["run.friction_start=1"]).loop.friction_start == 1.0
+    with pytest.raises(ScenarioError, match=r"\[run\] friction_start = 5.0 is not allowed"):  # a file stating both
+        from_dict({"scenario": {"name": "x", "kind": "closed-loop"}, "run": {"duration": 2.0, "friction_start": 5.0}})
+    unstated = from_dict({"scenario": {"name": "x", "kind": "closed-loop"}, "run": {"duration": 2.0}})
+    assert unstated.loop.friction_start is None and unstated.friction_cut == 4.0  # the default 4 s: not a dead end
 
 
 def test_with_changes_removes_fields_and_tables():

@@ -71,7 +71,7 @@ def test_the_command_warns_and_exits_1_when_a_verdict_is_not_the_expected_one(tm
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 1, proc.stderr
     assert "WARNING: swing/swing: verdict oscillating, expected settled" in proc.stdout
-    summary = json.loads((out / "swing" / "swing" / "summary.json").read_text())
+    summary = json.loads((out / "summary.json").read_text())  # one run: in --out itself
     assert summary["complete"] is True and summary["verdict"] == "oscillating" and summary["as_expected"] is False
     scenario.write_text(scenario.read_text().replace('kind = "closed-loop"', 'kind = "closed-loop"\nexpected = "oscillating"'))
     proc = subprocess.run([sys.executable, "-m", "scotch_yoke_sim", "run", str(scenario), "--out", str(tmp_path / "again"),

@@ -196,7 +196,7 @@ def test_files_with_connect_equal_those_without(tmp_path: Path) -> None:
             same_recording(Rrd(live / name), Rrd(plain / name), same_run=False)
         elif not name.endswith((".png", ".html")):  # images and their page carry matplotlib's metadata
             assert a == b, name
-    same_recording(Rrd(save), Rrd(live / "live" / "live" / "run.rrd"))
+    same_recording(Rrd(save), Rrd(live / "run.rrd"))  # one run: in --out itself
 
 
 # --- a port held by another program (issue 18, defect 8) ---------------------------------------

@@ -308,7 +308,7 @@ def test_a_burst_of_signals_ends_the_command_once_without_a_traceback(tmp_path):
     neither kill the process nor print a traceback."""
     out = tmp_path / "o"
     proc = start("-m", "scotch_yoke_sim", "run", str(closed_loop(tmp_path, "long", 60.0)), "--out", str(out))
-    run_dir = out / "long" / "long"
+    run_dir = out  # one scenario of one run: its files in --out itself
     part = run_dir / "run.mcap.part"
     wait_until(lambda: size(part) > 0, proc, "a run.mcap.part")
     sent = 0
