@@ -7,8 +7,10 @@
     sweep = sy.run_sweep(sy.load_scenario("my_sweep.toml"))   # -> SweepResult (a table)
 
 Runs go through the same functions as `scotch-yoke run` (scenario validation and
-`check_command`, the output folder's preflight, `study.run_scenario`, the batched runner and
-Dask), so a run from Python writes the same folder as the command. Errors are raised, never
+`check_command`, the output folder's preflight, `runner.folders.run_into_folders`, the batched
+runner and Dask), so a run from Python writes the same files as the command; its `out` is a
+parent folder, holding out/<scenario>/ as a study's folder does (`scotch-yoke run NAME --out D`
+writes one scenario into D itself). Errors are raised, never
 printed: ScenarioError (a field that is not allowed, naming it and what is allowed),
 OutputError (an output folder that cannot take the scenario), LiveError (a live target that
 cannot be used); in each case nothing has run or been written.
@@ -147,8 +149,9 @@ def compile_model(scenario: Scenario | str | Path | Mapping[str, Any], case: str
 
 def run_scenario(scenario: Scenario | str | Path | Mapping[str, Any], *, out: str | Path | None = None, record: bool = True,
         live: LiveOption = False, log: Callable[[str], None] | None = None) -> Result:
-    """Run a scenario (no sweep: see run_sweep): into `out`/<scenario>/ as `scotch-yoke run` does,
-    or, with `out` None, in memory only (nothing written anywhere; `folder` and `paths` empty).
+    """Run a scenario (no sweep: see run_sweep): into `out`/<scenario>/ (its runs' folders inside,
+    as in a study's folder), or, with `out` None, in memory only (nothing written anywhere;
+    `folder` and `paths` empty).
 
     out: the output folder (e.g. "logs/try"); it must not hold the scenario yet. None: no files.
     record: write run.mcap and run.rrd (the command's --no-record is record=False); needs `out`.

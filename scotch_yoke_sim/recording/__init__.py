@@ -26,7 +26,8 @@ from .viewer import view
 from .registry import make_recorders, recorder_names, register_recorder, unregister_recorder
 
 register_recorder("mcap", lambda folder, live_url: McapRecorder(folder.mcap_path, foxglove_layout=folder.path(LAYOUT_NAME)))
-register_recorder("rerun", lambda folder, live_url: RerunRecorder(folder.rrd_path, live_url=live_url))
+register_recorder("rerun", lambda folder, live_url: RerunRecorder(folder.rrd_path, live_url=live_url,
+                                                                   recording_name=folder.run_name))
 
 __all__ = [
     "DEFAULT_RECORD_RATE_HZ",

@@ -215,7 +215,8 @@ def recover(run_dir: Path | str, figures_from_columns: FiguresFromColumns | None
     stats = repair_mcap(mcap_part, folder.mcap_path, status)
     columns = read_columns(folder.mcap_path)
     mjcf, scenario, geometry, has_controller = _file_info(folder.mcap_path)
-    _rebuild_rrd(folder, columns, mjcf, scenario, geometry, has_controller, stats["reason"])
+    name = recovered_run_name(run_dir, scenario.get("name"))
+    _rebuild_rrd(RunFolder(run_dir, name), columns, mjcf, scenario, geometry, has_controller, stats["reason"])
 
     figures: dict[str, Any] = {}
     figures_error = None
@@ -228,7 +229,7 @@ def recover(run_dir: Path | str, figures_from_columns: FiguresFromColumns | None
     recorded = {"t_start_s": float(t[0]) if len(t) else None, "t_end_s": float(t[-1]) if len(t) else None,
                 "rows": int(len(t)), "messages": stats["messages"]}
     summary = run_summary(
-        scenario=scenario.get("name"), run=recovered_run_name(run_dir, scenario.get("name")), complete=False, reason=stats["reason"], verdict="incomplete",
+        scenario=scenario.get("name"), run=name, complete=False, reason=stats["reason"], verdict="incomplete",
         expected=scenario.get("expected"), as_expected=False,  # a killed run is never what was expected
         figures=figures, recorded=recorded, figures_error=figures_error)
     write_run_summary(folder, summary)
@@ -253,7 +254,7 @@ def _rebuild_rrd(folder: RunFolder, columns: dict[str, np.ndarray], mjcf: str, s
 
     tmp = folder.dir / "run.recovered.rrd"
     remove_segments(segments_folder(tmp))  # left by a recovery that was itself killed
-    rec = RerunRecorder(tmp)
+    rec = RerunRecorder(tmp, recording_name=folder.run_name)
     try:
         rec.open(mjcf_xml=mjcf, scenario=scenario, geometry=geometry, has_controller=has_controller)
         n = len(columns["t"])

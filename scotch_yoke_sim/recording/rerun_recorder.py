@@ -54,7 +54,8 @@ class RerunRecorder(PartFileRecorder):
     Implements the Recorder protocol: open(...), write(chunk) many times, close(...).
     `live_url`: a Rerun gRPC proxy URL (recording.live) that gets the same stream as the file,
     as it is written (every batch), for watching the run while it goes; the file is unchanged.
-    A live viewer that goes away does not stop or slow the run.
+    A live viewer that goes away does not stop or slow the run. `recording_name`: the name the
+    viewer shows, the run's (default: the name of the folder the file is in).
     `spring_force_scale` [N]: the force drawn fully red; by default the springs'
     force at full stroke, estimated from the data (force / compression times
     the crank length), or the largest force seen so far when that fails.
@@ -72,8 +73,10 @@ class RerunRecorder(PartFileRecorder):
         recording_id: str | None = None,
         flush_timeout_s: float = 120.0,
         live_url: str | None = None,
+        recording_name: str | None = None,
     ) -> None:
         super().__init__(path)
+        self.recording_name = recording_name  # the run's name (default: its folder's)
         self.application_id = application_id
         self.recording_id = recording_id or str(uuid.uuid4())
         self.pose_rate_hz = pose_rate_hz
@@ -115,7 +118,7 @@ class RerunRecorder(PartFileRecorder):
         if self.live_url:  # the live sink beside the file's: everything below goes to both
             rec.set_sinks(self._stream, rr.GrpcSink(self.live_url))
         rec.send_recording_start_time_nanos(time.time_ns())
-        rec.send_recording_name(self.path.parent.name or self.path.stem)
+        rec.send_recording_name(self.recording_name or self.path.parent.name or self.path.stem)
         rec.send_blueprint(build_blueprint(self._has_controller), make_active=True, make_default=True)
         self._series = series(self._has_controller)
         self._log_static(mjcf_xml, scenario_json)

@@ -210,9 +210,16 @@ def to_json(obj: Any) -> str:
 
 @dataclass(frozen=True)
 class RunFolder:
-    """The folder of one run. Paths: `dir`, `mcap_path` (run.mcap), `rrd_path` (run.rrd)."""
+    """The folder of one run. Paths: `dir`, `mcap_path` (run.mcap), `rrd_path` (run.rrd); `name`:
+    the run's name where the folder has another (`own`: a command's output folder), else ""."""
 
     dir: Path
+    name: str = ""
+
+    @property
+    def run_name(self) -> str:
+        """The run's name: `name`, or the folder's."""
+        return self.name or self.dir.name
 
     @property
     def mcap_path(self) -> Path:
@@ -268,8 +275,8 @@ class RunFolder:
         return cls(run_dir)
 
     @classmethod
-    def own(cls, folder: Path | str) -> RunFolder:
-        """`folder` itself as the run's folder: a command's output folder that holds one run
+    def own(cls, folder: Path | str, name: str) -> RunFolder:
+        """`folder` itself as the folder of run `name`: a command's output folder that holds one run
         (made if missing, as `create` makes `out_dir`). RecordingError naming the path when it
         is not a folder, is not writable, or holds a run already (its scenario.json, summary.json
         or a recording); what this call made is removed again then."""
@@ -286,7 +293,7 @@ class RunFolder:
         except RecordingError:
             _rmdirs(made)
             raise
-        return cls(folder)
+        return cls(folder, name)
 
     def write_json(self, name: str, obj: Any) -> Path:
         """Write `obj` as JSON to `name` in the run folder, atomically. Returns the path."""

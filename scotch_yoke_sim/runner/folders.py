@@ -176,7 +176,7 @@ def run_into_folders(scenario: Scenario, out: Path, record: bool = True, log=pri
             alone = own_folder and not scenario.sweep  # one run: its folder is the scenario's
             for name, variant in scenario.variants():
                 signals.check()  # a signal held while the last run's files were written stops here
-                folder = RunFolder.own(base) if alone else RunFolder.create(base, name)
+                folder = RunFolder.own(base, name) if alone else RunFolder.create(base, name)
                 if not outcome.runs and not alone:
                     atomic_write_bytes(base / "scenario.json", (to_json(scenario.resolved()) + "\n").encode())
                 run_json = variant.resolved()

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from support import Rrd
 
 from scotch_yoke_sim.cli.main import main
 
@@ -57,6 +58,7 @@ def test_a_newcomers_first_hour_a_short_paper_run_opened_in_view_and_report(tmp_
     assert "D_hat_vs_friction" not in figures and "why_null" not in summary  # nothing made up, no empty window
     assert all(v is not None for v in figures.values()), summary["not_finite"]
     assert abs(figures["t_end"] - 2.0) < 1e-3 and summary["runs"]["paper_closed_loop"]["dir"] == "."
+    assert Rrd(folder / "run.rrd").static["/__properties"]["RecordingInfo:name"] == [["paper_closed_loop"]]  # the run's
     resolved = json.loads((folder / "scenario.json").read_text())
     assert resolved["run"]["duration"] == 2.0 and resolved["run"]["friction_start"] is None
     assert resolved["notes"] == [note] and f"Note: {note}" in (folder / "report.md").read_text()
