@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import RecordingError
 from ..config.limits import NAME_RULE, safe_name
-from ..model.trace import COLUMNS
+from ..model.trace import validate_chunk
 
 MCAP_NAME = "run.mcap"
 RRD_NAME = "run.rrd"
@@ -383,25 +383,3 @@ def _remove_tree(d: Path) -> None:
         d.rmdir()
     except OSError:
         pass
-
-
-def validate_chunk(chunk: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The trace columns of `chunk` (shared by the recorders) as float64 arrays of one length.
-
-    Extra keys are ignored; a missing column or a wrong per-sample shape is a ValueError.
-    """
-    missing = [c.name for c in COLUMNS if c.name not in chunk]
-    if missing:
-        raise ValueError(f"chunk lacks trace columns: {', '.join(missing)}")
-    out: dict[str, np.ndarray] = {}
-    n = None
-    for c in COLUMNS:
-        a = np.asarray(chunk[c.name], dtype=np.float64)
-        if a.shape[1:] != c.shape:
-            raise ValueError(f"column {c.name}: per-sample shape {a.shape[1:]}, expected {c.shape}")
-        if n is None:
-            n = a.shape[0]
-        elif a.shape[0] != n:
-            raise ValueError(f"column {c.name} has {a.shape[0]} rows, column t has {n}")
-        out[c.name] = a
-    return out
