@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import textwrap
 from pathlib import Path
 
 from .console import Console
@@ -67,6 +68,7 @@ WRITES_STUDY = ("report.md", "*.parquet", "*.csv", "*.png", "*.json")
 def epilog(codes: tuple[str, ...], writes: tuple[str, ...]) -> str:
     """A command's --help epilog: the files it writes (none: it prints only), then its exit codes."""
     files = f"writes (into its folder): {', '.join(writes)}" if writes else "writes no file: it prints only"
+    files = textwrap.fill(files, width=100, subsequent_indent="  ", break_on_hyphens=False)
     ordered = sorted(codes, key=lambda line: int(line.split()[0]))
     return files + "\n\nexit codes:\n" + "\n".join(f"  {line}" for line in ordered)
 
@@ -115,7 +117,8 @@ def change_options(p: argparse.ArgumentParser, which: str = "") -> None:
 def output_options(p: argparse.ArgumentParser) -> None:
     # SUPPRESS: an option given before the subcommand is not reset by the subcommand's default
     p.add_argument("--out", type=Path, default=argparse.SUPPRESS,
-                   help="output folder, which must not hold these scenarios yet (default: logs/<date-time>-<name>)")
+                   help="output folder: one scenario's files go right into it (new or empty), several scenarios' "
+                        "into a folder each, which it must not hold yet (default: logs/<date-time>-<name>)")
     p.add_argument("--no-record", action="store_true", default=argparse.SUPPRESS, help="skip the MCAP and Rerun recordings")
     live = p.add_mutually_exclusive_group()
     live.add_argument("--live", action="store_true", default=argparse.SUPPRESS,

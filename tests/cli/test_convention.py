@@ -66,8 +66,8 @@ def test_help_says_each_default_once_no_line_twice_and_only_files_the_command_wr
     codes = text[text.index("exit codes:"):]
     named = set(FILE.findall(codes))
     assert all(any(fnmatch.fnmatch(f, w) for w in command.writes) for f in named), (named, command.writes)
-    writes = next(line for line in text.splitlines() if line.startswith("writes"))
-    assert writes.endswith(", ".join(command.writes) if command.writes else "it prints only")
+    writes = " ".join(text[text.index("\nwrites "):text.index("\n\nexit codes:")].split())
+    assert writes.endswith(", ".join(command.writes) if command.writes else "it prints only"), writes
 
 
 def test_design_help_names_no_file_and_the_bare_commands_help_is_the_studys(capsys, monkeypatch):
