@@ -58,13 +58,14 @@ def start_live(live, console: Console) -> tuple[str | None, bool]:
 
 
 def execute(name: str, scenarios, out: Path | None, record: bool, console: Console, study: bool = False,
-            live=None) -> int:
+            live=None, alone: bool = True) -> int:
     """Run the scenarios into `out` (default logs/<date-time>-<name>); return the exit code.
     `live`: a recording.live.LiveRequest, started after the folder is checked and before
-    anything runs (exit 2 if it cannot be used); every run's Rerun recording streams to it."""
+    anything runs (exit 2 if it cannot be used); every run's Rerun recording streams to it.
+    One scenario of a `run` goes into `out` itself, unless not `alone` (sweeps share `out`)."""
 
     out = out or default_out(name)
-    own = not study and len(scenarios) == 1  # one scenario: its files in `out` itself
+    own = alone and not study and len(scenarios) == 1  # one scenario: its files in `out` itself
     try:
         lock = claim(out, [] if own else [sc.name for sc in scenarios], f"run {name}", own=own)
     except FolderRefused as exc:

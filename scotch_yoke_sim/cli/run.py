@@ -100,7 +100,7 @@ def _run_batched(args, console, live=None) -> int:
     code = 0
     say_notes(sweeps, console)  # the single runs' are said by execute
     if singles:
-        code = execute(name, singles, out, not no_record, console, live=live)
+        code = execute(name, singles, out, not no_record, console, live=live, alone=not sweeps)
         if code not in (0, 1):  # refused, interrupted, a full disk: the sweeps do not start
             return code
     if sweeps:

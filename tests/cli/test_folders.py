@@ -142,3 +142,15 @@ def test_a_figure_whose_window_holds_no_sample_is_null_with_the_reason(tmp_path)
         assert summary["figures"][name] is None and summary["not_finite"][name] == "nan"
         assert summary["why_null"][name].endswith("the run ends at t = 0.4999 s"), summary["why_null"]
     assert summary["figures"]["speed_mean_last_s"] is not None and "speed_mean_last_s" not in summary["why_null"]
+
+
+def test_a_scenario_run_beside_a_sweep_gets_a_folder_of_its_own(tmp_path):
+    """`run LOOP SWEEP`: two scenarios share --out, so each has its folder (the single one is not
+    spread over the sweep's)."""
+    (tmp_path / "loop.toml").write_text(SHORT_LOOP)
+    (tmp_path / "swept.toml").write_text(SWEEP)
+    out = tmp_path / "out"
+    assert main(["run", str(tmp_path / "loop.toml"), str(tmp_path / "swept.toml"), "--no-record", "--threads", "1",
+                 "--out", str(out), "-q"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["loop", "swept"]
+    assert (out / "loop" / "loop" / "summary.json").is_file() and (out / "swept" / "swept.parquet").is_file()
