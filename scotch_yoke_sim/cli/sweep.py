@@ -104,6 +104,7 @@ def _sweeps(scenarios, out, console, workers, scheduler, chunk_size, threads, re
     if no_live:
         return 2
     failed = 0
+    done: list[dict] = []  # the --json document's sweeps
     for s in scenarios:
         check_path_name(s.name, "scenario name")
         try:
@@ -128,7 +129,9 @@ def _sweeps(scenarios, out, console, workers, scheduler, chunk_size, threads, re
             console.warning(f"{s.name}/{r.name}: verdict {r.verdict}, expected {s.expected}")
         console.result(f"{s.name}, its variants:\n{variants_text(table, s.kind)}")
         console.result(f"{s.name}, the extremes over its {len(table)} variants:\n{summary_table(table)}")
-        console.result(f"{s.name}: {verdict_line(table, s.expected)}; table {parquet} and {csv.name}")
+        done.append({"name": s.name, "dir": str(sweep.folder), "table": str(parquet), "csv": str(csv),
+                     "report": str(sweep.folder / "report.md"), "expected": s.expected, "variants": len(table),
+                     "as_expected": len(table) - len(bad), "verdicts": {r.name: r.verdict for r in table}})
         if record.get(s.name):
             _record(s, record[s.name], out, console, live_url)
             try:  # the report again, with the recorded variants' results
@@ -138,6 +141,8 @@ def _sweeps(scenarios, out, console, workers, scheduler, chunk_size, threads, re
                 console.error(f"{s.name}: its report could not be written again with the recorded variants: {exc}")
                 return 1
         console.info(f"{s.name}: report {sweep.folder / 'report.md'} (and report.html beside it)")
+        console.final(f"{s.name}: {verdict_line(table, s.expected)}; table {parquet} and {csv.name}")
+    console.document({"out": str(out), "sweeps": done})
     return 1 if failed else 0
 
 

@@ -8,6 +8,7 @@ import copy
 import tomllib
 from typing import Any, Mapping, Sequence
 
+from .files import shown
 from .scenario import Scenario, ScenarioError, from_dict
 from .tables import check_nesting
 
@@ -18,8 +19,13 @@ def with_changes(scenario: Scenario, changes: Mapping[str, Any], source: str | N
 
     `changes`: {"table.key": value}, e.g. {"params.yoke_mass": 7.0, "run.duration": 0.5}; a value
     None removes the field (back to its default); a key without a dot replaces or, with None,
-    removes a whole table ({"sweep": None}: no sweep)."""
+    removes a whole table ({"sweep": None}: no sweep).
+
+    A shortened run.duration that leaves friction_start (the file's, or the default 4 s) at or
+    after the new end is not refused: that run has no friction, and the scenario's `notes` say
+    so (config.tables.parse_loop); a friction_start changed here too must be before the end."""
     source = scenario.source if source is None else source
+    late = "run.friction_start" not in changes and ("run.duration" in changes or scenario.friction_cut is not None)
     raw = scenario.tables()
     for target, value in changes.items():
         if not isinstance(target, str) or not target or target.startswith(".") or target.endswith("."):
@@ -39,7 +45,7 @@ def with_changes(scenario: Scenario, changes: Mapping[str, Any], source: str | N
             entries.pop(key, None)
         else:
             entries[key] = copy.deepcopy(value)
-    return from_dict(raw, source=source, batched=True)
+    return from_dict(raw, source=source, batched=True, late_friction=late)
 
 
 def parse_setting(text: str) -> tuple[str, Any]:
@@ -64,7 +70,7 @@ def parse_setting(text: str) -> tuple[str, Any]:
 
 def apply_settings(scenario: Scenario, settings: Sequence[str], duration: float | None = None) -> Scenario:
     """The scenario with the commands' `--set` assignments (in order) and `--duration` applied;
-    unchanged without them. Errors name the file and the options."""
+    unchanged without them. Errors name the file (a shipped one by its name) and the options."""
     changes = dict(parse_setting(s) for s in settings)
     said = [f"--set {s}" for s in settings]
     if duration is not None:
@@ -72,7 +78,7 @@ def apply_settings(scenario: Scenario, settings: Sequence[str], duration: float 
         said.append(f"--duration {duration:g}")
     if not changes:
         return scenario
-    return with_changes(scenario, changes, source=f"{scenario.source} with {' '.join(said)}")
+    return with_changes(scenario, changes, source=f"{shown(scenario.source)} with {' '.join(said)}")
 
 
 __all__ = ["apply_settings", "parse_setting", "with_changes"]

@@ -8,6 +8,8 @@ most the `.part` file behind, never a file under its final name.
 
 `RunFolder.create` checks up front that the run folder can be made and written
 to, and leaves nothing behind when it cannot (not even the run folder).
+`RunFolder.own` makes a command's output folder itself the run's folder (a
+single run: its files where the command says they are), on the same terms.
 
 Names of run folders and of the files in them are single, plain path components
 (`check_path_name`: no separators, no '.' or '..', no control or bidi
@@ -30,7 +32,7 @@ import numpy as np
 
 from ..errors import RecordingError
 from ..config.limits import NAME_RULE, safe_name
-from ..model.trace import COLUMNS
+from ..model.trace import validate_chunk
 
 MCAP_NAME = "run.mcap"
 RRD_NAME = "run.rrd"
@@ -208,9 +210,16 @@ def to_json(obj: Any) -> str:
 
 @dataclass(frozen=True)
 class RunFolder:
-    """The folder of one run. Paths: `dir`, `mcap_path` (run.mcap), `rrd_path` (run.rrd)."""
+    """The folder of one run. Paths: `dir`, `mcap_path` (run.mcap), `rrd_path` (run.rrd); `name`:
+    the run's name where the folder has another (`own`: a command's output folder), else ""."""
 
     dir: Path
+    name: str = ""
+
+    @property
+    def run_name(self) -> str:
+        """The run's name: `name`, or the folder's."""
+        return self.name or self.dir.name
 
     @property
     def mcap_path(self) -> Path:
@@ -264,6 +273,27 @@ class RunFolder:
                     pass
             raise
         return cls(run_dir)
+
+    @classmethod
+    def own(cls, folder: Path | str, name: str) -> RunFolder:
+        """`folder` itself as the folder of run `name`: a command's output folder that holds one run
+        (made if missing, as `create` makes `out_dir`). RecordingError naming the path when it
+        is not a folder, is not writable, or holds a run already (its scenario.json, summary.json
+        or a recording); what this call made is removed again then."""
+        folder = Path(folder)
+        made = _make_dirs(folder)
+        held = [n for n in ("scenario.json", "summary.json", MCAP_NAME, RRD_NAME) if (folder / n).exists()]
+        try:
+            if held:
+                raise RecordingError(f"output folder {folder} holds a run already ({', '.join(held)})", folder)
+            try:
+                _probe_writable(folder)
+            except OSError as exc:
+                raise recording_error("cannot write in the output folder", folder, exc) from exc
+        except RecordingError:
+            _rmdirs(made)
+            raise
+        return cls(folder, name)
 
     def write_json(self, name: str, obj: Any) -> Path:
         """Write `obj` as JSON to `name` in the run folder, atomically. Returns the path."""
@@ -353,25 +383,3 @@ def _remove_tree(d: Path) -> None:
         d.rmdir()
     except OSError:
         pass
-
-
-def validate_chunk(chunk: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The trace columns of `chunk` (shared by the recorders) as float64 arrays of one length.
-
-    Extra keys are ignored; a missing column or a wrong per-sample shape is a ValueError.
-    """
-    missing = [c.name for c in COLUMNS if c.name not in chunk]
-    if missing:
-        raise ValueError(f"chunk lacks trace columns: {', '.join(missing)}")
-    out: dict[str, np.ndarray] = {}
-    n = None
-    for c in COLUMNS:
-        a = np.asarray(chunk[c.name], dtype=np.float64)
-        if a.shape[1:] != c.shape:
-            raise ValueError(f"column {c.name}: per-sample shape {a.shape[1:]}, expected {c.shape}")
-        if n is None:
-            n = a.shape[0]
-        elif a.shape[0] != n:
-            raise ValueError(f"column {c.name} has {a.shape[0]} rows, column t has {n}")
-        out[c.name] = a
-    return out
