@@ -36,6 +36,7 @@ from ..reports import sweep_table as tables
 from ..reports.sweep_report import write_sweep
 from ..reports.sweep_table import Row
 from ..rundir.run_folder import atomic_write_bytes
+from ..sim import interrupts
 
 MANIFEST = "sweep.json"
 
@@ -95,8 +96,9 @@ class CheckpointedSweep:
                 return
             self._parts += 1
             path = self.rows_dir / f"rows-{self._parts:06d}.json"
-            atomic_write_bytes(path, json.dumps([_row_json(r) for r in new]).encode())
-            self._kept.update((r.name, r) for r in new)
+            with interrupts.deferred_interrupts():  # a Ctrl-C between the file and the count would leave
+                atomic_write_bytes(path, json.dumps([_row_json(r) for r in new]).encode())  # kept rows uncounted
+                self._kept.update((r.name, r) for r in new)
 
     def rows(self) -> list[Row]:
         """The kept rows, in the variants' order."""

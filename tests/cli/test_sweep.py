@@ -422,4 +422,4 @@ def test_the_one_by_one_table_shows_the_rail_moment_the_batched_table_has(shippe
         assert want in cells, (figure, want)
     [m03] = [line for line in lines if "|M03|" in line and line.startswith("balanced")]
     assert m03.split()[-3:] == ["2.029e-05", "0.4935", "1.2337"], m03
-    assert "largest \\|M03\\|" in (tmp_path / "one" / "spring_mismatch" / "report.md").read_text()
+    assert "largest \\|M03\\|" in (tmp_path / "one" / "report.md").read_text()  # one scenario: its files in --out

@@ -97,7 +97,7 @@ def same_recording(a: Rrd, b: Rrd, same_run: bool = True) -> None:
         if not same_run and entity == "/__properties":
             assert sa.pop("RecordingInfo:start_time") and sb.pop("RecordingInfo:start_time")
         assert sa == sb, entity
-    assert a.view_names == b.view_names and "Crank speed φ' (Fig. 8)" in a.view_names
+    assert a.view_names == b.view_names and "Crank speed φ' [rad/s] (Fig. 8)" in a.view_names
 
 
 def test_addresses_parsed_or_refused_saying_what_is_allowed() -> None:

@@ -145,7 +145,7 @@ def test_a_sigkilled_run_is_recovered(tmp_path: Path) -> None:
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 0 and "verified without error" in res.stderr, res.stderr[-2000:]
     np.testing.assert_array_equal(rrd.scalars("/plots/speed/dphi"), cols["dphi"])
-    assert "Control u and disturbance d̂ (Fig. 9)" in rrd.view_names
+    assert "Control torque τ and disturbance estimate D̂ [N m] (Fig. 9)" in rrd.view_names
     [(_, event)] = rrd.rows["/events"]
     assert "recovered: the run was killed" in event["TextLog:text"][0]
 

@@ -357,7 +357,7 @@ _FSIZE_SCRIPT = textwrap.dedent(
     folder = RunFolder.create(Path(sys.argv[1]), "run")
     errors = []
     try:
-        folder.write_text("big.txt", "x" * 300_000)
+        folder.write_text("big.txt", "x" * 400_000)
     except RecordingError as e:
         errors.append(str(e))
     for cls in (McapRecorder, RerunRecorder):
@@ -380,7 +380,7 @@ def _limit_file_size() -> None:
     import signal
 
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # write() then fails with EFBIG instead of killing
-    resource.setrlimit(resource.RLIMIT_FSIZE, (250_000, 250_000))  # an RRD opens with ~120 kB
+    resource.setrlimit(resource.RLIMIT_FSIZE, (350_000, 350_000))  # an RRD opens with ~270 kB (the static scene, the blueprint)
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="RLIMIT_FSIZE is POSIX")
