@@ -105,9 +105,9 @@ def _ignore_from_now(signums: list[int]) -> None:
     the signal.signal calls that ignore them; so those calls and a backward jump (where the
     interpreter handles pending signals) are inside the loop below, which drops that OSError and
     ignores them again. Once all are ignored, the system discards new ones before Python sees them."""
-    _restore({s: (lambda signum, frame: None) for s in signums})  # pending ones run a handler that does nothing
     for _ in range(2 * len(signums) + 2):
-        try:
+        try:  # both steps inside: a handler already SIG_IGN (a second call) makes the first raise too
+            _restore({s: (lambda signum, frame: None) for s in signums})  # pending ones run a handler that does nothing
             _restore({s: signal.SIG_IGN for s in signums})
             for _ in range(3):  # a backward jump: the interpreter handles pending signals here
                 pass
