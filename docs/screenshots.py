@@ -12,7 +12,9 @@ the viewer: two identical frames in a row after the recording arrived), never a 
 
 from __future__ import annotations
 
+import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -65,7 +67,8 @@ def main() -> int:
         shutil.copyfile(rrd.parent / "fig8_speed.png", IMAGES / "fig8_speed.png")
         web, grpc = free_port(), free_port()
         viewer = subprocess.Popen([str(Path(sys.executable).parent / "rerun"), "--web-viewer", "--web-viewer-port", str(web),
-                                   "--port", str(grpc), str(rrd)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                   "--port", str(grpc), str(rrd)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                  start_new_session=True)  # `rerun` is a wrapper around the viewer's binary: stop both
         try:
             with sync_playwright() as p:
                 browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS, headless=True)
@@ -78,7 +81,7 @@ def main() -> int:
                 settled_screenshot(page, IMAGES / "rerun.png", VIEWER_TIMEOUT_S)
                 browser.close()
         finally:
-            viewer.terminate()
+            os.killpg(viewer.pid, signal.SIGTERM)
             viewer.wait(timeout=30)
     for name in ("report.png", "rerun.png", "fig8_speed.png"):
         print(IMAGES / name)

@@ -20,30 +20,26 @@ DEPTH = 5
 def folders_below(folder: Path, holds: Callable[[Path], bool], depth: int = DEPTH) -> list[Path]:
     """The folders at most `depth` levels below `folder` (itself included) for which `holds(path)`
     is true, sorted; hidden folders and the segments of recordings are not entered."""
-    found: list[Path] = []
-    top = len(folder.parts)
-    for root, dirs, _ in os.walk(folder):
-        here = Path(root)
-        if holds(here):
-            found.append(here)
-        if len(here.parts) - top >= depth:
-            dirs[:] = []
-        dirs[:] = sorted(d for d in dirs if not d.startswith(".") and not d.endswith(".part") and not d.endswith(".rows"))
-    return sorted(found)
+    return _walk(folder, holds, depth, enter_found=True)
 
 
 def top_folders_below(folder: Path, holds: Callable[[Path], bool], depth: int = DEPTH) -> list[Path]:
     """The folders at most `depth` levels below `folder` (itself included) for which `holds(path)`
     is true and that are inside no other such folder, sorted: a study's or a scenario's folder,
     not the scenario folders within a study."""
+    return _walk(folder, holds, depth, enter_found=False)
+
+
+def _walk(folder: Path, holds: Callable[[Path], bool], depth: int, enter_found: bool) -> list[Path]:
     found: list[Path] = []
     top = len(folder.parts)
     for root, dirs, _ in os.walk(folder):
         here = Path(root)
         if holds(here):
             found.append(here)
-            dirs[:] = []
-            continue
+            if not enter_found:
+                dirs[:] = []
+                continue
         if len(here.parts) - top >= depth:
             dirs[:] = []
         dirs[:] = sorted(d for d in dirs if not d.startswith(".") and not d.endswith(".part") and not d.endswith(".rows"))
