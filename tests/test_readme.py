@@ -77,3 +77,21 @@ def test_readme_tour_commands_that_only_print_run(tmp_path: Path, monkeypatch: p
             ran.append(argv[0])
     assert set(ran) == QUICK, ran
     assert list(tmp_path.iterdir()) == []  # they print; they write nothing
+
+
+def test_what_it_finds_is_what_the_constant_speed_run_measures() -> None:
+    """README's table of results: each simulated cell is the shipped run's figure as printed."""
+    import scotch_yoke_sim as sy
+    from scotch_yoke_sim.metrics.constant_speed import reductions
+
+    text = README.read_text(encoding="utf-8")
+    table = text[text.index("## What it finds"):text.index("## A tour of the commands")]
+    f = {run.name: run.figures for run in sy.run_scenario("paper_constant_speed").runs}
+    red = reductions(f)
+    b, bf = f["balanced"], f["balanced_friction"]
+    cells = [f"{f['unbalanced']['torque_amplitude_sim']:.4f}", f"{b['F01_min_sim']:.4f} to {b['F01_max_sim']:.4f}",
+             f"{b['F21_min_sim']:.4f} to {b['F21_max_sim']:.4f}",
+             f"{bf['torque_mean_sim']:.4f} (range {2 * bf['torque_amplitude_sim']:.0e})".replace("e-05", "e-5"),
+             f"{red['input_torque_sim']:.2f}", f"{red['joint_A_sim']:.2f}"]
+    for cell in cells:
+        assert f"| {cell} |" in table, (cell, table)
