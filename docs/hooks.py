@@ -6,6 +6,8 @@ cannot drift from the options."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 from typing import Any
 
@@ -17,12 +19,21 @@ def command_reference() -> str:
     os.environ["COLUMNS"] = "80"  # argparse wraps to the terminal's width; fixed for the page
     from scotch_yoke_sim.cli import main
 
-    parts = ["## scotch-yoke\n", "```text\n" + main._parser([]).format_help() + "```\n"]
-    for command in main._commands():
-        parser = main._parser([command.name])
-        sub = next(a for a in parser._subparsers._group_actions if a.choices)  # the subcommands
-        parts += [f"## scotch-yoke {command.name}\n", "```text\n" + sub.choices[command.name].format_help() + "```\n"]
+    parts = []
+    for argv in ([], *([c.name] for c in main._commands())):
+        parts += [f"## scotch-yoke {' '.join(argv)}".rstrip() + "\n", "```text\n" + _help(main.main, argv) + "```\n"]
     return "\n".join(parts)
+
+
+def _help(command: Any, argv: list[str]) -> str:
+    """What `scotch-yoke ARGV --help` prints (argparse exits 0 after printing it)."""
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        try:
+            command([*argv, "--help"])
+        except SystemExit as exc:
+            assert exc.code == 0, (argv, exc.code)
+    return out.getvalue()
 
 
 def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:

@@ -168,16 +168,6 @@ def fmt(v: float | str | None) -> str:
     return _fmt(v)
 
 
-def verdict_table(runs: Sequence[tuple[str, str | None, str, bool, str | None]]) -> str:
-    """Markdown table of runs: (name, verdict, expected verdict, finished, reason if not)."""
-    lines = ["| run | verdict | expected | as expected | finished |", "|---|---|---|---|---|"]
-    for name, verdict, expected, complete, reason in runs:
-        ok = "yes" if verdict == expected else "**NO**"
-        finished = "yes" if complete else f"no: {str(reason).splitlines()[0]}"
-        lines.append(f"| {name} | {verdict} | {expected} | {ok} | {finished} |")
-    return "\n".join(lines) + "\n"
-
-
 def markdown_table(rows: Sequence[Row]) -> str:
     """Rows as a Markdown table (report.md); empty analytic or paper columns are left out."""
     keep = _columns(rows)

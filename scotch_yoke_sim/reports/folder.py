@@ -209,9 +209,8 @@ def scenario_blocks(view: ScenarioView, level: int = 1, rel_to: Path | None = No
     vrows = []
     for run in view.runs:
         s = run.summary
-        ok = "yes" if s.get("as_expected") else "**NO**"
         finished = "yes" if s.get("complete") else f"no: {str(s.get('reason')).splitlines()[0]}"
-        vrows.append([run.label, str(s.get("verdict")), str(s.get("expected")), ok, finished])
+        vrows.append(_verdict_cells(run.label, s) + [finished])
     blocks.append(("table", ["run", "verdict", "expected", "as expected", "finished"], vrows, 99))
     for sec in view.sections:
         title = "Results" if sec.title is None or (not view.swept and r["kind"] == "constant-speed") \
@@ -259,10 +258,13 @@ def answer_blocks(views: list[ScenarioView]) -> list[Block]:
     expected = sum(1 for _, s in runs if s.get("as_expected"))
     blocks.append(("h", 2, "Verdicts"))
     blocks.append(("p", f"{expected} of {len(runs)} runs got the verdict their scenario expects."))
-    blocks.append(("table", ["run", "verdict", "expected", "as expected"],
-                   [[name, str(s.get("verdict")), str(s.get("expected")), "yes" if s.get("as_expected") else "**NO**"]
-                    for name, s in runs], 99))
+    blocks.append(("table", ["run", "verdict", "expected", "as expected"], [_verdict_cells(name, s) for name, s in runs], 99))
     return blocks
+
+
+def _verdict_cells(label: str, summary: dict[str, Any]) -> list[str]:
+    """A run's row of a verdict table: label, verdict, expected verdict, whether it is the expected one."""
+    return [label, str(summary.get("verdict")), str(summary.get("expected")), "yes" if summary.get("as_expected") else "**NO**"]
 
 
 def _relpath(p: Path, base: Path) -> str:
