@@ -1,0 +1,227 @@
+"""A duty cycle: the crank speed over one cycle of the machine's work, as holds and ramps.
+
+A duty is a list of points (t [s], w [rad/s]), t rising from 0: between two points of the same
+speed the crank holds it, between two different speeds it ramps linearly; two points at one
+time are a step of the speed. After the last point the speed stays at its last value. It is given in a file's [duty] table,
+
+    [duty]
+    points = [[0, 25.13], [3, 25.13], [3.5, 37.70], [6, 37.70], [6.5, 25.13]]   # (t [s], w [rad/s])
+
+or as a file of the same points (`file = "duty.csv"`, two comma- or space-separated columns t,
+w; a header line and lines starting with # are skipped; a relative path is relative to the file
+that names it). The speed must stay positive (the crank turns one way; a stop has no
+revolutions to weight a bearing's life with).
+
+What a duty gives:
+- `speed(t)`, `angle(t)`, `acceleration(t)`: the crank's motion, phi(t) the exact integral of
+  w(t) from phi = 0 (a closed loop's reference);
+- `mean_square_speed()`: E_t[w^2], time-weighted, exact for linear ramps: a ramp a -> b over T
+  contributes T (a^2 + a b + b^2) / 3. The RMS-optimal spring stiffness of a duty is
+  k = m3 E_t[w^2] (studies.spring_design.rms_optimal_stiffness; docs/studies/drive-sizing.md);
+- `revolutions()`: the crank's revolutions over the duty, int w dt / 2 pi;
+- `operating_points()`: the duty as constant speeds with their times [s], for quasi-static
+  figures (each evaluated by a constant-speed run and weighted by its time, or by its revolutions
+  for a bearing's life): a hold is one point; a ramp is three points at its 3-point Gauss-Legendre
+  nodes, exact for any figure polynomial of degree <= 5 in the ramp's time (the residual torque's
+  mean square (k - m3 w^2)^2 is of degree 4). The quasi-static points leave out the ramps'
+  acceleration torque Delta(phi) phi''; a closed-loop run of the duty has it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..model.params import DESIGN_SPEED_RANGE_RAD_S, finite
+from . import limits
+from .tables import ScenarioError, check_keys, fail
+
+DUTY_KEYS = ("points", "file")
+POINTS_MAX = limits.SWEEP_VALUES_MAX
+"""Most points a duty may have."""
+FILE_MAX_BYTES = 10 * 2**20
+"""Largest duty file read [bytes]."""
+
+_GAUSS_NODES = (0.5 - math.sqrt(15) / 10, 0.5, 0.5 + math.sqrt(15) / 10)
+"""3-point Gauss-Legendre nodes on [0, 1] and their weights (5/18, 8/18, 5/18)."""
+_GAUSS_WEIGHTS = (5 / 18, 8 / 18, 5 / 18)
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """A constant crank speed [rad/s] held for `seconds` [s] of the duty."""
+
+    speed: float
+    seconds: float
+
+    @property
+    def revolutions(self) -> float:
+        """Crank revolutions at this point [-]."""
+        return self.speed * self.seconds / (2 * math.pi)
+
+
+@dataclass(frozen=True)
+class Duty:
+    """A duty cycle: crank speeds [rad/s] at times [s] (see the module docstring); build with
+    `points` (checked) or `from_table`."""
+
+    times: tuple[float, ...]
+    speeds: tuple[float, ...]
+
+    @property
+    def duration(self) -> float:
+        """Length of one cycle [s]: the last point's time."""
+        return self.times[-1]
+
+    @property
+    def speed_range(self) -> tuple[float, float]:
+        """(w_min, w_max) [rad/s] over the duty."""
+        return min(self.speeds), max(self.speeds)
+
+    def speed(self, t: Any) -> Any:
+        """Crank speed w(t) [rad/s] (the first speed before 0, the last after the end; at a step,
+        the speed after it)."""
+        i, slope, dt = self._segment(t)
+        out = np.asarray(self.speeds)[i] + slope * dt
+        return float(out) if out.ndim == 0 else out
+
+    def acceleration(self, t: Any) -> Any:
+        """Crank acceleration w'(t) [rad/s^2]: a ramp's slope, 0 on holds, at steps and outside
+        the duty (at a corner, the slope of the segment that starts there)."""
+        out = self._segment(t)[1]
+        return float(out) if out.ndim == 0 else out
+
+    def angle(self, t: Any) -> Any:
+        """Crank angle phi(t) [rad] from phi(0) = 0: the exact integral of w(t)."""
+        T, w = np.asarray(self.times), np.asarray(self.speeds)
+        at_points = np.concatenate([[0.0], np.cumsum(np.diff(T) * (w[:-1] + w[1:]) / 2)])
+        i, slope, dt = self._segment(t)
+        out = at_points[i] + dt * (w[i] + 0.5 * slope * dt)  # exact for linear w
+        return float(out) if out.ndim == 0 else out
+
+    def _segment(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For each t: the index of the point that starts its segment, the segment's slope
+        [rad/s^2] (0 outside the duty) and the time since that point [s]."""
+        T, w = np.asarray(self.times), np.asarray(self.speeds)
+        dT, dw = np.diff(T), np.diff(w)
+        slopes = np.append(np.divide(dw, dT, out=np.zeros_like(dw), where=dT > 0), 0.0)  # a step: 0
+        t_arr = np.asarray(t, dtype=float)
+        i = np.clip(np.searchsorted(T, t_arr, side="right") - 1, 0, len(T) - 1)
+        slope = np.where(t_arr < 0.0, 0.0, slopes[i])
+        return i, slope, t_arr - T[i]
+
+    def mean_square_speed(self) -> float:
+        """E_t[w^2] [rad^2/s^2] over the cycle, time-weighted (exact: linear ramps)."""
+        total = 0.0
+        for (t0, a), (t1, b) in zip(self._pairs(), self._pairs()[1:]):
+            total += (t1 - t0) * (a * a + a * b + b * b) / 3
+        return total / self.duration
+
+    def revolutions(self) -> float:
+        """Crank revolutions over one cycle [-]."""
+        return float(self.angle(self.duration)) / (2 * math.pi)
+
+    def operating_points(self) -> tuple[OperatingPoint, ...]:
+        """The duty as constant speeds and their times (see the module docstring): holds as one
+        point each, ramps as three Gauss-Legendre points."""
+        out: list[OperatingPoint] = []
+        for (t0, a), (t1, b) in zip(self._pairs(), self._pairs()[1:]):
+            T = t1 - t0
+            if T == 0.0:  # a step
+                continue
+            if a == b:
+                out.append(OperatingPoint(a, T))
+            else:
+                out.extend(OperatingPoint(a + (b - a) * x, T * wt) for x, wt in zip(_GAUSS_NODES, _GAUSS_WEIGHTS))
+        return tuple(out)
+
+    def _pairs(self) -> list[tuple[float, float]]:
+        return list(zip(self.times, self.speeds))
+
+
+def points(values: Any, source: str = "duty") -> Duty:
+    """A Duty from (t [s], w [rad/s]) pairs; ScenarioError naming `source` and the point."""
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__len__"):
+        raise fail(source, "duty", f"points = {values!r} is not allowed: must be a list of [t, w] pairs")
+    if not 2 <= len(values) <= POINTS_MAX:
+        raise fail(source, "duty", f"points: {len(values)} point(s) are not allowed: must be 2 to {POINTS_MAX} "
+                                   "[t, w] pairs (t [s] from 0, w [rad/s])")
+    lo, hi = DESIGN_SPEED_RANGE_RAD_S
+    times: list[float] = []
+    speeds: list[float] = []
+    for i, pt in enumerate(values):
+        where = f"points[{i}] = {pt!r}"
+        if isinstance(pt, (str, bytes)) or not hasattr(pt, "__len__") or len(pt) != 2 or not all(finite(v) for v in pt):
+            raise fail(source, "duty", f"{where} is not allowed: must be a pair of finite numbers [t, w] (t [s], w [rad/s])")
+        t, w = float(pt[0]), float(pt[1])
+        if i == 0 and t != 0.0:
+            raise fail(source, "duty", f"{where} is not allowed: the first point's time must be 0 s")
+        if i > 0 and (t < times[-1] or (t == times[-1] and (i == 1 or times[-2] == t))):
+            raise fail(source, "duty", f"{where} is not allowed: times must increase from a positive first "
+                                       f"hold or ramp (the point before is at t = {times[-1]:g} s; two points "
+                                       "at one time are a step, three are not allowed)")
+        if not lo <= w <= hi:
+            raise fail(source, "duty", f"{where} is not allowed: the speed must be within [{lo:g}, {hi:g}] rad/s "
+                                       "(the crank turns one way)")
+        if t > limits.DURATION_MAX_S:
+            raise fail(source, "duty", f"{where} is not allowed: a duty lasts at most {limits.DURATION_MAX_S:g} s")
+        times.append(t)
+        speeds.append(w)
+    return Duty(tuple(times), tuple(speeds))
+
+
+def from_table(table: Mapping[str, Any], source: str, folder: Path | None = None) -> Duty:
+    """The duty of a file's [duty] table: `points` or `file` (relative to `folder`, the folder
+    of the file that names it); ScenarioError naming `source`, the table and the field."""
+    if not isinstance(table, Mapping):
+        raise ScenarioError(f"{source}: [duty] must be a table, got {table!r}")
+    check_keys(dict(table), DUTY_KEYS, source, "duty")
+    if ("points" in table) == ("file" in table):
+        raise fail(source, "duty", "give either points = [[t, w], ...] or file = \"PATH\" (a CSV of t [s], w [rad/s]), "
+                                   "not both or neither")
+    if "points" in table:
+        return points(table["points"], source)
+    name = table["file"]
+    if not isinstance(name, str) or not name:
+        raise fail(source, "duty", f"file = {name!r} is not allowed: must be the path of a CSV file of t [s], w [rad/s]")
+    path = Path(name) if folder is None or Path(name).is_absolute() else folder / name
+    return read_file(path, f"{source}: [duty] file = {name!r}")
+
+
+def read_file(path: Path, source: str | None = None) -> Duty:
+    """A duty from a file of t [s], w [rad/s] lines (see the module docstring); ScenarioError
+    naming the file and the line."""
+    where = source or str(path)
+    try:
+        if path.stat().st_size > FILE_MAX_BYTES:
+            raise ScenarioError(f"{where}: larger than {FILE_MAX_BYTES // 2**20} MiB: not a duty file")
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(f"{where}: no such duty file ({path})") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{where}: cannot be read: {exc}") from None
+    pairs: list[list[float]] = []
+    for n, line in enumerate(text.splitlines(), start=1):
+        cells = line.replace(",", " ").split()
+        if not cells or cells[0].startswith("#"):
+            continue
+        try:
+            pairs.append([float(c) for c in cells])
+        except ValueError:
+            if not pairs:  # a header line
+                continue
+            raise ScenarioError(f"{where}: line {n}: {line.strip()!r} is not two numbers t [s], w [rad/s]") from None
+        if len(cells) != 2:
+            raise ScenarioError(f"{where}: line {n}: {line.strip()!r} has {len(cells)} columns: must be two, "
+                                "t [s] and w [rad/s]")
+    return points(pairs, where)
+
+
+def two_speed(w1: float, seconds1: float, w2: float, seconds2: float, ramp_s: float = 0.0) -> Duty:
+    """A duty of two holds, w1 [rad/s] for seconds1 [s], then w2 for seconds2, joined by a ramp of
+    ramp_s [s] (0: a step of the speed)."""
+    return points([[0.0, w1], [seconds1, w1], [seconds1 + ramp_s, w2], [seconds1 + ramp_s + seconds2, w2]])

@@ -1,0 +1,106 @@
+"""The duty cycle: its motion, its time-weighted means and its quasi-static operating points,
+against direct integration; its file and table refused with the field named."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from scotch_yoke_sim.config import duty
+from scotch_yoke_sim.config.tables import ScenarioError
+
+W1, W2 = 8 * math.pi, 12 * math.pi
+PROFILE = [[0, W1], [3, W1], [3.5, W2], [6, W2], [6, 10 * math.pi], [7, 10 * math.pi]]  # a ramp and a step
+
+
+def dense(d: duty.Duty, n: int = 700_001) -> tuple[np.ndarray, np.ndarray]:
+    t = np.linspace(0.0, d.duration, n)
+    return t, d.speed(t)
+
+
+def test_the_angle_is_the_integral_of_the_speed_and_the_acceleration_its_slope():
+    d = duty.points(PROFILE)
+    t, w = dense(d)
+    phi = d.angle(t)
+    assert phi[0] == 0.0
+    assert phi[-1] == pytest.approx(np.trapezoid(w, t), rel=1e-6)  # the grid straddles the step: 1e-5 s x 6 rad/s
+    mid = (t[1:] + t[:-1]) / 2
+    assert np.allclose(np.diff(phi) / np.diff(t), d.speed(mid), rtol=1e-6)
+    assert d.acceleration(3.25) == pytest.approx((W2 - W1) / 0.5)
+    assert d.acceleration(1.0) == 0.0 and d.acceleration(8.0) == 0.0
+    assert d.speed(8.0) == 10 * math.pi and d.speed(-1.0) == W1  # after the end, before the start
+    assert d.angle(8.0) == pytest.approx(d.angle(7.0) + 10 * math.pi)
+    assert d.revolutions() == pytest.approx(phi[-1] / (2 * math.pi))
+
+
+def test_the_mean_square_speed_and_the_operating_points_agree_with_the_integral():
+    d = duty.points(PROFILE)
+    t, w = dense(d)
+    e_w2 = np.trapezoid(w * w, t) / d.duration
+    assert d.mean_square_speed() == pytest.approx(e_w2, rel=1e-6)
+    pts = d.operating_points()
+    assert len(pts) == 1 + 3 + 1 + 1  # hold, ramp at three nodes, hold, hold; the step adds none
+    assert sum(p.seconds for p in pts) == pytest.approx(d.duration, rel=1e-15)
+    # Gauss-Legendre is exact for (k - m3 w^2)^2 over a linear ramp: degree 4 in time
+    k, m3 = 5000.0, 5.0
+    quasi = sum(p.seconds * (k - m3 * p.speed**2) ** 2 for p in pts) / d.duration
+    assert quasi == pytest.approx(np.trapezoid((k - m3 * w * w) ** 2, t) / d.duration, rel=1e-6)
+    assert sum(p.revolutions for p in pts) == pytest.approx(d.revolutions(), rel=1e-12)
+
+
+def test_a_file_of_points_reads_like_the_table(tmp_path: Path):
+    f = tmp_path / "duty.csv"
+    f.write_text("# a duty\nt_s, w_rad_s\n" + "\n".join(f"{t}, {w!r}" for t, w in PROFILE) + "\n", encoding="utf-8")
+    assert duty.from_table({"file": "duty.csv"}, "study.toml", tmp_path) == duty.from_table({"points": PROFILE}, "x")
+
+
+@pytest.mark.parametrize("table, words", [
+    ({}, "either points"),
+    ({"points": PROFILE, "file": "x.csv"}, "not both"),
+    ({"points": [[0, 10.0]]}, "1 point(s)"),
+    ({"points": [[1, 10.0], [2, 10.0]]}, "first point's time must be 0"),
+    ({"points": [[0, 10.0], [2, 10.0], [1, 10.0]]}, "points[2]"),
+    ({"points": [[0, 10.0], [0, 20.0], [1, 20.0]]}, "points[1]"),
+    ({"points": [[0, 10.0], [1, 10.0], [1, 20.0], [1, 30.0]]}, "three are not allowed"),
+    ({"points": [[0, 10.0], [1, -10.0]]}, "turns one way"),
+    ({"points": [[0, 10.0], [1, float("nan")]]}, "finite numbers"),
+    ({"points": [[0, 10.0], [1, True]]}, "finite numbers"),
+    ({"points": [[0, 10.0], [1, 2, 3]]}, "pair"),
+    ({"points": "0,10"}, "list of [t, w] pairs"),
+    ({"file": 3}, "path of a CSV"),
+    ({"file": "missing.csv"}, "no such duty file"),
+    ({"points": PROFILE, "speed": 3}, "speed"),
+])
+def test_bad_tables_are_refused_naming_the_file_table_and_field(tmp_path: Path, table, words):
+    with pytest.raises(ScenarioError) as err:
+        duty.from_table(table, "study.toml", tmp_path)
+    assert "study.toml" in str(err.value) and words in str(err.value)
+
+
+def test_a_bad_line_of_a_file_is_named(tmp_path: Path):
+    f = tmp_path / "duty.csv"
+    f.write_text("t, w\n0, 10\n1, ten\n", encoding="utf-8")
+    with pytest.raises(ScenarioError, match="line 3"):
+        duty.read_file(f)
+    f.write_text("0, 10, 3\n1, 10, 3\n", encoding="utf-8")
+    with pytest.raises(ScenarioError, match="line 1.*two"):
+        duty.read_file(f)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.01, 10.0), st.floats(1.0, 400.0)), min_size=1, max_size=8))
+def test_any_valid_profile_keeps_its_means_consistent(segments):
+    pts, t = [[0.0, segments[0][1]]], 0.0
+    for dt, w in segments:
+        t += dt
+        pts.append([t, w])
+    d = duty.points(pts)
+    lo, hi = d.speed_range
+    assert lo**2 * (1 - 1e-12) <= d.mean_square_speed() <= hi**2 * (1 + 1e-12)
+    assert sum(p.seconds for p in d.operating_points()) == pytest.approx(d.duration, rel=1e-12)
+    assert sum(p.seconds * p.speed**2 for p in d.operating_points()) / d.duration == pytest.approx(
+        d.mean_square_speed(), rel=1e-9)
