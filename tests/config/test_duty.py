@@ -22,12 +22,22 @@ def dense(d: duty.Duty, n: int = 700_001) -> tuple[np.ndarray, np.ndarray]:
     return t, d.speed(t)
 
 
+def integral(f, pts=PROFILE, n: int = 100_001) -> float:
+    """int f(w(t)) dt, segment by segment from the points themselves (a step: no time)."""
+    total = 0.0
+    for (t0, a), (t1, b) in zip(pts, pts[1:]):
+        if t1 > t0:
+            t = np.linspace(t0, t1, n)
+            total += np.trapezoid(f(a + (b - a) * (t - t0) / (t1 - t0)), t)
+    return total
+
+
 def test_the_angle_is_the_integral_of_the_speed_and_the_acceleration_its_slope():
     d = duty.points(PROFILE)
     t, w = dense(d)
     phi = d.angle(t)
     assert phi[0] == 0.0
-    assert phi[-1] == pytest.approx(np.trapezoid(w, t), rel=1e-6)  # the grid straddles the step: 1e-5 s x 6 rad/s
+    assert phi[-1] == pytest.approx(integral(lambda w: w), rel=1e-12)
     mid = (t[1:] + t[:-1]) / 2
     assert np.allclose(np.diff(phi) / np.diff(t), d.speed(mid), rtol=1e-6)
     assert d.acceleration(3.25) == pytest.approx((W2 - W1) / 0.5)
@@ -39,16 +49,14 @@ def test_the_angle_is_the_integral_of_the_speed_and_the_acceleration_its_slope()
 
 def test_the_mean_square_speed_and_the_operating_points_agree_with_the_integral():
     d = duty.points(PROFILE)
-    t, w = dense(d)
-    e_w2 = np.trapezoid(w * w, t) / d.duration
-    assert d.mean_square_speed() == pytest.approx(e_w2, rel=1e-6)
+    assert d.mean_square_speed() == pytest.approx(integral(lambda w: w * w) / d.duration, rel=1e-9)
     pts = d.operating_points()
     assert len(pts) == 1 + 3 + 1 + 1  # hold, ramp at three nodes, hold, hold; the step adds none
     assert sum(p.seconds for p in pts) == pytest.approx(d.duration, rel=1e-15)
     # Gauss-Legendre is exact for (k - m3 w^2)^2 over a linear ramp: degree 4 in time
     k, m3 = 5000.0, 5.0
     quasi = sum(p.seconds * (k - m3 * p.speed**2) ** 2 for p in pts) / d.duration
-    assert quasi == pytest.approx(np.trapezoid((k - m3 * w * w) ** 2, t) / d.duration, rel=1e-6)
+    assert quasi == pytest.approx(integral(lambda w: (k - m3 * w * w) ** 2) / d.duration, rel=1e-9)
     assert sum(p.revolutions for p in pts) == pytest.approx(d.revolutions(), rel=1e-12)
 
 
