@@ -84,7 +84,8 @@ def _cruise(w: Any, T: Any, phi0: Any, t: float) -> Any:
 
 def _ramp(w: Any, T: Any, phi0: Any, s: Any, square: Any) -> tuple[Any, Any, Any]:
     """(phi_R, phi_R', phi_R'') during the ramp, s = t / T in (0, 1); floats or arrays.
-    square(x) = x ** 2 as C pow() computes it (for arrays: np.power with an array exponent)."""
+    square(x) = x * x, for floats and arrays alike (one IEEE multiply: the same on every machine,
+    where pow() is not: numpy's SIMD pow on AVX-512 differs from C's in the last bit)."""
     s2 = s * s
     phi = phi0 + w * T * s2 * s2 * (2.5 - 3.0 * s + s2)
     dphi = w * s2 * s * (10.0 - 15.0 * s + 6.0 * s2)
@@ -93,11 +94,11 @@ def _ramp(w: Any, T: Any, phi0: Any, s: Any, square: Any) -> tuple[Any, Any, Any
 
 
 def _square(x: float) -> float:
-    return x ** 2
+    return x * x
 
 
 def _square_array(x: np.ndarray) -> np.ndarray:
-    return np.power(x, np.full_like(x, 2.0))  # pow(x, 2) as for a float; x * x may differ
+    return x * x
 
 
 def _check_ramp(label: str, value: Any) -> float:
