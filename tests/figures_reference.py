@@ -8,12 +8,13 @@ import math
 
 import numpy as np
 
-from scotch_yoke_sim.model import analytic
+from scotch_yoke_sim.model import analytic, drive_loads
 from scotch_yoke_sim.controllers.metrics import settling_time, speed_dip
 from scotch_yoke_sim.model.trace import in_plane
 
 
-def closed_loop_figures(trace, t_event: float, dt: float, friction_on: bool, window: float = 1.0) -> dict:
+def closed_loop_figures(trace, t_event: float, dt: float, friction_on: bool, window: float = 1.0,
+                        params=None, arms=None) -> dict:
     t, dphi, ref = trace["t"], trace["dphi"], trace["dphi_ref"]
     e = dphi - ref
     n = len(t)
@@ -45,9 +46,41 @@ def closed_loop_figures(trace, t_event: float, dt: float, friction_on: bool, win
         "F21_min_last_s": float(in_plane(trace["F21"][last]).min()),
         "F21_max_last_s": float(in_plane(trace["F21"][last]).max()),
     }
+    if arms is not None:
+        out |= drive_figures(params, trace, slice(0, n), dt, arms)
     if friction_on and out["friction_mean_last_s"] != 0:
         out["D_hat_vs_friction"] = out["D_hat_mean_last_s"] / out["friction_mean_last_s"] - 1
         out["torque_vs_friction"] = -out["torque_mean_last_s"] / out["friction_mean_last_s"] - 1
+    return out
+
+
+def drive_figures(params, trace, sl: slice, dt: float, arms) -> dict:
+    """metrics.drive's figures over rows `sl` of a whole trace, one numpy expression each."""
+    phi, dphi, tau, s, ds = (trace[k][sl] for k in ("phi", "dphi", "tau", "s", "ds"))
+    F01, F21, F23, F03, M03 = (trace[k][sl] for k in ("F01", "F21", "F23", "F03", "M03"))
+    f = trace["spring_force"][sl]
+    upper_push = f[:, 0] + f[:, 1]  # the upper springs push the yoke towards -y, the lower towards +y
+    lower_push = f[:, 2] + f[:, 3]
+    frame_on_parts = F01[:, :2] + F03[:, :2] + np.stack([0 * s, lower_push - upper_push], axis=1)
+    spring_moment = sum(x * (-fi if i < 2 else fi) for i, (x, fi) in enumerate(zip(arms, f.T)))
+    moment = -(-s * F03[:, 0] + M03 + spring_moment + trace["fric_total"][sl])
+    P = tau * dphi
+    revs = np.sum(np.abs(dphi)) * dt / (2 * math.pi)
+    out = {
+        "input_torque_rms": float(np.sqrt(np.mean(tau**2))), "input_torque_peak": float(np.abs(tau).max()),
+        "crank_speed_peak": float(np.abs(dphi).max()), "power_mean": float(P.mean()),
+        "power_peak": float(P.max()), "power_min": float(P.min()), "revolutions": float(revs),
+        "energy_per_rev": float(P.sum() * dt / revs), "regenerated_energy_per_rev": float(P[P < 0].sum() * dt / revs),
+        "slot_sliding_work_per_rev": float(np.sum(np.abs(F23[:, 1] * params.crank_length * np.sin(phi) * dphi)) * dt / revs),
+        "rail_sliding_work_per_rev": float(np.sum((np.abs(F03[:, 0]) + 2 * np.abs(M03) / params.rail_guide_spacing)
+                                                  * np.abs(ds)) * dt / revs),
+        "shaking_force_max": float(in_plane(np.pad(frame_on_parts, ((0, 0), (0, 1)))).max()),
+        "shaking_force_min": float(in_plane(np.pad(frame_on_parts, ((0, 0), (0, 1)))).min()),
+        "shaking_moment_max": float(np.abs(moment).max()),
+    }
+    for j, F in (("O", in_plane(F01)), ("A", in_plane(F21))):
+        for kind, p in (("ball", 3.0), ("roller", 10 / 3)):
+            out[f"bearing_{j}_load_{kind}"] = float((np.sum(F**p * np.abs(dphi)) / np.sum(np.abs(dphi))) ** (1 / p))
     return out
 
 
@@ -56,7 +89,7 @@ def last_cycle(trace, dt: float, speed: float) -> slice:
     return slice(trace.n - n, trace.n)
 
 
-def cycle_figures(params, trace, friction: bool, dt: float) -> dict:
+def cycle_figures(params, trace, friction: bool, dt: float, arms) -> dict:
     sl = last_cycle(trace, dt, params.design_speed)
     phi, dphi, ddphi = trace["phi"][sl], trace["dphi"][sl], trace["ddphi"][sl]
     tau = trace["tau"][sl]
@@ -98,6 +131,8 @@ def cycle_figures(params, trace, friction: bool, dt: float) -> dict:
         "spring_pair_force_max_analytic": float(params.k_active * params.x_max),
         "speed_max_deviation": float(np.max(np.abs(dphi - params.design_speed))),
     }
+    out |= drive_figures(params, trace, sl, dt, arms)
+    out |= {f"{k}_analytic": v for k, v in drive_loads.revolution(params, params.design_speed, friction, arms).items()}
     if friction:
         out |= {
             "friction_mean_sim": float(np.mean(np.abs(fr_sim))),

@@ -61,6 +61,7 @@ FIELDS: dict[str, tuple[str, str, tuple[str, ...]]] = {
     "params.spring_factor_upper_left": (NUMBER, "1", BOTH), "params.spring_factor_upper_right": (NUMBER, "1", BOTH),
     "params.spring_factor_lower_left": (NUMBER, "1", BOTH), "params.spring_factor_lower_right": (NUMBER, "1", BOTH),
     "params.seat_gap_upper": (NUMBER, "m", BOTH), "params.seat_gap_lower": (NUMBER, "m", BOTH),
+    "params.drive_inertia": (NUMBER, "kg m^2", BOTH),
     "numerics.timestep": (RATE, "s", BOTH), "numerics.constraint_timeconst_steps": (NUMBER, "1", BOTH),
     "numerics.impedance": (NUMBER, "1", BOTH),
     "run.cycles": (WHOLE, "1", CS), "run.record_rate_hz": (RATE, "Hz", BOTH),

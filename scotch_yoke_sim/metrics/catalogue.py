@@ -147,6 +147,37 @@ CONSTANT_SPEED = (
     Figure("friction_A_mean_sim", "N m", "mean bearing friction torque at A"),
 )
 
+_DRIVE_SIM = (
+    Figure("input_torque_rms", "N m", "RMS input (motor) torque over the analysed window: a constant-speed run's last "
+                                      "revolution, a closed loop's whole run (metrics.drive)"),
+    Figure("input_torque_peak", "N m", "largest |input torque| over the analysed window"),
+    Figure("crank_speed_peak", "rad/s", "largest |crank speed| over the analysed window"),
+    Figure("power_mean", "W", "mean mechanical input power tau phi' over the analysed window"),
+    Figure("power_peak", "W", "largest input power (motoring) over the analysed window"),
+    Figure("power_min", "W", "smallest input power over the analysed window (< 0: the drive regenerates)"),
+    Figure("energy_per_rev", "J", "input energy per crank revolution, int tau phi' dt over the revolutions"),
+    Figure("regenerated_energy_per_rev", "J", "the negative part of the input energy per revolution, "
+                                              "int min(tau phi', 0) dt over the revolutions"),
+    Figure("shaking_force_max", "N", "largest in-plane force of the moving parts on the frame (bearing O, rail, "
+                                     "spring seats)"),
+    Figure("shaking_force_min", "N", "smallest in-plane force of the moving parts on the frame"),
+    Figure("shaking_moment_max", "N m", "largest |moment about O| of the moving parts on the frame (bearing O with "
+                                        "its friction, rail, spring seats; the motor's stator not included)"),
+    *(Figure(f"bearing_{j}_load_{kind}", "N", f"ISO 281 equivalent load of the {what} bearing {j} as a {kind} "
+                                              f"bearing (p = {p}), revolution-weighted")
+      for j, what in (("O", "crank"), ("A", "pin")) for kind, p in (("ball", "3"), ("roller", "10/3"))),
+    Figure("slot_sliding_work_per_rev", "J", "int |N| |v| dt per revolution in the slot (Archard's wear measure)"),
+    Figure("rail_sliding_work_per_rev", "J", "int |N| |v| dt per revolution at the rail's bushings (Archard's "
+                                             "wear measure)"),
+)
+"""The drive's figures with a closed form at constant speed (model.drive_loads): "<name>_analytic"."""
+DRIVE = (
+    *_DRIVE_SIM,
+    Figure("revolutions", "1", "crank revolutions over the analysed window"),
+)
+DRIVE_ANALYTIC = tuple(Figure(f"{f.name}_analytic", f.unit, f"closed form of {f.name} at constant speed "
+                                                             "(model.drive_loads)") for f in _DRIVE_SIM)
+
 REDUCTIONS = tuple(
     Figure(f"{what}_{kind}", "%", f"reduction of {label} from unbalanced to balanced"
            + (" (closed forms)" if kind == "analytic" else ""))
@@ -154,9 +185,10 @@ REDUCTIONS = tuple(
                         ("input_torque", "the peak input torque (balanced with friction)"))
     for kind in ("sim", "analytic"))
 
-declare(*CLOSED_LOOP, *CONSTANT_SPEED, *REDUCTIONS)
+declare(*CLOSED_LOOP, *CONSTANT_SPEED, *DRIVE, *DRIVE_ANALYTIC, *REDUCTIONS)
 
-BY_KIND: dict[str, tuple[Figure, ...]] = {"closed-loop": CLOSED_LOOP, "constant-speed": CONSTANT_SPEED + REDUCTIONS}
+BY_KIND: dict[str, tuple[Figure, ...]] = {"closed-loop": CLOSED_LOOP + DRIVE,
+                                          "constant-speed": CONSTANT_SPEED + DRIVE + DRIVE_ANALYTIC + REDUCTIONS}
 """The figures a run of each scenario kind makes (a constant-speed one per case, as "<case>.<figure>",
 and its reductions as "reduction.<figure>")."""
 
@@ -185,5 +217,5 @@ _undeclared = [n for names in MAIN.values() for n in names if lookup(n) is None]
 if _undeclared:  # a main figure must be a declared one (its unit, its description)
     raise ValueError(f"main figures not declared in the catalogue: {_undeclared}")
 
-__all__ = ["BY_KIND", "CLOSED_LOOP", "CONSTANT_SPEED", "MAIN", "REDUCTIONS", "TIME_BASES", "Figure", "declare",
+__all__ = ["BY_KIND", "CLOSED_LOOP", "CONSTANT_SPEED", "DRIVE", "DRIVE_ANALYTIC", "MAIN", "REDUCTIONS", "TIME_BASES", "Figure", "declare",
            "declared", "lookup", "main_figures", "split"]

@@ -9,7 +9,8 @@ ramp of a smooth start without friction, or 0. Speed error e = phi' - phi_R' [ra
   and RMS ripple of e, mean speed, torque mean / RMS / peak, friction, D_hat, d_hat, u, the range
   of |F01| and |F21|, and the swing of e (extrema and zero crossings) for the verdict;
 - before the event: RMS of e over [t_event - window, t_event) (or the last window if t_event = 0);
-- the whole run: the peak |tau|.
+- the whole run: the peak |tau|, and the drive's figures (metrics.drive: torque RMS, power,
+  energy, bearing loads, sliding work, shaking force) when given a DriveFigures.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from typing import Mapping
 import numpy as np
 
 from ..model.trace import in_plane
+from .drive import DriveFigures
 from .streaming import BandExit, Crossings, Extrema, Moments
 
 EVENT_FIGURES = ("speed_dip", "speed_dip_rel", "speed_t_dip", "speed_settle_1pct", "speed_settle_0.1pct",
@@ -50,12 +52,13 @@ class ClosedLoopFigures:
 
     n_steps: samples the run is planned to have; dt: their spacing [s]; t_event [s]; window:
     the steady-state window [s]; verdict_band: an extra settling band (relative) to report as
-    `speed_settle_verdict_band`.
+    `speed_settle_verdict_band`; drive: the drive's figures over the whole run (metrics.drive;
+    None for a plant without reactions, the ideal double integrator).
     """
 
     def __init__(self, n_steps: int, dt: float, t_event: float, window: float = 1.0,
-                 verdict_band: float = 0.01) -> None:
-        self.t_event, self.window = t_event, window
+                 verdict_band: float = 0.01, drive: DriveFigures | None = None) -> None:
+        self.t_event, self.window, self.drive = t_event, window, drive
         self.first_last = max(0, n_steps - 1 - int(round(window / dt)))  # first row of the last window
         self.before = (max(0.0, t_event - window), t_event) if t_event > 0 else None
         self.dip = Extrema()
@@ -102,6 +105,8 @@ class ClosedLoopFigures:
         if self.before is not None:
             m = (t < self.before[1]) & (t >= self.before[0])
             self.error_before.add(e[m])
+        if self.drive is not None:
+            self.drive.update(c, start)
 
     def result(self, friction_on: bool) -> dict[str, float]:
         """The figures (rad/s, s, N m, N); `friction_on`: the run had a friction disturbance."""
@@ -147,4 +152,6 @@ class ClosedLoopFigures:
             # the observer's disturbance is the friction torque itself; the drive cancels it
             out["D_hat_vs_friction"] = out["D_hat_mean_last_s"] / out["friction_mean_last_s"] - 1
             out["torque_vs_friction"] = -out["torque_mean_last_s"] / out["friction_mean_last_s"] - 1
+        if self.drive is not None:
+            out |= self.drive.result()
         return out

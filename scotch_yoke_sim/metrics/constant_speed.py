@@ -3,7 +3,9 @@
 The crank is driven at the design speed w; the last full revolution (the last
 round(2 pi / |w| / dt) samples of the planned run) is analysed. Keys ending in `_sim` come from
 the simulation, `_analytic` from the closed forms (scotch_yoke_sim.model.analytic) at the same crank
-angles and speed ([N], [N m], [m], [rad/s]).
+angles and speed ([N], [N m], [m], [rad/s]). The drive's figures (metrics.drive: torque RMS, power,
+bearing loads, sliding work, shaking force) carry no suffix when simulated and `_analytic` for
+their closed forms (model.drive_loads, over the whole revolution at the same speed).
 """
 
 from __future__ import annotations
@@ -13,9 +15,10 @@ from typing import Mapping
 
 import numpy as np
 
-from ..model import analytic
+from ..model import analytic, drive_loads
 from ..model.params import Params
 from ..model.trace import in_plane
+from .drive import DriveFigures
 from .streaming import Extrema, Moments
 
 _EXTREMA = ("tau", "tau_ideal", "F01", "F21", "F01_ideal", "F21_ideal", "F01_err", "F21_err", "F23", "F23_ideal",
@@ -47,6 +50,7 @@ class CycleFigures:
         self.first = n_steps - cycle_rows(n_steps, dt, params.design_speed)
         self.x = {k: Extrema() for k in _EXTREMA}
         self.m = {k: Moments() for k in _MEANS}
+        self.drive = DriveFigures(params, self.first, dt, np.zeros(4) if spring_arms is None else spring_arms)
 
     def update(self, c: Mapping[str, np.ndarray], start: int) -> None:
         """Add a chunk of trace columns whose first row is row `start` of the run."""
@@ -85,6 +89,7 @@ class CycleFigures:
                  "fric_O_abs": np.abs(c["fric_O"][sl]), "fric_A_abs": np.abs(c["fric_A"][sl])}
         for k, m in self.m.items():
             m.add(means[k])
+        self.drive.update(c, start)
 
     def result(self) -> dict[str, float]:
         """The figures of the last revolution (see the module docstring)."""
@@ -117,6 +122,8 @@ class CycleFigures:
             "spring_pair_force_max_analytic": max(analytic.pair_peak_forces(p)),  # k x_max, perfect set
             "speed_max_deviation": mx("speed_dev"),
         }
+        out |= self.drive.result()
+        out |= {f"{k}_analytic": v for k, v in drive_loads.revolution(p, p.design_speed, self.friction, self.arms).items()}
         if self.friction:
             out |= {
                 "friction_mean_sim": mean("fr_sim_abs"),

@@ -15,6 +15,7 @@ import numpy as np
 from ..model.params import from_mapping
 from .closed_loop import ClosedLoopFigures
 from .constant_speed import CycleFigures
+from .drive import DriveFigures
 from ..model.plant import Plant  # the springs' arms, for the rail moment of mismatched springs
 
 
@@ -25,6 +26,7 @@ def figures_from_recording(columns: Mapping[str, np.ndarray], scenario: Mapping[
     if len(t) < 2:
         return {}
     dt = float(t[1] - t[0])
+    raw = {k: v for k, v in scenario.get("params", {}).items() if k != "derived" and v is not None}
     if scenario.get("kind") == "closed-loop":
         run = scenario.get("run", {})
         fs = run.get("friction_start")
@@ -33,10 +35,11 @@ def figures_from_recording(columns: Mapping[str, np.ndarray], scenario: Mapping[
         else:
             t_event = float(run.get("ramp_time", 0.0)) if run.get("reference") == "smooth-start" else 0.0
         band = float(scenario.get("verdict", {}).get("band", 0.01))
-        stream = ClosedLoopFigures(len(t), dt, t_event, 1.0, band)
+        params = from_mapping(raw)
+        drive = None if run.get("plant") == "ideal" else DriveFigures(params, 0, dt, Plant(params).spring_arms)
+        stream = ClosedLoopFigures(len(t), dt, t_event, 1.0, band, drive)
         stream.update(columns, 0)
         return stream.result(fs is not None)
-    raw = {k: v for k, v in scenario.get("params", {}).items() if k != "derived" and v is not None}
     case = scenario.get("case", {})
     params = from_mapping(raw).replace(springs=bool(case.get("springs", raw.get("springs", True))))
 

@@ -43,9 +43,12 @@ SIDES = np.array([1.0 if n.startswith("upper") else -1.0 for n in SPRING_NAMES])
 
 
 def inertia(p: Params, phi: ArrayLike) -> ArrayLike:
-    """Delta(phi) = I_S1 + m1 r_S1^2 + m2 l^2 + m3 l^2 cos^2 phi [kg m^2] (eq. 5, 22-25)."""
-    l = p.crank_length
-    return p.I_S1 + p.crank_mass * p.r_S1**2 + p.block_mass * l**2 + p.yoke_mass * l**2 * np.cos(phi) ** 2
+    """Delta(phi) = I_S1 + m1 r_S1^2 + m2 l^2 + J_d + m3 l^2 cos^2 phi [kg m^2] (eq. 5, 22-25; J_d the
+    drive's inertia on the crank, Params.drive_inertia, 0 in the paper)."""
+    l, c = p.crank_length, np.cos(phi)
+    # squares of the state as one multiply (c * c), as controllers.mechanism: pow() differs by machine
+    return (p.I_S1 + p.crank_mass * p.r_S1**2 + p.block_mass * l**2 + p.drive_inertia
+            + p.yoke_mass * l**2 * (c * c))
 
 
 def inertial_input_torque(p: Params, phi: ArrayLike, speed: float | None = None) -> ArrayLike:
@@ -75,9 +78,9 @@ def residual_torque(p: Params, phi: ArrayLike, dphi: ArrayLike) -> ArrayLike:
     """
     l = p.crank_length
     if p.perfect_springs:
-        return 0.5 * l**2 * np.sin(2 * phi) * (p.k_active - p.yoke_mass * dphi**2)
+        return 0.5 * l**2 * np.sin(2 * phi) * (p.k_active - p.yoke_mass * (dphi * dphi))
     s = l * np.sin(phi)
-    return l * np.cos(phi) * (spring_restoring_force(p, s) - p.yoke_mass * dphi**2 * s)
+    return l * np.cos(phi) * (spring_restoring_force(p, s) - p.yoke_mass * (dphi * dphi) * s)
 
 
 def residual_amplitude(p: Params, speed: ArrayLike) -> ArrayLike:

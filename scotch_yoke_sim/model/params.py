@@ -48,6 +48,9 @@ class Params:
         spring_factor_upper_left, spring_factor_upper_right, spring_factor_lower_left, spring_factor_lower_right:
             each spring's stiffness as a multiple of its nominal k/2 [-], in [0, 10]; 1 (the default) is a perfect spring, 0 a missing one. A left/right
             mismatch gives the yoke a moment that the rail carries (analytic.rail_moment).
+        drive_inertia: J_d, the drive's inertia on the crank [kg m^2]: the motor rotor's (and
+            gearbox's) inertia times the gear ratio squared; MuJoCo's armature on joint O, and part
+            of Delta(phi) for the controller and the closed forms; 0 (the default): the paper's.
         seat_gap_upper, seat_gap_lower: delta, a pair's seat gap [m], |delta| <= crank_length:
             the pair engages when the yoke has moved delta past s = 0 towards it (free length =
             length at s = 0 minus delta). Positive: a dead zone around s = 0 where no spring acts;
@@ -77,6 +80,7 @@ class Params:
     spring_factor_lower_right: float = 1.0
     seat_gap_upper: float = 0.0
     seat_gap_lower: float = 0.0
+    drive_inertia: float = 0.0
 
     def __post_init__(self) -> None:
         _validate(self)
@@ -227,6 +231,9 @@ def _validate(p: Params) -> None:
         lo, hi = INERTIA_RANGE_KG_M2
         v = _number("crank_inertia", p.crank_inertia)
         _check("crank_inertia", v, f"a finite number > 0 within [{lo:g}, {hi:g}] kg m^2, or omitted", lo <= v <= hi)
+    v = _number("drive_inertia", p.drive_inertia)
+    _check("drive_inertia", v, f"a finite number >= 0, at most {INERTIA_RANGE_KG_M2[1]:g} kg m^2 (0: no drive inertia)",
+           0 <= v <= INERTIA_RANGE_KG_M2[1])
     if p.spring_stiffness is not None:
         v = _number("spring_stiffness", p.spring_stiffness)
         _check("spring_stiffness", v, f"a finite number >= 0, at most {STIFFNESS_MAX_N_M:g} N/m, or omitted (eq. 14)",

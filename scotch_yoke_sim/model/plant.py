@@ -119,8 +119,10 @@ class Plant:
         stiffness[self.tendons], lengthspring[self.tendons, 0] = self._spring_k, self._spring_free
         numeric = m.numeric_data.copy()
         numeric[self.friction_numeric:self.friction_numeric + len(FRICTION_FIELDS)] = _numeric(params)
+        armature = m.dof_armature.copy()
+        armature[self.dof_O] = params.drive_inertia  # as build_spec
         self.fields = {"body_mass": mass, "body_ipos": ipos, "body_inertia": inertia, "tendon_stiffness": stiffness,
-                       "tendon_lengthspring": lengthspring, "numeric_data": numeric}
+                       "tendon_lengthspring": lengthspring, "numeric_data": numeric, "dof_armature": armature}
 
     def field(self, name: str) -> np.ndarray:
         """This plant's value of model field `name`: its own (`fields`) or its model's."""
@@ -291,6 +293,8 @@ class Plant:
         buffers["F03"][sl] = sd[:, self._s_force_rail]
         buffers["M03"][sl] = sd[:, self._s_torque_rail][:, 2]
         buffers["tau"][sl] = sd[:, self._s_torque_O][:, 2] - raw.applied[sl]  # drive or motor
+        if self.params.drive_inertia:  # the motor turns its rotor too: the armature's J_d phi'' (not in the sensor)
+            buffers["tau"][sl] += self.params.drive_inertia * raw.qacc[sl, self.dof_O]
         buffers["fric_total"][sl] = raw.applied[sl]
         length = sd[:, self._s_length]  # the springs' tendonpos sensors: their ten_length
         buffers["spring_length"][sl] = length

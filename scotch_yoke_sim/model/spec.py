@@ -51,6 +51,7 @@ def build_spec(params: Params, numerics: Numerics, model_xml: str | None = None)
     crank = spec.body("crank")
     crank.mass = params.crank_mass
     crank.ipos, crank.inertia = crank_inertial(params)
+    spec.joint("O").armature = params.drive_inertia  # the drive's inertia on the crank (rotor x gear^2)
     spec.body("block").mass = params.block_mass
     spec.body("yoke").mass = params.yoke_mass
     for name, k, gap, length in zip(SPRING_NAMES, params.spring_stiffnesses, params.spring_gaps, drawn):
@@ -109,7 +110,7 @@ def model_key(params: Params) -> tuple[float, ...]:
     same key compile alike (friction coefficients, bearing radii and the rail guide spacing act in
     the run loop, not in the model; tests/model/test_plant.py checks the model XML)."""
     return (params.crank_length, params.crank_mass, params.r_S1, params.I_S1, params.block_mass,
-            params.yoke_mass, params.k_active, *params.spring_stiffnesses, *params.spring_gaps)
+            params.yoke_mass, params.k_active, *params.spring_stiffnesses, *params.spring_gaps, params.drive_inertia)
 
 
 @functools.lru_cache(maxsize=4)

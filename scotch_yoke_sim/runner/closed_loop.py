@@ -19,6 +19,7 @@ from ..model import analytic
 from ..controllers import (ConstantSpeed, SmoothStart, SpeedReferences, VelocityControllerBank, YokeModel, check_rate,
                            make_design, make_designs, simulate_paper)
 from ..metrics.closed_loop import ClosedLoopFigures
+from ..metrics.drive import DriveFigures
 from ..metrics.verdict import VerdictSettings, closed_loop_verdict
 from ..model.params import Params
 from ..model.plant import Numerics, Plant
@@ -102,7 +103,8 @@ def run_closed_loop(params: Params, controller: ControllerSettings = ControllerS
     config = RunConfig(duration=loop.duration, dphi0=dphi0, friction_start=loop.friction_start,
                        record_rate_hz=loop.record_rate_hz, window_seconds=max(window_seconds, FIGURE_WINDOW))
     dt = numerics.timestep
-    stream = ClosedLoopFigures(int(round(loop.duration / dt)), dt, t_event(loop), FIGURE_WINDOW, verdict.band)
+    stream = ClosedLoopFigures(int(round(loop.duration / dt)), dt, t_event(loop), FIGURE_WINDOW, verdict.band,
+                               DriveFigures(params, 0, dt, plant.spring_arms))
     friction_on = loop.friction_start is not None
 
     def judge(complete: bool, reason: str | None) -> str:

@@ -35,6 +35,7 @@ from ..config.settings import CASES, Case
 from ..metrics.constant_speed import reductions
 from ..controllers import check_rate
 from ..metrics.closed_loop import ClosedLoopFigures
+from ..metrics.drive import DriveFigures
 from ..metrics.constant_speed import CycleFigures
 from ..metrics.verdict import INCOMPLETE, closed_loop_verdict, constant_speed_verdict
 from ..sim.kernel import BankController, Drive, StepKernel, steps_natively
@@ -317,7 +318,8 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
         bank.diverged = kernel.diverged  # updated in place by kernel.scan
     dt = group[0].dt
     for s, plant in zip(group, plants):
-        s.figures = (ClosedLoopFigures(s.n_steps, dt, t_event(s.scenario.loop), FIGURE_WINDOW, s.scenario.verdict.band)
+        s.figures = (ClosedLoopFigures(s.n_steps, dt, t_event(s.scenario.loop), FIGURE_WINDOW, s.scenario.verdict.band,
+                                       DriveFigures(s.params, 0, dt, plant.spring_arms))
                      if s.case is None else CycleFigures(s.params, s.n_steps, dt, s.case.friction, plant.spring_arms))
     reported = [0]  # steps of the group told to `advance`
     total = int(ends.sum())  # the group's simulated steps, each simulation to its own end

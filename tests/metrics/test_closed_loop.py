@@ -8,6 +8,7 @@ from figures_reference import closed_loop_figures as whole_trace_figures
 from scotch_yoke_sim.runner.closed_loop import run_closed_loop, t_event
 from scotch_yoke_sim.config.settings import ControllerSettings, LoopSettings
 from scotch_yoke_sim.model.params import Params
+from scotch_yoke_sim.model.plant import Plant
 
 
 @pytest.mark.parametrize("params, controller, loop", [
@@ -20,7 +21,9 @@ from scotch_yoke_sim.model.params import Params
 def test_streamed_figures_equal_the_whole_trace_figures(params, controller, loop):
     result, streamed = run_closed_loop(params, controller, loop, window_seconds=loop.duration)
     assert result.complete and result.trace.n == result.steps  # the whole run was kept
-    whole = whole_trace_figures(result.trace, t_event(loop), 1e-4, loop.friction_start is not None)
+    whole = whole_trace_figures(result.trace, t_event(loop), 1e-4, loop.friction_start is not None,
+                                params=params, arms=Plant(params).spring_arms)
+    assert "bearing_O_load_ball" in whole  # the drive's figures over the whole run
     for key, value in whole.items():
         got = streamed[key]
         if math.isinf(value) or math.isnan(value):

@@ -8,6 +8,7 @@ from figures_reference import cycle_figures as whole_trace_figures
 from scotch_yoke_sim.runner.constant_speed import run_case
 from scotch_yoke_sim.config.settings import CASES
 from scotch_yoke_sim.model.params import Params
+from scotch_yoke_sim.model.plant import Plant
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
@@ -15,7 +16,7 @@ def test_streamed_cycle_figures_equal_the_whole_cycle_figures(case):
     params = Params(design_speed=25.0)  # off the design speed: nothing cancels exactly
     p, result, streamed = run_case(case, params, cycles=3, record_rate_hz=None)
     assert result.complete and result.verdict == "held"
-    whole = whole_trace_figures(p, result.trace, case.friction, 1e-4)  # the window holds the last revolution
+    whole = whole_trace_figures(p, result.trace, case.friction, 1e-4, Plant(p).spring_arms)  # the window holds the last revolution
     assert set(whole) == set(streamed)
     for key, value in whole.items():
         got = streamed[key]
