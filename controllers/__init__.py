@@ -12,7 +12,7 @@ from .ideal_plant import IdealRun, simulate_paper
 from .mechanism import YokeModel
 from .metrics import (SpeedLoopMetrics, rms_ripple, settling_time, speed_dip,
                       speed_loop_metrics, steady_state_error)
-from .reference import ConstantSpeed, Reference, SmoothStart, SpeedReferences
+from .reference import ConstantSpeed, Reference, SmoothStart, SpeedProfile, SpeedReferences
 from .velocity import (ESTIMATES, HOLDS, MODES, VelocityController, VelocityControllerBank,
                        check_rate, discretise_observer, discretise_observers)
 
@@ -22,7 +22,7 @@ __all__ = [
     "natural_frequencies", "observability_gramian", "observer_poles", "observer_polynomial",
     "regulator_poles", "regulator_polynomial", "IdealRun", "simulate_paper", "YokeModel",
     "SpeedLoopMetrics", "rms_ripple", "settling_time", "speed_dip", "speed_loop_metrics",
-    "steady_state_error", "ConstantSpeed", "Reference", "SmoothStart", "SpeedReferences",
+    "steady_state_error", "ConstantSpeed", "Reference", "SmoothStart", "SpeedProfile", "SpeedReferences",
     "ESTIMATES", "HOLDS", "MODES", "VelocityController", "VelocityControllerBank", "check_rate",
     "discretise_observer", "discretise_observers",
 ]

@@ -22,6 +22,8 @@ def as_tables(s: Any) -> dict[str, Any]:
         out["run"] = {"cases": list(s.cases), "cycles": s.cycles, "record_rate_hz": rate}
     else:
         loop = asdict(s.loop) | {"record_rate_hz": rate}
+        if loop.pop("duty"):
+            out["duty"] = {"points": [list(pt) for pt in s.loop.duty]}
         loop["friction_start"] = loop["friction_start"] if loop["friction_start"] is not None else False
         out["run"] = loop
         out["controller"] = controller_table(s.controller)

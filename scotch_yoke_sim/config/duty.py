@@ -34,8 +34,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-import numpy as np
 
+from ..controllers.reference import SpeedProfile
 from ..model.params import DESIGN_SPEED_RANGE_RAD_S, finite
 from . import limits
 from .tables import ScenarioError, check_keys, fail
@@ -82,37 +82,24 @@ class Duty:
         """(w_min, w_max) [rad/s] over the duty."""
         return min(self.speeds), max(self.speeds)
 
+    @property
+    def profile(self) -> SpeedProfile:
+        """The duty's motion (controllers.reference.SpeedProfile: a closed loop's reference)."""
+        return SpeedProfile(self.times, self.speeds)
+
     def speed(self, t: Any) -> Any:
         """Crank speed w(t) [rad/s] (the first speed before 0, the last after the end; at a step,
         the speed after it)."""
-        i, slope, dt = self._segment(t)
-        out = np.asarray(self.speeds)[i] + slope * dt
-        return float(out) if out.ndim == 0 else out
+        return self.profile.speed(t)
 
     def acceleration(self, t: Any) -> Any:
         """Crank acceleration w'(t) [rad/s^2]: a ramp's slope, 0 on holds, at steps and outside
         the duty (at a corner, the slope of the segment that starts there)."""
-        out = self._segment(t)[1]
-        return float(out) if out.ndim == 0 else out
+        return self.profile.acceleration(t)
 
     def angle(self, t: Any) -> Any:
         """Crank angle phi(t) [rad] from phi(0) = 0: the exact integral of w(t)."""
-        T, w = np.asarray(self.times), np.asarray(self.speeds)
-        at_points = np.concatenate([[0.0], np.cumsum(np.diff(T) * (w[:-1] + w[1:]) / 2)])
-        i, slope, dt = self._segment(t)
-        out = at_points[i] + dt * (w[i] + 0.5 * slope * dt)  # exact for linear w
-        return float(out) if out.ndim == 0 else out
-
-    def _segment(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """For each t: the index of the point that starts its segment, the segment's slope
-        [rad/s^2] (0 outside the duty) and the time since that point [s]."""
-        T, w = np.asarray(self.times), np.asarray(self.speeds)
-        dT, dw = np.diff(T), np.diff(w)
-        slopes = np.append(np.divide(dw, dT, out=np.zeros_like(dw), where=dT > 0), 0.0)  # a step: 0
-        t_arr = np.asarray(t, dtype=float)
-        i = np.clip(np.searchsorted(T, t_arr, side="right") - 1, 0, len(T) - 1)
-        slope = np.where(t_arr < 0.0, 0.0, slopes[i])
-        return i, slope, t_arr - T[i]
+        return self.profile.angle(t)
 
     def mean_square_speed(self) -> float:
         """E_t[w^2] [rad^2/s^2] over the cycle, time-weighted (exact: linear ramps)."""

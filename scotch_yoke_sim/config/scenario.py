@@ -9,6 +9,8 @@ A scenario names its kind and overrides what differs from the paper:
                 closed-loop:    duration, friction_start (s, or false), reference,
                                 ramp_time, record_rate_hz (a number, or false for every step),
                                 plant ("mujoco", or "ideal": the paper's double integrator)
+    [duty]      closed-loop only: the reference's duty cycle, points = [[t, w], ...] or file = "PATH"
+                (config.duty: holds, ramps, steps); reference = "duty", duration one cycle by default
     [controller] closed-loop only: mode, T_P, T_R, rate_hz, compensate_residual,
                 encoder_counts, noise_std, torque_limit, seed
     [verdict]   thresholds of the run's verdict: band, hold [s], oscillation, speed_tolerance
@@ -74,7 +76,7 @@ from ..metrics.verdict import (
 )
 from ..model.numerics import Numerics
 from ..model.params import Params
-from . import limits, sweep_spec
+from . import duty as duties, limits, sweep_spec
 from .controllers import ControllerTableError, controller_table, is_whole, parse_controller
 from .limits import NAME_RULE, safe_name
 from .settings import CASES, ControllerSettings, LoopSettings, RunConfigError, record_every
@@ -101,7 +103,7 @@ EXPECTED = CLOSED_LOOP_VERDICTS + CONSTANT_SPEED_VERDICTS[:2] + tuple(LEGACY_EXP
 """What a scenario's runs may be expected to do: a verdict of its kind (see figures.verdict), or
 "completes" (settled, or held) and "diverges" (a demonstration of instability)."""
 CASE_NAMES = tuple(c.name for c in CASES)
-_TABLES = ("scenario", "params", "numerics", "run", "controller", "verdict", "sweep")
+_TABLES = ("scenario", "params", "numerics", "run", "controller", "verdict", "sweep", "duty")
 
 
 @dataclass(frozen=True)
@@ -160,6 +162,9 @@ class Scenario:
                           "record_rate_hz": self.loop.record_rate_hz}
         else:
             out["run"] = asdict(self.loop)
+            duty = out["run"].pop("duty")
+            if duty:  # a duty's points as JSON has them (lists); without one, run is as it always was
+                out["run"]["duty"] = [list(pt) for pt in duty]
             out["controller"] = controller_table(self.controller, keep_none=True)
         if self.sweep:
             out["sweep"] = self.sweep.spec
@@ -319,7 +324,11 @@ def _run_tables(raw: dict[str, Any], kind: str, numerics: Numerics, source: str,
         except RunConfigError as exc:
             raise fail(source, "run", str(exc)) from None
     if kind == "closed-loop":
-        loop = parse_loop(run_raw, rate, numerics.timestep, source, late_friction)
+        duty = None
+        if "duty" in raw:
+            folder = Path(source).parent if Path(source).is_file() else None
+            duty = duties.from_table(raw["duty"], source, folder)
+        loop = parse_loop(run_raw, rate, numerics.timestep, source, late_friction, duty)
         try:
             controller = parse_controller(table_of(raw, "controller", source), numerics, loop.plant)
         except ControllerTableError as exc:
@@ -330,6 +339,10 @@ def _run_tables(raw: dict[str, Any], kind: str, numerics: Numerics, source: str,
         return {"loop": loop, "controller": controller, "friction_cut": friction_cut(run_raw, loop)}
     if "controller" in raw:
         raise fail(source, "controller", "is not allowed in a constant-speed scenario (the crank motion is prescribed)")
+    if "duty" in raw:
+        raise fail(source, "duty", "is not allowed in a constant-speed scenario (it runs one speed, the design_speed): "
+                                   "a closed loop follows a duty, and `scotch-yoke size-motor --duty FILE` runs one "
+                                   "at constant speeds")
     cases = run_raw.get("cases", list(CASE_NAMES))
     if not (isinstance(cases, list) and cases and all(c in CASE_NAMES for c in cases)
             and len(set(cases)) == len(cases)):

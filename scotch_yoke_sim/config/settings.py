@@ -28,7 +28,7 @@ def record_every(rate_hz: float, dt: float) -> int:
     return int(n)
 
 
-REFERENCES = ("constant", "smooth-start")
+REFERENCES = ("constant", "smooth-start", "duty")
 PLANTS = ("mujoco", "ideal")
 
 
@@ -55,12 +55,14 @@ class LoopSettings:
         duration: simulated time [s].
         friction_start: time the bearing friction switches on [s] (the paper's disturbance
             at t = 4 s); None: never.
-        reference: "constant" (phi_R = w t from phi' = w) or "smooth-start" (from rest).
+        reference: "constant" (phi_R = w t from phi' = w), "smooth-start" (from rest) or "duty"
+            (the speed of `duty`'s points, from its first speed).
         ramp_time: speed ramp of the smooth start [s].
         record_rate_hz: recorders' sample rate [Hz]; None: every physics step.
         plant: "mujoco", or "ideal" for the paper's unit-inertia double integrator
             phi'' = u + d (no MuJoCo), with d the friction torque the balanced MuJoCo plant
             would have, as a number (eq. 21).
+        duty: the duty cycle's (t [s], w [rad/s]) points (config.duty) of reference "duty", else ().
     """
 
     duration: float = 20.0
@@ -69,6 +71,7 @@ class LoopSettings:
     ramp_time: float = 2.0
     record_rate_hz: float | None = DEFAULT_RECORD_RATE_HZ
     plant: str = "mujoco"
+    duty: tuple[tuple[float, float], ...] = ()
 
 
 @dataclass(frozen=True)

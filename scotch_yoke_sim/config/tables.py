@@ -119,8 +119,9 @@ def record_rate(run_raw: dict[str, Any], source: str) -> float | None:
 
 
 def parse_loop(run_raw: dict[str, Any], rate: float | None, timestep: float, source: str,
-               late_friction: bool = False) -> LoopSettings:
-    """The closed loop's [run] settings. A friction_start at or after the run's end is refused when
+               late_friction: bool = False, duty: Any = None) -> LoopSettings:
+    """The closed loop's [run] settings; `duty` (config.duty.Duty, from a [duty] table) is the
+    reference (reference = "duty", stated or left out) and sets the default duration (one cycle). A friction_start at or after the run's end is refused when
     the table states it, unless `late_friction` (the duration was shortened by a change, --duration
     or with_values, that left friction_start as it was); then, as when the table leaves it out (its
     default 4 s), the run has no friction (friction_start None; `friction_cut` says what it was)."""
@@ -131,15 +132,20 @@ def parse_loop(run_raw: dict[str, Any], rate: float | None, timestep: float, sou
                                        f"{limits.DURATION_MAX_S:g} s")
         return float(v)
 
-    duration = number("duration", 20.0, 0.0, "a number > 0 [s]")
+    duration = number("duration", 20.0 if duty is None else duty.duration, 0.0, "a number > 0 [s]")
     if duration <= timestep:
         raise fail(source, "run", f"duration = {duration!r} is not allowed: must be longer than one [numerics] "
                                    f"timestep = {timestep:g} s, at most {limits.DURATION_MAX_S:g} s")
     fs = run_raw.get("friction_start", 4.0)
     friction_start = None if fs is False else number("friction_start", 4.0, 0.0, "a number >= 0 [s], or false for no friction")
-    reference = run_raw.get("reference", "constant")
+    reference = run_raw.get("reference", "constant" if duty is None else "duty")
     if reference not in REFERENCES:
         raise fail(source, "run", f"reference = {reference!r} is not allowed: must be one of {', '.join(REFERENCES)}")
+    if reference == "duty" and duty is None:
+        raise fail(source, "run", "reference = 'duty' needs a [duty] table: points = [[t, w], ...] or file = \"PATH\"")
+    if duty is not None and reference != "duty":
+        raise fail(source, "run", f"reference = {reference!r} is not allowed with a [duty] table: the duty is the "
+                                   "reference (set reference = 'duty' or leave it out)")
     ramp = number("ramp_time", 2.0, 0.0, "a number > 0 [s]")
     plant = run_raw.get("plant", "mujoco")
     if plant not in PLANTS:
@@ -151,8 +157,9 @@ def parse_loop(run_raw: dict[str, Any], rate: float | None, timestep: float, sou
             raise fail(source, "run", f"friction_start = {friction_start!r} is not allowed: must be before the end of "
                                        f"the run (duration = {duration!r} s), or false for no friction")
         friction_start = None  # it would start after the end: this run has none (friction_cut, the note)
+    points = () if duty is None else tuple(zip(duty.times, duty.speeds))
     return LoopSettings(duration=duration, friction_start=friction_start, reference=reference,
-                        ramp_time=ramp, record_rate_hz=rate, plant=plant)
+                        ramp_time=ramp, record_rate_hz=rate, plant=plant, duty=points)
 
 
 def friction_cut(run_raw: dict[str, Any], loop: LoopSettings) -> float | None:

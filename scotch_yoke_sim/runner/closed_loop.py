@@ -16,7 +16,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..model import analytic
-from ..controllers import (ConstantSpeed, SmoothStart, SpeedReferences, VelocityControllerBank, YokeModel, check_rate,
+from ..controllers import (ConstantSpeed, SmoothStart, SpeedProfile, SpeedReferences, VelocityControllerBank, YokeModel, check_rate,
                            make_design, make_designs, simulate_paper)
 from ..metrics.closed_loop import ClosedLoopFigures
 from ..metrics.drive import DriveFigures
@@ -31,10 +31,13 @@ import time
 
 FIGURE_WINDOW = 1.0
 """Steady-state window of the closed-loop figures: the last second of a run [s]."""
-def reference(params: Params, loop: LoopSettings) -> tuple[ConstantSpeed | SmoothStart, float]:
+def reference(params: Params, loop: LoopSettings) -> tuple[ConstantSpeed | SmoothStart | SpeedProfile, float]:
     """The speed reference of a closed-loop run and the crank speed it starts from [rad/s]: the
-    design speed (constant reference) or rest (smooth start)."""
+    design speed (constant reference), rest (smooth start) or the duty's first speed."""
     w = params.design_speed
+    if loop.reference == "duty":
+        times, speeds = zip(*loop.duty)
+        return SpeedProfile(times, speeds), speeds[0]
     if loop.reference == "constant":
         return ConstantSpeed(w), w
     return SmoothStart(w, loop.ramp_time), 0.0

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import pytest
 
+from scotch_yoke_sim.config.as_file import as_tables
 from scotch_yoke_sim.config.scenario import ScenarioError, from_dict, load
 from scotch_yoke_sim.runner.folders import load_study
 from support import CL, CS, write_scenario
@@ -267,3 +268,33 @@ def test_a_large_one_field_sweep_validates_in_linear_time_on_the_batched_path():
     assert time.perf_counter() - start < 15  # about 1.4 s here; bound loose for slow CI machines
     with pytest.raises(ScenarioError, match="would run 10000 runs one by one"):
         from_dict(raw)
+
+
+DUTY = "[duty]\npoints = [[0, 25.0], [1, 25.0], [1.5, 37.5], [3, 37.5]]\n"
+
+
+def test_a_duty_is_a_closed_loops_reference_and_sets_its_default_duration(tmp_path):
+    s = load(write_scenario(tmp_path, CL + DUTY))
+    assert s.loop.reference == "duty" and s.loop.duration == 3.0
+    assert s.loop.duty == ((0.0, 25.0), (1.0, 25.0), (1.5, 37.5), (3.0, 37.5))
+    longer = load(write_scenario(tmp_path, CL + DUTY + '[run]\nduration = 5.0\nreference = "duty"\n', "b.toml"))
+    assert longer.loop.duration == 5.0 and longer.loop.duty == s.loop.duty
+    (tmp_path / "d.csv").write_text("t, w\n0, 20\n2, 30\n")
+    from_file = load(write_scenario(tmp_path, CL + '[duty]\nfile = "d.csv"\n', "c.toml"))  # beside the scenario
+    assert from_file.loop.duty == ((0.0, 20.0), (2.0, 30.0)) and from_file.loop.duration == 2.0
+    again = from_dict(as_tables(s), source="again")  # written out (`show`), read back
+    assert again.loop == s.loop and as_tables(s)["duty"] == {"points": [[0.0, 25.0], [1.0, 25.0], [1.5, 37.5], [3.0, 37.5]]}
+
+
+@pytest.mark.parametrize("text, message", [
+    (CL + '[run]\nreference = "duty"\n', "[run] reference = 'duty' needs a [duty] table"),
+    (CL + DUTY + '[run]\nreference = "constant"\n', "[run] reference = 'constant' is not allowed with a [duty] table"),
+    (CS + DUTY, "[duty] is not allowed in a constant-speed scenario"),
+    (CL + "[duty]\npoints = [[0, 25.0]]\n", "[duty] points: 1 point(s) are not allowed"),
+    (CL + '[duty]\nfile = "none.csv"\n', "no such duty file"),
+    (CL + DUTY + '[run]\nplant = "ideal"\n', "plant = 'ideal' runs the paper's constant reference only"),
+])
+def test_a_duty_where_it_cannot_be_is_refused_naming_the_table(tmp_path, text, message):
+    with pytest.raises(ScenarioError) as err:
+        load(write_scenario(tmp_path, text))
+    assert message in str(err.value) and "scenario.toml" in str(err.value), str(err.value)

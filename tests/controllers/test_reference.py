@@ -55,3 +55,45 @@ def test_bad_ramp(ramp):
 def test_bad_omega():
     with pytest.raises(c.ControllerConfigError, match="omega"):
         c.ConstantSpeed(math.inf)
+
+
+PROFILE = ((0.0, 1.0, 1.0, 3.0, 4.0), (20.0, 20.0, 30.0, 30.0, 25.0))  # hold, step up, hold, ramp down
+
+
+def test_a_speed_profile_is_its_speeds_exact_integral_with_steps_and_ramps():
+    ref = c.SpeedProfile(*PROFILE, phi0=0.5)
+    assert ref(0.5) == (0.5 + 10.0, 20.0, 0.0)
+    assert ref(1.0) == (0.5 + 20.0, 30.0, 0.0)  # at the step, the speed after it
+    assert ref(3.5) == pytest.approx((0.5 + 20.0 + 60.0 + 0.5 * (30.0 + 27.5) / 2, 27.5, -5.0), rel=1e-15)
+    assert ref(9.0) == pytest.approx((0.5 + 20.0 + 60.0 + 27.5 + 5 * 25.0, 25.0, 0.0), rel=1e-15)  # held after
+    t = np.linspace(0.0, 5.0, 200_001)
+    speeds = ref.speed(t)
+    integral = 0.5 + np.concatenate([[0.0], np.cumsum(np.diff(t) * (speeds[1:] + speeds[:-1]) / 2)])
+    assert np.max(np.abs(ref.angle(t) - integral)) < 1e-3  # the trapezoid rule's error at the step only
+    assert [ref(x) for x in (0.3, 2.0, 3.7)] == [(float(ref.angle(x)), float(ref.speed(x)), float(ref.acceleration(x)))
+                                                  for x in (0.3, 2.0, 3.7)]
+
+
+def test_n_variants_of_one_profile_give_its_floats_bit_for_bit():
+    ref = c.SpeedProfile(*PROFILE)
+    bank = c.SpeedReferences.of([ref, c.SpeedProfile(*PROFILE)])
+    for t in (0.0, 0.999, 1.0, 3.25, 7.0):
+        rows = bank(t)
+        assert all(list(a) == [v, v] for a, v in zip(rows, ref(t)))
+    with pytest.raises(c.ControllerConfigError, match="must be one and the same"):
+        c.SpeedReferences.of([ref, c.SpeedProfile(PROFILE[0], (20.0, 20.0, 30.0, 30.0, 26.0))])
+    with pytest.raises(c.ControllerConfigError, match="must be a ConstantSpeed or a SmoothStart"):
+        c.SpeedReferences.of([ref, c.ConstantSpeed(20.0)])
+
+
+@pytest.mark.parametrize("times, speeds, message", [
+    ((0.0,), (1.0,), "must be as many, at least 2"),
+    ((0.0, 1.0), (1.0,), "must be as many"),
+    ((0.5, 1.0), (1.0, 1.0), "must rise from 0"),
+    ((0.0, 2.0, 1.0), (1.0, 1.0, 1.0), "must rise from 0"),
+    ((0.0, 1.0, 1.0, 1.0), (1.0, 1.0, 2.0, 3.0), "two points at one time at most"),
+    ((0.0, 1.0), (1.0, math.nan), "speeds\\[1\\]"),
+])
+def test_bad_profiles(times, speeds, message):
+    with pytest.raises(c.ControllerConfigError, match=message):
+        c.SpeedProfile(times, speeds)

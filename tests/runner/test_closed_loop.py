@@ -117,3 +117,16 @@ def test_start_up_from_rest_needs_the_residual_compensated():
     assert err[True] < 0.2 * W  # compensated: follows the ramp (measured 4.3 rad/s at most)
     assert err[False] > 0.5 * W  # uncompensated: the springs throw the crank about (measured 91 rad/s)
     assert runs[False][0].trace["dphi"].min() < 0  # ... even backwards
+
+
+def test_the_loop_follows_a_duty_its_angle_and_speed():
+    """A duty of holds and a ramp (8 pi to 12 pi rad/s) as the reference, friction throughout, the
+    springs' off-design residual compensated: the crank turns the duty's angle and ends on its speed."""
+    duty = ((0.0, 0.8 * W), (0.5, 0.8 * W), (1.0, 1.2 * W), (2.5, 1.2 * W))
+    loop = LoopSettings(duration=2.5, friction_start=0.0, reference="duty", record_rate_hz=None, duty=duty)
+    result, f = run_closed_loop(Params(), ControllerSettings(compensate_residual=True), loop)
+    assert result.complete and result.verdict != "diverged", result.verdict  # 1 s after the ramp: too short to hold
+    turned = (0.5 * 0.8 * W + 0.5 * W + 1.5 * 1.2 * W) / (2 * math.pi)  # int w dt of the duty [rev]
+    assert f["revolutions"] == pytest.approx(turned, rel=2e-3)
+    assert abs(f["speed_error_mean_last_s"]) < 1e-2 and f["speed_mean_last_s"] == pytest.approx(1.2 * W, rel=1e-3)
+    assert f["crank_speed_peak"] == pytest.approx(1.2 * W, rel=0.03)

@@ -47,6 +47,22 @@ def test_closed_loop_rows_equal_single_runs_and_a_diverging_variant_is_reported(
     assert all(r.complete and r.verdict != "diverged" for r in rows if r not in paper)
 
 
+def test_a_duty_reference_gives_the_same_rows_batched_as_one_by_one():
+    """A closed loop following a duty (holds, a ramp, a step): each sweep row equals its single run
+    bit for bit (one SpeedProfile, its floats broadcast to the variants)."""
+    s = sc.from_dict({"scenario": {"name": "duty", "kind": "closed-loop"},
+                      "duty": {"points": [[0, 25.0], [0.3, 25.0], [0.6, 35.0], [0.8, 35.0], [0.8, 30.0], [1.0, 30.0]]},
+                      "run": {"friction_start": 0.0}, "controller": {"compensate_residual": True},
+                      "sweep": {"field": "params.yoke_mass", "values": [5.0, 5.5]}}, batched=True)
+    rows = run_batch(s.variants(), nthread=2)
+    for (_, v), row in zip(s.variants(), rows):
+        assert v.loop.reference == "duty" and v.loop.duration == 1.0
+        result, figures = run_closed_loop(v.params, v.controller, v.loop, v.numerics, verdict=v.verdict)
+        assert row.complete and row.verdict == result.verdict
+        assert_figures(figures, dict(row.figures))
+        assert figures["crank_speed_peak"] > 34.0  # it followed the ramp up
+
+
 def test_a_batch_whose_variants_all_diverge_stops_and_reports_each():
     s = sc.from_dict({"scenario": {"name": "lost", "kind": "closed-loop"}, "run": {"duration": 1.0, "friction_start": 0.3},
                       "controller": {"mode": "paper", "T_P": 0.1, "T_R": 0.1},
