@@ -1,5 +1,6 @@
 """Redraw the docs' pictures from a fresh run: the study report's first screen, the Rerun web
-viewer with the shipped blueprint, and Fig. 8 as a run draws it.
+viewer with the shipped blueprint, Fig. 8 as a run draws it, and size-motor's torque and bearing
+plots for the shipped duty.
 
     .venv/bin/pip install playwright        # the browser driver (a maintainer's tool, not a dependency)
     .venv/bin/python docs/screenshots.py    # needs Chromium: /usr/bin/chromium (Debian's package)
@@ -29,6 +30,7 @@ ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader"
         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 VIEWPORT = {"width": 1600, "height": 1000}
 VIEWER_TIMEOUT_S = 180.0
+DRIVE_PLOTS = ("size_motor-torque.png", "size_motor-bearings.png")
 
 
 def scotch_yoke(*args: str) -> None:
@@ -63,6 +65,10 @@ def main() -> int:
         study, run = Path(tmp) / "study", Path(tmp) / "run"
         scotch_yoke("--out", str(study), "--no-record", "-q")
         scotch_yoke("run", "paper_closed_loop", "--out", str(run), "-q")
+        sizing = Path(tmp) / "size_motor"
+        scotch_yoke("size-motor", "--duty", "band_duty", "--out", str(sizing), "-q")
+        for name in DRIVE_PLOTS:
+            shutil.copyfile(sizing / name, IMAGES / name)
         [rrd] = run.rglob("run.rrd")
         shutil.copyfile(rrd.parent / "fig8_speed.png", IMAGES / "fig8_speed.png")
         web, grpc = free_port(), free_port()
@@ -83,7 +89,7 @@ def main() -> int:
         finally:
             os.killpg(viewer.pid, signal.SIGTERM)
             viewer.wait(timeout=30)
-    for name in ("report.png", "rerun.png", "fig8_speed.png"):
+    for name in ("report.png", "rerun.png", "fig8_speed.png", *DRIVE_PLOTS):
         print(IMAGES / name)
     return 0
 

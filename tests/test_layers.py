@@ -24,6 +24,7 @@ LAYERS = (
     ("model",),  # parameters, closed forms, the compiled plant, the trace's columns
     ("metrics",),  # figures of merit streamed from the trace, verdicts
     ("config",),  # scenarios: typed settings, loader, sweeps, limits
+    ("sizing",),  # motors and bearings: catalogue, verdicts, rating lives
     ("sim",),  # the step kernel, back ends, the run loop, OS interrupts
     ("rundir",),  # run folders and their files
     ("recording",),  # MCAP and Rerun

@@ -19,6 +19,9 @@
                                      manufacturing tolerances: Monte Carlo and sensitivity
     scotch-yoke controller-study [--out DIR] [--quick]  T_P = T_R, controller rate and encoder
                                      swept on the MuJoCo plant; stability by simulation and poles
+    scotch-yoke size-motor [SCENARIO] [--speed W | --duty FILE] [--catalogue FILE]
+                                     motor and bearings for a speed or a duty cycle, with the
+                                     unbalanced, eq. 14, band k* and RMS-optimal springs
 
 Exit codes: 0 every run got the verdict its scenario expects (settled or held, or e.g. diverged
 where a scenario demonstrates an instability), or every check holds; 1 a run did not (its

@@ -39,17 +39,37 @@ SWEEPS_DIR = "sweeps"
 batched by `scotch-yoke run NAME`): shipped and found by name, not in the paper's study."""
 
 
+DRIVES_DIR = "drives"
+"""Subfolder of the shipped scenarios holding duty cycles (CSV: `scotch-yoke size-motor --duty`)
+and the closed-loop scenarios that follow them: shipped and found by name, not in the paper's study."""
+CATALOGUES_DIR = "catalogues"
+"""Subfolder of the shipped scenarios holding catalogues of motors and bearings
+(`scotch-yoke size-motor --catalogue`)."""
+
+
+def shipped_file(folder: str, name: str) -> Path:
+    """The path of a shipped file `name` in the scenarios' subfolder `folder` (DRIVES_DIR,
+    CATALOGUES_DIR); FileNotFoundError naming both."""
+    with scenarios_dir() as d:
+        path = d / folder / name
+    if not path.is_file():
+        raise FileNotFoundError(f"no shipped file {name!r} in {d / folder}")
+    return path
+
+
 def shipped_scenarios() -> dict[str, Path]:
     """Shipped scenario and study files by name (file stem) -> path: the paper's (top level),
-    then the design studies' (STUDIES_DIR), then the example sweeps (SWEEPS_DIR). Names are
+    then the design studies' (STUDIES_DIR), the example sweeps (SWEEPS_DIR) and the duty cycles'
+    closed loops (DRIVES_DIR). Names are
     unique across all (ValueError if not).
 
     The paths stay valid while the package is installed as files (a wheel or a checkout), which
     is how pip installs it; a zipped install would need `scenarios_dir()` held open.
     """
     with scenarios_dir() as d:
-        found = [p for sub in ("", STUDIES_DIR, SWEEPS_DIR) for p in sorted((d / sub).glob("*.toml"))]
+        found = [p for sub in ("", STUDIES_DIR, SWEEPS_DIR, DRIVES_DIR) for p in sorted((d / sub).glob("*.toml"))]
     out = {p.stem: p for p in found}
     if len(out) != len(found):
-        raise ValueError(f"shipped scenario names must be unique across {d}, {d / STUDIES_DIR} and {d / SWEEPS_DIR}")
+        raise ValueError(f"shipped scenario names must be unique across {d} and its {STUDIES_DIR}, {SWEEPS_DIR} and "
+                         f"{DRIVES_DIR} folders")
     return out

@@ -26,6 +26,10 @@ DEFAULT_SEED = 0
 OFF = "off"
 """tolerance-study: `--tolerance FIELD=off` leaves a field at its nominal value."""
 OFF_DESIGN_SCENARIO = "off_design"
+SIZING_SCENARIO = "paper_constant_speed"
+"""size-motor: the mechanism (the paper's)."""
+EXAMPLE_CATALOGUE = "example_catalogue.toml"
+"""size-motor: the shipped catalogue of motors and bearings (an example: illustrative values)."""
 TOLERANCE_SCENARIO = "tolerance"
 
 
@@ -73,6 +77,22 @@ def tolerance(p: argparse.ArgumentParser) -> None:
     add_run_arguments(p, "tolerance")
 
 
+def size_motor(p: argparse.ArgumentParser) -> None:
+    """size-motor's options."""
+    add_mechanism_arguments(p, SIZING_SCENARIO, "the mechanism", " (eq. 14's springs tuned at its design_speed)")
+    what = p.add_mutually_exclusive_group()
+    what.add_argument("--speed", type=float, default=None, metavar="W",
+                      help="one constant crank speed [rad/s] (default: the mechanism's design_speed)")
+    what.add_argument("--duty", type=Path, default=None, metavar="FILE",
+                      help="a duty cycle (a file, or a shipped one by name: band_duty): a CSV of t [s], w [rad/s] "
+                           "points, or a TOML file with a [duty] table "
+                           "(points = [[t, w], ...] or file = \"PATH\"); holds and ramps, steps as two points at one time")
+    p.add_argument("--catalogue", type=Path, default=None, metavar="FILE",
+                   help="motors ([[motor]]) and bearings ([[bearing]]) to choose from, a TOML file (default: the shipped example "
+                        f"{EXAMPLE_CATALOGUE}, illustrative values)")
+    add_run_arguments(p, "size_motor")
+
+
 def controller(cs: argparse.ArgumentParser) -> None:
     """controller-study's options."""
     cs.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -98,5 +118,5 @@ def controller(cs: argparse.ArgumentParser) -> None:
 
 
 __all__ = ["DEFAULT_BAND", "DEFAULT_POINTS", "DEFAULT_SAMPLES", "DEFAULT_SEED", "DEFAULT_SPEEDS", "OFF",
-           "OFF_DESIGN_SCENARIO", "TOLERANCE_SCENARIO", "add_mechanism_arguments", "add_run_arguments",
-           "controller", "off_design", "tolerance"]
+           "EXAMPLE_CATALOGUE", "OFF_DESIGN_SCENARIO", "SIZING_SCENARIO", "TOLERANCE_SCENARIO", "add_mechanism_arguments", "add_run_arguments",
+           "controller", "off_design", "size_motor", "tolerance"]

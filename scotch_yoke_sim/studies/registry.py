@@ -88,6 +88,9 @@ for _study in (
     StudyType("controller-study", "scotch_yoke_sim.studies.controller_command", "controller study: T_P = T_R, "
               "controller rate and encoder on the MuJoCo plant, stability by simulation and by the linearised "
               "loop's poles", exit_codes="checks", options="scotch_yoke_sim.studies.options:controller"),
+    StudyType("size-motor", "scotch_yoke_sim.studies.motor_sizing_command", "motor and bearings for a speed or a "
+              "duty cycle: unbalanced, eq. 14, band k* and RMS-optimal springs (batched), each motor's verdict, "
+              "ISO 281 lives", exit_codes="checks", options="scotch_yoke_sim.studies.options:size_motor"),
 ):
     STUDIES.register(_study.name, _study, fixed=True)
 

@@ -143,7 +143,7 @@ def test_an_output_folder_that_cannot_be_made_is_refused_before_anything_is_said
     """Every command with --out (read off the parser): /proc/x cannot be made; the command exits 2
     naming it, and prints no "writing to" (nor anything else on stdout) before."""
     with_out = [name for name, p in subcommands().items() if any("--out" in a.option_strings for a in p._actions)]
-    assert {"run", "study", "off-design-study", "tolerance-study", "controller-study"} <= set(with_out)
+    assert {"run", "study", "off-design-study", "tolerance-study", "controller-study", "size-motor"} <= set(with_out)
     for name in with_out:
         args = [name, *(["paper_closed_loop"] if name == "run" else []), "--out", "/proc/x"]
         assert main(args) == 2, args

@@ -71,7 +71,7 @@ def test_the_api_refuses_deep_nesting_with_a_scenario_error(deep_files):
 
 
 OUT_COMMANDS = [("run", "paper_constant_speed"), ("study",), (), ("off-design-study",), ("tolerance-study",),
-                ("controller-study",)]
+                ("controller-study",), ("size-motor",)]
 
 
 @pytest.mark.parametrize("args", OUT_COMMANDS, ids=lambda a: " ".join(a) or "bare")

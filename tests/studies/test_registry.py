@@ -101,4 +101,4 @@ def test_a_study_name_is_registered_once_and_the_shipped_ones_stay():
         register_study(StudyType("tolerance-study", "x", "again"))
     with pytest.raises(KeyError):
         STUDIES.unregister("off-design-study")
-    assert STUDIES.names() == ["off-design-study", "tolerance-study", "controller-study"]
+    assert STUDIES.names() == ["off-design-study", "tolerance-study", "controller-study", "size-motor"]
