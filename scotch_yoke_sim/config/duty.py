@@ -179,6 +179,18 @@ def from_table(table: Mapping[str, Any], source: str, folder: Path | None = None
     return read_file(path, f"{source}: [duty] file = {name!r}")
 
 
+def of_scenario(raw: Mapping[str, Any], source: str, kind: str) -> Duty | None:
+    """The duty of a scenario's [duty] table (a file named in it is beside the scenario file
+    `source`), None without one; a closed loop's reference. ScenarioError in a constant-speed one."""
+    if "duty" not in raw:
+        return None
+    if kind != "closed-loop":
+        raise fail(source, "duty", "is not allowed in a constant-speed scenario (it runs one speed, the design_speed): "
+                                   "a closed loop follows a duty, and `scotch-yoke size-motor --duty FILE` runs one "
+                                   "at constant speeds")
+    return from_table(raw["duty"], source, Path(source).parent if Path(source).is_file() else None)
+
+
 def read_file(path: Path, source: str | None = None) -> Duty:
     """A duty from a file of t [s], w [rad/s] lines (see the module docstring); ScenarioError
     naming the file and the line."""

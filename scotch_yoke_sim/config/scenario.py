@@ -9,8 +9,7 @@ A scenario names its kind and overrides what differs from the paper:
                 closed-loop:    duration, friction_start (s, or false), reference,
                                 ramp_time, record_rate_hz (a number, or false for every step),
                                 plant ("mujoco", or "ideal": the paper's double integrator)
-    [duty]      closed-loop only: the reference's duty cycle, points = [[t, w], ...] or file = "PATH"
-                (config.duty: holds, ramps, steps); reference = "duty", duration one cycle by default
+    [duty]      closed-loop only: the reference's duty cycle, points = [[t, w], ...] or file = (config.duty)
     [controller] closed-loop only: mode, T_P, T_R, rate_hz, compensate_residual,
                 encoder_counts, noise_std, torque_limit, seed
     [verdict]   thresholds of the run's verdict: band, hold [s], oscillation, speed_tolerance
@@ -82,21 +81,8 @@ from .limits import NAME_RULE, safe_name
 from .settings import CASES, ControllerSettings, LoopSettings, RunConfigError, record_every
 from .as_file import as_tables
 from .sweep_spec import Sweep
-from .tables import (
-    RUN_KEYS,
-    friction_cut,
-    late_friction_note,
-    ScenarioError,
-    check_keys,
-    check_nesting,
-    fail,
-    parse_loop,
-    parse_numerics,
-    parse_params,
-    read_toml,
-    record_rate,
-    table_of,
-)
+from .tables import (RUN_KEYS, ScenarioError, check_keys, check_nesting, fail, friction_cut, late_friction_note,
+                     parse_loop, parse_numerics, parse_params, read_toml, record_rate, table_of)
 
 KINDS = ("constant-speed", "closed-loop")
 EXPECTED = CLOSED_LOOP_VERDICTS + CONSTANT_SPEED_VERDICTS[:2] + tuple(LEGACY_EXPECTED)
@@ -324,11 +310,7 @@ def _run_tables(raw: dict[str, Any], kind: str, numerics: Numerics, source: str,
         except RunConfigError as exc:
             raise fail(source, "run", str(exc)) from None
     if kind == "closed-loop":
-        duty = None
-        if "duty" in raw:
-            folder = Path(source).parent if Path(source).is_file() else None
-            duty = duties.from_table(raw["duty"], source, folder)
-        loop = parse_loop(run_raw, rate, numerics.timestep, source, late_friction, duty)
+        loop = parse_loop(run_raw, rate, numerics.timestep, source, late_friction, duties.of_scenario(raw, source, kind))
         try:
             controller = parse_controller(table_of(raw, "controller", source), numerics, loop.plant)
         except ControllerTableError as exc:
@@ -339,10 +321,7 @@ def _run_tables(raw: dict[str, Any], kind: str, numerics: Numerics, source: str,
         return {"loop": loop, "controller": controller, "friction_cut": friction_cut(run_raw, loop)}
     if "controller" in raw:
         raise fail(source, "controller", "is not allowed in a constant-speed scenario (the crank motion is prescribed)")
-    if "duty" in raw:
-        raise fail(source, "duty", "is not allowed in a constant-speed scenario (it runs one speed, the design_speed): "
-                                   "a closed loop follows a duty, and `scotch-yoke size-motor --duty FILE` runs one "
-                                   "at constant speeds")
+    duties.of_scenario(raw, source, kind)  # refused here
     cases = run_raw.get("cases", list(CASE_NAMES))
     if not (isinstance(cases, list) and cases and all(c in CASE_NAMES for c in cases)
             and len(set(cases)) == len(cases)):

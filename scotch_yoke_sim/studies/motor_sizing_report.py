@@ -6,6 +6,7 @@ import math
 from pathlib import Path
 from typing import Any, Sequence
 
+from ..metrics.drive import BEARING_EXPONENTS
 from ..model import drive_loads
 from ..reports.plots import pyplot, save_png  # Agg backend; PNG written atomically
 from ..reports.sweep_table import Row
@@ -156,6 +157,20 @@ def section(study: SizingStudy, results: Sequence[SpringSetResult], plots: Seque
                   "|---|" + "---:|" * (len(JOINTS) * len(study.catalogue.bearings))]
         lines += [f"| {r.name} | " + " | ".join(_n(r.lives[(j, b.name)][1]) for j in JOINTS for b in study.catalogue.bearings)
                   + " |" for r in results]
+    unbalanced = next((r for r in results if r.name == "unbalanced"), None)
+    if unbalanced is not None:
+        kinds = [(j, kind, exponent) for j in JOINTS for kind, exponent in BEARING_EXPONENTS.items()]
+        lines += ["", "Life ratio to the unbalanced drive, (P_unbalanced / P)^p, any bearing of the type (simulated; "
+                      "closed form in brackets):", "",
+                  "| springs | " + " | ".join(f"{j} {kind}" for j, kind, _ in kinds) + " |", "|---|" + "---:|" * len(kinds)]
+        for r in results:
+            cells = []
+            for j, kind, exponent in kinds:
+                key = f"bearing_{j}_load_{kind}"
+                sim = (unbalanced.simulated[key] / r.simulated[key]) ** exponent
+                closed = (unbalanced.closed_form[key] / r.closed_form[key]) ** exponent
+                cells.append(f"{sim:.4g} ({closed:.4g})")
+            lines.append(f"| {r.name} | " + " | ".join(cells) + " |")
     lines += ["", f"**Shaking force**: the moving parts put {f_min:.5g} to {f_max:.5g} N on the frame at {hi:.5g} rad/s "
                   "(closed form: (m1 r_S1 + m2 l) w^2 centripetal plus m3 l w^2 sin(phi) along the rail), whichever "
                   "springs: springs anchored to the frame move the yoke's inertial force from bearing O to the seats, "
