@@ -102,6 +102,7 @@ def test_a_wheel_installed_elsewhere_runs_list_and_check(wheel: Path, tmp_path: 
     assert "paper_closed_loop" in listed.stdout and "paper_study" in listed.stdout
     assert "off_design" in listed.stdout and "tolerance" in listed.stdout  # scenarios/studies/ is packaged
     assert "spring_mismatch" in listed.stdout  # and scenarios/sweeps/
+    assert "band_k_star" in listed.stdout  # and scenarios/optimize/
     _check_passes_with_the_plugin(env_dir, env, empty)
     where = subprocess.run([str(py), "-c", "import scotch_yoke_sim, scotch_yoke_sim.controllers as c; "
                             "print(scotch_yoke_sim.__file__); print(c.__file__)"],

@@ -16,14 +16,17 @@ from ..errors import did_you_mean
 
 
 def file_kind(path: Path) -> str | None:
-    """"study" for a file with a [study] table, "scenario" for one with [scenario], else None
-    (unreadable files too, nested too deeply included: the loader then says what is wrong)."""
+    """"study" for a file with a [study] table, "optimize" for one with [optimize] (an
+    optimisation study), "scenario" for one with [scenario], else None (unreadable files too,
+    nested too deeply included: the loader then says what is wrong)."""
     try:
         raw = read_toml(path, "scenario or study")
     except ScenarioError:
         return None
     if "study" in raw:
         return "study"
+    if "optimize" in raw:
+        return "optimize"
     return "scenario" if "scenario" in raw else None
 
 
@@ -37,10 +40,10 @@ def shown(source: str) -> str:
 
 
 def resolve(arg: str | Path, want: str) -> Path:
-    """The file `arg` names: a path, else a shipped scenario or study by name (with or without
-    .toml). Raises ScenarioError saying what exists, or which command takes the file."""
+    """The file `arg` names: a path, else a shipped scenario or study (`want` "scenario" or
+    "study"), or optimisation study (`want` "optimize"), by name (with or without .toml). Raises ScenarioError saying what exists, or which command takes the file."""
     path = Path(arg)
-    shipped = resources.shipped_scenarios()
+    shipped = resources.shipped_optimizations() if want == "optimize" else resources.shipped_scenarios()
     try:
         exists = path.exists()
     except OSError as exc:  # a name over NAME_MAX, a path over PATH_MAX (pathlib raises ENAMETOOLONG)
@@ -49,11 +52,20 @@ def resolve(arg: str | Path, want: str) -> Path:
         name = path.name.removesuffix(".toml")
         if path.parent == Path(".") and name in shipped:
             path = shipped[name]
+        elif want != "optimize" and path.parent == Path(".") and name in resources.shipped_optimizations():
+            raise ScenarioError(f"{arg} is a shipped optimisation study: run it with `scotch-yoke optimize {arg}`")
         else:
             hint = did_you_mean(name, shipped) if path.parent == Path(".") else ""
-            raise ScenarioError(f"{arg}: no such {want} file, and no shipped scenario or study of that name{hint} "
-                                f"(`scotch-yoke list` shows them)")
+            what, named = ("optimisation study", "optimisation study") if want == "optimize" else (want, "scenario or study")
+            raise ScenarioError(f"{arg}: no such {what} file, and no shipped {named} of that name{hint} "
+                                "(`scotch-yoke list` shows them)")
     kind = file_kind(path)
+    if kind == "optimize" and want != "optimize":
+        raise ScenarioError(f"{arg} is an optimisation study (an [optimize] table): run it with "
+                            f"`scotch-yoke optimize {arg}`")
+    if want == "optimize" and kind in ("scenario", "study"):
+        raise ScenarioError(f"{arg} is a {kind} file, not an optimisation study (an [optimize] table): run it with "
+                            f"`scotch-yoke {'run' if kind == 'scenario' else 'study'} {arg}`")
     if want == "scenario" and kind == "study":
         raise ScenarioError(f"{arg} is a study file (a [study] table): run it with `scotch-yoke study {arg}`")
     if want == "study" and kind == "scenario":

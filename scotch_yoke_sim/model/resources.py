@@ -39,6 +39,22 @@ SWEEPS_DIR = "sweeps"
 batched by `scotch-yoke run NAME`): shipped and found by name, not in the paper's study."""
 
 
+OPTIMIZE_DIR = "optimize"
+"""Subfolder of the shipped scenarios holding example optimisation studies (an [optimize] table,
+run by `scotch-yoke optimize NAME`): shipped and found by name, not scenarios themselves."""
+
+
+def shipped_optimizations() -> dict[str, Path]:
+    """Shipped optimisation study files by name (file stem) -> path (OPTIMIZE_DIR); their names
+    differ from every shipped scenario's (ValueError if not)."""
+    with scenarios_dir() as d:
+        out = {p.stem: p for p in sorted((d / OPTIMIZE_DIR).glob("*.toml"))}
+    clash = sorted(set(out) & set(shipped_scenarios()))
+    if clash:
+        raise ValueError(f"shipped optimisation studies named like shipped scenarios: {', '.join(clash)}")
+    return out
+
+
 def shipped_scenarios() -> dict[str, Path]:
     """Shipped scenario and study files by name (file stem) -> path: the paper's (top level),
     then the design studies' (STUDIES_DIR), then the example sweeps (SWEEPS_DIR). Names are
