@@ -102,9 +102,28 @@ def design(p: argparse.ArgumentParser) -> None:
     p.add_argument("--threads", type=int, default=0, metavar="N", help="threads of the batched verification (0: all CPUs)")
 
 
+OPTIMIZE_STUDY = "band_k_star"
+"""The optimisation study `scotch-yoke optimize` runs without one (scenarios/optimize/)."""
+
+
+def optimize(p: argparse.ArgumentParser) -> None:
+    p.add_argument("study", nargs="?", default=OPTIMIZE_STUDY, metavar="STUDY",
+                   help="optimisation study file (TOML with an [optimize] table), or a shipped one by name")
+    p.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE", dest="settings",
+                   help="change a key of the study file, validated as the file would be: --set optimizer.seed=3 "
+                        "--set optimizer.maxiter=20; repeatable")
+    p.add_argument("--threads", type=int, default=0, metavar="N",
+                   help="threads of each generation's batched sweep (0: all CPUs)")
+    p.add_argument("--no-record", action="store_true",
+                   help="run the best design at its operating points without their MCAP and Rerun recordings")
+    p.add_argument("--out", type=Path, default=argparse.SUPPRESS,
+                   help="output folder, new or empty (default: logs/<date-time>-<the study's name>)")
+
+
 def gains(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tp", type=float, default=1.0, help="regulator horizon T_P [s]")
     p.add_argument("--tr", type=float, default=1.0, help="observer horizon T_R [s]")
 
 
-__all__ = ["check", "design", "gains", "listing", "recover", "report", "run", "show", "study", "view"]
+__all__ = ["OPTIMIZE_STUDY", "check", "design", "gains", "listing", "optimize", "recover", "report", "run", "show", "study",
+           "view"]

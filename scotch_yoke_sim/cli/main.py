@@ -19,6 +19,8 @@
                                      manufacturing tolerances: Monte Carlo and sensitivity
     scotch-yoke controller-study [--out DIR] [--quick]  T_P = T_R, controller rate and encoder
                                      swept on the MuJoCo plant; stability by simulation and poles
+    scotch-yoke optimize [STUDY]     a design optimised by differential evolution (scipy), each
+                                     generation one batched sweep (exit 1: not converged)
 
 Exit codes: 0 every run got the verdict its scenario expects (settled or held, or e.g. diverged
 where a scenario demonstrates an instability), or every check holds; 1 a run did not (its
@@ -97,6 +99,9 @@ COMMANDS: tuple[Command, ...] = (
     Command("design", "design", "size the springs for a speed range and check the design by simulation",
             cli_options.DESIGN, simulates=True, options=arguments.design),
     Command("gains", "gains", "print the controller design for T_P and T_R", options=arguments.gains),
+    Command("optimize", "optimize", "optimise a design (differential evolution, each generation one batched sweep): "
+            "decision fields, objectives, constraints from a study file", cli_options.OPTIMIZE,
+            cli_options.WRITES_OPTIMIZE, simulates=True, options=arguments.optimize),
 )
 """The command registry: a new command is a module in this folder and one line here. The studies
 (studies.registry) are commands too, after these, each run by cli.study_command."""

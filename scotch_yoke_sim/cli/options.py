@@ -58,11 +58,20 @@ STUDY_CLOSED_FORM = ("0    every simulated figure within its tolerance of the cl
 STUDY_CHECKS = ("0    every check holds", "1    a check failed (report.md says which), or the files could not be "
                 "written", "2    bad input: nothing simulated, nothing written", *SIGNALS_PLAIN, PIPE)
 
+OPTIMIZE = ("0    converged (within xtol, or scipy's tol) to a feasible best design, whose runs got their expected "
+            "verdicts", "1    not converged within maxiter, no feasible design, a best design's run without its expected "
+            "verdict, or its files could not be written (summary.json says which)",
+            "2    bad input: the message names the file, table and field; nothing simulated, nothing written",
+            "129  SIGHUP, after the evaluations so far are written (evaluations.parquet, .csv; summary.json: interrupted)",
+            "130  interrupted (Ctrl-C), likewise", "143  terminated (SIGTERM), likewise", PIPE)
 WRITES_RUNS = ("scenario.json", "model.xml", "summary.json", "run.mcap", "run.rrd", "foxglove_layout.json",
                "mujoco.log", "*.png", "report.md", "report.html", "study.json", "*.parquet", "*.csv")
 WRITES_REPORT = ("report.md", "report.html", "*.png")
 WRITES_RECOVER = ("run.mcap", "run.rrd", "summary.json", "*.png")
 WRITES_STUDY = ("report.md", "*.parquet", "*.csv", "*.png", "*.json")
+WRITES_OPTIMIZE = ("evaluations.parquet", "evaluations.csv", "summary.json", "convergence.png", "pareto.png", "report.md",
+                   "best/<point>/ (the best design's runs: scenario.json, summary.json, run.mcap, run.rrd, *.png, "
+                   "report.md)")
 
 
 def epilog(codes: tuple[str, ...], writes: tuple[str, ...]) -> str:
