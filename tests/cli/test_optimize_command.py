@@ -136,3 +136,27 @@ def test_it_is_listed_and_documented(capsys):
     assert done.value.code == 0
     text = capsys.readouterr().out
     assert "usage: scotch-yoke optimize" in text and "evaluations.parquet" in text and "convergence.png" in text
+
+
+def test_an_interrupt_keeps_the_evaluations_so_far_and_says_so(tmp_path):
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "scotch_yoke_sim", "optimize", "band_k_star", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path,
+                            env={k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 300
+    while not (out / "evaluations.parquet").exists():  # the first generation's checkpoint
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stdout.read() if proc.stdout else ""
+        time.sleep(0.02)  # polling for the file the command writes
+    proc.send_signal(signal.SIGINT)
+    said, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "Traceback" not in said, said
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] and not summary["complete"] and "interrupted" in said
+    kept = tables.read_table(out / "evaluations.parquet")
+    assert kept.num_rows == summary["evaluations"] >= 8 and not (out / "best").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
