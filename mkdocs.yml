@@ -58,6 +58,7 @@ nav:
       - Off-design speeds: studies/off-design.md
       - Tolerances: studies/tolerance.md
       - Controller horizons and rates: studies/controller-study.md
+      - Optimising a design: studies/optimize.md
   - Using it:
       - Commands: commands.md
       - Command reference: reference/commands.md
