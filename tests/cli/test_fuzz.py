@@ -8,8 +8,9 @@ run folder given to `report` or `recover`), and changes nothing already there.
 Left out because they are covered by their own tests with real processes, or start what a fuzz
 cannot wait for: signals, `--live`/`--connect` (a viewer), `--workers`/`--scheduler` (a Dask
 cluster), and the commands that run long studies whatever their options (`study`, `check`,
-`off-design-study`, `tolerance-study`, `controller-study`). CI runs FUZZ_EXAMPLES examples with a
-fixed seed; `pytest -m nightly tests/cli/test_fuzz.py` runs NIGHTLY_EXAMPLES.
+`off-design-study`, `tolerance-study`, `controller-study`, `optimize`: its study files are fuzzed
+in tests/config/test_optimize_spec.py, its bad input in tests/cli/test_optimize_command.py). CI
+runs FUZZ_EXAMPLES examples with a fixed seed; `pytest -m nightly tests/cli/test_fuzz.py` runs NIGHTLY_EXAMPLES.
 """
 
 from __future__ import annotations
@@ -217,5 +218,5 @@ def test_the_nightly_fuzz(sandbox, capsys, data) -> None:
 
 def test_the_fuzz_knows_every_command() -> None:
     """A new command is either fuzzed or said to be left out, with the reason, above."""
-    left_out = {"study", "check", "off-design-study", "tolerance-study", "controller-study"}
+    left_out = {"study", "check", "off-design-study", "tolerance-study", "controller-study", "optimize"}
     assert {c.name for c in _commands()} == set(COMMANDS) | left_out

@@ -132,3 +132,21 @@ def test_two_objectives_give_a_non_dominated_front_between_the_two_ends_optima()
             assert not any(0.002 * end < abs(j - k) and abs(j - end) < 0.998 * abs(k - end) for j in evaluated), k
     run_0, run_1 = opt.runs[0].best.design["params.spring_stiffness"], opt.runs[1].best.design["params.spring_stiffness"]
     assert abs(run_0 - K1) < abs(run_0 - K2) and abs(run_1 - K2) < abs(run_1 - K1)  # each end's run nears its optimum
+
+
+def test_a_closed_loop_design_minimises_the_speed_dip_under_a_verdict(tmp_path):
+    (tmp_path / "loop.toml").write_text('[scenario]\nname = "loop"\nkind = "closed-loop"\n[run]\nduration = 1.0\n'
+                                        'friction_start = 0.2\n[controller]\nT_P = 0.1\nT_R = 0.1\n[verdict]\nhold = 0.1\n')
+    spec = from_dict({"optimize": {"name": "loop", "base": "loop"},
+                      "decision": {"controller.T_P": [0.05, 0.3], "controller.rate_hz": {"values": [500.0, 1000.0]}},
+                      "objective": {"figure": "speed_dip"},
+                      "constraint": [{"verdict": ["settled"]}],
+                      "optimizer": {"seed": 0, "popsize": 3, "maxiter": 1, "xtol": 0.0}}, "loop-opt.toml", tmp_path)
+    opt = Optimization(spec, nthread=2).run()
+    assert len(opt.evaluations) >= 12 and {e.design["controller.rate_hz"] for e in opt.evaluations} <= {500.0, 1000.0}
+    settled = [e for e in opt.evaluations if e.verdict == "settled"]
+    assert all(e.feasible == (e in settled) for e in opt.evaluations)
+    best = opt.best
+    assert best in settled and best.objectives[0] == min(e.objectives[0] for e in settled)
+    assert best.objectives[0] == best.figures["base.speed_dip"] > 0  # [rad/s]
+    assert list(tmp_path.iterdir()) == [tmp_path / "loop.toml"]  # nothing written
