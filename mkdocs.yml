@@ -59,6 +59,7 @@ nav:
       - Tolerances: studies/tolerance.md
       - Controller horizons and rates: studies/controller-study.md
       - "Drive sizing: motor, bearings, duty": studies/drive-sizing.md
+      - Optimising a design: studies/optimize.md
   - Using it:
       - Commands: commands.md
       - Command reference: reference/commands.md
