@@ -130,7 +130,7 @@ def test_a_scenario_file_is_sent_to_run_and_a_used_folder_refused(tmp_path, caps
 def test_it_is_listed_and_documented(capsys):
     assert main(["list"]) == 0
     said = capsys.readouterr().out
-    assert "band_k_star" in said and "optimisation" in said and "1 optimisation study shipped" in said
+    assert "band_k_star" in said and "two_speed_rms" in said and "2 optimisation studies shipped" in said
     with pytest.raises(SystemExit) as done:
         main(["optimize", "--help"])
     assert done.value.code == 0
