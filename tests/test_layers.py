@@ -23,8 +23,8 @@ LAYERS = (
     ("models", "scenarios"),  # data: the MJCF and the shipped scenario files
     ("model",),  # parameters, closed forms, the compiled plant, the trace's columns
     ("metrics",),  # figures of merit streamed from the trace, verdicts
-    ("config",),  # scenarios: typed settings, loader, sweeps, limits
     ("sizing",),  # motors and bearings: catalogue, verdicts, rating lives
+    ("config",),  # scenarios: typed settings, loader, sweeps, limits
     ("sim",),  # the step kernel, back ends, the run loop, OS interrupts
     ("rundir",),  # run folders and their files
     ("recording",),  # MCAP and Rerun

@@ -50,6 +50,7 @@ from .optimize_goals import (
     Goal,
     OptimizerSettings,
     Point,
+    MotorRule,
     VerdictRule,
     check_field,
     distinct_columns,
@@ -107,7 +108,7 @@ class OptimizeSpec:
     points: tuple[Point, ...]
     objectives: tuple[Goal, ...]
     constraints: tuple[Goal, ...]
-    verdicts: tuple[VerdictRule, ...]
+    verdicts: tuple[VerdictRule | MotorRule, ...]
     optimizer: OptimizerSettings
 
     def design(self, x: Any) -> dict[str, Any]:
@@ -125,7 +126,10 @@ class OptimizeSpec:
                 "points": [{"name": p.name, "set": dict(p.changes)} for p in self.points],
                 "objectives": [goal(g) for g in self.objectives], "constraints": [goal(g) for g in self.constraints],
                 "verdicts": [{"allowed": list(v.allowed), "points": [self.points[i].name for i in v.points or range(len(self.points))]}
-                             for v in self.verdicts],
+                             for v in self.verdicts if isinstance(v, VerdictRule)],
+                "motors": [{"motor": v.motor.name, "catalogue": v.catalogue, "figures": v.prefix + "input_torque_*",
+                            "over": [{"point": self.points[i].name, "weight": w} for i, w in zip(v.points, v.weights)]}
+                           for v in self.verdicts if isinstance(v, MotorRule)],
                 "optimizer": self.optimizer.as_data()}
 
 

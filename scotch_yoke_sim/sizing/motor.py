@@ -154,4 +154,15 @@ def verdict(motor: Motor, load: Load) -> Verdict:
     return Verdict(motor.name, tuple(reasons), rms, peak, speed, limit, motor.copper_loss(rms))
 
 
-__all__ = ["FIELDS", "Load", "Motor", "MotorError", "OPTIONAL", "Verdict", "verdict"]
+def excess(motor: Motor, load: Load) -> float:
+    """How far `load` lies beyond `motor`'s limits: the sum of the relative excesses of its speed,
+    peak torque and RMS torque over max_speed, peak_torque and the continuous torque (0 when it
+    fits; NaN without figures); a constraint's violation (studies.optimize_eval)."""
+    v = verdict(motor, load)
+    if not all(math.isfinite(x) for x in (v.torque_rms, v.torque_peak, v.speed_peak)):
+        return math.nan
+    return (max(v.speed_peak / motor.max_speed - 1.0, 0.0) + max(v.torque_peak / motor.peak_torque - 1.0, 0.0)
+            + max(v.torque_rms / v.continuous_limit - 1.0, 0.0))
+
+
+__all__ = ["FIELDS", "Load", "Motor", "MotorError", "OPTIONAL", "Verdict", "excess", "verdict"]

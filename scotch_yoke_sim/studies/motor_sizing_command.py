@@ -134,7 +134,10 @@ def plan(args: argparse.Namespace) -> SizingPlan:
         duty_source, single = f"the constant speed {w:.6g} rad/s", True
     cat_path = (shipped_or_path(args.catalogue, CATALOGUES_DIR, ".toml") if args.catalogue is not None
                 else shipped_file(CATALOGUES_DIR, EXAMPLE_CATALOGUE))
-    catalogue = catalogues.read(cat_path)
+    try:
+        catalogue = catalogues.read(cat_path)
+    except catalogues.CatalogueError as exc:
+        raise InputError(f"--catalogue: {exc}") from None
     try:
         study = sizing.plan(p, duty, catalogue, s.numerics, cycles, single)
     except DesignError as exc:

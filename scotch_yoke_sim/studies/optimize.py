@@ -182,6 +182,7 @@ class _Calls:
         self.opt, self.spec, self.run, self.constrained = opt, opt.spec, run, constrained
         self.seen: dict[bytes, Evaluation] = {}  # this run's evaluations by design
         self.latest: dict[bytes, Evaluation] = {}  # the generation under way (its violations came first)
+        self.initial: list[Evaluation] = []  # the initial population's (kept: scipy may evaluate a design again)
         self.by_xtol = False
         self.batches = 0  # population evaluations so far: the next one's generation
         self.sign = 1.0 if self.spec.objectives[run.objective].sense == "min" else -1.0
@@ -196,6 +197,8 @@ class _Calls:
         else:
             ev.stage = "single"
         evaluations = ev.evaluate(X)
+        if population and ev.stage == "initial":
+            self.initial = evaluations
         for e in evaluations:
             self.seen[_key(e.x)] = self.latest[_key(e.x)] = e
         if self.opt.on_evaluated is not None:
@@ -244,7 +247,7 @@ class _Calls:
         pop = np.asarray(intermediate_result.population)
         energies = np.asarray(intermediate_result.population_energies)
         if not self.opt.generations or self.opt.generations[-1].run != self.run.run:  # the initial population's
-            first = [e for e in self.seen.values() if e.generation == 0 and e.stage == "initial"]
+            first = self.initial
             self._record(0, np.array([self._energy(e) if e.feasible else math.inf for e in first]),
                          np.array([e.x for e in first]), max(e.index for e in first))
         self._record(self.batches - 1, energies, pop, len(self.opt.evaluations))

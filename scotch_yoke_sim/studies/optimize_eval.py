@@ -19,11 +19,12 @@ from typing import Any, Protocol, Sequence
 import numpy as np
 
 from ..config.changes import with_changes
-from ..config.optimize_goals import Goal
+from ..config.optimize_goals import Goal, MotorRule
 from ..config.optimize_spec import OptimizeSpec
 from ..config.scenario import Scenario, ScenarioError
 from ..reports.sweep_table import Row
 from ..runner.sweep import run_batch
+from ..sizing.motor import Load, excess
 
 FAILED = 1e30
 """The violation of a constraint whose figure was not measured (a run that did not complete):
@@ -94,6 +95,19 @@ def violation(goal: Goal, values: np.ndarray, weights: np.ndarray) -> float:
     v = values if goal.combine == "each" else np.array([combine(goal.combine, values, weights)])
     outside = np.maximum(goal.low - v, 0.0) + np.maximum(v - goal.high, 0.0)
     return float(outside.max()) if np.all(np.isfinite(outside)) else FAILED
+
+
+def motor_violation(rule: MotorRule, rows: dict[int, Row]) -> float:
+    """How far a design's load lies beyond the rule's motor (sizing.motor.excess: 0 when it fits),
+    its RMS torque combined over the points by their weights [s]; FAILED when not measured."""
+    def at(key: str) -> np.ndarray:
+        return np.array([float(rows[p].figures.get(rule.prefix + key, math.nan)) if p in rows else math.nan
+                         for p in rule.points])
+    w = np.array(rule.weights)
+    load = Load(combine("rms", at("input_torque_rms"), w), combine("max", at("input_torque_peak"), w),
+                combine("max", at("crank_speed_peak"), w))
+    v = excess(rule.motor, load)
+    return FAILED if math.isnan(v) else v
 
 
 class Progress(Protocol):
@@ -174,6 +188,9 @@ class Evaluator:
         constraints = tuple(combine(g.combine, *values(g)) for g in spec.constraints)
         violations = [violation(g, *values(g)) for g in spec.constraints]
         for rule in spec.verdicts:
+            if isinstance(rule, MotorRule):
+                violations.append(motor_violation(rule, rows))
+                continue
             at = rule.points or range(len(spec.points))
             violations.append(float(sum(p not in rows or rows[p].verdict not in rule.allowed for p in at)))
         bad = [f"{spec.points[p].name}: {r.reason}" for p, r in rows.items() if not r.complete]

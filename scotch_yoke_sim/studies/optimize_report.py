@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ..config.files import shown
+from ..config.optimize_goals import MotorRule
 from ..config.optimize_spec import OptimizeSpec
 from ..reports import sweep_table as tables
 from ..reports.plots import pyplot, save_png
@@ -64,7 +65,19 @@ def _run(spec: OptimizeSpec, r) -> dict[str, Any]:
 
 
 def write_summary(out: Path, data: dict[str, Any]) -> Path:
-    return atomic_write_bytes(out / SUMMARY, (to_json(data) + "\n").encode())
+    """summary.json, a value not measured (NaN: e.g. the best of a generation without a feasible
+    design) written as null."""
+    return atomic_write_bytes(out / SUMMARY, (to_json(_measured(data)) + "\n").encode())
+
+
+def _measured(value: Any) -> Any:
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _measured(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_measured(v) for v in value]
+    return value
 
 
 def convergence_plot(opt: Optimization, out: Path) -> Path | None:
@@ -174,7 +187,12 @@ def _asked(spec: OptimizeSpec) -> list[str]:
     for g in spec.constraints:
         rows.append(f"| constraint | {g.combine} of {g.figure} within [{g.low:g}, {g.high:g}] {g.unit} |")
     for v in spec.verdicts:
-        rows.append(f"| constraint | verdict one of {', '.join(v.allowed)} |")
+        if isinstance(v, MotorRule):
+            over = ", ".join(f"{names[i]} ({w:g} s)" for i, w in zip(v.points, v.weights))
+            rows.append(f"| constraint | the motor {v.motor.name} fits ({v.prefix}input_torque_rms, _peak, crank_speed_peak "
+                        f"over {over}; {v.catalogue}) |")
+        else:
+            rows.append(f"| constraint | verdict one of {', '.join(v.allowed)} |")
     o = spec.optimizer
     rows.append(f"| optimiser | differential_evolution {o.strategy}, popsize {o.popsize}, maxiter {o.maxiter}, "
                 f"xtol {o.xtol:g}, tol {o.tol:g}, mutation {list(o.mutation)}, recombination {o.recombination:g}, "
