@@ -16,6 +16,8 @@ import math
 
 import numpy as np
 
+from .peaks import Neighbourhood, refine_max, refine_min
+
 
 class Moments:
     """Count, mean and sum of squared deviations of the samples seen (Chan's pairwise update:
@@ -55,35 +57,63 @@ class Moments:
 
 
 class Extrema:
-    """Running minimum and maximum, the time [s] of the maximum and a companion value there."""
+    """Running minimum and maximum, the time [s] of the maximum and a companion value at each.
+
+    `value` gives the extreme samples; `peak` the extremes refined between the samples
+    (metrics.peaks: the parabola through a smooth peak, the lines' meeting point at a kink), for
+    a continuous signal handed over as consecutive, evenly spaced samples. Only the samples
+    around each extreme are kept (metrics.peaks.Neighbourhood), whatever the run's length.
+    """
 
     def __init__(self, shape: tuple[int, ...] = ()) -> None:
         self.min = np.full(shape, math.inf)
         self.max = np.full(shape, -math.inf)
         self.t_max = np.full(shape, math.nan)
         self.at_max = np.full(shape, math.nan)  # `also` at the maximum
+        self.at_min = np.full(shape, math.nan)  # `also` at the minimum
         self.count = 0
+        self.around_min, self.around_max = Neighbourhood(shape), Neighbourhood(shape)
 
     def add(self, t: np.ndarray, x: np.ndarray, also: np.ndarray | None = None) -> None:
         """Add samples x at times t (time along the last axis; t is 1-D); `also` (shaped like
-        x) is remembered at the maximum."""
+        x) is remembered at the maximum and at the minimum."""
         if x.shape[-1] == 0:
             return
         self.count += x.shape[-1]
-        self.min = np.minimum(self.min, x.min(axis=-1))
         i = np.argmax(x, axis=-1)
-        pick = lambda a: np.take_along_axis(a, np.asarray(i)[..., None], axis=-1)[..., 0]  # noqa: E731
-        top = pick(x)
+        pick = lambda a, k: np.take_along_axis(a, np.asarray(k)[..., None], axis=-1)[..., 0]  # noqa: E731
+        top = pick(x, i)
         better = (top > self.max) | np.isnan(top)  # first occurrence wins; NaN propagates, as np.max
         self.t_max = np.where(better, t[i], self.t_max)
         if also is not None:
-            self.at_max = np.where(better, pick(also), self.at_max)
+            self.at_max = np.where(better, pick(also, i), self.at_max)
         self.max = np.where(better, top, self.max)
+        self.around_max.add(x, i, better)
+        j = np.argmin(x, axis=-1)
+        bottom = pick(x, j)
+        lower = (bottom < self.min) | (np.isnan(bottom) & ~np.isnan(self.min))
+        if also is not None:
+            self.at_min = np.where(lower, pick(also, j), self.at_min)
+        self.min = np.minimum(self.min, bottom)
+        self.around_min.add(x, j, lower)
 
     def value(self, which: str) -> np.ndarray:
-        """"min" or "max"; NaN before any sample (the trace-wide reduction would raise)."""
+        """"min" or "max" sample; NaN before any sample (the trace-wide reduction would raise)."""
         v = self.min if which == "min" else self.max
         return v if self.count else np.full_like(v, math.nan)
+
+    def peak(self, which: str, periodic: bool = False, kinks: np.ndarray | None = None) -> np.ndarray:
+        """"min" or "max" refined between the samples (metrics.peaks.refine_min, refine_max);
+        NaN before any sample, NaN where a NaN sample came. `periodic`: the samples are one
+        period of the signal, so an extreme at either end has its neighbours across the other
+        (Neighbourhood.around); otherwise it has none there, and one within two samples of an
+        end is the parabola's, or its sample. `kinks`: the signal's known kinks, in sample steps
+        from the extreme sample (refine_max)."""
+        if not self.count:
+            return np.full_like(self.max, math.nan)
+        if which == "min":
+            return refine_min(self.around_min.around(periodic), kinks)
+        return refine_max(self.around_max.around(periodic), kinks)
 
 
 class BandExit:

@@ -61,6 +61,17 @@ def spring_forces(p: Params, s: ArrayLike) -> np.ndarray:
     return np.array(p.spring_stiffnesses) * np.maximum(c, 0.0)
 
 
+def spring_engagement_angles(p: Params) -> list[float]:
+    """Crank angles [rad] in [0, 2 pi) where a spring touches its seat (sigma_i l sin phi =
+    delta_i, |delta_i| < l): the closed forms' kinks, where the pair's force starts."""
+    l, out = p.crank_length, []
+    for side, gap in zip(SIDES, p.spring_gaps):
+        if abs(gap) < l:
+            a = float(np.arcsin(side * gap / l))
+            out += [a % (2 * np.pi), (np.pi - a) % (2 * np.pi)]
+    return sorted(set(out))
+
+
 def spring_restoring_force(p: Params, s: ArrayLike) -> ArrayLike:
     """R(s) [N]: the springs push the yoke with -R(s) along y; a perfect set gives R = k s."""
     return (spring_forces(p, s) * SIDES).sum(axis=-1)

@@ -87,6 +87,23 @@ def test_spring_forces_with_factors_and_seat_gaps():
     assert analytic.pair_peak_forces(P) == pytest.approx((P.k * P.x_max,) * 2)
 
 
+@pytest.mark.parametrize("upper, lower, count", [
+    (-3e-4, 4e-4, 4),  # an overlap and a gap: each pair at its own two angles
+    (0.01, -0.01, 2),  # the upper pair engages where the lower (preloaded) lets go
+    (0.0, 0.0, 2),  # a perfect set: both at s = 0
+    (0.1, 0.05, 2),  # a gap of the whole crank: that pair only touches, at the stroke's end
+])
+def test_spring_engagement_angles_are_where_a_spring_touches_its_seat(upper, lower, count):
+    p = Params(seat_gap_upper=upper, seat_gap_lower=lower)
+    angles = analytic.spring_engagement_angles(p)
+    assert len(angles) == count and all(0 <= a < 2 * np.pi for a in angles) and angles == sorted(angles)
+    for a in angles:  # one spring's compression is zero there: its force starts
+        c = analytic.SIDES * p.crank_length * np.sin(a) - np.array(p.spring_gaps)
+        assert np.min(np.abs(c)) <= 1e-15
+        before, after = analytic.spring_forces(p, p.crank_length * np.sin(np.array([a - 1e-6, a + 1e-6])))
+        assert not np.array_equal(before > 0, after > 0)  # a pair engages or lets go
+
+
 def test_general_residual_torque_reduces_to_the_perfect_sets():
     phi = np.linspace(-np.pi, np.pi, 721)
     tiny = Params(seat_gap_upper=1e-300)  # not "perfect", so the general branch runs
