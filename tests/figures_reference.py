@@ -1,6 +1,9 @@
 """The figures computed from a whole trace kept in memory, as the project did before it streamed
 them: the reference the streaming figures must equal (to round-off). Windows are by sample
-index: the last round(window / dt) + 1 samples, the last revolution's samples."""
+index: the last round(window / dt) + 1 samples, the last revolution's samples. Peaks are
+refined (metrics.peaks) from the five samples around the whole window's extreme sample, taken
+modulo the revolution at constant speed; closed forms' extremes from a dense grid of the
+revolution with the springs' engagement angles in it."""
 
 from __future__ import annotations
 
@@ -8,9 +11,30 @@ import math
 
 import numpy as np
 
+from scotch_yoke_sim.metrics.peaks import refine_max, refine_min
 from scotch_yoke_sim.model import analytic
 from scotch_yoke_sim.controllers.metrics import settling_time, speed_dip
 from scotch_yoke_sim.model.trace import in_plane
+
+
+def true_peak(x, which: str, periodic: bool = False, phi=None, kink_angles=(), step: float = 1.0) -> float:
+    """The refined "max" or "min" of samples x; periodic: x is one period; kinks at crank angles
+    kink_angles [rad] (phi the samples' angles, step the angle per sample)."""
+    x = np.asarray(x, dtype=float)
+    i = int(np.argmax(x) if which == "max" else np.argmin(x))
+    idx = i + np.arange(-2, 3)
+    window = x[idx % len(x)] if periodic else np.where((idx >= 0) & (idx < len(x)), x[np.clip(idx, 0, len(x) - 1)], np.nan)
+    kinks = None
+    if len(kink_angles):
+        kinks = (np.mod(np.asarray(kink_angles) - phi[i] + math.pi, 2 * math.pi) - math.pi) / step
+    return float((refine_max if which == "max" else refine_min)(window, kinks))
+
+
+def dense_extremes(f, kink_angles=(), points: int = 2_000_001) -> tuple[float, float]:
+    """(min, max) of f(phi) over a revolution on a dense grid plus the kink angles."""
+    phi = np.concatenate([np.linspace(0.0, 2 * math.pi, points), np.asarray(kink_angles, dtype=float)])
+    v = f(phi)
+    return float(v.min()), float(v.max())
 
 
 def closed_loop_figures(trace, t_event: float, dt: float, friction_on: bool, window: float = 1.0) -> dict:
@@ -34,16 +58,16 @@ def closed_loop_figures(trace, t_event: float, dt: float, friction_on: bool, win
         "speed_ripple_rms_before_event": float(np.sqrt(np.mean(e[before] ** 2))),
         "torque_mean_last_s": float(tau[last].mean()),
         "torque_rms_last_s": float(np.sqrt(np.mean(tau[last] ** 2))),
-        "torque_peak_abs": float(np.abs(tau).max()),
-        "torque_peak_abs_last_s": float(np.abs(tau[last]).max()),
+        "torque_peak_abs": true_peak(np.abs(tau), "max"),
+        "torque_peak_abs_last_s": true_peak(np.abs(tau[last]), "max"),
         "friction_mean_last_s": float(friction.mean()),
         "D_hat_mean_last_s": float(trace["D_hat"][last].mean()),
         "d_hat_mean_last_s": float(trace["d_hat"][last].mean()),
         "u_mean_last_s": float(trace["u"][last].mean()),
-        "F01_min_last_s": float(in_plane(trace["F01"][last]).min()),
-        "F01_max_last_s": float(in_plane(trace["F01"][last]).max()),
-        "F21_min_last_s": float(in_plane(trace["F21"][last]).min()),
-        "F21_max_last_s": float(in_plane(trace["F21"][last]).max()),
+        "F01_min_last_s": true_peak(in_plane(trace["F01"][last]), "min"),
+        "F01_max_last_s": true_peak(in_plane(trace["F01"][last]), "max"),
+        "F21_min_last_s": true_peak(in_plane(trace["F21"][last]), "min"),
+        "F21_max_last_s": true_peak(in_plane(trace["F21"][last]), "max"),
     }
     if friction_on and out["friction_mean_last_s"] != 0:
         out["D_hat_vs_friction"] = out["D_hat_mean_last_s"] / out["friction_mean_last_s"] - 1
@@ -74,36 +98,50 @@ def cycle_figures(params, trace, friction: bool, dt: float) -> dict:
     fr_formula_sim = sum(analytic.bearing_friction(params, F01, F21))  # eq. 20 with simulated |F|
     upper = forces[:, :2].sum(axis=1)
     lower = forces[:, 2:].sum(axis=1)
+    w, n = params.design_speed, len(phi)
+    periodic = abs(n * abs(w) * dt - 2 * math.pi) <= 1e-9 * 2 * math.pi
+    kinks = analytic.spring_engagement_angles(params) if params.springs and not params.perfect_springs else []
+    peak = lambda x, which: true_peak(x, which, periodic, phi, kinks, w * dt)  # noqa: E731
+
+    def tau_form(a):
+        r = analytic.constant_speed_reaction_magnitudes(params, a)
+        friction_torque = sum(analytic.bearing_friction(params, r["F01"], r["F21"])) if friction else 0.0
+        return analytic.residual_torque(params, a, w) + np.sign(w) * friction_torque
+
+    reaction = lambda name: lambda a: analytic.constant_speed_reaction_magnitudes(params, a)[name]  # noqa: E731
+    cf = {name: dense_extremes(f, kinks) for name, f in (("tau", tau_form), ("F01", reaction("F01")),
+                                                          ("F21", reaction("F21")), ("F23", reaction("F23")))}
+    cf["M03"] = dense_extremes(lambda a: np.abs(analytic.rail_moment(params, a, w)), kinks)
     out = {
-        "torque_amplitude_sim": float((tau.max() - tau.min()) / 2),
-        "torque_amplitude_analytic": float((tau_ideal.max() - tau_ideal.min()) / 2),
+        "torque_amplitude_sim": (peak(tau, "max") - peak(tau, "min")) / 2,
+        "torque_amplitude_analytic": (cf["tau"][1] - cf["tau"][0]) / 2,
         "torque_mean_sim": float(tau.mean()),
         "torque_mean_analytic": float(tau_ideal.mean()),
-        "torque_peak_sim": float(np.abs(tau).max()),
-        "torque_peak_analytic": float(np.abs(tau_ideal).max()),
-        "F01_min_sim": float(F01.min()), "F01_max_sim": float(F01.max()),
-        "F01_min_analytic": float(ideal["F01"].min()), "F01_max_analytic": float(ideal["F01"].max()),
-        "F21_min_sim": float(F21.min()), "F21_max_sim": float(F21.max()),
-        "F21_min_analytic": float(ideal["F21"].min()), "F21_max_analytic": float(ideal["F21"].max()),
+        "torque_peak_sim": max(abs(peak(tau, "max")), abs(peak(tau, "min"))),
+        "torque_peak_analytic": max(abs(cf["tau"][1]), abs(cf["tau"][0])),
+        "F01_min_sim": peak(F01, "min"), "F01_max_sim": peak(F01, "max"),
+        "F01_min_analytic": cf["F01"][0], "F01_max_analytic": cf["F01"][1],
+        "F21_min_sim": peak(F21, "min"), "F21_max_sim": peak(F21, "max"),
+        "F21_min_analytic": cf["F21"][0], "F21_max_analytic": cf["F21"][1],
         "F01_max_rel_error": float(np.max(np.abs(F01 - ideal["F01"])) / ideal["F01"].max()),
         "F21_max_rel_error": float(np.max(np.abs(F21 - ideal["F21"])) / ideal["F21"].max()),
-        "F23_max_sim": float(F23.max()), "F23_max_analytic": float(ideal["F23"].max()),
-        "F03_max_sim": float(F03.max()),
-        "M03_max_sim": float(np.abs(M03).max()),
-        "M03_max_analytic": float(np.abs(analytic.rail_moment(params, phi, params.design_speed)).max()),
+        "F23_max_sim": peak(F23, "max"), "F23_max_analytic": cf["F23"][1],
+        "F03_max_sim": peak(F03, "max"),
+        "M03_max_sim": peak(np.abs(M03), "max"),
+        "M03_max_analytic": cf["M03"][1],
         "spring_x_max_error": float(np.max(np.abs(s - analytic.spring_displacement(params, phi)))),
         "spring_upper_force_when_s_negative": float(upper[s < 0].max(initial=0.0)),
         "spring_lower_force_when_s_positive": float(lower[s > 0].max(initial=0.0)),
-        "spring_pair_force_max": float(max(upper.max(), lower.max())),
-        "spring_pair_force_max_analytic": float(params.k_active * params.x_max),
+        "spring_pair_force_max": max(peak(upper, "max"), peak(lower, "max")),
+        "spring_pair_force_max_analytic": max(analytic.pair_peak_forces(params)),  # k x_max for a perfect set
         "speed_max_deviation": float(np.max(np.abs(dphi - params.design_speed))),
     }
     if friction:
         out |= {
             "friction_mean_sim": float(np.mean(np.abs(fr_sim))),
             "friction_mean_analytic": float(np.mean(fr_O + fr_A)),
-            "friction_min_sim": float(np.abs(fr_sim).min()),
-            "friction_max_sim": float(np.abs(fr_sim).max()),
+            "friction_min_sim": peak(np.abs(fr_sim), "min"),
+            "friction_max_sim": peak(np.abs(fr_sim), "max"),
             "friction_vs_eq20_max_rel_error": float(np.max(np.abs(np.abs(fr_sim) - fr_formula_sim) / fr_formula_sim))
             if np.all(fr_formula_sim > 0) else math.nan,  # NaN: no bearing friction to compare with
             "friction_O_mean_sim": float(np.mean(np.abs(trace["fric_O"][sl]))),

@@ -10,6 +10,12 @@ ramp of a smooth start without friction, or 0. Speed error e = phi' - phi_R' [ra
   of |F01| and |F21|, and the swing of e (extrema and zero crossings) for the verdict;
 - before the event: RMS of e over [t_event - window, t_event) (or the last window if t_event = 0);
 - the whole run: the peak |tau|.
+
+The peaks of the continuous signals, torque_peak_abs, torque_peak_abs_last_s and the range of
+|F01| and |F21| (F01_min/max_last_s, F21_min/max_last_s), are refined between the samples
+(metrics.peaks; a torque held between controller ticks is a flat top and keeps its sample).
+The speed error's figures (dip, its swing and peak: errors), the times and the counts are the
+samples'.
 """
 
 from __future__ import annotations
@@ -129,16 +135,16 @@ class ClosedLoopFigures:
             "speed_ripple_rms_before_event": f(before.rms()),
             "torque_mean_last_s": f(m["tau"].average()),
             "torque_rms_last_s": f(m["tau"].rms()),
-            "torque_peak_abs": f(self.tau_abs.value("max")),
-            "torque_peak_abs_last_s": f(self.tau_abs_last.value("max")),
+            "torque_peak_abs": f(self.tau_abs.peak("max")),
+            "torque_peak_abs_last_s": f(self.tau_abs_last.peak("max")),
             "friction_mean_last_s": f(m["fric_total"].average()),
             "D_hat_mean_last_s": f(m["D_hat"].average()),
             "d_hat_mean_last_s": f(m["d_hat"].average()),
             "u_mean_last_s": f(m["u"].average()),
-            "F01_min_last_s": f(self.F01_last.value("min")),
-            "F01_max_last_s": f(self.F01_last.value("max")),
-            "F21_min_last_s": f(self.F21_last.value("min")),
-            "F21_max_last_s": f(self.F21_last.value("max")),
+            "F01_min_last_s": f(self.F01_last.peak("min")),
+            "F01_max_last_s": f(self.F01_last.peak("max")),
+            "F21_min_last_s": f(self.F21_last.peak("min")),
+            "F21_max_last_s": f(self.F21_last.peak("max")),
             "t_event": float(self.t_event),
             "t_end": self.t_last,
             "t_last_window": self.t_window,

@@ -7,8 +7,9 @@ retuned one. Each sample draws the fields of `tolerances` (sweep_spec's Monte Ca
 numpy default_rng(seed), normal with mean and std or rel_std, or uniform; a mean left out is the
 nominal value) and runs the constant-speed cases "balanced" (residual input torque, |F01|,
 |F21|, rail moment |M03|) and "balanced_friction" (bearing friction torque) at the design speed,
-all batched (sweep.run_batch); every figure is also compared with its closed form at the same
-crank angles (CycleFigures' *_analytic, analytic.residual_torque, reactions, rail_moment).
+all batched (sweep.run_batch); every figure is also compared with its closed form's true extreme
+over the revolution (CycleFigures' *_analytic: model.extremes of analytic.residual_torque,
+reactions, rail_moment; the simulated peaks are refined between samples, metrics.peaks).
 
 Sensitivity, one at a time: each tolerance alone at its mean - sigma and mean + sigma (sigma its
 standard deviation: std, or (high - low) / sqrt(12) for a uniform), the others nominal; its cost
@@ -180,7 +181,7 @@ class ToleranceResult:
 
 
 def _outputs(row: Row) -> dict[str, tuple[float, float]]:
-    """{output: (simulated, closed form at the same angles)} of one run's row (NaN if missing)."""
+    """{output: (simulated, closed form)} of one run's row (NaN if missing)."""
     f = row.figures
     return {o: (f.get(f"{case}.{o}_sim", math.nan), f.get(f"{case}.{o}_analytic", math.nan))
             for o, (case, _, _) in OUTPUTS.items()}

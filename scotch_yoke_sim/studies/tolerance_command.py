@@ -6,8 +6,9 @@ Writes into --out (a new or empty folder; default logs/<date-time>-tolerance): t
 and .csv (one row per sample: drawn values, outputs simulated and closed form),
 tolerance_sensitivity.parquet and .csv, the plots (PNG: outputs against the drawn fields,
 histograms, sensitivity bars) and report.md with P50/P95/P99. Exit 0 when every output of every
-run is within max(1e-3 relative, 1e-3 absolute) of its closed form at the same crank angles, 1
-when one is not, 2 for bad input (the option and what is allowed; nothing run, nothing written).
+run is within max(1e-3 relative, 1e-3 absolute) of its closed form (a peak: the closed form's
+over the whole revolution), 1 when one is not, 2 for bad input (the option and what is allowed;
+nothing run, nothing written).
 """
 
 from __future__ import annotations

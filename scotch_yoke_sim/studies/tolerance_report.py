@@ -84,7 +84,7 @@ def section(result: ToleranceResult, items: Sequence[Sensitivity], plots: Sequen
         lines.append(f"| {s.field} | {s.sigma:.4g}{_unit(s.field)} | " + " | ".join(f"{s.cost(o):.4g}" for o in OUTPUTS) + " |")
     total = (1 + study.samples + len(study.one_at_a_time)) * len(OUTPUTS)
     lines += ["", f"**check: {total - failed} of {total} figures (every run, every output) within max({rel_tol:g} "
-              f"relative, {abs_tol:g} absolute) of their closed forms at the same crank angles.**", ""]
+              f"relative, {abs_tol:g} absolute) of their closed forms (peaks: over the whole revolution).**", ""]
     first = sorted(plots, key=lambda x: not Path(x).stem.endswith(("histograms", "sensitivity")))  # stable
     lines += [f"![{Path(x).stem}]({Path(x).name})" for x in first]
     return "\n".join(lines) + "\n"

@@ -23,3 +23,15 @@ def test_streamed_cycle_figures_equal_the_whole_cycle_figures(case):
             assert math.isnan(got), key
         else:
             assert got == pytest.approx(value, rel=1e-9, abs=1e-13), key
+
+
+def test_peaks_at_two_kinks_within_a_step_and_at_the_revolutions_ends_equal_the_whole_cycle_figures():
+    """At the design speed a revolution is 2000 whole steps (periodic: the ends are neighbours);
+    an overlap of the upper pair and a gap of the lower put both pairs' engagements within one
+    step of each other, near phi = 0 and pi, where the residual torque peaks."""
+    params = Params(seat_gap_upper=-2.7e-4, seat_gap_lower=3.9e-4)
+    case = next(c for c in CASES if c.name == "balanced")
+    p, result, streamed = run_case(case, params, cycles=2, record_rate_hz=None)
+    whole = whole_trace_figures(p, result.trace, case.friction, 1e-4)
+    for key, value in whole.items():
+        assert streamed[key] == pytest.approx(value, rel=1e-9, abs=1e-13), key

@@ -1,8 +1,9 @@
 """Tolerance study: Monte Carlo reproducible with a fixed seed, zero tolerances give the nominal
 run exactly, and the one-at-a-time sensitivity matches its closed form (real MuJoCo, batched)."""
 
-
 import pytest
+
+from scotch_yoke_sim.model import analytic
 
 from scotch_yoke_sim.reports import sweep_table as tables
 from scotch_yoke_sim.runner.constant_speed import run_case
@@ -62,3 +63,26 @@ def test_bad_tolerances_are_refused_naming_the_field():
     with pytest.raises(ToleranceError, match="draw at least one field"):
         plan(P, {}, samples=2)
     assert plan(P, FEW, samples=1).samples == 1
+
+
+def test_the_stepped_peak_error_is_gone_against_the_closed_forms_true_extreme():
+    """A drawn mechanism (sample mc-0009 of 200 at seed 0) whose pairs engage within one step of
+    each other: the residual torque peaks at a kink between two samples, so the largest sample
+    reads 0.56 % low and so does the closed form at the run's angles (the comparison saw 0.0 %).
+    The refined amplitude (metrics.peaks) meets the closed form's true one (model.extremes)."""
+    drawn = Params(yoke_mass=4.981868680519424, block_mass=0.4873457852895395, crank_length=0.10003444877381806,
+                   seat_gap_upper=-0.00026907790462172296, seat_gap_lower=0.0003884898869115002,
+                   spring_factor_upper_left=1.0092032591042197, spring_factor_upper_right=0.9668529401644462,
+                   spring_factor_lower_left=0.9688580751306762, spring_factor_lower_right=1.0416991518702512,
+                   spring_stiffness=P.k)
+    study = plan(drawn, scaled(DEFAULT_TOLERANCES, 0.0), samples=1)
+    sim, closed = simulate(study, nthread=2).nominal["torque_amplitude"]
+    balanced = next(c for c in CASES if c.name == "balanced")
+    _, run, figures = run_case(balanced, study.nominal.params)
+    tau = run.trace["tau"][-2000:]  # the last revolution's samples
+    phi = run.trace["phi"][-2000:]
+    at_samples = analytic.residual_torque(drawn, phi, drawn.design_speed)
+    for stepped in ((tau.max() - tau.min()) / 2, (at_samples.max() - at_samples.min()) / 2):
+        assert stepped < (1 - 4e-3) * closed  # the samples and the closed form at their angles: both low
+    assert abs(sim / closed - 1) < 3e-4  # the refined peak: the model's own error, 1.7e-4
+    assert (sim, closed) == (figures["torque_amplitude_sim"], figures["torque_amplitude_analytic"])  # batched = single
