@@ -13,7 +13,8 @@ ramp of a smooth start without friction, or 0. Speed error e = phi' - phi_R' [ra
 
 The peaks of the continuous signals, torque_peak_abs, torque_peak_abs_last_s and the range of
 |F01| and |F21| (F01_min/max_last_s, F21_min/max_last_s), are refined between the samples
-(metrics.peaks; a torque held between controller ticks is a flat top and keeps its sample).
+(metrics.peaks; a torque held between controller ticks is a flat top, and a reaction's
+extreme beside the jump where the held torque steps is a jump: both keep their sample).
 The speed error's figures (dip, its swing and peak: errors), the times and the counts are the
 samples'.
 """

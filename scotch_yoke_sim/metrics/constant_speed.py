@@ -34,12 +34,15 @@ from ..model import analytic
 from ..model.extremes import revolution_extremes
 from ..model.params import Params
 from ..model.trace import in_plane
+from .peaks import refine_max, refine_min
 from .streaming import Extrema, Moments
 
 _EXTREMA = ("tau", "F01", "F21", "F01_ideal", "F21_ideal", "F01_err", "F21_err", "F23", "F03", "M03_abs", "x_err",
             "upper_when_s_neg", "lower_when_s_pos", "upper", "lower", "speed_dev", "fr_sim_abs", "fr_ratio_err",
             "fr_formula")
 _MEANS = ("tau", "tau_ideal", "fr_sim_abs", "fr_ideal", "fric_O_abs", "fric_A_abs")
+_REFINED = ("tau", "F01", "F21", "F23", "F03", "M03_abs", "upper", "lower", "fr_sim_abs")
+"""The continuous signals whose extremes are figures, refined between the samples."""
 
 
 def cycle_rows(n_steps: int, dt: float, speed: float) -> int:
@@ -107,17 +110,27 @@ class CycleFigures:
 
     def kinks_near(self, phi: np.ndarray) -> np.ndarray | None:
         """The spring pairs' engagement angles (analytic.spring_engagement_angles, the signals'
-        kinks) in sample steps from crank angle phi [rad]; None for a perfect spring set or none."""
+        kinks) in sample steps from crank angles phi [rad] (shape (K,) -> (K, kinks)); None for a
+        perfect spring set or none."""
         if self.p.perfect_springs or len(self.kinks) == 0:
             return None
-        return (np.mod(self.kinks - phi + math.pi, 2 * math.pi) - math.pi) / self.step
+        return (np.mod(self.kinks - np.asarray(phi)[..., None] + math.pi, 2 * math.pi) - math.pi) / self.step
+
+    def peaks(self, which: str) -> dict[str, float]:
+        """The refined "max" or "min" of every signal in _REFINED (metrics.peaks, all in one call)."""
+        x = [self.x[k] for k in _REFINED]
+        hoods = [e.around_max if which == "max" else e.around_min for e in x]
+        windows = np.stack([h.around(self.periodic) for h in hoods])
+        kinks = self.kinks_near(np.array([e.at_max if which == "max" else e.at_min for e in x]))
+        values = (refine_max if which == "max" else refine_min)(windows, kinks)
+        return {k: float(v) for k, v in zip(_REFINED, values)}
 
     def result(self) -> dict[str, float]:
         """The figures of the last revolution (see the module docstring)."""
         mx = lambda k: float(self.x[k].value("max"))  # noqa: E731
         mn = lambda k: float(self.x[k].value("min"))  # noqa: E731
-        top = lambda k: float(self.x[k].peak("max", self.periodic, self.kinks_near(self.x[k].at_max)))  # noqa: E731
-        bottom = lambda k: float(self.x[k].peak("min", self.periodic, self.kinks_near(self.x[k].at_min)))  # noqa: E731
+        tops, bottoms = self.peaks("max"), self.peaks("min")
+        top, bottom = tops.__getitem__, bottoms.__getitem__
         mean = lambda k: float(self.m[k].average())  # noqa: E731
         if self.extremes is None:  # the closed forms' own, once (a run's verdict asks for the figures too)
             self.extremes = revolution_closed_forms(self.p, self.friction, self.arms)
