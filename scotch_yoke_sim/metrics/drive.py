@@ -3,7 +3,8 @@ chosen by, computed chunk by chunk from the trace over a run's analysed window (
 run's last revolution, a closed loop's whole run).
 
 Each sample stands for one timestep dt (the rectangle rule, as the other streamed means):
-- the input (motor) torque tau [N m]: its RMS and peak |tau|; the crank speed's peak |phi'|;
+- the input (motor) torque tau [N m]: its RMS and peak |tau|; the crank speed's peak |phi'|
+  (every extreme here refined between the samples, metrics.peaks, as the other figures' peaks);
 - the mechanical power P = tau phi' [W]: its mean, its largest (motoring) and smallest value
   (negative: the drive brakes the mechanism and regenerates, as the unbalanced drive does half
   of each revolution), and per revolution the energy int P dt and the regenerated part
@@ -93,7 +94,7 @@ class DriveFigures:
 
     def result(self) -> dict[str, float]:
         """The drive's figures (see the module docstring); NaN where the window held no sample."""
-        mx = lambda k: float(self.x[k].value("max"))  # noqa: E731
+        mx = lambda k: float(self.x[k].peak("max"))  # noqa: E731  (refined between samples: metrics.peaks)
         revs = self.sums["turn"]
         per_rev = (lambda v: v / revs) if revs > 0 else (lambda v: math.nan)  # noqa: E731
         out = {
@@ -102,14 +103,14 @@ class DriveFigures:
             "crank_speed_peak": mx("speed_abs"),
             "power_mean": float(self.power.average()),
             "power_peak": mx("power"),
-            "power_min": float(self.x["power"].value("min")),
+            "power_min": float(self.x["power"].peak("min")),
             "revolutions": revs,
             "energy_per_rev": per_rev(self.sums["energy"]),
             "regenerated_energy_per_rev": per_rev(self.sums["regenerated"]),
             "slot_sliding_work_per_rev": per_rev(self.sums["slot_work"]),
             "rail_sliding_work_per_rev": per_rev(self.sums["rail_work"]),
             "shaking_force_max": mx("shake"),
-            "shaking_force_min": float(self.x["shake"].value("min")),
+            "shaking_force_min": float(self.x["shake"].peak("min")),
             "shaking_moment_max": mx("shake_moment_abs"),
         }
         for j in ("O", "A"):
