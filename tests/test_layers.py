@@ -23,7 +23,7 @@ LAYERS = (
     ("models", "scenarios"),  # data: the MJCF and the shipped scenario files
     ("model",),  # parameters, closed forms, the compiled plant, the trace's columns
     ("metrics",),  # figures of merit streamed from the trace, verdicts
-    ("sizing",),  # motors and bearings: catalogue, verdicts, rating lives
+    ("sizing",),  # motors and bearings: their limits, verdicts, rating lives
     ("config",),  # scenarios: typed settings, loader, sweeps, limits
     ("sim",),  # the step kernel, back ends, the run loop, OS interrupts
     ("rundir",),  # run folders and their files

@@ -21,11 +21,10 @@ from pathlib import Path
 
 from ..errors import did_you_mean
 from ..model.resources import CATALOGUES_DIR, shipped_file
-from ..sizing import catalogue as motor_catalogue
 from ..sizing.motor import Motor
 from ..metrics.catalogue import BY_KIND, CLOSED_LOOP, REDUCTIONS
 from ..metrics.verdict import CLOSED_LOOP_VERDICTS, CONSTANT_SPEED_VERDICTS
-from . import sweep_spec
+from . import catalogue as motor_catalogue, sweep_spec
 from .limits import NAME_RULE, safe_name
 from .scenario import Scenario
 from .tables import ScenarioError, check_keys, fail
@@ -291,7 +290,7 @@ def _motor(t: dict[str, Any], base: Scenario, idx: tuple[int, ...], weights: tup
     path = shipped_file(CATALOGUES_DIR, "example_catalogue.toml") if given is None else folder / given
     try:
         motors = {m.name: m for m in motor_catalogue.read(path).motors}
-    except motor_catalogue.CatalogueError as exc:
+    except ScenarioError as exc:
         raise fail(source, name, f"catalogue = {given!r}: {exc}") from None
     if t["motor"] not in motors:
         raise fail(source, name, f"motor = {t['motor']!r} is not allowed: not in {path}"

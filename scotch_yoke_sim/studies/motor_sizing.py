@@ -36,7 +36,7 @@ from ..model.params import Params
 from ..model.plant import Numerics
 from ..runner.sweep import run_batch
 from ..sizing.bearings import Bearing
-from ..sizing.catalogue import Catalogue
+from ..config.catalogue import Catalogue
 from ..sizing.motor import Load, Motor, Verdict, verdict
 from . import spring_design as design
 from .spring_design import DesignError

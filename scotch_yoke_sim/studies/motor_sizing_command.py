@@ -20,13 +20,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from ..config import duty as duties
+from ..config import catalogue as catalogues, duty as duties
 from ..config.tables import ScenarioError, read_toml
 from ..model.params import DESIGN_SPEED_RANGE_RAD_S
 from ..model.resources import CATALOGUES_DIR, DRIVES_DIR, shipped_file
 from ..reports import sweep_table as tables
 from ..rundir.run_folder import atomic_write_bytes
-from ..sizing import catalogue as catalogues
 from . import motor_sizing as sizing, motor_sizing_report as report
 from .inputs import InputError, checked_base, checked_out, write_report
 from .options import EXAMPLE_CATALOGUE
@@ -134,10 +133,7 @@ def plan(args: argparse.Namespace) -> SizingPlan:
         duty_source, single = f"the constant speed {w:.6g} rad/s", True
     cat_path = (shipped_or_path(args.catalogue, CATALOGUES_DIR, ".toml") if args.catalogue is not None
                 else shipped_file(CATALOGUES_DIR, EXAMPLE_CATALOGUE))
-    try:
-        catalogue = catalogues.read(cat_path)
-    except catalogues.CatalogueError as exc:
-        raise InputError(f"--catalogue: {exc}") from None
+    catalogue = catalogues.read(cat_path)
     try:
         study = sizing.plan(p, duty, catalogue, s.numerics, cycles, single)
     except DesignError as exc:

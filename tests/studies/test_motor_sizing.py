@@ -12,7 +12,7 @@ from scotch_yoke_sim.config.duty import OperatingPoint
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.model.resources import CATALOGUES_DIR, shipped_file
 from scotch_yoke_sim.runner.sweep import run_batch
-from scotch_yoke_sim.sizing import catalogue
+from scotch_yoke_sim.config import catalogue
 from scotch_yoke_sim.sizing.bearings import life_ratio
 from scotch_yoke_sim.sizing.motor import Motor
 from scotch_yoke_sim.studies import motor_sizing as sizing, spring_design as design

@@ -1,5 +1,5 @@
-"""sizing.catalogue: the shipped example reads, every bad entry is refused naming the file, the entry
-and the field, and no text a careless or hostile user writes raises anything but catalogue.CatalogueError."""
+"""config.catalogue: the shipped example reads, every bad entry is refused naming the file, the entry
+and the field, and no text a careless or hostile user writes raises anything but ScenarioError."""
 
 import tomllib
 
@@ -7,7 +7,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from scotch_yoke_sim.model.resources import CATALOGUES_DIR, shipped_file
-from scotch_yoke_sim.sizing import catalogue
+from scotch_yoke_sim.config import catalogue
+from scotch_yoke_sim.config.tables import ScenarioError
 
 MOTOR = {"name": "M", "rated_torque": 2.0, "peak_torque": 6.0, "rated_speed": 300.0, "max_speed": 500.0,
          "rotor_inertia": 1e-4, "torque_constant": 0.5, "winding_resistance": 1.0}
@@ -36,16 +37,16 @@ def test_the_shipped_example_is_marked_and_reads():
     ({"bearing": [{"name": "B", "type": "plain", "dynamic_load_rating": 1.0}]}, "type = 'plain' is not allowed"),
 ])
 def test_bad_entries_name_the_file_the_entry_and_the_field(raw, message):
-    with pytest.raises(catalogue.CatalogueError) as err:
+    with pytest.raises(ScenarioError) as err:
         catalogue.from_dict(raw, "cat.toml")
     assert str(err.value).startswith("cat.toml: ") and message in str(err.value), str(err.value)
 
 
 def test_a_missing_or_broken_file_is_named(tmp_path):
-    with pytest.raises(catalogue.CatalogueError, match="no such catalogue file"):
+    with pytest.raises(ScenarioError, match="no such catalogue file"):
         catalogue.read(tmp_path / "none.toml")
     (tmp_path / "bad.toml").write_text("[[motor]\n")
-    with pytest.raises(catalogue.CatalogueError, match="bad.toml: not valid TOML"):
+    with pytest.raises(ScenarioError, match="bad.toml: not valid TOML"):
         catalogue.read(tmp_path / "bad.toml")
 
 
@@ -61,7 +62,7 @@ values = st.recursive(st.none() | st.booleans() | st.floats() | st.integers() | 
 def test_any_tables_are_read_or_refused_with_a_scenario_error(raw):
     try:
         cat = catalogue.from_dict(raw, "fuzz.toml")
-    except catalogue.CatalogueError as exc:
+    except ScenarioError as exc:
         assert str(exc).startswith("fuzz.toml")
     else:
         assert cat.motors or cat.bearings
