@@ -203,3 +203,8 @@ def write_scenario(tmp_path: Path, text: str, name: str = "scenario.toml") -> Pa
     path = tmp_path / name
     path.write_text(text)
     return path
+
+
+MOTOR_TOML = ('[[motor]]\nname = "M"\nrated_torque = 5.0\npeak_torque = 100.0\nrated_speed = 1000.0\nmax_speed = 1000.0\n'
+              'rotor_inertia = 0.0\ntorque_constant = 1.0\nwinding_resistance = 1.0\n')
+"""A catalogue of one direct drive "M" rated 5 N m (peak, speeds far out of reach)."""

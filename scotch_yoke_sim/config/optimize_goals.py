@@ -17,14 +17,11 @@ import math
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Mapping
 
-from pathlib import Path
-
 from ..errors import did_you_mean
-from ..model.resources import CATALOGUES_DIR, shipped_file
-from ..sizing.motor import Motor
 from ..metrics.catalogue import BY_KIND, CLOSED_LOOP, REDUCTIONS
 from ..metrics.verdict import CLOSED_LOOP_VERDICTS, CONSTANT_SPEED_VERDICTS
-from . import catalogue as motor_catalogue, sweep_spec
+from . import sweep_spec
+from .optimize_motor import MotorRule, parse_motor
 from .limits import NAME_RULE, safe_name
 from .scenario import Scenario
 from .tables import ScenarioError, check_keys, fail
@@ -34,9 +31,6 @@ CONSTRAINT_COMBINE = ("each", *COMBINE)
 SENSES = ("min", "max")
 GOAL_KEYS = ("figure", "sense", "combine", "over")
 CONSTRAINT_KEYS = ("figure", "low", "high", "combine", "over", "verdict", "motor", "catalogue", "case")
-MOTOR_KEYS = ("motor", "catalogue", "case", "over")
-MOTOR_FIGURES = ("input_torque_rms", "input_torque_peak", "crank_speed_peak")
-"""The drive's figures a motor constraint reads (metrics.drive): RMS over the points, the largest peaks."""
 POINT_KEYS = ("weight", "name")
 REDUCTION_CASES = ("unbalanced", "balanced", "balanced_friction")
 STRATEGIES = ("best1bin", "best1exp", "rand1bin", "rand1exp", "rand2bin", "rand2exp", "randtobest1bin",
@@ -89,19 +83,6 @@ class VerdictRule:
 
     allowed: tuple[str, ...]
     points: tuple[int, ...]
-
-
-@dataclass(frozen=True)
-class MotorRule:
-    """The motor must drive every design at `points` (sizing.motor.verdict "fits"): its verdict on the
-    crank torque's RMS over the points, weighted by `weights` [s], and the largest peak torque and
-    speed, from the figures `prefix` + MOTOR_FIGURES ("balanced_friction." of a constant-speed base)."""
-
-    motor: Motor
-    prefix: str
-    points: tuple[int, ...]
-    weights: tuple[float, ...]
-    catalogue: str
 
 
 @dataclass(frozen=True)
@@ -244,7 +225,7 @@ def parse_constraints(raw: Any, base: Scenario, decisions: tuple[str, ...], poin
             verdicts.append(_verdict(t, base, idx if "over" in t else (), source, name))  # (): every point
             continue
         if "motor" in t:
-            verdicts.append(_motor(t, base, idx, weights, source, name))
+            verdicts.append(parse_motor(t, base, idx, weights, source, name))
             continue
         unit = check_figure(t.get("figure"), base, source, name)
         low, high = t.get("low", -math.inf), t.get("high", math.inf)
@@ -272,41 +253,6 @@ def _verdict(t: dict[str, Any], base: Scenario, idx: tuple[int, ...], source: st
         raise fail(source, name, f"verdict = {t['verdict']!r} is not allowed: must be one or a list of the "
                                  f"{base.kind} verdicts {', '.join(kinds)}")
     return VerdictRule(tuple(given), idx)
-
-
-def _motor(t: dict[str, Any], base: Scenario, idx: tuple[int, ...], weights: tuple[float, ...], source: str,
-           name: str) -> MotorRule:
-    """A motor constraint: `motor` (a name in `catalogue`, a file beside the study file or the
-    shipped example) and, for a constant-speed base, `case` (its runs' figures; default
-    balanced_friction when the base runs it)."""
-    extra = sorted(set(t) - set(MOTOR_KEYS))
-    if extra:
-        raise fail(source, name, f"{', '.join(extra)} not allowed with motor: a motor constraint takes "
-                                 f"{', '.join(MOTOR_KEYS)}")
-    given = t.get("catalogue")
-    if given is not None and (not isinstance(given, str) or not given):
-        raise fail(source, name, f"catalogue = {given!r} is not allowed: must be the path of a catalogue file")
-    folder = Path(source).parent if Path(source).is_file() else Path(".")
-    path = shipped_file(CATALOGUES_DIR, "example_catalogue.toml") if given is None else folder / given
-    try:
-        motors = {m.name: m for m in motor_catalogue.read(path).motors}
-    except ScenarioError as exc:
-        raise fail(source, name, f"catalogue = {given!r}: {exc}") from None
-    if t["motor"] not in motors:
-        raise fail(source, name, f"motor = {t['motor']!r} is not allowed: not in {path}"
-                                 f"{did_you_mean(t['motor'], motors)}; its motors: {', '.join(motors)}")
-    if base.kind == "closed-loop":
-        if "case" in t or base.loop.plant == "ideal":
-            raise fail(source, name, "case is not allowed for a closed-loop base" if "case" in t else
-                       "a motor constraint needs the drive's figures, which the ideal plant does not make")
-        prefix = ""
-    else:
-        case = t.get("case", "balanced_friction" if "balanced_friction" in base.cases else base.cases[0])
-        if case not in base.cases:
-            raise fail(source, name, f"case = {case!r} is not allowed: must be one of the base's [run] cases "
-                                     f"{', '.join(base.cases)}")
-        prefix = f"{case}."
-    return MotorRule(motors[t["motor"]], prefix, idx, weights, str(path))
 
 
 def _number(v: Any) -> bool:

@@ -50,7 +50,6 @@ from .optimize_goals import (
     Goal,
     OptimizerSettings,
     Point,
-    MotorRule,
     VerdictRule,
     check_field,
     distinct_columns,
@@ -58,6 +57,7 @@ from .optimize_goals import (
     parse_objectives,
     parse_optimizer,
 )
+from .optimize_motor import MotorRule
 from .scenario import Scenario, load
 from .tables import ScenarioError, check_keys, check_nesting, fail, read_toml, table_of
 

@@ -19,7 +19,8 @@ from typing import Any, Protocol, Sequence
 import numpy as np
 
 from ..config.changes import with_changes
-from ..config.optimize_goals import Goal, MotorRule
+from ..config.optimize_goals import Goal
+from ..config.optimize_motor import MotorRule
 from ..config.optimize_spec import OptimizeSpec
 from ..config.scenario import Scenario, ScenarioError
 from ..reports.sweep_table import Row

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ..config.files import shown
-from ..config.optimize_goals import MotorRule
+from ..config.optimize_motor import MotorRule
 from ..config.optimize_spec import OptimizeSpec
 from ..reports import sweep_table as tables
 from ..reports.plots import pyplot, save_png

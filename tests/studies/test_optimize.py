@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 from scotch_yoke_sim.config.files import resolve
-from scotch_yoke_sim.config.tables import ScenarioError
 from scotch_yoke_sim.config.optimize_spec import from_dict, load_spec
 from scotch_yoke_sim.model.params import Params
 from scotch_yoke_sim.studies import spring_design
 from scotch_yoke_sim.studies.optimize import Optimization
 from scotch_yoke_sim.studies.optimize_eval import combine
+from support import MOTOR_TOML as MOTOR
 
 P = Params()
 W_MIN, W_MAX = 8 * math.pi, 12 * math.pi  # [rad/s]
@@ -169,10 +169,6 @@ def test_a_two_speed_dutys_optimum_is_the_rms_optimal_k_within_1e_3():
     assert len(opt.evaluations) <= 8 * 25
 
 
-MOTOR = ('[[motor]]\nname = "M"\nrated_torque = 5.0\npeak_torque = 100.0\nrated_speed = 1000.0\nmax_speed = 1000.0\n'
-         'rotor_inertia = 0.0\ntorque_constant = 1.0\nwinding_resistance = 1.0\n')
-
-
 def test_a_motor_constraint_bounds_the_fastest_speed_where_the_motor_still_fits(tmp_path):
     """Springs fixed at eq. 14's k for 10 pi rad/s, the crank as fast as a direct drive rated 5 N m
     allows: the residual's RMS 0.5 l^2 (m3 w^2 - k) / sqrt 2 reaches 5 N m at
@@ -192,17 +188,3 @@ def test_a_motor_constraint_bounds_the_fastest_speed_where_the_motor_still_fits(
     assert opt.best.feasible and w <= w_star * (1 + 1e-3) and abs(w - w_star) / w_star < 1e-3, (w, w_star)
     refused = [e.design["params.design_speed"] for e in opt.evaluations if not e.feasible]
     assert refused and all(x > w_star * (1 - 1e-3) or x < 26.6 for x in refused)
-
-
-@pytest.mark.parametrize("constraint, message", [
-    ({"motor": "X"}, "motor = 'X' is not allowed: not in"),
-    ({"motor": "M", "case": "unbalanced"}, "case = 'unbalanced' is not allowed"),
-    ({"motor": "M", "high": 1.0}, "high not allowed with motor"),
-    ({"motor": "M", "catalogue": "none.toml"}, "no such catalogue file"),
-])
-def test_a_bad_motor_constraint_names_its_table_and_field(tmp_path, constraint, message):
-    (tmp_path / "cat.toml").write_text(MOTOR)
-    c = {"catalogue": str(tmp_path / "cat.toml")} | constraint
-    with pytest.raises(ScenarioError) as err:
-        from_dict(small(constraint=[c]), "bad.toml", tmp_path)
-    assert "bad.toml: [constraint 1]" in str(err.value) and message in str(err.value), str(err.value)
