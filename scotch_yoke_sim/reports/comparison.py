@@ -181,21 +181,25 @@ def markdown_table(rows: Sequence[Row]) -> str:
     return "\n".join(out)
 
 
-def closed_loop_rows(name: str, f: dict[str, float], params: Params, ideal: bool = False) -> list[Row]:
+def closed_loop_rows(name: str, f: dict[str, float], params: Params, ideal: bool = False,
+                     final_speed: float | None = None) -> list[Row]:
     """One closed-loop run's table rows. The analytic column holds the closed form where one
-    exists: the bearing friction torque at the design speed (eq. 20-21 with the closed-form
-    reactions, averaged over a revolution), which the control torque must balance and D_hat
-    estimate. The paper column holds the paper's values for its own (ideal) plant only."""
+    exists: the bearing friction torque at the speed the run ends at (eq. 20-21 with the
+    closed-form reactions, averaged over a revolution), which the control torque must balance and
+    D_hat estimate: the design speed, or `final_speed` [rad/s] (a duty's last speed). The paper
+    column holds the paper's values for its own (ideal) plant only."""
     P = paper.CLOSED_LOOP
     t_ev = f["t_event"]
     phi = np.linspace(0.0, 2 * math.pi, 3600, endpoint=False)
-    mags = analytic.constant_speed_reaction_magnitudes(params, phi)
+    mags = (analytic.constant_speed_reaction_magnitudes(params, phi) if final_speed is None
+            else analytic.constant_speed_reaction_magnitudes(params, phi, final_speed))
+    target = speed_label(params.design_speed) if final_speed is None else "its reference"
     closed_form = float(np.mean(sum(analytic.bearing_friction(params, mags["F01"], mags["F21"]))))
     friction = closed_form if math.isfinite(f["friction_mean_last_s"]) and f["friction_mean_last_s"] != 0 else None
     rows: list[Row] = [
         (f"{name}: peak speed dip after t = {t_ev:g} s", _unit("speed_dip"), f["speed_dip"], None, None),
         (f"{name}: peak speed dip, relative", "%", 100 * f["speed_dip_rel"], None, None),
-        (f"{name}: back within 1 % of {speed_label(params.design_speed)} at t", "s", _at(f, "speed_settle_1pct"), None, None),
+        (f"{name}: back within 1 % of {target} at t", "s", _at(f, "speed_settle_1pct"), None, None),
         (f"{name}: back within 0.1 % at t", "s", _at(f, "speed_settle_0.1pct"), None, P["speed_recovered_at"] if ideal else None),
         (f"{name}: back within 0.01 % at t", "s", _at(f, "speed_settle_0.01pct"), None, None),
         (f"{name}: mean speed error, last second", _unit("speed_error_mean_last_s"), f["speed_error_mean_last_s"], 0.0, 0.0 if ideal else None),

@@ -139,7 +139,10 @@ def load_scenario(sc_dir: Path) -> ScenarioView:
         for r in runs:
             s, params = r.summary, params_of(r.scenario)
             if s.get("complete"):
-                rows = report.closed_loop_rows(r.label, r.figures, params, ideal=r.scenario["run"]["plant"] == "ideal")
+                run = r.scenario["run"]
+                duty = run.get("duty") if run.get("reference") == "duty" else None
+                rows = report.closed_loop_rows(r.label, r.figures, params, ideal=run["plant"] == "ideal",
+                                               final_speed=None if not duty else float(duty[-1][1]))
             else:
                 reason = str(s.get("reason")).splitlines()[0][:60]
                 rows = [(f"{r.label}: ended early ({reason}) at t", "s", cast(float, s.get("t_end")), None, None)]

@@ -22,6 +22,11 @@ def test_labels_name_the_design_speed_that_ran():
                           "F01_min_last_s", "F21_max_last_s", "F21_min_last_s")}
     assert "of 10 pi at t" in report.closed_loop_rows("r", f, Params())[2][0]
     assert "of w = 25 rad/s at t" in report.closed_loop_rows("r", f, Params(design_speed=25.0))[2][0]
+    duty = report.closed_loop_rows("r", f, Params(), final_speed=8 * math.pi)  # a duty ending at 8 pi rad/s
+    assert "of its reference at t" in duty[2][0]
+    friction = {row[0]: row[3] for row in duty}["r: plant's friction torque, last second"]
+    at_w0 = {row[0]: row[3] for row in report.closed_loop_rows("r", f, Params())}["r: plant's friction torque, last second"]
+    assert 0.3 < friction < at_w0 < 0.49  # eq. 20 at the duty's last speed: the reactions grow with w^2
 
 
 def test_custom_mechanisms_get_no_paper_values():
