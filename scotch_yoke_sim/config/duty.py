@@ -29,6 +29,7 @@ What a duty gives:
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -82,7 +83,7 @@ class Duty:
         """(w_min, w_max) [rad/s] over the duty."""
         return min(self.speeds), max(self.speeds)
 
-    @property
+    @functools.cached_property
     def profile(self) -> SpeedProfile:
         """The duty's motion (controllers.reference.SpeedProfile: a closed loop's reference)."""
         return SpeedProfile(self.times, self.speeds)

@@ -86,14 +86,13 @@ def rms_optimal_stiffness(p: Params, duty: Duty) -> float:
 class SizingStudy:
     """What size-motor runs: the mechanism `params` (its springs replaced by each spring set, its
     design_speed w0 the one eq. 14 tunes for), the duty, the catalogue, numerics and revolutions
-    per run (the last analysed); `single_speed`: the duty is one constant speed."""
+    per run (the last analysed)."""
 
     params: Params
     duty: Duty
     catalogue: Catalogue
     numerics: Numerics = Numerics()
     cycles: int = 2
-    single_speed: bool = False
 
     @property
     def points(self) -> tuple[OperatingPoint, ...]:
@@ -119,20 +118,18 @@ class SizingStudy:
 
     @property
     def acceleration_peak(self) -> float:
-        """The duty's largest |phi''| [rad/s^2] over its ramps (a step has none: it is taken as held)."""
-        t, w = np.array(self.duty.times), np.array(self.duty.speeds)
-        dt, dw = np.diff(t), np.diff(w)
-        ramps = dt > 0
-        return float(np.max(np.abs(dw[ramps] / dt[ramps]), initial=0.0))
+        """The duty's largest |phi''| [rad/s^2] over its ramps (a step has none: it is taken as held):
+        each segment's slope, read at the point that starts it (config.duty.Duty.acceleration)."""
+        return float(np.max(np.abs(self.duty.acceleration(np.array(self.duty.times)))))
 
 
-def plan(params: Params, duty: Duty, catalogue: Catalogue, numerics: Numerics = Numerics(), cycles: int = 2,
-         single_speed: bool = False) -> SizingStudy:
+def plan(params: Params, duty: Duty, catalogue: Catalogue, numerics: Numerics = Numerics(),
+         cycles: int = 2) -> SizingStudy:
     """The study; DesignError when the springs are not a perfect set (each set replaces them)."""
     if not params.perfect_springs:
         raise DesignError("spring_factor_* and seat_gap_* are not allowed here: size-motor replaces the springs "
                           "by perfect sets and compares them with their closed forms")
-    return SizingStudy(params, duty, catalogue, numerics, cycles, single_speed)
+    return SizingStudy(params, duty, catalogue, numerics, cycles)
 
 
 def planned_seconds(study: SizingStudy) -> float:

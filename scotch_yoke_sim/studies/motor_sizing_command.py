@@ -75,7 +75,7 @@ class SizingPlan:
         summary = report.summary(study, results, self.command)
         atomic_write_bytes(out / "summary.json", (json.dumps(summary, indent=2, allow_nan=True) + "\n").encode())
         path = write_report(out, report.section(study, results, plots, wall, self.command, self.duty_source))
-        off = [(r.name, k) for r in results for k in r.off()]
+        off = [(r, k) for r in results for k in r.off()]
         fitting = [(r.name, v.motor) for r in results for v in r.verdicts if v.fits]
         lines: list = []
         for r in results:
@@ -83,9 +83,8 @@ class SizingPlan:
             lines.append(("result", f"{sizing.LABELS[r.name]}, k = {r.stiffness:.5g} N/m: RMS torque "
                                     f"{r.simulated['input_torque_rms']:.4g} N m, peak {r.simulated['input_torque_peak']:.4g} "
                                     f"N m; motors that fit: {', '.join(fits) if fits else 'none'}"))
-        lines += [("error", f"size-motor: {sizing.LABELS[name]}: {k} simulated "
-                            f"{next(r for r in results if r.name == name).simulated[k]:.6g}, closed form "
-                            f"{next(r for r in results if r.name == name).closed_form[k]:.6g}") for name, k in off]
+        lines += [("error", f"size-motor: {sizing.LABELS[r.name]}: {k} simulated {r.simulated[k]:.6g}, closed form "
+                            f"{r.closed_form[k]:.6g}") for r, k in off]
         if study.catalogue.motors and not fitting:
             lines.append(("error", f"size-motor: no motor of {study.catalogue.source} fits any spring set"))
         lines.append(("result", f"{len(results) * len(sizing.CHECKED) - len(off)} of {len(results) * len(sizing.CHECKED)} "
@@ -123,19 +122,19 @@ def plan(args: argparse.Namespace) -> SizingPlan:
     InputError (exit 2) before anything is written."""
     s, p, source, cycles = checked_base(args)
     if args.duty is not None:
-        duty, duty_source, single = read_duty(shipped_or_path(args.duty, DRIVES_DIR, ".csv")), f"the duty {args.duty}", False
+        duty, duty_source = read_duty(shipped_or_path(args.duty, DRIVES_DIR, ".csv")), f"the duty {args.duty}"
     else:
         w = p.design_speed if args.speed is None else args.speed
         lo, hi = DESIGN_SPEED_RANGE_RAD_S
         if not (math.isfinite(w) and lo <= w <= hi):
             raise InputError(f"--speed {w!r} is not allowed: must be a crank speed within [{lo:g}, {hi:g}] rad/s")
         duty = duties.points([[0.0, w], [SINGLE_SPEED_SECONDS, w]], "--speed")
-        duty_source, single = f"the constant speed {w:.6g} rad/s", True
+        duty_source = f"the constant speed {w:.6g} rad/s"
     cat_path = (shipped_or_path(args.catalogue, CATALOGUES_DIR, ".toml") if args.catalogue is not None
                 else shipped_file(CATALOGUES_DIR, EXAMPLE_CATALOGUE))
     catalogue = catalogues.read(cat_path)
     try:
-        study = sizing.plan(p, duty, catalogue, s.numerics, cycles, single)
+        study = sizing.plan(p, duty, catalogue, s.numerics, cycles)
     except DesignError as exc:
         raise InputError(f"{source}: {exc}") from None
     return SizingPlan(study, source, duty_source, checked_out(args, NAME), args.threads, canonical(args, study))

@@ -63,7 +63,7 @@ def test_one_hold_gives_the_points_figures_and_weights_follow_time_and_revolutio
 @pytest.fixture(scope="module")
 def at_w0():
     """size-motor at the paper's constant 10 pi rad/s (one hold), the shipped catalogue."""
-    study = sizing.plan(P, duties.points([[0.0, W0], [1.0, W0]]), CATALOGUE, single_speed=True)
+    study = sizing.plan(P, duties.points([[0.0, W0], [1.0, W0]]), CATALOGUE)
     return study, {r.name: r for r in sizing.results(study, sizing.simulate(study))}
 
 
