@@ -341,8 +341,8 @@ def parse_optimizer(table: dict[str, Any], source: str, objectives: int) -> Opti
             raise fail(source, "optimizer", f"{key} = {table[key]!r} is not allowed: must be one of {', '.join(allowed)}")
     if not isinstance(table.get("polish", d.polish), bool):
         raise fail(source, "optimizer", f"polish = {table['polish']!r} is not allowed: must be true or false")
-    return OptimizerSettings(**({k: v for k, v in table.items() if k != "mutation"}
-                                | {"mutation": _mutation(table.get("mutation", list(d.mutation)), source)}))
+    given: dict[str, Any] = {k: v for k, v in table.items() if k != "mutation"}
+    return OptimizerSettings(**given, mutation=_mutation(table.get("mutation", list(d.mutation)), source))
 
 
 def _mutation(v: Any, source: str) -> tuple[float, float]:

@@ -262,7 +262,7 @@ class RerunRecorder(PartFileRecorder):
         yoke_a = np.asarray(g["spring_yoke_anchors"], dtype=np.float64)  # (4, 3)
         ends = yoke_a[None, :, :] + yoke_pos[:, None, :]  # (n, 4, 3)
         starts = np.broadcast_to(frame_a, ends.shape)
-        strips = np.stack([starts, ends], axis=2).reshape(n * len(frame_a), 2, 3)
+        strips = np.stack([starts, ends], axis=2).reshape(n * len(frame_a), 2, 3).astype(np.float32)  # (Rerun keeps f32)
         forces = cols["spring_force"][keep]
         frac = np.clip(np.nan_to_num(forces / self._spring_scale(cols), nan=0.0), 0.0, 1.0)
         rgb = GREY + frac.reshape(-1, 1) * (RED - GREY)

@@ -51,8 +51,8 @@ def headline_rows(view) -> list[Row]:
         out: list[Row] = []
         for sec in view.sections:
             prefix = f"{sec.title}: " if view.swept else ""
-            out += [(prefix + HEADLINE_CONSTANT_SPEED[r[0]], *r[1:], sec.notes.get(r[0])) for r in sec.rows
-                    if r[0] in HEADLINE_CONSTANT_SPEED]
+            out += [(prefix + HEADLINE_CONSTANT_SPEED[r[0]], r[1], r[2], r[3], r[4], sec.notes.get(r[0]))
+                    for r in sec.rows if r[0] in HEADLINE_CONSTANT_SPEED]
         return out
     out = []
     for sec, run in zip(view.sections, view.runs):
@@ -63,7 +63,8 @@ def headline_rows(view) -> list[Row]:
             continue
         for key, short in HEADLINE_CLOSED_LOOP:
             if key in rows:
-                out.append((f"{label}: {short}", *rows[key][1:], sec.notes.get(key)))
+                r = rows[key]
+                out.append((f"{label}: {short}", r[1], r[2], r[3], r[4], sec.notes.get(key)))
     return out
 
 
