@@ -377,3 +377,35 @@ def test_memory_stays_bounded_while_the_file_grows(tmp_path: Path) -> None:
     size_mb = path.stat().st_size / 1e6
     assert size_mb > 20, size_mb
     assert end - start < 8.0, f"resident memory grew by {end - start:.1f} MB while the file grew to {size_mb:.1f} MB"
+
+
+RECORDED_WITH = Path(__file__).parent / "data"
+"""Runs recorded with earlier supported Rerun releases (data/README.md)."""
+
+
+def _minor(version: str) -> tuple[int, int]:
+    major, minor = version.split(".")[:2]
+    return int(major), int(minor)
+
+
+@pytest.mark.parametrize("folder", sorted(RECORDED_WITH.glob("rerun-*")), ids=lambda p: p.name)
+def test_a_run_recorded_with_an_earlier_supported_rerun_reads_here(folder: Path, controlled) -> None:
+    """A user's recordings outlive an upgrade of Rerun within the supported range (0.46 to 0.47):
+    the file `rerun rrd verify` passes, Rerun's reader finds every entity and view that this
+    release's recorder writes, and its torque equals the one in the same run's MCAP."""
+    written_with = folder.name.removeprefix("rerun-")
+    if _minor(written_with) > _minor(rr.__version__):
+        pytest.skip(f"recorded with Rerun {written_with}, newer than the {rr.__version__} installed here")
+    path = folder / "run.rrd"
+    assert _verified(path), _rerun_cli("rrd", "verify", str(path)).stderr[-2000:]
+    old = Rrd(path)
+    assert old.finished and [r.application_id for r in old.recordings] == ["scotch_yoke_sim"]
+    _, now, _ = controlled  # what the installed Rerun gets from this release's recorder
+    assert set(now.rows) <= set(old.rows) | {"/events"}, sorted(set(now.rows) - set(old.rows))
+    assert now.view_names == old.view_names
+    from scotch_yoke_sim.recording.mcap_reader import read_columns
+
+    mcap = read_columns(folder / "run.mcap")
+    np.testing.assert_array_equal(old.times("/plots/torque/tau"), np.rint(mcap["t"] * 1e9).astype(np.int64))
+    np.testing.assert_array_equal(old.scalars("/plots/torque/tau"), mcap["tau"])
+    assert len(mcap["t"]) == 4  # 0.02 s at the default 200 Hz: t = 0, 5, 10, 15 ms
