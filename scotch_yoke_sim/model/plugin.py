@@ -15,9 +15,10 @@ declare it, and only while their numeric is armed (or driven).
 
 `load()` loads the library into MuJoCo once per process, with its checks; `import mujoco`
 loads it too, through the package's "mujoco.plugins" entry point (model.plugin_entry). `available()` says whether the
-plugin is registered here and `why_not()` why not: the library was not built (no C compiler
-when installed), it was built against other MuJoCo headers or another libmujoco than the one
-loaded now (its soname names the release), or loading it failed. Then models are built without
+plugin is registered here and `why_not()` why not: the library could not be built against the
+MuJoCo installed here (no C compiler; model.plugin_build compiles it once per MuJoCo release
+into a cache), it was built against other MuJoCo headers than the ones loaded now, or loading
+it failed. Then models are built without
 the plugin and runs apply the friction step by step in Python (slower, the same figures). Set
 SCOTCH_YOKE_PLUGIN=0 to leave it out (every run then takes the Python path).
 """
@@ -25,13 +26,12 @@ SCOTCH_YOKE_PLUGIN=0 to leave it out (every run then takes the Python path).
 from __future__ import annotations
 
 import ctypes
-import importlib.util
 import os
 import threading
 
 import mujoco
 
-from .plugin_entry import LIBRARY
+from . import plugin_build
 
 NAME = "scotch_yoke.crank_friction"
 """The plugin's name, as models declare it (<plugin plugin="...">)."""
@@ -67,19 +67,20 @@ def _load() -> str | None:
     """Load the library; None when the plugin is registered, else why it is not."""
     if os.environ.get("SCOTCH_YOKE_PLUGIN", "1") == "0":
         return "turned off by SCOTCH_YOKE_PLUGIN=0"
-    spec = importlib.util.find_spec(LIBRARY)
-    if spec is None or spec.origin is None:
-        return f"the friction plugin {LIBRARY} was not built (no C compiler at install)"
+    build = plugin_build.library()
+    if build.path is None:
+        return build.why_not
+    path = build.path
     try:
-        lib = ctypes.CDLL(spec.origin)  # resolves libmujoco by its soname: the release it was linked against
+        lib = ctypes.CDLL(str(path))  # resolves libmujoco by its soname: the release it was built against
     except OSError as exc:
-        return f"the friction plugin cannot be loaded beside MuJoCo {mujoco.__version__}: {exc} (reinstall the package)"
+        return f"the friction plugin cannot be loaded beside MuJoCo {mujoco.__version__}: {exc}"
     lib.scotch_yoke_plugin_header_version.restype = ctypes.c_int
     built, loaded = lib.scotch_yoke_plugin_header_version(), mujoco.mj_version()
     if built != loaded:
-        return f"the friction plugin was built against MuJoCo headers {built}, but MuJoCo {loaded} is loaded (reinstall the package)"
+        return f"the friction plugin was built against MuJoCo headers {built}, but MuJoCo {loaded} is loaded"
     try:
-        mujoco.mj_loadPluginLibrary(spec.origin)  # (registered by the library's constructor; again: a no-op)
+        mujoco.mj_loadPluginLibrary(str(path))  # (registered by the library's constructor; again: a no-op)
     except Exception as exc:  # mujoco.FatalError
         return f"MuJoCo could not load the friction plugin: {' '.join(str(exc).split())}"
     if not _registered():

@@ -1,17 +1,17 @@
 """The "mujoco.plugins" entry point (pyproject.toml): `import mujoco` calls `load`, which registers
-the crank friction plugin (model.plugin) in MuJoCo by loading its library.
+the crank friction plugin (model.plugin) in MuJoCo by loading its library, compiled against this
+MuJoCo on first use (model.plugin_build).
 
 It uses ctypes only and imports nothing of MuJoCo: it runs while `mujoco` is being imported. A
-library that cannot be loaded here (not built, linked against another MuJoCo release) is left
-out silently; model.plugin.why_not() says why when the package asks."""
+library that cannot be built or loaded here is left out silently; model.plugin.why_not() says why
+when the package asks."""
 
 from __future__ import annotations
 
 import ctypes
-import importlib.util
 import os
 
-LIBRARY = "scotch_yoke_sim.model._crank_friction_plugin"
+from . import plugin_build
 
 
 def load() -> None:
@@ -19,11 +19,11 @@ def load() -> None:
     if os.environ.get("SCOTCH_YOKE_PLUGIN", "1") == "0":
         return
     try:
-        spec = importlib.util.find_spec(LIBRARY)
-        if spec is not None and spec.origin is not None:
-            ctypes.CDLL(spec.origin)
-    except (ImportError, OSError):
+        built = plugin_build.library()
+        if built.path is not None:
+            ctypes.CDLL(str(built.path))
+    except OSError:
         pass
 
 
-__all__ = ["LIBRARY", "load"]
+__all__ = ["load"]
