@@ -13,18 +13,19 @@ import argparse
 from pathlib import Path
 
 from ..errors import DASK_EXTRA
+from ..model.resources import PATH_RULE
 from .options import change_options, output_options
 
 
 def study(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", nargs="?", default="paper_study",
-                   help="study file (a [study] table listing scenario files), or a shipped study's name")
+                   help=f"study file (a [study] table listing scenario files), or a shipped study's name; {PATH_RULE}")
     output_options(p)
 
 
 def run(p: argparse.ArgumentParser) -> None:
     p.add_argument("files", nargs="+", metavar="SCENARIO",
-                   help="scenario file (TOML), or the name of a shipped scenario (see `scotch-yoke list`)")
+                   help=f"scenario file (TOML), or the name of a shipped scenario; {PATH_RULE}")
     dask = p.add_mutually_exclusive_group()
     dask.add_argument("--batched", action="store_true",
                       help="the default for a scenario with a [sweep]: its variants batched here (mujoco.batch) into "
@@ -59,7 +60,7 @@ def listing(p: argparse.ArgumentParser) -> None:
 
 
 def show(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", metavar="SCENARIO", help="scenario file, or the name of a shipped scenario")
+    p.add_argument("scenario", metavar="SCENARIO", help=f"scenario file, or the name of a shipped scenario; {PATH_RULE}")
     change_options(p)
 
 
@@ -87,7 +88,7 @@ def recover(p: argparse.ArgumentParser) -> None:
 
 def design(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", nargs="?", default=None, metavar="SCENARIO",
-                   help="scenario file or shipped scenario whose [params] is the mechanism (default: the paper's)")
+                   help=f"scenario file or shipped scenario whose [params] is the mechanism (default: the paper's); {PATH_RULE}")
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                    help="change a [params] field of the mechanism, e.g. --param yoke_mass=6.0 (repeatable)")
     speeds = p.add_mutually_exclusive_group()
@@ -108,7 +109,7 @@ OPTIMIZE_STUDY = "band_k_star"
 
 def optimize(p: argparse.ArgumentParser) -> None:
     p.add_argument("study", nargs="?", default=OPTIMIZE_STUDY, metavar="STUDY",
-                   help="optimisation study file (TOML with an [optimize] table), or a shipped one by name")
+                   help=f"optimisation study file (TOML with an [optimize] table), or a shipped one by name; {PATH_RULE}")
     p.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE", dest="settings",
                    help="change a key of the study file, validated as the file would be: --set optimizer.seed=3 "
                         "--set optimizer.maxiter=20; repeatable")

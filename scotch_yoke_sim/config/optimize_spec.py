@@ -44,7 +44,7 @@ from typing import Any, Mapping, Sequence
 
 from . import sweep_spec
 from .changes import parse_setting, with_changes
-from .files import resolve
+from .files import is_path, resolve
 from .limits import NAME_RULE, SWEEP_VALUES_MAX, safe_name
 from .optimize_goals import (
     Goal,
@@ -213,11 +213,13 @@ def _check_budget(spec: OptimizeSpec) -> None:
 
 
 def _base(given: Any, source: str, folder: Path) -> Scenario:
-    """The base scenario `base` names: a file beside the study, a path, or a shipped name."""
+    """The base scenario `base` names: a path (ending in .toml or holding a /: files.is_path)
+    relative to the study's folder, else beside it as NAME.toml, else a shipped name."""
     if not isinstance(given, str) or not given:
         raise fail(source, "optimize", f"base = {given!r} is not allowed: must name a scenario file (relative to "
                                        "this file) or a shipped scenario (`scotch-yoke list`)")
-    beside = [p for p in (folder / given, folder / f"{given}.toml") if not Path(given).is_absolute() and p.is_file()]
+    beside = [p for p in ([folder / given] if is_path(given) else [folder / f"{given}.toml"])
+              if not Path(given).is_absolute() and p.is_file()]
     try:
         base = load(beside[0] if beside else resolve(given, "scenario"))
     except ScenarioError as exc:

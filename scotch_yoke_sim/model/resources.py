@@ -13,6 +13,11 @@ from importlib import resources
 from pathlib import Path
 from typing import Iterator
 
+PATH_RULE = ("a SCENARIO or STUDY ending in .toml or holding a / is a file's path; "
+             "any other is the name of a shipped one (`scotch-yoke list`), whatever the working folder holds")
+"""How the commands tell a shipped name from a file's path (config.files.is_path), as each
+command's --help and docs/commands.md say it."""
+
 MODEL_FILE = "scotch_yoke.xml"
 STUDY_FILE = "paper_study.toml"
 

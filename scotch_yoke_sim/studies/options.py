@@ -12,6 +12,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import DASK_EXTRA
+from ..model.resources import PATH_RULE
 
 DEFAULT_SPEEDS = (0.5, 1.5)
 """off-design-study: the speed range as fractions of the design speed w0 [-]."""
@@ -38,7 +39,7 @@ def add_mechanism_arguments(p: argparse.ArgumentParser, default: str, mechanism:
     `mechanism` names ("the nominal mechanism"), `tuned` says how its springs are chosen."""
     p.add_argument("scenario", nargs="?", default=default, metavar="SCENARIO",
                    help=f"constant-speed scenario (file or shipped name) whose [params] is {mechanism}{tuned} and "
-                        "whose [numerics] and [run] cycles set the runs")
+                        f"whose [numerics] and [run] cycles set the runs; {PATH_RULE}")
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                    help=f"change a [params] field of {mechanism} (repeatable)")
 

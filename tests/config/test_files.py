@@ -8,11 +8,13 @@ from scotch_yoke_sim.config.files import resolve
 from scotch_yoke_sim.config.scenario import ScenarioError
 
 
-def test_a_shipped_name_resolves_with_or_without_toml(tmp_path, monkeypatch):
+def test_a_shipped_name_resolves_and_a_name_ending_in_toml_is_a_path(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # no scenarios/ folder here
     shipped = resources.shipped_scenarios()
     assert resolve("paper_closed_loop", "scenario") == shipped["paper_closed_loop"]
-    assert resolve("paper_study.toml", "study") == shipped["paper_study"]
+    with pytest.raises(ScenarioError, match="paper_study.toml: no such study file; the shipped scenario or study of "
+                                            "that name is given without .toml: `paper_study`"):
+        resolve("paper_study.toml", "study")  # a path (it ends in .toml), never the shipped study
     assert resolve("off_design", "scenario") == shipped["off_design"]  # a design study's, in scenarios/studies/
     assert shipped["off_design"].parent.name == "studies" and shipped["tolerance"].parent.name == "studies"
     assert resolve("spring_mismatch", "scenario") == shipped["spring_mismatch"] and shipped["spring_mismatch"].parent.name == "sweeps"
