@@ -53,6 +53,30 @@ def _short(text: str) -> str:
     return repr(text if len(text) <= 60 else f"{text[:28]}...{text[-28:]}")
 
 
+def folder_problem(folder: Path) -> str | None:
+    """Why no folder can be made or written into at `folder`, or None; creates nothing. Walks up
+    to the nearest path that exists: a dangling symbolic link on the way (or at `folder`), a file
+    or a symbolic link to a file where a folder must be, or a nearest folder that is not
+    writable, each named with its path ("o/sweep is a symbolic link to /gone, which does not
+    exist")."""
+    p = Path(folder)
+    try:
+        while not p.exists():
+            if p.is_symlink():
+                return f"{p} is a symbolic link to {os.readlink(p)}, which does not exist (or is a loop of links)"
+            if p.parent == p:
+                return None
+            p = p.parent
+        if not p.is_dir():
+            what = f"a symbolic link to the file {os.readlink(p)}" if p.is_symlink() else "a file"
+            return f"{p} is {what}, not a folder"
+        if not os.access(p, os.W_OK | os.X_OK):
+            return f"{p} is not writable"
+    except OSError as exc:
+        return f"{p} cannot be examined: {exc.strerror or exc}"
+    return None
+
+
 def preflight(out: Path, names: list[str], option: str = "--out", own: bool = False) -> str | None:
     """Why `out` cannot take these scenarios, or None. Nothing is created. `option`: how the caller
     names the folder in what it says ("--out", or the Python API's "out="). `own`: one scenario
@@ -75,17 +99,15 @@ def preflight(out: Path, names: list[str], option: str = "--out", own: bool = Fa
         if n in seen:
             return f"two scenarios are named {n!r}: they would share the folder {out / n}; rename one"
         seen.add(n)
-        if (out / n).exists():
+    problem = folder_problem(out)
+    if problem:
+        return f"cannot use the output folder {out}: {problem}; choose another {option}"
+    for n in names:
+        if (out / n).is_dir():
             return f"output folder {out} already holds {n}/ (from an earlier run): choose another {option}"
-    probe = out
-    while not probe.exists():
-        if probe.parent == probe:
-            break
-        probe = probe.parent
-    if probe.exists() and not probe.is_dir():
-        return f"cannot create the output folder {out}: {probe} exists and is not a folder"
-    if probe.exists() and not os.access(probe, os.W_OK | os.X_OK):
-        return f"cannot create the output folder {out}: {probe} is not writable"
+        if os.path.lexists(out / n):
+            return (f"cannot create the folder of {n} in {out}: {folder_problem(out / n)}; remove it or choose "
+                    f"another {option}")
     return None
 
 
@@ -100,4 +122,4 @@ def default_out(name: str, logs: Path = Path("logs")) -> Path:
     return out
 
 
-__all__ = ["INSIDE_RESERVE", "NAME_MAX", "PATH_MAX", "default_out", "out_problem", "preflight"]
+__all__ = ["INSIDE_RESERVE", "NAME_MAX", "PATH_MAX", "default_out", "folder_problem", "out_problem", "preflight"]

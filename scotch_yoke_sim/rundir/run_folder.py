@@ -33,6 +33,7 @@ import numpy as np
 from ..errors import RecordingError
 from ..config.limits import NAME_RULE, safe_name
 from ..model.trace import validate_chunk
+from .preflight import folder_problem
 
 MCAP_NAME = "run.mcap"
 RRD_NAME = "run.rrd"
@@ -248,8 +249,11 @@ class RunFolder:
         """
         out_dir = Path(out_dir)
         run_dir = inside(out_dir, name, "run name")
-        if out_dir.exists() and not out_dir.is_dir():
-            raise RecordingError(f"output folder {out_dir} exists and is not a directory", out_dir)
+        problem = folder_problem(out_dir)
+        if problem:  # a dangling link, a file or a link to one, a folder not writable (on the way to) out_dir
+            raise RecordingError(f"cannot use the output folder {out_dir}: {problem}", out_dir)
+        if os.path.lexists(run_dir) and not run_dir.is_dir():
+            raise RecordingError(f"cannot create the run folder {run_dir}: {folder_problem(run_dir)}", run_dir)
         made = _make_dirs(out_dir)
         try:
             try:
@@ -281,6 +285,9 @@ class RunFolder:
         is not a folder, is not writable, or holds a run already (its scenario.json, summary.json
         or a recording); what this call made is removed again then."""
         folder = Path(folder)
+        problem = folder_problem(folder)
+        if problem:
+            raise RecordingError(f"cannot use the output folder {folder}: {problem}", folder)
         made = _make_dirs(folder)
         held = [n for n in ("scenario.json", "summary.json", MCAP_NAME, RRD_NAME) if (folder / n).exists()]
         try:

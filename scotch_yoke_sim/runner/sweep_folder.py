@@ -35,6 +35,7 @@ from ..errors import RecordingError
 from ..reports import sweep_table as tables
 from ..reports.sweep_report import write_sweep
 from ..reports.sweep_table import Row
+from ..rundir.preflight import folder_problem
 from ..rundir.run_folder import atomic_write_bytes
 from ..sim import interrupts
 
@@ -73,7 +74,14 @@ class CheckpointedSweep:
         if resume:
             self._load()
         else:
-            self.rows_dir.mkdir(parents=True)
+            problem = folder_problem(self.rows_dir)
+            if problem:  # a dangling link, a file, a folder not writable where the sweep's folder goes
+                raise RecordingError(f"cannot create the sweep folder {self.folder}: {problem}", self.folder)
+            try:
+                self.rows_dir.mkdir(parents=True)
+            except OSError as exc:
+                raise RecordingError(f"cannot create the sweep folder {self.folder}: {exc.strerror or exc}",
+                                     self.folder) from exc
             manifest = {"scenario": self.name, "fingerprint": fingerprint(scenario), "variants": self.variants}
             atomic_write_bytes(self.rows_dir / MANIFEST, json.dumps(manifest).encode())
 

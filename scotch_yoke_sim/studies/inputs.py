@@ -4,7 +4,6 @@ ScenarioError / ParameterError) naming the option and what is allowed: the study
 
 from __future__ import annotations
 
-import os
 import tomllib
 from dataclasses import asdict
 from pathlib import Path
@@ -15,7 +14,7 @@ from ..config.limits import CYCLES_RANGE
 from ..config.scenario import ScenarioError, load
 from ..model.params import from_mapping
 from ..rundir.lock import LOCK_NAME
-from ..rundir.preflight import default_out
+from ..rundir.preflight import default_out, folder_problem
 from ..rundir.run_folder import atomic_write_bytes
 
 
@@ -76,16 +75,11 @@ def checked_out(args, name: str) -> Path:
 def check_out(out: Path) -> None:
     """Raise InputError unless `out` can be made, or is an empty folder (but for the lock the
     command holds on it: rundir.lock). Nothing is created."""
-    if out.exists() and (not out.is_dir() or any(p.name != LOCK_NAME for p in out.iterdir())):
-        raise InputError(f"--out {out} is not allowed: it {'is not a folder' if not out.is_dir() else 'holds files already'}"
-                         "; give a new or empty folder")
-    probe = out
-    while not probe.exists() and probe.parent != probe:
-        probe = probe.parent
-    if not probe.is_dir():
-        raise InputError(f"--out {out} is not allowed: {probe} exists and is not a folder")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise InputError(f"--out {out} is not allowed: {probe} is not writable")
+    problem = folder_problem(out)
+    if problem:
+        raise InputError(f"--out {out} is not allowed: {problem}; give a new or empty folder")
+    if out.is_dir() and any(p.name != LOCK_NAME for p in out.iterdir()):
+        raise InputError(f"--out {out} is not allowed: it holds files already; give a new or empty folder")
 
 
 def check_threads(threads: int) -> None:

@@ -5,6 +5,9 @@ processes (`python -m scotch_yoke_sim`), on real files."""
 
 from __future__ import annotations
 
+import os
+import shutil
+import stat
 import subprocess
 import sys
 from pathlib import Path
@@ -141,3 +144,76 @@ def test_constraint_timeconst_steps_has_an_upper_bound(steps):
     with pytest.raises(sy.ScenarioError, match=r"constraint_timeconst_steps = inf is not allowed: must be a finite"):
         sy.with_values("paper_constant_speed", {"numerics.constraint_timeconst_steps": float("inf")})
     sy.with_values("paper_constant_speed", {"numerics.constraint_timeconst_steps": 1000})
+
+
+# Where each command creates folders: --out itself, and for a sweep or a study a folder per scenario
+# inside it. Each hostile thing where such a folder goes is refused before anything runs: exit 2, one
+# error line naming the path and what is wrong, nothing written (no traceback: a dangling link used
+# to reach `mkdir` in runner/sweep_folder.py).
+FOLDER_COMMANDS = [(("run", "paper_constant_speed"), None), (("run", "spring_mismatch"), "spring_mismatch"),
+                   (("study",), "paper_constant_speed"), ((), "paper_constant_speed"), (("off-design-study",), None),
+                   (("tolerance-study",), None), (("size-motor",), None), (("controller-study", "--quick"), None),
+                   (("optimize",), None)]
+HOSTILE = {"dangling link": ("is a symbolic link to", "which does not exist"),
+           "link to a file": ("is a symbolic link to the file",), "file": ("is a file, not a folder",),
+           "not writable": ("is not writable",)}
+_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
+# root passes every permission check through CAP_DAC_OVERRIDE: the command then runs without it
+_NO_DAC = ["setpriv", "--bounding-set=-dac_override,-dac_read_search", "--inh-caps=-dac_override,-dac_read_search"]
+
+
+def tree(root: Path) -> list[tuple[str, str]]:
+    """Every entry under `root` (links not followed), with its kind and mode."""
+    found = []
+    for d, dirs, files in os.walk(root):
+        for n in dirs + files:
+            p = Path(d) / n
+            st = p.lstat()
+            found.append((str(p.relative_to(root)), f"{stat.S_IFMT(st.st_mode):o} {stat.S_IMODE(st.st_mode):o}"))
+    return sorted(found)
+
+
+def make_hostile(where: Path, kind: str) -> Path:
+    """`kind` at `where` (the path a folder is to be created at); returns the path the message names."""
+    if kind == "dangling link":
+        where.symlink_to(where.parent / "gone")
+    elif kind == "link to a file":
+        (where.parent / "plain.txt").write_text("a file\n")
+        where.symlink_to(where.parent / "plain.txt")
+    elif kind == "file":
+        where.write_text("a file\n")
+    else:
+        where.parent.chmod(0o555)
+        return where.parent
+    return where
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX links and permissions")
+@pytest.mark.parametrize("kind", list(HOSTILE))
+@pytest.mark.parametrize("args, inner", FOLDER_COMMANDS, ids=lambda a: " ".join(a) if isinstance(a, tuple) else str(a))
+@pytest.mark.parametrize("place", ["out", "inside"])
+def test_a_hostile_path_where_a_folder_goes_is_refused_naming_it(tmp_path, args, inner, place, kind):
+    if place == "inside" and inner is None:
+        pytest.skip("the command writes into --out itself, no folder of its own inside")
+    if kind == "not writable" and _ROOT and shutil.which("setpriv") is None:
+        pytest.skip("as root, needs util-linux setpriv to drop CAP_DAC_OVERRIDE")
+    work = tmp_path / "work"
+    work.mkdir()
+    if place == "out":
+        (work / "parent").mkdir()
+        out = work / "parent" / "out"
+        named = make_hostile(out, kind)
+    else:
+        out = work / "out"
+        out.mkdir()
+        named = make_hostile(out / inner, kind)
+    before = tree(work)
+    prefix = _NO_DAC if kind == "not writable" and _ROOT else []
+    try:
+        res = subprocess.run([*prefix, sys.executable, "-m", "scotch_yoke_sim", *args, "--out", str(out)], cwd=tmp_path,
+                             capture_output=True, text=True, timeout=300)
+        assert_refused(res, str(named), *HOSTILE[kind])
+        assert tree(work) == before  # nothing written, nothing removed
+    finally:
+        if kind == "not writable":
+            named.chmod(0o755)  # so that pytest can remove tmp_path

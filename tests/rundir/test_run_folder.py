@@ -399,3 +399,30 @@ def test_file_size_limit_gives_recording_errors_and_no_complete_files(tmp_path: 
     # the .part files remain (the MCAP repairable with `scotch-yoke recover`); nothing under a final name
     assert listing(tmp_path / "run") == ["run.mcap.part", "run.rrd.part"]
     assert segment_rows(tmp_path / "run" / "run.rrd.part") == 60 * 50  # every row written, in whole segments
+
+
+@pytest.mark.parametrize("at", ["out", "run"])
+@pytest.mark.parametrize("kind", ["dangling link", "link to a file", "file"])
+def test_a_hostile_path_where_a_run_folder_goes_is_a_recording_error_naming_it(tmp_path: Path, at, kind) -> None:
+    """RunFolder.create and .own: a dangling link, a link to a file or a file where the output
+    folder or the run folder goes: a RecordingError naming the path and what is there, nothing made."""
+    out = tmp_path / "out"
+    if at == "run":
+        out.mkdir()
+    where = out if at == "out" else out / "run"
+    if kind == "dangling link":
+        where.symlink_to(where.parent / "gone")  # inside `out`: not a link leading out (a ValueError)
+    elif kind == "link to a file":
+        (where.parent / "plain.txt").write_text("x")
+        where.symlink_to(where.parent / "plain.txt")
+    else:
+        where.write_text("x")
+    words = {"dangling link": "is a symbolic link to .*, which does not exist",
+             "link to a file": "is a symbolic link to the file", "file": "is a file, not a folder"}[kind]
+    before = sorted(str(p) for p in tmp_path.rglob("*"))
+    with pytest.raises(RecordingError, match=f"{where} {words}"):
+        RunFolder.create(out, "run")
+    if at == "out":
+        with pytest.raises(RecordingError, match=f"cannot use the output folder {out}: {out} {words}"):
+            RunFolder.own(out, "run")
+    assert sorted(str(p) for p in tmp_path.rglob("*")) == before

@@ -69,3 +69,25 @@ def test_a_checkpoint_of_another_sweep_or_a_broken_one_is_refused(tmp_path) -> N
         CheckpointedSweep(sweep(), tmp_path, resume=True)
     with pytest.raises(ResumeError, match="not an unfinished sweep"):
         CheckpointedSweep(sweep(), tmp_path / "elsewhere", resume=True)
+
+
+@pytest.mark.parametrize("kind", ["dangling link", "link to a file", "file"])
+def test_a_hostile_path_where_the_sweep_folder_goes_is_a_recording_error_naming_it(tmp_path, kind) -> None:
+    """The Python path (the command refuses it earlier, in rundir.preflight): a RecordingError
+    naming the sweep's folder and what is there, no FileExistsError from mkdir, nothing made."""
+    from scotch_yoke_sim.errors import RecordingError
+
+    where = tmp_path / "kept"
+    if kind == "dangling link":
+        where.symlink_to(tmp_path / "gone")
+    elif kind == "link to a file":
+        (tmp_path / "plain.txt").write_text("x")
+        where.symlink_to(tmp_path / "plain.txt")
+    else:
+        where.write_text("x")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    words = {"dangling link": "is a symbolic link to", "link to a file": "is a symbolic link to the file",
+             "file": "is a file, not a folder"}[kind]
+    with pytest.raises(RecordingError, match=f"cannot create the sweep folder {where}: {where} {words}"):
+        CheckpointedSweep(sweep(), tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
