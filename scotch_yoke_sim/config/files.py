@@ -16,7 +16,6 @@ import os
 from pathlib import Path
 
 from ..model import resources
-from ..model.resources import PATH_RULE
 from .scenario import ScenarioError
 from .tables import read_toml
 from ..errors import did_you_mean
