@@ -197,6 +197,36 @@ def test_compile_model_stepped_by_plain_mj_step_reproduces_a_runs_trace(tmp_path
     np.testing.assert_allclose(dphi, w["dphi"], rtol=0, atol=1e-9)
 
 
+def test_compile_model_carries_the_friction_so_adding_the_runs_friction_applies_it_twice() -> None:
+    """The plain loop with the run's tau retraces the run; the same loop that also puts the run's
+    fric_O + fric_A into qfrc_applied (friction the model already applies) does not: the plugin
+    still applies the run's friction at O, and the crank runs slower by far more than round-off."""
+    import mujoco
+
+    from scotch_yoke_sim.model import plugin
+
+    assert plugin.available(), plugin.why_not()
+    sc = sy.with_values("paper_closed_loop", {"run.duration": 0.3, "run.friction_start": 0.1,
+                                              "run.record_rate_hz": None})
+    w = sy.run_scenario(sc, out=None, record=False).runs[0].signals("window")
+    model = sy.compile_model(sc)
+    O = model.joint("O").dofadr[0]
+    speeds = {}
+    for again in (False, True):
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        dphi = np.empty(len(w["t"]))
+        for i in range(len(w["t"])):
+            dphi[i] = data.qvel[O]
+            data.ctrl[0] = w["tau"][i]
+            data.qfrc_applied[O] = w["fric_O"][i] + w["fric_A"][i] if again else 0.0
+            mujoco.mj_step(model, data)
+        speeds[again] = dphi
+    assert np.abs(speeds[False] - w["dphi"]).max() < 1e-9
+    late = w["t"] > 0.2
+    assert (speeds[True][late] < w["dphi"][late] - 0.1).all()  # friction (negative) counted twice: slower
+
+
 def test_compile_model_of_a_constant_speed_case_runs_the_case_under_plain_mj_step(tmp_path) -> None:
     """The balanced case with friction, from its keyframe, stepped by plain mujoco.mj_step with no
     input at all: the plugin moves the drive's target and applies the friction, so the crank turns

@@ -15,6 +15,7 @@ import pytest
 
 from docs_blocks import DOCS, ROOT, command_lines, execute, fenced, pages
 from scotch_yoke_sim.cli import main
+from scotch_yoke_sim.model import plugin
 
 NOTEBOOK = DOCS / "notebooks" / "first_hour.py"
 
@@ -54,8 +55,43 @@ def test_python_examples_run_and_show_what_they_say(tmp_path: Path) -> None:
     empty = tmp_path / "empty"
     empty.mkdir()
     printed = execute(compiled, empty, "python.md")
-    assert printed.startswith("after 0.010 s: phi' = 31.41"), printed  # 10 pi rad/s, the run's start
     assert list(empty.iterdir()) == []
+    assert f"friction in the model: {plugin.available()}; over 0.300 s" in printed, printed
+    assert deviation(printed) < 1e-9, printed  # the plain loop as written retraces the run to round-off
+
+
+LARGEST = re.compile(r"the largest \|phi' - the run's phi'\| = (\S+) rad/s")
+
+
+def deviation(printed: str) -> float:
+    """The largest speed difference the compile_model block of python.md printed [rad/s]."""
+    [found] = LARGEST.findall(printed)
+    return float(found)
+
+
+def test_the_plain_loop_of_python_md_with_the_friction_added_a_second_time_departs(tmp_path: Path) -> None:
+    """The model carries the friction (the engine plugin): a loop that also adds the run's
+    fric_O + fric_A to qfrc_applied applies it twice, and the crank's speed leaves the run's."""
+    if not plugin.available():
+        pytest.skip(f"the friction plugin is not available here: {plugin.why_not()}")
+    compiled = fenced(DOCS / "python.md", "python")[3]
+    guard = "    if not carried:"
+    assert compiled.count(guard) == 1, compiled
+    doubled = compiled.replace(guard, "    if True:")  # friction added on top of the model's
+    printed = execute(doubled, tmp_path, "python.md")
+    assert "friction in the model: True" in printed, printed
+    assert deviation(printed) > 0.1, printed  # rad/s: the friction of 0.2 s counted twice
+
+
+def test_the_plain_loop_of_python_md_without_the_plugin_adds_the_friction_and_retraces_the_run(tmp_path: Path) -> None:
+    """SCOTCH_YOKE_PLUGIN=0: the model has no friction and the block's loop adds the run's own."""
+    script = tmp_path / "block.py"
+    script.write_text(fenced(DOCS / "python.md", "python")[3])
+    done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                          env=dict(os.environ, SCOTCH_YOKE_PLUGIN="0"))
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "friction in the model: False; over 0.300 s" in done.stdout, done.stdout
+    assert deviation(done.stdout) < 1e-9, done.stdout
 
 
 OTHER_EXAMPLES = [(page, i) for page in pages() if page.name != "python.md" for i, _ in enumerate(fenced(page, "python"))]
