@@ -38,8 +38,13 @@ def dense_extremes(f, kink_angles=(), points: int = 2_000_001) -> tuple[float, f
 
 
 def closed_loop_figures(trace, t_event: float, dt: float, friction_on: bool, window: float = 1.0,
-                        params=None, arms=None) -> dict:
+                        params=None, arms=None, hold: float = 1.0) -> dict:
     t, dphi, ref = trace["t"], trace["dphi"], trace["dphi_ref"]
+
+    def settled(band: float) -> float:  # a band entered less than `hold` before the end is not settled
+        s = settling_time(t, dphi, ref, t_event, band)
+        return s if not np.isfinite(s) or t[-1] - (t_event + s) >= hold - 1e-9 else math.inf
+
     e = dphi - ref
     n = len(t)
     last = np.arange(n) >= n - 1 - int(round(window / dt))
@@ -48,9 +53,9 @@ def closed_loop_figures(trace, t_event: float, dt: float, friction_on: bool, win
     tau, friction = trace["tau"], trace["fric_total"][last]
     out = {
         "speed_dip": dip, "speed_dip_rel": dip_rel, "speed_t_dip": t_dip,
-        "speed_settle_1pct": settling_time(t, dphi, ref, t_event, 0.01),
-        "speed_settle_0.1pct": settling_time(t, dphi, ref, t_event, 0.001),
-        "speed_settle_0.01pct": settling_time(t, dphi, ref, t_event, 1e-4),
+        "speed_settle_1pct": settled(0.01),
+        "speed_settle_0.1pct": settled(0.001),
+        "speed_settle_0.01pct": settled(1e-4),
         "speed_steady_state_error": float(e[last].mean()),
         "speed_ripple_rms": float(np.sqrt(np.mean((e[last] - e[last].mean()) ** 2))),
         "speed_mean_last_s": float(dphi[last].mean()),

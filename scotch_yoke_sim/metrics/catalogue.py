@@ -74,14 +74,17 @@ def _speed(name: str, description: str, unit: str = "rad/s", time_base: str = ""
     return Figure(name, unit, description, time_base)
 
 
+HELD = " (and held for the verdict's hold at least; else inf: not settled)"
+"""Appended to the settling times' descriptions: metrics.closed_loop.ClosedLoopFigures.settled."""
+
 CLOSED_LOOP = (
     _speed("speed_dip", "largest drop of the crank speed below its reference after t_event"),
     _speed("speed_dip_rel", "speed_dip over the reference speed at that instant", "1"),
     _speed("speed_t_dip", "when the speed dip is deepest", "s", "event"),
-    _speed("speed_settle_1pct", "when the speed is back within 1 % of its reference for good", "s", "event"),
-    _speed("speed_settle_0.1pct", "when the speed is back within 0.1 % of its reference for good", "s", "event"),
-    _speed("speed_settle_0.01pct", "when the speed is back within 0.01 % of its reference for good", "s", "event"),
-    _speed("speed_settle_verdict_band", "when the speed is back within the verdict's band for good", "s", "event"),
+    _speed("speed_settle_1pct", "when the speed is back within 1 % of its reference for good" + HELD, "s", "event"),
+    _speed("speed_settle_0.1pct", "when the speed is back within 0.1 % of its reference for good" + HELD, "s", "event"),
+    _speed("speed_settle_0.01pct", "when the speed is back within 0.01 % of its reference for good" + HELD, "s", "event"),
+    _speed("speed_settle_verdict_band", "when the speed is back within the verdict's band for good" + HELD, "s", "event"),
     _speed("speed_steady_state_error", "mean speed error (speed - reference), last second"),
     _speed("speed_ripple_rms", "standard deviation of the speed error, last second"),
     _speed("speed_mean_last_s", "mean crank speed, last second"),

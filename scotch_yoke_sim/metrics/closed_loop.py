@@ -4,7 +4,9 @@ The disturbance instant t_event is `friction_start` (the paper's d(t) at 4 s), o
 ramp of a smooth start without friction, or 0. Speed error e = phi' - phi_R' [rad/s].
 - speed dip: the largest phi_R' - phi' at or after t_event, relative to |phi_R'| there, and when;
 - settling: the time after t_event from which |e| <= band |phi_R'| holds to the end (bands 1 %,
-  0.1 %, 0.01 %, and the verdict's band);
+  0.1 %, 0.01 %, and the verdict's band), provided it held for at least the verdict's `hold`
+  before the end; a band entered later than that (a signal still on its way in, the run's last
+  15 ms) is not settled: inf, as for a band the run ends outside ("not settled" in the reports);
 - the last `window` seconds (the last round(window / dt) + 1 samples of the planned run): mean
   and RMS ripple of e, mean speed, torque mean / RMS / peak, friction, D_hat, d_hat, u, the range
   of |F01| and |F21|, and the swing of e (extrema and zero crossings) for the verdict;
@@ -60,12 +62,14 @@ class ClosedLoopFigures:
     n_steps: samples the run is planned to have; dt: their spacing [s]; t_event [s]; window:
     the steady-state window [s]; verdict_band: an extra settling band (relative) to report as
     `speed_settle_verdict_band`; drive: the drive's figures over the whole run (metrics.drive;
-    None for a plant without reactions, the ideal double integrator).
+    None for a plant without reactions, the ideal double integrator); hold: the verdict's hold
+    [s], the least time a band must have held before the run's end for its settling time to
+    count (`settled`).
     """
 
     def __init__(self, n_steps: int, dt: float, t_event: float, window: float = 1.0,
-                 verdict_band: float = 0.01, drive: DriveFigures | None = None) -> None:
-        self.t_event, self.window, self.drive = t_event, window, drive
+                 verdict_band: float = 0.01, drive: DriveFigures | None = None, hold: float = 1.0) -> None:
+        self.t_event, self.window, self.drive, self.hold = t_event, window, drive, hold
         self.first_last = max(0, n_steps - 1 - int(round(window / dt)))  # first row of the last window
         self.before = (max(0.0, t_event - window), t_event) if t_event > 0 else None
         self.dip = Extrema()
@@ -115,6 +119,13 @@ class ClosedLoopFigures:
         if self.drive is not None:
             self.drive.update(c, start)
 
+    def settled(self, band: BandExit) -> float:
+        """The band's settling time after t_event [s] (streaming.BandExit.settle) when the signal
+        then stayed in the band for at least `hold` seconds to the end; inf when it entered later
+        (or never came back), NaN when no sample came at or after t_event."""
+        s = float(band.settle(self.t_event))
+        return s if not math.isfinite(s) or self.t_last - (self.t_event + s) >= self.hold - 1e-9 else math.inf
+
     def result(self, friction_on: bool) -> dict[str, float]:
         """The figures (rad/s, s, N m, N); `friction_on`: the run had a friction disturbance."""
         f = lambda a: float(a)  # noqa: E731
@@ -126,12 +137,12 @@ class ClosedLoopFigures:
             "speed_dip": dip,
             "speed_dip_rel": dip / abs(ref_at) if ref_at else math.nan,
             "speed_t_dip": f(self.dip.t_max) - self.t_event,
-            "speed_settle_1pct": f(self.bands["speed_settle_1pct"].settle(self.t_event)),
-            "speed_settle_0.1pct": f(self.bands["speed_settle_0.1pct"].settle(self.t_event)),
+            "speed_settle_1pct": self.settled(self.bands["speed_settle_1pct"]),
+            "speed_settle_0.1pct": self.settled(self.bands["speed_settle_0.1pct"]),
             "speed_steady_state_error": f(self.error_last.average()),
             "speed_ripple_rms": f(self.error_last.std()),
-            "speed_settle_0.01pct": f(self.bands["speed_settle_0.01pct"].settle(self.t_event)),
-            "speed_settle_verdict_band": f(self.bands["speed_settle_verdict_band"].settle(self.t_event)),
+            "speed_settle_0.01pct": self.settled(self.bands["speed_settle_0.01pct"]),
+            "speed_settle_verdict_band": self.settled(self.bands["speed_settle_verdict_band"]),
             "speed_mean_last_s": f(m["dphi"].average()),
             "speed_error_mean_last_s": f(self.error_last.average()),
             "speed_ripple_peak_last_s": f(self.error_abs_last.value("max")),

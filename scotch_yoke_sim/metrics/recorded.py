@@ -35,9 +35,10 @@ def figures_from_recording(columns: Mapping[str, np.ndarray], scenario: Mapping[
         else:
             t_event = float(run.get("ramp_time", 0.0)) if run.get("reference") == "smooth-start" else 0.0
         band = float(scenario.get("verdict", {}).get("band", 0.01))
+        hold = float(scenario.get("verdict", {}).get("hold", 1.0))
         params = from_mapping(raw)
         drive = None if run.get("plant") == "ideal" else DriveFigures(params, 0, dt, Plant(params).spring_arms)
-        stream = ClosedLoopFigures(len(t), dt, t_event, 1.0, band, drive)
+        stream = ClosedLoopFigures(len(t), dt, t_event, 1.0, band, drive, hold)
         stream.update(columns, 0)
         return stream.result(fs is not None)
     case = scenario.get("case", {})

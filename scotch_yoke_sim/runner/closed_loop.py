@@ -107,7 +107,7 @@ def run_closed_loop(params: Params, controller: ControllerSettings = ControllerS
                        record_rate_hz=loop.record_rate_hz, window_seconds=max(window_seconds, FIGURE_WINDOW))
     dt = numerics.timestep
     stream = ClosedLoopFigures(int(round(loop.duration / dt)), dt, t_event(loop), FIGURE_WINDOW, verdict.band,
-                               DriveFigures(params, 0, dt, plant.spring_arms))
+                               DriveFigures(params, 0, dt, plant.spring_arms), verdict.hold)
     friction_on = loop.friction_start is not None
 
     def judge(complete: bool, reason: str | None) -> str:
@@ -153,7 +153,7 @@ def run_ideal(params: Params, controller: ControllerSettings, loop: LoopSettings
     b["s"][:], b["block_x"][:] = l * np.sin(ideal.phi), l * np.cos(ideal.phi)
     b["ds"][:] = l * np.cos(ideal.phi) * ideal.dphi
     b["spring_length"][:] = np.nan
-    stream = ClosedLoopFigures(n, 1.0 / controller.rate_hz, t_event(loop), FIGURE_WINDOW, verdict.band)
+    stream = ClosedLoopFigures(n, 1.0 / controller.rate_hz, t_event(loop), FIGURE_WINDOW, verdict.band, hold=verdict.hold)
     stream.update(trace.columns(), 0)
     window, history = Window(n), History()
     window.append(trace.buffers, n)

@@ -319,7 +319,7 @@ def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int,
     dt = group[0].dt
     for s, plant in zip(group, plants):
         s.figures = (ClosedLoopFigures(s.n_steps, dt, t_event(s.scenario.loop), FIGURE_WINDOW, s.scenario.verdict.band,
-                                       DriveFigures(s.params, 0, dt, plant.spring_arms))
+                                       DriveFigures(s.params, 0, dt, plant.spring_arms), s.scenario.verdict.hold)
                      if s.case is None else CycleFigures(s.params, s.n_steps, dt, s.case.friction, plant.spring_arms))
     reported = [0]  # steps of the group told to `advance`
     total = int(ends.sum())  # the group's simulated steps, each simulation to its own end
