@@ -122,3 +122,19 @@ def test_command_lines_parse(page: Path) -> None:
             main._parser(argv).parse_args(argv)
         except SystemExit as exc:
             assert exc.code == 0, f"{page.name} shows `scotch-yoke {' '.join(argv)}`, which the parser refuses"
+
+
+DEVELOPER_WORDING = re.compile(r"\bthe issue\b|\bissues? (?:asked|asks|wants|wanted|said|says)\b|\bissue \d+\b|"
+                               r"\b(?:this|the|last|next) (?:round|session)\b", re.I)
+"""How a work item's notes read ("The issue asked for ...", "issue 18", "this round"), never a
+user's page; a link to a GitHub issue (".../issues/12") does not match."""
+
+
+def test_the_docs_and_readme_are_written_for_users_not_as_work_notes() -> None:
+    pages_ = [ROOT / "README.md", *sorted(DOCS.rglob("*.md")), *sorted(DOCS.rglob("*.py"))]
+    found = [f"{p.relative_to(ROOT)}:{i}: {line.strip()[:120]}" for p in pages_
+             for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if DEVELOPER_WORDING.search(line)]
+    assert not found, "\n".join(found)
+    assert DEVELOPER_WORDING.search("The issue asked for an exact observer")
+    assert DEVELOPER_WORDING.search("hostile input (issue 18)") and DEVELOPER_WORDING.search("fixed this round")
+    assert not DEVELOPER_WORDING.search("report it at https://github.com/o/r/issues/12, or open an issue")

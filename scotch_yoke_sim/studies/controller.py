@@ -1,4 +1,4 @@
-"""The controller study (issue 10, part 5): horizons, controller rate and encoder on the MuJoCo plant.
+"""The controller study: horizons, controller rate and encoder on the MuJoCo plant.
 
 Three parts, every variant a closed-loop scenario (the paper's balanced mechanism at 10 pi rad/s,
 its load-dependent bearing friction switched on at `friction_start`) run through the batched

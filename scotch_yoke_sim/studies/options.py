@@ -17,7 +17,7 @@ from ..model.resources import PATH_RULE
 DEFAULT_SPEEDS = (0.5, 1.5)
 """off-design-study: the speed range as fractions of the design speed w0 [-]."""
 DEFAULT_POINTS = 41
-"""off-design-study: speeds across the range, ends included (the issue asks for at least 41)."""
+"""off-design-study: speeds across the range, ends included (41: a point every 2.5 % of w0 over 0.5 to 1.5 w0)."""
 DEFAULT_BAND = (0.8, 1.2)
 """off-design-study: the band k* is designed for, as fractions of w0 [-]."""
 DEFAULT_SAMPLES = 1000
