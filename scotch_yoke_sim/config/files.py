@@ -54,7 +54,7 @@ def is_path(arg: str | Path) -> bool:
     never changes what a name means."""
     if isinstance(arg, Path):
         return True
-    seps = {os.sep, os.altsep} - {None}
+    seps = [s for s in (os.sep, os.altsep) if s]
     return arg.lower().endswith(".toml") or any(sep in arg for sep in seps)
 
 
