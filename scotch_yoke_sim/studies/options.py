@@ -12,11 +12,12 @@ import argparse
 from pathlib import Path
 
 from ..errors import DASK_EXTRA
+from ..model.resources import PATH_RULE
 
 DEFAULT_SPEEDS = (0.5, 1.5)
 """off-design-study: the speed range as fractions of the design speed w0 [-]."""
 DEFAULT_POINTS = 41
-"""off-design-study: speeds across the range, ends included (the issue asks for at least 41)."""
+"""off-design-study: speeds across the range, ends included (41: a point every 2.5 % of w0 over 0.5 to 1.5 w0)."""
 DEFAULT_BAND = (0.8, 1.2)
 """off-design-study: the band k* is designed for, as fractions of w0 [-]."""
 DEFAULT_SAMPLES = 1000
@@ -38,7 +39,7 @@ def add_mechanism_arguments(p: argparse.ArgumentParser, default: str, mechanism:
     `mechanism` names ("the nominal mechanism"), `tuned` says how its springs are chosen."""
     p.add_argument("scenario", nargs="?", default=default, metavar="SCENARIO",
                    help=f"constant-speed scenario (file or shipped name) whose [params] is {mechanism}{tuned} and "
-                        "whose [numerics] and [run] cycles set the runs")
+                        f"whose [numerics] and [run] cycles set the runs; {PATH_RULE}")
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                    help=f"change a [params] field of {mechanism} (repeatable)")
 
