@@ -188,13 +188,16 @@ def make_hostile(where: Path, kind: str) -> Path:
     return where
 
 
+# (command, folder inside --out, where the hostile thing is): "inside" only for the commands that
+# make a folder of their own inside --out
+FOLDER_CASES = [pytest.param(args, inner, place, id=f"{place}-{' '.join(args) or '(bare)'}")
+                for args, inner in FOLDER_COMMANDS for place in ("out", "inside") if place == "out" or inner]
+
+
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX links and permissions")
 @pytest.mark.parametrize("kind", list(HOSTILE))
-@pytest.mark.parametrize("args, inner", FOLDER_COMMANDS, ids=lambda a: " ".join(a) if isinstance(a, tuple) else str(a))
-@pytest.mark.parametrize("place", ["out", "inside"])
+@pytest.mark.parametrize("args, inner, place", FOLDER_CASES)
 def test_a_hostile_path_where_a_folder_goes_is_refused_naming_it(tmp_path, args, inner, place, kind):
-    if place == "inside" and inner is None:
-        pytest.skip("the command writes into --out itself, no folder of its own inside")
     if kind == "not writable" and _ROOT and shutil.which("setpriv") is None:
         pytest.skip("as root, needs util-linux setpriv to drop CAP_DAC_OVERRIDE")
     work = tmp_path / "work"
