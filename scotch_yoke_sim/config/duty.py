@@ -19,12 +19,17 @@ What a duty gives:
   contributes T (a^2 + a b + b^2) / 3. The RMS-optimal spring stiffness of a duty is
   k = m3 E_t[w^2] (studies.spring_design.rms_optimal_stiffness; docs/studies/drive-sizing.md);
 - `revolutions()`: the crank's revolutions over the duty, int w dt / 2 pi;
-- `operating_points()`: the duty as constant speeds with their times [s], for quasi-static
+- `operating_points(edges)`: the duty as constant speeds with their times [s], for quasi-static
   figures (each evaluated by a constant-speed run and weighted by its time, or by its revolutions
-  for a bearing's life): a hold is one point; a ramp is three points at its 3-point Gauss-Legendre
-  nodes, exact for any figure polynomial of degree <= 5 in the ramp's time (the residual torque's
-  mean square (k - m3 w^2)^2 is of degree 4). The quasi-static points leave out the ramps'
-  acceleration torque Delta(phi) phi''; a closed-loop run of the duty has it.
+  for a bearing's life): a hold is one point; a ramp is cut into pieces at `edges` (speeds where
+  a figure is not smooth, and pieces halved until the 3-point rule is converged: `pieces`), each
+  piece three points at its 3-point Gauss-Legendre nodes, exact for any figure polynomial of
+  degree <= 5 in the piece's time (the residual torque's mean square (k - m3 w^2)^2 is of degree
+  4); then the duty's extremes, every speed of its points that no hold runs (a ramp's ends, a
+  step's two speeds), as points of zero time: they count for the peaks and the top speed and
+  weigh nothing in the means. The quasi-static points leave out the ramps' acceleration torque
+  Delta(phi) phi''; a closed-loop run of the duty has it;
+- `steps()`: the points where the speed steps (two points at one time).
 """
 
 from __future__ import annotations
@@ -33,7 +38,9 @@ import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
 
 
 from ..controllers.reference import SpeedProfile
@@ -50,11 +57,17 @@ FILE_MAX_BYTES = 10 * 2**20
 _GAUSS_NODES = (0.5 - math.sqrt(15) / 10, 0.5, 0.5 + math.sqrt(15) / 10)
 """3-point Gauss-Legendre nodes on [0, 1] and their weights (5/18, 8/18, 5/18)."""
 _GAUSS_WEIGHTS = (5 / 18, 8 / 18, 5 / 18)
+PIECE_TOL = 3e-6
+"""`pieces`: a piece is halved while its 3-point rule and its halves' differ by more than this
+times the ramp's width and the figure's scale [-]."""
+PIECE_HALVINGS = 8
+"""`pieces`: most halvings of one piece [-]."""
 
 
 @dataclass(frozen=True)
 class OperatingPoint:
-    """A constant crank speed [rad/s] held for `seconds` [s] of the duty."""
+    """A constant crank speed [rad/s] held for `seconds` [s] of the duty (0: one of the duty's
+    extremes, which counts for the peaks and weighs nothing in the means)."""
 
     speed: float
     seconds: float
@@ -113,9 +126,16 @@ class Duty:
         """Crank revolutions over one cycle [-]."""
         return float(self.angle(self.duration)) / (2 * math.pi)
 
-    def operating_points(self) -> tuple[OperatingPoint, ...]:
-        """The duty as constant speeds and their times (see the module docstring): holds as one
-        point each, ramps as three Gauss-Legendre points."""
+    def steps(self) -> tuple[int, ...]:
+        """The indices i of the points where the speed steps: points i and i + 1 at one time."""
+        return tuple(i for i in range(len(self.times) - 1) if self.times[i] == self.times[i + 1])
+
+    def operating_points(self, edges: Callable[[float, float], Sequence[float]] | None = None,
+                         ) -> tuple[OperatingPoint, ...]:
+        """The duty as constant speeds and their times (the module docstring): holds as one point
+        each; a ramp between speeds lo < hi [rad/s] cut at edges(lo, hi) (rising speeds from lo to
+        hi; default the ramp whole), each piece as three Gauss-Legendre points weighted by its share
+        of the ramp's time; then the extremes no hold runs as zero-time points."""
         out: list[OperatingPoint] = []
         for (t0, a), (t1, b) in zip(self._pairs(), self._pairs()[1:]):
             T = t1 - t0
@@ -123,12 +143,46 @@ class Duty:
                 continue
             if a == b:
                 out.append(OperatingPoint(a, T))
-            else:
-                out.extend(OperatingPoint(a + (b - a) * x, T * wt) for x, wt in zip(_GAUSS_NODES, _GAUSS_WEIGHTS))
-        return tuple(out)
+                continue
+            lo, hi = min(a, b), max(a, b)
+            cuts = list(edges(lo, hi)) if edges is not None else [lo, hi]
+            for u, v in zip(cuts, cuts[1:]):
+                out.extend(OperatingPoint(u + (v - u) * x, T * (v - u) / (hi - lo) * wt)
+                           for x, wt in zip(_GAUSS_NODES, _GAUSS_WEIGHTS))
+        held = {op.speed for op in out if op.seconds > 0.0 and op.speed in self.speeds}
+        return tuple(out) + tuple(OperatingPoint(w, 0.0) for w in sorted(set(self.speeds) - held))
 
     def _pairs(self) -> list[tuple[float, float]]:
         return list(zip(self.times, self.speeds))
+
+
+def gauss(f: Callable[[float], np.ndarray], u: float, v: float) -> np.ndarray:
+    """int_u^v f(w) dw by the 3-point Gauss-Legendre rule (f a vector of figures)."""
+    return (v - u) * np.sum([wt * f(u + (v - u) * x) for x, wt in zip(_GAUSS_NODES, _GAUSS_WEIGHTS)], axis=0)
+
+
+def pieces(lo: float, hi: float, breaks: Sequence[float], f: Callable[[float], np.ndarray],
+           tol: float = PIECE_TOL) -> list[float]:
+    """Edges [rad/s], rising from lo to hi, of the pieces a ramp's figures are integrated on: the
+    ramp cut at `breaks` (speeds where a figure of f is not smooth: a kink, an onset), each piece
+    halved while, for some figure of f(w) (a vector), its 3-point rule and its two halves' differ
+    by more than tol (hi - lo) times the figure's scale (its largest |value| at the ramp's ends
+    and on the first pieces' nodes), at most PIECE_HALVINGS times."""
+    cuts = [lo, *sorted(w for w in breaks if lo < w < hi), hi]
+    first = [gauss(f, u, v) for u, v in zip(cuts, cuts[1:])]
+    scale = np.maximum.reduce([np.abs(f(lo)), np.abs(f(hi)), *(np.abs(g) / (v - u) for g, u, v in
+                                                                zip(first, cuts, cuts[1:]))])
+    scale = np.where(scale > 0.0, scale, 1.0)
+
+    def halve(u: float, v: float, whole: np.ndarray, depth: int) -> list[float]:
+        m = (u + v) / 2
+        left, right = gauss(f, u, m), gauss(f, m, v)
+        if depth >= PIECE_HALVINGS or np.all(np.abs(left + right - whole) <= tol * (hi - lo) * scale):
+            return [u]
+        return halve(u, m, left, depth + 1) + halve(m, v, right, depth + 1)
+
+    out = [e for (u, v), g in zip(zip(cuts, cuts[1:]), first) for e in halve(u, v, g, 0)]
+    return out + [hi]
 
 
 def points(values: Any, source: str = "duty") -> Duty:

@@ -21,6 +21,12 @@ these trigonometric polynomials, and for |F(phi)|^p of an ellipse that never pas
   (m1 r_S1 + m2 l) w^2 and (m1 r_S1 + (m2 + m3) l) w^2. The springs do not change it: anchored
   to the frame, they move the yoke's inertial force from bearing O to the seats, and the frame
   holds both.
+
+Over a range of speeds (a duty's ramp) the figures are smooth in w except at `breakpoints`: where
+a reaction's ellipse semi-axis passes through 0 (F23_y = (k - m3 w^2) l sin phi, so the slot's
+and the rail's |k - m3 w^2|; F21 and F01, so eq. 20's friction on |F|), and where the drive starts
+or stops regenerating (the least input torque of the revolution changes sign). A duty integral
+splits its ramps there (studies.motor_sizing).
 """
 
 from __future__ import annotations
@@ -29,12 +35,15 @@ import math
 
 import numpy as np
 
+from scipy import optimize
+
 from . import analytic
 from .params import Params
 
 N_ANGLES = 4096
 """Crank angles of a revolution's means [-]."""
-
+BREAK_SAMPLES = 129
+"""Speeds sampled over a range to bracket a breakpoint's sign change [-]."""
 
 
 def angles(n: int = N_ANGLES) -> np.ndarray:
@@ -105,6 +114,30 @@ def sliding_work(p: Params, phi: np.ndarray, speed: float, arms: np.ndarray | No
                                                                    * l * np.abs(np.cos(phi))))}
 
 
+def breakpoints(p: Params, lo: float, hi: float, friction: bool = True) -> list[float]:
+    """The speeds w in (lo, hi) [rad/s] where a revolution's figures are not smooth in w (module
+    docstring), rising: the roots of F23_y, F21_y and F01_y at phi = pi/2 (the ellipses' semi-axes
+    across the rail: w^2 = k / m3, k / (m2 + m3), k l / (m1 r_S1 + (m2 + m3) l) for a perfect set)
+    and of the least input torque over a revolution, min_phi tau(phi, w) (the regenerated energy's
+    onsets, on the same angles as `revolution`). Each is bracketed by a sign change between
+    BREAK_SAMPLES speeds (and the other roots) and found by Brent's method to 1e-12 rad/s."""
+    grid = np.linspace(lo, hi, BREAK_SAMPLES)
+    roots: list[float] = []
+    for name in ("F23", "F21", "F01"):
+        roots += _roots(lambda w: float(analytic.reactions(p, math.pi / 2, w)[name][1]), grid)
+    phi = angles()
+    roots += _roots(lambda w: float(input_torque(p, phi, w, friction).min()), np.union1d(grid, roots))
+    return sorted({r for r in roots if lo < r < hi})
+
+
+def _roots(f, grid: np.ndarray) -> list[float]:
+    """The roots of f between the `grid`'s speeds where f changes sign (and its zeros on the grid)."""
+    v = [f(w) for w in grid]
+    out = [float(w) for w, fw in zip(grid, v) if fw == 0.0]
+    return out + [float(optimize.brentq(f, grid[i], grid[i + 1], xtol=1e-12))
+                  for i in range(len(grid) - 1) if v[i] * v[i + 1] < 0.0]
+
+
 def unbalanced_torque_rms(p: Params, speed: float | None = None) -> float:
     """RMS of eq. 6's inertial input torque, 0.5 m3 l^2 w^2 / sqrt 2 [N m]."""
     w = p.design_speed if speed is None else speed
@@ -125,5 +158,5 @@ def shaking_force_range(p: Params, speed: float | None = None) -> tuple[float, f
     return min(a, b), max(a, b)
 
 
-__all__ = ["N_ANGLES", "angles", "equivalent_load", "input_torque", "revolution", "shaking_force",
+__all__ = ["BREAK_SAMPLES", "N_ANGLES", "angles", "breakpoints", "equivalent_load", "input_torque", "revolution", "shaking_force",
            "shaking_force_range", "sliding_work", "unbalanced_power_peak", "unbalanced_torque_rms"]

@@ -112,3 +112,48 @@ def test_any_valid_profile_keeps_its_means_consistent(segments):
     assert sum(p.seconds for p in d.operating_points()) == pytest.approx(d.duration, rel=1e-12)
     assert sum(p.seconds * p.speed**2 for p in d.operating_points()) / d.duration == pytest.approx(
         d.mean_square_speed(), rel=1e-9)
+
+
+RAMP_ONLY = [[0, 8 * math.pi], [1, 12.5 * math.pi], [2, 8 * math.pi]]  # up and down, no hold at the top
+
+
+def test_a_duty_without_a_hold_at_its_top_runs_its_extremes_at_zero_time():
+    d = duty.points(RAMP_ONLY)
+    pts = d.operating_points()
+    assert sorted((p.speed, p.seconds) for p in pts if p.seconds == 0.0) == [(8 * math.pi, 0.0), (12.5 * math.pi, 0.0)]
+    assert max(p.speed for p in pts) == 12.5 * math.pi  # exactly: the top speed, not the highest Gauss node
+    assert max(p.speed for p in pts if p.seconds > 0) < 12.0 * math.pi
+    assert sum(p.seconds for p in pts) == pytest.approx(d.duration, rel=1e-15)  # the extremes weigh nothing
+    assert sum(p.revolutions for p in pts) == pytest.approx(d.revolutions(), rel=1e-12)
+    assert [p for p in duty.points(PROFILE).operating_points() if p.seconds == 0.0] == []  # every extreme held
+    assert duty.points(PROFILE).steps() == (3,) and d.steps() == ()
+
+
+def test_a_ramp_cut_at_a_kink_integrates_it_exactly():
+    """|k - m3 w^2| (the slot's sliding work per revolution, over pi l^2) has a kink at sqrt(k / m3)
+    inside the ramp 8 pi -> 12 pi: three Gauss points over the whole ramp miss its time integral by
+    more than 1e-3; cut there, each piece is a polynomial of degree 2 and the rule is exact."""
+    k, m3 = 4934.8, 5.0
+    wk = math.sqrt(k / m3)
+    d = duty.points([[0, W1], [0.5, W2]])
+    G = lambda w: k * w - m3 * w**3 / 3  # noqa: E731  (an antiderivative of k - m3 w^2)
+    exact = 0.5 / (W2 - W1) * ((G(wk) - G(W1)) - (G(W2) - G(wk)))
+    f = lambda ops: math.fsum(p.seconds * abs(k - m3 * p.speed**2) for p in ops)  # noqa: E731
+    assert abs(f(d.operating_points()) / exact - 1) > 1e-3
+    assert f(d.operating_points(lambda lo, hi: [lo, wk, hi])) == pytest.approx(exact, rel=1e-12)
+
+
+def test_a_ramp_is_halved_near_an_onset_until_its_integral_converges():
+    """An onset, max(w - c, 0)^1.5 (the regenerated energy's shape where it starts): cut at c and
+    halved by `pieces`, the 3-point rule meets the exact (W2 - c)^2.5 / 2.5 within 1e-4 (the issue's
+    bound; 1.5e-5 measured) and ten times better than cut at c alone; a smooth figure beside it
+    stays exact."""
+    c = 30.0
+    f = lambda w: np.array([max(w - c, 0.0) ** 1.5, w**2])  # noqa: E731
+    edges = duty.pieces(W1, W2, [c], f)
+    assert edges[0] == W1 and edges[-1] == W2 and c in edges and len(edges) > 3 and edges == sorted(edges)
+    exact = (W2 - c) ** 2.5 / 2.5
+    total = sum(duty.gauss(f, u, v) for u, v in zip(edges, edges[1:]))
+    once = duty.gauss(f, W1, c) + duty.gauss(f, c, W2)
+    assert total[0] == pytest.approx(exact, rel=1e-4) and abs(total[0] - exact) < abs(once[0] - exact) / 10
+    assert total[1] == pytest.approx((W2**3 - W1**3) / 3, rel=1e-13)
