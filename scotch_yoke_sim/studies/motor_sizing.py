@@ -1,37 +1,49 @@
 """Motor and bearing sizing for a speed or a duty cycle (`scotch-yoke size-motor`).
 
 The mechanism runs with four spring sets, each at the duty's quasi-static operating points
-(config.duty: a hold is one constant speed, a ramp three Gauss-Legendre speeds), every point a
-batched constant-speed run with bearing friction (the case "unbalanced_friction" or
-"balanced_friction"), its last revolution analysed (metrics.drive):
+(config.duty: a hold is one constant speed, a ramp is cut into pieces, each three Gauss-Legendre
+speeds, and the duty's extremes run at zero time), every point a batched constant-speed run with
+bearing friction (the case "unbalanced_friction" or "balanced_friction"), its last revolution
+analysed (metrics.drive):
 
     "unbalanced"  no springs;
     "eq14"        eq. 14's k = m3 w0^2 (w0 the mechanism's design speed: the paper's springs);
     "k*"          the band's minimax k* = m3 (w_min^2 + w_max^2) / 2 over the duty's speeds;
     "k_rms"       the duty's RMS-optimal k = m3 E_t[w^2] (rms_optimal_stiffness).
 
-The points' figures are combined over the duty (combine): the RMS torque by time, sqrt(sum t_i
-rms_i^2 / T); peaks as the largest; the mean power by time; energies by revolutions n_i = w_i t_i
-/ 2 pi; a bearing's equivalent load as its revolution-weighted p-mean (ISO 281), the life then
-in hours at the duty's revolutions per hour. The same combination of the points' closed forms
-(model.drive_loads) checks the simulated duty figures. The points leave out the ramps'
-acceleration torque; the motor's verdict adds its bound, max |phi''| (Delta_max + J_d), to the
-peak torque (J_d = the motor's rotor inertia times its gear ratio squared, Delta_max the
-mechanism's largest inertia on the crank, eq. 5), so a heavier rotor shows in the peak.
+A ramp's pieces are each spring set's own: the ramp is cut where a figure is not smooth in the
+speed (model.drive_loads.breakpoints: the slot's and rail's kink at w = sqrt(k / m3), where the
+friction's reactions pass through 0, the regenerated energy's onsets) and each piece halved until
+the 3-point rule of the closed forms is converged (config.duty.pieces), so every duty integral is
+exact to about 1e-6 of the closed forms' own.
+
+The points' figures are combined over the duty (combine): the RMS torque by time, sqrt(int
+rms(w)^2 dt / T); peaks as the largest (the zero-time extremes count); the mean power by time;
+energies by revolutions dn = w dt / 2 pi; a bearing's equivalent load as its revolution-weighted
+p-mean (ISO 281), the life then in hours at the duty's revolutions per hour. The check
+(SpringSetResult.off, CHECKED) compares them with the exact duty integrals of the closed forms
+(closed_form_duty: scipy's adaptive quad_vec over each ramp, to 1e-6), not with the same nodes.
+
+The points leave out the ramps' acceleration torque; the motor's verdict adds its bound, max
+|phi''| (Delta_max + J_d), to the peak torque (J_d = the motor's rotor inertia times its gear
+ratio squared, Delta_max the mechanism's largest inertia on the crank, eq. 5), so a heavier rotor
+shows in the peak. A step of the speed has no finite acceleration: `plan` refuses a duty with
+one (give the step a ramp). The motor's speed is the duty's top speed.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from ..config import duty as duties
 from ..config.duty import Duty, OperatingPoint
 from ..metrics.catalogue import Figure, declare
-from ..metrics.drive import BEARING_EXPONENTS
-from ..model import analytic
+from ..model import analytic, drive_loads
 from ..model.params import Params
 from ..model.plant import Numerics
 from ..runner.sweep import run_batch
@@ -39,18 +51,21 @@ from ..sizing.bearings import Bearing
 from ..config.catalogue import Catalogue
 from ..sizing.motor import Load, Motor, Verdict, verdict
 from . import spring_design as design
+from .duty_figures import BEARING_KEYS, combine, exact, integrand
 from .spring_design import DesignError
 
 SPRING_SETS = ("unbalanced", "eq14", "k*", "k_rms")
 LABELS = {"unbalanced": "unbalanced (no springs)", "eq14": "eq. 14 (tuned for w0)", "k*": "k* (band minimax)",
           "k_rms": "k_rms (duty RMS-optimal)"}
 CASES = {name: ("unbalanced_friction" if name == "unbalanced" else "balanced_friction", None) for name in SPRING_SETS}
+FRICTION = True
+"""Every case of CASES runs with bearing friction (the closed forms' `friction`)."""
 JOINTS = {"O": "crank bearing O", "A": "pin bearing A"}
 REL_TOL, ABS_TOL = 1e-3, 1e-3
 """Simulated duty figures against their closed forms: within max(REL_TOL |closed|, ABS_TOL)."""
-
-CHECKED = ("input_torque_rms", "input_torque_peak", "power_mean", "energy_per_cycle",
-           *(f"bearing_{j}_load_{kind}" for j in JOINTS for kind in BEARING_EXPONENTS))
+CHECKED = ("input_torque_rms", "input_torque_peak", "power_mean", "power_peak", "power_min", "energy_per_cycle",
+           "regenerated_energy_per_cycle", "shaking_force_max", "slot_sliding_work_per_rev",
+           "rail_sliding_work_per_rev", *BEARING_KEYS)
 """The duty figures compared with their closed forms."""
 
 declare(
@@ -58,12 +73,14 @@ declare(
                                     "their revolutions)"),
     Figure("regenerated_energy_per_cycle", "J", "the negative part of the input energy over one duty cycle"),
     Figure("revolutions_per_cycle", "1", "crank revolutions over one duty cycle"),
-    Figure("acceleration_peak", "rad/s^2", "largest |crank acceleration| of the duty (its ramps and steps' "
-                                           "ramps; 0 for a hold)"),
-    *(Figure(f"{name}_closed_form", unit, f"{name} over the duty from the points' closed forms (model.drive_loads)")
+    Figure("acceleration_peak", "rad/s^2", "largest |crank acceleration| of the duty (its ramps; 0 for a hold)"),
+    *(Figure(f"{name}_closed_form", unit, f"{name}: the exact duty integral (or extreme) of the closed forms "
+                                          "(model.drive_loads)")
       for name, unit in (("input_torque_rms", "N m"), ("input_torque_peak", "N m"), ("power_mean", "W"),
-                         ("energy_per_cycle", "J"),
-                         *((f"bearing_{j}_load_{kind}", "N") for j in JOINTS for kind in BEARING_EXPONENTS))),
+                         ("power_peak", "W"), ("power_min", "W"), ("energy_per_cycle", "J"),
+                         ("regenerated_energy_per_cycle", "J"), ("shaking_force_max", "N"),
+                         ("slot_sliding_work_per_rev", "J"), ("rail_sliding_work_per_rev", "J"),
+                         *((key, "N") for key in BEARING_KEYS))),
     Figure("motor_torque_rms", "N m", "RMS torque at the motor shaft, |tau| / (N eta) (sizing.motor)"),
     Figure("motor_torque_peak", "N m", "peak torque at the motor shaft, with the ramps' acceleration torque bound"),
     Figure("motor_speed_peak", "rad/s", "largest motor speed, N |w|"),
@@ -82,6 +99,18 @@ def rms_optimal_stiffness(p: Params, duty: Duty) -> float:
     return p.yoke_mass * duty.mean_square_speed()
 
 
+def step_refusal(duty: Duty, source: str = "the duty") -> str | None:
+    """Why size-motor refuses `duty` (its first step of the speed, named), None when it has none."""
+    if not duty.steps():
+        return None
+    i = duty.steps()[0]
+    t, a, b = duty.times[i], duty.speeds[i], duty.speeds[i + 1]
+    return (f"{source}: points[{i}] = [{t:g}, {a:g}] and points[{i + 1}] = [{t:g}, {b:g}] are a step of the speed "
+            "(two points at one time), which is not allowed in size-motor: its peak-torque check adds the duty's "
+            "largest acceleration times the inertia, and a step's is unbounded. Give the step a ramp (the second "
+            f"point a little later, e.g. [{t + 0.1:g}, {b:g}] for a 0.1 s ramp)")
+
+
 @dataclass(frozen=True)
 class SizingStudy:
     """What size-motor runs: the mechanism `params` (its springs replaced by each spring set, its
@@ -94,21 +123,52 @@ class SizingStudy:
     numerics: Numerics = Numerics()
     cycles: int = 2
 
-    @property
-    def points(self) -> tuple[OperatingPoint, ...]:
-        return self.duty.operating_points()
+    @functools.cached_property
+    def points(self) -> dict[str, tuple[OperatingPoint, ...]]:
+        """Each spring set's operating points: its ramps cut at its own breakpoints and halved until
+        its closed forms' 3-point rule converges (config.duty.pieces), its extremes at zero time."""
+        def edges(name: str) -> Callable[[float, float], list[float]]:
+            mech, f = self.mechanism(name), self.integrand(name)
+            return lambda lo, hi: duties.pieces(lo, hi, drive_loads.breakpoints(mech, lo, hi, FRICTION), f)
+        return {name: self.duty.operating_points(edges(name)) for name in SPRING_SETS}
 
-    def stiffness(self) -> dict[str, float]:
-        """Pair stiffness [N/m] of each spring set (0: unbalanced)."""
+    @property
+    def runs(self) -> int:
+        """Constant-speed runs of the study (one per spring set and distinct speed)."""
+        return sum(len({op.speed for op in pts}) for pts in self.points.values())
+
+    @functools.cached_property
+    def stiffnesses(self) -> dict[str, float]:
         lo, hi = self.duty.speed_range
         return {"unbalanced": 0.0, "eq14": design.eq14_stiffness(self.params, self.params.design_speed),
                 "k*": design.optimal_stiffness(self.params, lo, hi),
                 "k_rms": rms_optimal_stiffness(self.params, self.duty)}
 
+    def stiffness(self) -> dict[str, float]:
+        """Pair stiffness [N/m] of each spring set (0: unbalanced)."""
+        return dict(self.stiffnesses)
+
+    def mechanism(self, name: str) -> Params:
+        """The mechanism with spring set `name`."""
+        return design.mechanism(self.params, self.stiffnesses[name])
+
+    def integrand(self, name: str) -> Callable[[float], np.ndarray]:
+        """What a ramp integrates over w for spring set `name` (duty_figures.integrand), memoised."""
+        return self._integrands[name]
+
+    @functools.cached_property
+    def _integrands(self) -> dict[str, Callable[[float], np.ndarray]]:
+        return {name: integrand(self.mechanism(name), FRICTION) for name in SPRING_SETS}
+
     @property
     def revolutions_per_hour(self) -> float:
         """The crank's revolutions per hour, the duty repeated [1/h]."""
         return self.duty.revolutions() / self.duty.duration * 3600.0
+
+    @property
+    def speed_peak(self) -> float:
+        """The duty's top crank speed [rad/s]: the motor's speed check is N times it."""
+        return self.duty.speed_range[1]
 
     @property
     def inertia_peak(self) -> float:
@@ -118,23 +178,27 @@ class SizingStudy:
 
     @property
     def acceleration_peak(self) -> float:
-        """The duty's largest |phi''| [rad/s^2] over its ramps (a step has none: it is taken as held):
-        each segment's slope, read at the point that starts it (config.duty.Duty.acceleration)."""
+        """The duty's largest |phi''| [rad/s^2] over its ramps (a step is refused by `plan`): each
+        segment's slope, read at the point that starts it (config.duty.Duty.acceleration)."""
         return float(np.max(np.abs(self.duty.acceleration(np.array(self.duty.times)))))
 
 
 def plan(params: Params, duty: Duty, catalogue: Catalogue, numerics: Numerics = Numerics(),
-         cycles: int = 2) -> SizingStudy:
-    """The study; DesignError when the springs are not a perfect set (each set replaces them)."""
+         cycles: int = 2, duty_source: str = "the duty") -> SizingStudy:
+    """The study; DesignError when the springs are not a perfect set (each set replaces them) or
+    the duty has a step (step_refusal, naming `duty_source`)."""
     if not params.perfect_springs:
         raise DesignError("spring_factor_* and seat_gap_* are not allowed here: size-motor replaces the springs "
                           "by perfect sets and compares them with their closed forms")
+    refusal = step_refusal(duty, duty_source)
+    if refusal is not None:
+        raise DesignError(refusal)
     return SizingStudy(params, duty, catalogue, numerics, cycles)
 
 
 def planned_seconds(study: SizingStudy) -> float:
     """Simulated seconds of the whole study [s]."""
-    return len(SPRING_SETS) * sum(study.cycles * 2 * math.pi / op.speed for op in study.points)
+    return sum(study.cycles * 2 * math.pi / w for pts in study.points.values() for w in {op.speed for op in pts})
 
 
 @dataclass(frozen=True)
@@ -150,8 +214,10 @@ class PointFigures:
 def simulate(study: SizingStudy, nthread: int = 0,
              progress: Callable[[float], None] | None = None) -> list[PointFigures]:
     """Every spring set at every operating point, batched (sweep.run_batch)."""
-    speeds = sorted({op.speed for op in study.points})
-    variants = design.speed_variants(study.params, study.stiffness(), speeds, CASES, study.numerics, study.cycles)
+    variants = [v for name in SPRING_SETS
+                for v in design.speed_variants(study.params, {name: study.stiffnesses[name]},
+                                               sorted({op.speed for op in study.points[name]}), CASES,
+                                               study.numerics, study.cycles)]
     rows = run_batch([(name, s) for name, _, s in variants], nthread=nthread, progress=progress)
     by: dict[tuple[str, float], tuple[dict[str, float], dict[str, float]]] = {}
     for (_, key, _), row in zip(variants, rows):
@@ -161,39 +227,23 @@ def simulate(study: SizingStudy, nthread: int = 0,
         sim = {k[len(case):]: float(v) for k, v in row.figures.items() if k.startswith(case)}
         closed = {k.removesuffix("_analytic"): v for k, v in sim.items() if k.endswith("_analytic")}
         by[key] = (sim, closed)
-    return [PointFigures(name, op, *by[(name, op.speed)]) for name in SPRING_SETS for op in study.points]
+    return [PointFigures(name, op, *by[(name, op.speed)]) for name in SPRING_SETS for op in study.points[name]]
 
 
-def combine(points: Sequence[tuple[OperatingPoint, Mapping[str, float]]]) -> dict[str, float]:
-    """The duty's figures from its points' (the module docstring): time-weighted RMS and mean,
-    largest peaks, revolution-weighted energies and bearing loads."""
-    t = np.array([op.seconds for op, _ in points])
-    n = np.array([op.revolutions for op, _ in points])
-    f = lambda key: np.array([figs[key] for _, figs in points])  # noqa: E731
-    out = {"input_torque_rms": float(np.sqrt(np.sum(t * f("input_torque_rms") ** 2) / t.sum())),
-           "input_torque_peak": float(f("input_torque_peak").max()),
-           "power_mean": float(np.sum(t * f("power_mean")) / t.sum()),
-           "power_peak": float(f("power_peak").max()), "power_min": float(f("power_min").min()),
-           "energy_per_cycle": float(np.sum(n * f("energy_per_rev"))),
-           "regenerated_energy_per_cycle": float(np.sum(n * f("regenerated_energy_per_rev"))),
-           "shaking_force_max": float(f("shaking_force_max").max()),
-           "shaking_moment_max": float(f("shaking_moment_max").max()),
-           "slot_sliding_work_per_rev": float(np.sum(n * f("slot_sliding_work_per_rev")) / n.sum()),
-           "rail_sliding_work_per_rev": float(np.sum(n * f("rail_sliding_work_per_rev")) / n.sum()),
-           "revolutions_per_cycle": float(n.sum())}
-    if all("crank_speed_peak" in figs for _, figs in points):
-        out["crank_speed_peak"] = float(f("crank_speed_peak").max())
-    for j in JOINTS:
-        for kind, p in BEARING_EXPONENTS.items():
-            key = f"bearing_{j}_load_{kind}"
-            out[key] = float((np.sum(n * f(key) ** p) / n.sum()) ** (1.0 / p))
-    return out
+def closed_form_duty(study: SizingStudy, name: str) -> dict[str, float]:
+    """The exact duty figures of spring set `name` from the closed forms (duty_figures.exact).
+    Its peaks are the extremes' (every speed of the duty's points): each peak figure grows with
+    |k - m3 w^2| and with w^2 (inertial loads and friction) and so, over a ramp, is largest
+    (power_min: least) at one of its ends (tests/studies/test_motor_sizing.py checks this against
+    the ramps' interior points)."""
+    return exact(study.duty, study.mechanism(name), FRICTION, study.integrand(name))
 
 
 @dataclass(frozen=True)
 class SpringSetResult:
-    """One spring set over the duty: its stiffness [N/m], simulated and closed-form duty figures,
-    each motor's verdict and each (joint, bearing)'s life."""
+    """One spring set over the duty: its stiffness [N/m], simulated duty figures and their exact
+    closed-form duty integrals (closed_form_duty), each motor's verdict and each (joint,
+    bearing)'s life."""
 
     name: str
     stiffness: float
@@ -210,24 +260,22 @@ class SpringSetResult:
 
 def motor_load(study: SizingStudy, figures: Mapping[str, float], motor: Motor) -> Load:
     """What the duty asks of `motor`'s crank side: the simulated RMS torque, the peak torque plus
-    the ramps' acceleration torque bound max |phi''| (Delta_max + J_d) [N m], the peak speed."""
+    the ramps' acceleration torque bound max |phi''| (Delta_max + J_d) [N m], the duty's top speed."""
     accel = study.acceleration_peak * (study.inertia_peak + motor.drive_inertia)
-    speed = figures.get("crank_speed_peak", max(study.duty.speeds))
-    return Load(figures["input_torque_rms"], figures["input_torque_peak"] + accel, speed, figures["power_mean"])
+    return Load(figures["input_torque_rms"], figures["input_torque_peak"] + accel, study.speed_peak,
+                figures["power_mean"])
 
 
 def results(study: SizingStudy, points: Sequence[PointFigures]) -> list[SpringSetResult]:
     """Per spring set: the duty's figures, the motors' verdicts and the bearings' lives."""
     out = []
     for name, k in study.stiffness().items():
-        mine = [pf for pf in points if pf.spring_set == name]
-        sim = combine([(pf.point, pf.simulated) for pf in mine])
-        closed = combine([(pf.point, pf.closed_form) for pf in mine])
+        sim = combine([(pf.point, pf.simulated) for pf in points if pf.spring_set == name])
         sim["acceleration_peak"] = study.acceleration_peak
         verdicts = tuple(verdict(m, motor_load(study, sim, m)) for m in study.catalogue.motors)
         lives = {(j, b.name): _life(b, sim[f"bearing_{j}_load_{b.type}"], study.revolutions_per_hour)
                  for j in JOINTS for b in study.catalogue.bearings}
-        out.append(SpringSetResult(name, k, sim, closed, verdicts, lives))
+        out.append(SpringSetResult(name, k, sim, closed_form_duty(study, name), verdicts, lives))
     return out
 
 
@@ -236,4 +284,5 @@ def _life(b: Bearing, load: float, per_hour: float) -> tuple[float, float]:
 
 
 __all__ = ["CASES", "CHECKED", "JOINTS", "LABELS", "PointFigures", "SPRING_SETS", "SizingStudy", "SpringSetResult",
-           "combine", "motor_load", "plan", "planned_seconds", "results", "rms_optimal_stiffness", "simulate"]
+           "closed_form_duty", "combine", "motor_load", "plan", "planned_seconds", "results", "rms_optimal_stiffness",
+           "simulate", "step_refusal"]

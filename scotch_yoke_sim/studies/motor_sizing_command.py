@@ -8,7 +8,9 @@ and .csv (one row per spring set), size_motor_motors.parquet/.csv (one row per s
 motor: its verdict), size_motor_bearings.parquet/.csv (one row per spring set, joint and bearing:
 L10), size_motor-*.png, summary.json and report.md. Exit 0 when the simulated duty figures agree
 with their closed forms and at least one motor fits one spring set, 1 when not, 2 for bad input
-(the option or file field and what is allowed; nothing run, nothing written).
+(the option or file field and what is allowed; nothing run, nothing written). A duty with a step
+of the speed (two points at one time) is bad input here: the peak torque adds the duty's largest
+acceleration, unbounded at a step (give the step a ramp).
 """
 
 from __future__ import annotations
@@ -54,9 +56,8 @@ class SizingPlan:
         return sizing.planned_seconds(self.study)
 
     def describe(self) -> str:
-        n = len(sizing.SPRING_SETS) * len(self.study.points)
-        return (f"motor sizing of {self.source} for {self.duty_source}: {len(sizing.SPRING_SETS)} spring sets x "
-                f"{len(self.study.points)} operating points = {n} runs, batched; {len(self.study.catalogue.motors)} "
+        return (f"motor sizing of {self.source} for {self.duty_source}: {len(sizing.SPRING_SETS)} spring sets at "
+                f"their operating points, {self.study.runs} runs, batched; {len(self.study.catalogue.motors)} "
                 f"motors and {len(self.study.catalogue.bearings)} bearings from {self.study.catalogue.source}; "
                 f"writing to {self.out}")
 
@@ -122,17 +123,21 @@ def plan(args: argparse.Namespace) -> SizingPlan:
     InputError (exit 2) before anything is written."""
     s, p, source, cycles = checked_base(args)
     if args.duty is not None:
-        duty, duty_source = read_duty(shipped_or_path(args.duty, DRIVES_DIR, ".csv")), f"the duty {args.duty}"
+        duty_path = shipped_or_path(args.duty, DRIVES_DIR, ".csv")
+        duty, duty_source, duty_where = read_duty(duty_path), f"the duty {args.duty}", f"--duty {duty_path}"
     else:
         w = p.design_speed if args.speed is None else args.speed
         lo, hi = DESIGN_SPEED_RANGE_RAD_S
         if not (math.isfinite(w) and lo <= w <= hi):
             raise InputError(f"--speed {w!r} is not allowed: must be a crank speed within [{lo:g}, {hi:g}] rad/s")
         duty = duties.points([[0.0, w], [SINGLE_SPEED_SECONDS, w]], "--speed")
-        duty_source = f"the constant speed {w:.6g} rad/s"
+        duty_source = duty_where = f"the constant speed {w:.6g} rad/s"
     cat_path = (shipped_or_path(args.catalogue, CATALOGUES_DIR, ".toml") if args.catalogue is not None
                 else shipped_file(CATALOGUES_DIR, EXAMPLE_CATALOGUE))
     catalogue = catalogues.read(cat_path)
+    refusal = sizing.step_refusal(duty, duty_where)
+    if refusal is not None:
+        raise InputError(refusal)
     try:
         study = sizing.plan(p, duty, catalogue, s.numerics, cycles)
     except DesignError as exc:

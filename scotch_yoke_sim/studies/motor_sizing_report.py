@@ -15,7 +15,7 @@ from .motor_sizing import CHECKED, JOINTS, LABELS, SizingStudy, SpringSetResult
 NAME = "size_motor"
 SHOWN = ("input_torque_rms", "input_torque_peak", "power_mean", "power_peak", "power_min", "energy_per_cycle",
          "regenerated_energy_per_cycle", "shaking_force_max", "bearing_O_load_ball", "bearing_A_load_ball",
-         "slot_sliding_work_per_rev", "rail_sliding_work_per_rev")
+         "slot_sliding_work_per_rev", "rail_sliding_work_per_rev", "crank_speed_peak")
 
 
 def spring_rows(study: SizingStudy, results: Sequence[SpringSetResult]) -> list[Row]:
@@ -54,8 +54,10 @@ def summary(study: SizingStudy, results: Sequence[SpringSetResult], command: str
         "command": command,
         "duty": {"points": [list(pt) for pt in zip(study.duty.times, study.duty.speeds)],
                  "duration_s": study.duty.duration, "mean_square_speed_rad2_s2": study.duty.mean_square_speed(),
-                 "revolutions_per_hour": study.revolutions_per_hour, "acceleration_peak_rad_s2": study.acceleration_peak},
-        "shaking_force_closed_form_N": dict(zip(("min", "max"), drive_loads.shaking_force_range(p, max(study.duty.speeds)))),
+                 "revolutions_per_hour": study.revolutions_per_hour, "acceleration_peak_rad_s2": study.acceleration_peak,
+                 "speed_peak_rad_s": study.speed_peak,
+                 "operating_points": {name: [[op.speed, op.seconds] for op in pts] for name, pts in study.points.items()}},
+        "shaking_force_closed_form_N": dict(zip(("min", "max"), drive_loads.shaking_force_range(p, study.speed_peak))),
         "spring_sets": {
             r.name: {"stiffness_N_m": r.stiffness, "simulated": r.simulated,
                      "closed_form": {k: r.closed_form[k] for k in CHECKED},
@@ -71,7 +73,7 @@ def summary(study: SizingStudy, results: Sequence[SpringSetResult], command: str
 def write_plots(study: SizingStudy, results: Sequence[SpringSetResult], folder: Path) -> list[Path]:
     """size_motor-torque.png: each spring set's RMS and peak crank torque against each motor's
     continuous and peak torque at the crank; size_motor-bearings.png: L10 [h] per spring set and
-    bearing; size_motor-duty.png: the duty's speed over its cycle with its operating points."""
+    bearing; size_motor-duty.png: the duty's speed over its cycle with k_rms's operating points."""
     plt = pyplot()
     paths = []
     names = [r.name for r in results]
@@ -81,7 +83,7 @@ def write_plots(study: SizingStudy, results: Sequence[SpringSetResult], folder: 
     ax.bar([i + 0.18 for i in x], [r.simulated["input_torque_peak"] for r in results], 0.36, label="peak torque")
     for k, m in enumerate(study.catalogue.motors):
         crank = m.gear_ratio * m.gear_efficiency
-        top = max(study.duty.speeds) * m.gear_ratio
+        top = study.speed_peak * m.gear_ratio
         ax.axhline(m.continuous_torque(top) * crank, color=f"C{k + 2}", ls="--", lw=1, label=f"{m.name}: continuous")
         ax.axhline(m.peak_torque * crank, color=f"C{k + 2}", ls=":", lw=1, label=f"{m.name}: peak")
     ax.set_xticks(list(x), names)
@@ -105,11 +107,13 @@ def write_plots(study: SizingStudy, results: Sequence[SpringSetResult], folder: 
     fig, ax = plt.subplots(figsize=(7.5, 3.2))
     ax.plot(study.duty.times, study.duty.speeds, "-", label="duty speed")
     t0 = 0.0
-    for op in study.points:
+    for op in study.points["k_rms"]:
         ax.plot([t0, t0 + op.seconds], [op.speed, op.speed], "-", color="C1", lw=3, alpha=0.5)
+        if op.seconds == 0.0:
+            ax.plot([t0], [op.speed], "o", color="C3", ms=4)
         t0 += op.seconds
-    ax.set(xlabel="t [s] (operating points: their times laid end to end)", ylabel="crank speed [rad/s]",
-           title="the duty and its quasi-static operating points")
+    ax.set(xlabel="t [s] (operating points: their times laid end to end; dots: zero-time extremes)",
+           ylabel="crank speed [rad/s]", title="the duty and k_rms's quasi-static operating points")
     ax.grid(alpha=0.3)
     paths.append(save_png(fig, folder / f"{NAME}-duty.png", plt))
     return paths
@@ -127,18 +131,24 @@ def section(study: SizingStudy, results: Sequence[SpringSetResult], plots: Seque
     lo, hi = d.speed_range
     f_min, f_max = drive_loads.shaking_force_range(p, hi)
     lines = ["# Motor and bearing sizing", "",
-             f"`{command}`: {len(results) * len(study.points)} batched constant-speed runs with bearing friction "
+             f"`{command}`: {study.runs} batched constant-speed runs with bearing friction "
              f"({study.cycles} revolutions each, the last analysed) in {wall_seconds:.1f} s, for {duty_source}.", "",
              f"Duty: {len(d.times)} points over {d.duration:g} s, speeds {lo:.5g} to {hi:.5g} rad/s, E_t[w^2] = "
              f"{d.mean_square_speed():.6g} rad^2/s^2, {d.revolutions():.5g} revolutions a cycle "
-             f"({study.revolutions_per_hour:.6g} an hour), largest ramp acceleration {study.acceleration_peak:.4g} rad/s^2; "
-             f"{len(study.points)} operating points (holds; ramps at 3 Gauss-Legendre speeds). Mechanism: l = "
+             f"({study.revolutions_per_hour:.6g} an hour), top speed {study.speed_peak:.6g} rad/s (the motors' speed "
+             f"check), largest ramp acceleration {study.acceleration_peak:.4g} rad/s^2 (a duty with a step of the speed "
+             "is refused: give it a ramp); operating points per spring set "
+             + ", ".join(f"{n} {len(pts)}" for n, pts in study.points.items()) + " (a hold one; a ramp cut where a "
+             "figure is not smooth in w, at sqrt(k/m3), where a reaction passes through 0 and at the regenerated "
+             "energy's onsets, each piece halved until converged and run at its 3 Gauss-Legendre speeds; the duty's "
+             "extremes that no hold runs at zero time: they count for the peaks only). Mechanism: l = "
              f"{p.crank_length:g} m, m3 = {p.yoke_mass:g} kg, design speed w0 = {p.design_speed:.6g} rad/s.", "",
              "| springs | k [N/m] | " + " | ".join(SHOWN) + " |", "|---|---:|" + "---:|" * len(SHOWN)]
     for r in results:
         lines.append(f"| {LABELS[r.name]} | {r.stiffness:.5g} | " + " | ".join(_n(r.simulated[k]) for k in SHOWN) + " |")
     lines += ["", "Units: N m, W, J, N; energies per duty cycle, sliding works per revolution.", "",
-              "Simulated against the closed forms (model.drive_loads at each operating point, combined the same way):",
+              "Simulated against the closed forms: relative difference from the exact duty integrals (peaks: the "
+              "extremes) of model.drive_loads (adaptive quad_vec over each ramp, independent of the operating points):",
               "", "| springs | " + " | ".join(CHECKED) + " |", "|---|" + "---:|" * len(CHECKED)]
     for r in results:
         rel = [abs(r.simulated[k] - r.closed_form[k]) / abs(r.closed_form[k]) if r.closed_form[k] else math.nan

@@ -87,7 +87,8 @@ def size_motor(p: argparse.ArgumentParser) -> None:
     what.add_argument("--duty", type=Path, default=None, metavar="FILE",
                       help="a duty cycle (a file, or a shipped one by name: band_duty): a CSV of t [s], w [rad/s] "
                            "points, or a TOML file with a [duty] table "
-                           "(points = [[t, w], ...] or file = \"PATH\"); holds and ramps, steps as two points at one time")
+                           "(points = [[t, w], ...] or file = \"PATH\"); holds and ramps; a step (two points at one time) is "
+                           "refused here, its acceleration unbounded for the peak torque: give it a ramp")
     p.add_argument("--catalogue", type=Path, default=None, metavar="FILE",
                    help="motors ([[motor]]) and bearings ([[bearing]]) to choose from, a TOML file (default: the shipped example "
                         f"{EXAMPLE_CATALOGUE}, illustrative values)")

@@ -47,7 +47,7 @@ def test_the_example_duty_writes_its_files_into_out_only(band_duty):
     assert tables.units(tables.read_table(out / "size_motor_bearings.parquet"))["bearing_life_hours"] == "h"
     report = (out / "report.md").read_text()
     assert report.startswith("# Motor and bearing sizing") and "so the paper's balancing does not reduce it" in report
-    assert "motors that fit" in proc.stdout and "32 of 32 duty figures within" in proc.stdout
+    assert "motors that fit" in proc.stdout and "56 of 56 duty figures within" in proc.stdout
 
 
 def test_the_example_duty_gives_a_verdict_each_way_and_the_rms_optimal_springs_the_least_rms(band_duty):
@@ -90,6 +90,9 @@ CATALOGUE_BAD = '[[motor]]\nname = "M"\nrated_torque = -1.0\n'
     (["--duty", "d.csv"], {"d.csv": "t, w\n0, 30\n1, abc\n"}, "d.csv: line 3: '1, abc' is not two numbers"),
     (["--duty", "d.csv"], {"d.csv": "0, 30\n2, 30\n1, 30\n"}, "points[2] = [1.0, 30.0] is not allowed: times must"),
     (["--duty", "d.csv"], {"d.csv": "0, 30\n1, -30\n"}, "the speed must be within"),
+    (["--duty", "d.csv"], {"d.csv": "0, 30\n1, 30\n1, 36\n2, 36\n"},
+     "--duty d.csv: points[1] = [1, 30] and points[2] = [1, 36] are a step of the speed (two points at one time), "
+     "which is not allowed in size-motor"),
     (["--duty", "d.toml"], {"d.toml": "[duty]\npoint = []\n"}, "d.toml: [duty] unknown field(s) point"),
     (["--duty", "d.toml"], {"d.toml": "x = 1\n"}, "d.toml: no [duty] table"),
     (["--catalogue", "c.toml"], {"c.toml": CATALOGUE_BAD}, "c.toml: [[motor]] 1 ('M'): missing field(s) peak_torque"),
