@@ -98,3 +98,22 @@ def test_the_drive_inertia_adds_half_j_w_squared_to_a_start_from_rest():
         assert result.complete and f["speed_settle_1pct"] == f["speed_settle_1pct"]
         energy[J] = f["energy_per_rev"] * f["revolutions"]
     assert energy[0.02] - energy[0.0] == pytest.approx(0.5 * 0.02 * P.design_speed**2, rel=REL)
+
+
+def test_the_breakpoints_are_where_a_semi_axis_vanishes_and_where_regeneration_starts():
+    """drive_loads.breakpoints over 8 pi to 12 pi rad/s for eq. 14's springs: the reaction ellipses'
+    semi-axes across the rail vanish at w^2 = k / m3 (F23), k / (m2 + m3) (F21) and
+    k l / (m1 r_S1 + (m2 + m3) l) (F01); the other two are where the least input torque of a
+    revolution is 0, one on each side of sqrt(k / m3), regenerating outside them, not inside."""
+    k, l = P.k, P.crank_length
+    m1r, m2, m3 = P.crank_mass * P.r_S1, P.block_mass, P.yoke_mass
+    got = drive_loads.breakpoints(P, 8 * math.pi, 12 * math.pi)
+    axes = [math.sqrt(k / m3), math.sqrt(k / (m2 + m3)), math.sqrt(k * l / (m1r + (m2 + m3) * l))]
+    for w in axes:
+        assert min(abs(g - w) for g in got) < 1e-9 * w
+    onsets = [g for g in got if min(abs(g - w) for w in axes) > 1e-6]
+    assert len(got) == 5 and len(onsets) == 2 and onsets[0] < math.sqrt(k / m3) < onsets[1]
+    regen = lambda w: drive_loads.revolution(P, w, friction=True)["regenerated_energy_per_rev"]  # noqa: E731
+    assert regen(onsets[0] - 0.01) < 0 and regen(onsets[1] + 0.01) < 0
+    assert regen(onsets[0] + 0.01) == regen(onsets[1] - 0.01) == 0.0
+    assert drive_loads.breakpoints(P.replace(springs=False), 8 * math.pi, 12 * math.pi) == []
