@@ -123,6 +123,22 @@ def _n(v: float) -> str:
     return "-" if math.isnan(v) else ("inf" if math.isinf(v) else f"{v:.5g}")
 
 
+def _duty_paragraph(study: SizingStudy) -> str:
+    """The report's paragraph on the duty, its operating points and the mechanism."""
+    p, d = study.params, study.duty
+    lo, hi = d.speed_range
+    return (f"Duty: {len(d.times)} points over {d.duration:g} s, speeds {lo:.5g} to {hi:.5g} rad/s, E_t[w^2] = "
+            f"{d.mean_square_speed():.6g} rad^2/s^2, {d.revolutions():.5g} revolutions a cycle "
+            f"({study.revolutions_per_hour:.6g} an hour), top speed {study.speed_peak:.6g} rad/s (the motors' speed "
+            f"check), largest ramp acceleration {study.acceleration_peak:.4g} rad/s^2 (a duty with a step of the speed "
+            "is refused: give it a ramp); operating points per spring set "
+            + ", ".join(f"{n} {len(pts)}" for n, pts in study.points.items()) + " (a hold one; a ramp cut where a "
+            "figure is not smooth in w, at sqrt(k/m3), where a reaction passes through 0 and at the regenerated "
+            "energy's onsets, each piece halved until converged and run at its 3 Gauss-Legendre speeds; the duty's "
+            "extremes that no hold runs at zero time: they count for the peaks only). Mechanism: l = "
+            f"{p.crank_length:g} m, m3 = {p.yoke_mass:g} kg, design speed w0 = {p.design_speed:.6g} rad/s.")
+
+
 def section(study: SizingStudy, results: Sequence[SpringSetResult], plots: Sequence[Path], wall_seconds: float,
             command: str, duty_source: str) -> str:
     """The report.md section: the duty, per spring set its figures against the closed forms, the
@@ -133,16 +149,7 @@ def section(study: SizingStudy, results: Sequence[SpringSetResult], plots: Seque
     lines = ["# Motor and bearing sizing", "",
              f"`{command}`: {study.runs} batched constant-speed runs with bearing friction "
              f"({study.cycles} revolutions each, the last analysed) in {wall_seconds:.1f} s, for {duty_source}.", "",
-             f"Duty: {len(d.times)} points over {d.duration:g} s, speeds {lo:.5g} to {hi:.5g} rad/s, E_t[w^2] = "
-             f"{d.mean_square_speed():.6g} rad^2/s^2, {d.revolutions():.5g} revolutions a cycle "
-             f"({study.revolutions_per_hour:.6g} an hour), top speed {study.speed_peak:.6g} rad/s (the motors' speed "
-             f"check), largest ramp acceleration {study.acceleration_peak:.4g} rad/s^2 (a duty with a step of the speed "
-             "is refused: give it a ramp); operating points per spring set "
-             + ", ".join(f"{n} {len(pts)}" for n, pts in study.points.items()) + " (a hold one; a ramp cut where a "
-             "figure is not smooth in w, at sqrt(k/m3), where a reaction passes through 0 and at the regenerated "
-             "energy's onsets, each piece halved until converged and run at its 3 Gauss-Legendre speeds; the duty's "
-             "extremes that no hold runs at zero time: they count for the peaks only). Mechanism: l = "
-             f"{p.crank_length:g} m, m3 = {p.yoke_mass:g} kg, design speed w0 = {p.design_speed:.6g} rad/s.", "",
+             _duty_paragraph(study), "",
              "| springs | k [N/m] | " + " | ".join(SHOWN) + " |", "|---|---:|" + "---:|" * len(SHOWN)]
     for r in results:
         lines.append(f"| {LABELS[r.name]} | {r.stiffness:.5g} | " + " | ".join(_n(r.simulated[k]) for k in SHOWN) + " |")

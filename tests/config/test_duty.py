@@ -145,8 +145,8 @@ def test_a_ramp_cut_at_a_kink_integrates_it_exactly():
 
 def test_a_ramp_is_halved_near_an_onset_until_its_integral_converges():
     """An onset, max(w - c, 0)^1.5 (the regenerated energy's shape where it starts): cut at c and
-    halved by `pieces`, the 3-point rule meets the exact (W2 - c)^2.5 / 2.5 within 1e-4 (the issue's
-    bound; 1.5e-5 measured) and ten times better than cut at c alone; a smooth figure beside it
+    halved by `pieces`, the 3-point rule meets the exact (W2 - c)^2.5 / 2.5 within 1e-4 (the bound
+    size-motor's duty figures are held to; 1.5e-5 measured) and ten times better than cut at c alone; a smooth figure beside it
     stays exact."""
     c = 30.0
     f = lambda w: np.array([max(w - c, 0.0) ** 1.5, w**2])  # noqa: E731

@@ -222,8 +222,8 @@ def test_the_band_dutys_figures_are_their_exact_duty_integrals(band):
     """Every duty figure of the shipped band_duty against its exact duty integral computed here:
     the sliding works by hand, the rest by scipy's quad over model.drive_loads.revolution with the
     kinks and the regenerated energy's onsets (found here by root finding) as breakpoints. The
-    package's combination of its points' closed forms must be within 1e-4 of them (the issue's
-    bound; main's 3 Gauss points per ramp were 1.2 % off in the sliding works); the simulated duty
+    package's combination of its points' closed forms must be within 1e-4 of them (three Gauss
+    points per ramp, uncut, were 1.2 % off in the sliding works); the simulated duty
     figures within REL_TOL = 1e-3, the simulation's own error, checked first point by point: within
     1e-3 or 0.01 (N m, W, J, N) of the point's closed form (measured: up to 6e-4 in the sliding
     works, 2e-3 = 4.4e-3 W in power_min where it nearly vanishes; 3e-4 over the duty); the
@@ -272,4 +272,4 @@ def test_the_band_dutys_figures_are_their_exact_duty_integrals(band):
             assert r.closed_form[key] == pytest.approx(value, rel=1e-5), (name, key)
             assert r.simulated[key] == pytest.approx(value, rel=sizing.REL_TOL), (name, key)
         assert r.off() == []
-    assert res["eq14"].closed_form["slot_sliding_work_per_rev"] == pytest.approx(59.06, abs=0.005)  # issue 29: 59.06 J
+    assert res["eq14"].closed_form["slot_sliding_work_per_rev"] == pytest.approx(59.06, abs=0.005)  # 58.36 J uncut
