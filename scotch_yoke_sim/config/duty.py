@@ -166,8 +166,8 @@ def pieces(lo: float, hi: float, breaks: Sequence[float], f: Callable[[float], n
     """Edges [rad/s], rising from lo to hi, of the pieces a ramp's figures are integrated on: the
     ramp cut at `breaks` (speeds where a figure of f is not smooth: a kink, an onset), each piece
     halved while, for some figure of f(w) (a vector), its 3-point rule and its two halves' differ
-    by more than tol (hi - lo) times the figure's scale (its largest |value| at the ramp's ends
-    and on the first pieces' nodes), at most PIECE_HALVINGS times."""
+    by more than tol (hi - lo) times the figure's scale (the largest of its |value| at the ramp's
+    ends and its mean |value| over each piece cut at `breaks`), at most PIECE_HALVINGS times."""
     cuts = [lo, *sorted(w for w in breaks if lo < w < hi), hi]
     first = [gauss(f, u, v) for u, v in zip(cuts, cuts[1:])]
     scale = np.maximum.reduce([np.abs(f(lo)), np.abs(f(hi)), *(np.abs(g) / (v - u) for g, u, v in

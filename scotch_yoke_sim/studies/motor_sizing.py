@@ -14,13 +14,14 @@ analysed (metrics.drive):
 A ramp's pieces are each spring set's own: the ramp is cut where a figure is not smooth in the
 speed (model.drive_loads.breakpoints: the slot's and rail's kink at w = sqrt(k / m3), where the
 friction's reactions pass through 0, the regenerated energy's onsets) and each piece halved until
-the 3-point rule of the closed forms is converged (config.duty.pieces), so every duty integral is
-exact to about 1e-6 of the closed forms' own.
+the 3-point rule of the closed forms is converged (config.duty.pieces), so every duty figure is
+its exact duty integral to about 1e-5 (measured on the closed forms: 1e-6 for the shipped
+band_duty, 9e-6 for a duty of ramps alone).
 
-The points' figures are combined over the duty (combine): the RMS torque by time, sqrt(int
-rms(w)^2 dt / T); peaks as the largest (the zero-time extremes count); the mean power by time;
-energies by revolutions dn = w dt / 2 pi; a bearing's equivalent load as its revolution-weighted
-p-mean (ISO 281), the life then in hours at the duty's revolutions per hour. The check
+The points' figures are combined over the duty (duty_figures.combine): the RMS torque by time,
+sqrt(int rms(w)^2 dt / T); peaks as the largest (the zero-time extremes count); the mean power by
+time; energies by revolutions dn = w dt / 2 pi; a bearing's equivalent load as its
+revolution-weighted p-mean (ISO 281), the life then in hours at the duty's revolutions per hour. The check
 (SpringSetResult.off, CHECKED) compares them with the exact duty integrals of the closed forms
 (closed_form_duty: scipy's adaptive quad_vec over each ramp, to 1e-6), not with the same nodes.
 
