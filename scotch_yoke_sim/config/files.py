@@ -45,17 +45,18 @@ def shown(source: str) -> str:
     return source
 
 
-def is_path(arg: str | Path) -> bool:
-    """Whether `arg` names a file (True) or a shipped scenario, study or optimisation study (False).
+def is_path(arg: str | Path, suffixes: tuple[str, ...] = (".toml",)) -> bool:
+    """Whether `arg` names a file (True) or a shipped scenario, study, optimisation study, duty or
+    catalogue (False).
 
-    A `Path` object is a path; a string is a path when it ends in .toml or holds a path separator
-    (`./off_design`, `scenarios/x.toml`, `my.toml`), else a shipped name (`off_design`), even when
-    a file or folder of that name is in the working folder: a folder created by a command's --out
-    never changes what a name means."""
+    A `Path` object is a path; a string is a path when it ends in one of `suffixes` (.toml; a
+    duty's .csv too) or holds a path separator (`./off_design`, `scenarios/x.toml`, `my.toml`),
+    else a shipped name (`off_design`), even when a file or folder of that name is in the working
+    folder: a folder created by a command's --out never changes what a name means."""
     if isinstance(arg, Path):
         return True
     seps = [s for s in (os.sep, os.altsep) if s]
-    return arg.lower().endswith(".toml") or any(sep in arg for sep in seps)
+    return arg.lower().endswith(suffixes) or any(sep in arg for sep in seps)
 
 
 def resolve(arg: str | Path, want: str) -> Path:

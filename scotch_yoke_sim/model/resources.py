@@ -62,6 +62,12 @@ def shipped_file(folder: str, name: str) -> Path:
     return path
 
 
+def shipped_files(folder: str) -> list[Path]:
+    """The shipped files in the scenarios' subfolder `folder` (DRIVES_DIR, CATALOGUES_DIR), sorted."""
+    with scenarios_dir() as d:
+        return sorted(p for p in (d / folder).iterdir() if p.is_file() and not p.name.startswith(("_", ".")))
+
+
 OPTIMIZE_DIR = "optimize"
 """Subfolder of the shipped scenarios holding example optimisation studies (an [optimize] table,
 run by `scotch-yoke optimize NAME`): shipped and found by name, not scenarios themselves."""

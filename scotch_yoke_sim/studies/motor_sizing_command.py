@@ -23,9 +23,11 @@ from pathlib import Path
 from typing import Callable
 
 from ..config import catalogue as catalogues, duty as duties
+from ..config.files import is_path
 from ..config.tables import ScenarioError, read_toml
+from ..errors import did_you_mean
 from ..model.params import DESIGN_SPEED_RANGE_RAD_S
-from ..model.resources import CATALOGUES_DIR, DRIVES_DIR, shipped_file
+from ..model.resources import CATALOGUES_DIR, DRIVES_DIR, shipped_file, shipped_files
 from ..reports import sweep_table as tables
 from ..rundir.run_folder import atomic_write_bytes
 from . import motor_sizing as sizing, motor_sizing_report as report
@@ -95,17 +97,21 @@ class SizingPlan:
         return Outcome(not off and (bool(fitting) or not study.catalogue.motors), lines)
 
 
-def shipped_or_path(arg: Path, folder: str, suffix: str) -> Path:
-    """`arg` when it exists or names a folder, else the shipped file of that name in the scenarios'
-    `folder` (with or without `suffix`), else `arg` (whose reader then says it does not exist)."""
-    if arg.exists() or arg.parent != Path("."):
-        return arg
-    for name in (arg.name, arg.name + suffix):
+def shipped_or_path(arg: str, folder: str, suffix: str, what: str) -> Path:
+    """A --duty or --catalogue argument by config.files.is_path's rule: a path when it ends in
+    `suffix` or .toml or holds a /, else the shipped file of that name in the scenarios' `folder`
+    (with or without `suffix`), whatever the working folder holds; InputError for a name that
+    is not shipped."""
+    if is_path(arg, (suffix, ".toml")):
+        return Path(arg)
+    for name in (arg, arg + suffix):
         try:
             return shipped_file(folder, name)
         except FileNotFoundError:
             continue
-    return arg
+    shipped = [f.stem for f in shipped_files(folder) if f.suffix == suffix]
+    raise InputError(f"{what} {arg}: no shipped {what.lstrip('-')} of that name{did_you_mean(arg, shipped)} (shipped: "
+                     f"{', '.join(shipped) or 'none'}); a file's path ends in {suffix} or holds a / (./{arg})")
 
 
 def read_duty(path: Path):
@@ -123,7 +129,7 @@ def plan(args: argparse.Namespace) -> SizingPlan:
     InputError (exit 2) before anything is written."""
     s, p, source, cycles = checked_base(args)
     if args.duty is not None:
-        duty_path = shipped_or_path(args.duty, DRIVES_DIR, ".csv")
+        duty_path = shipped_or_path(args.duty, DRIVES_DIR, ".csv", "--duty")
         duty, duty_source, duty_where = read_duty(duty_path), f"the duty {args.duty}", f"--duty {duty_path}"
     else:
         w = p.design_speed if args.speed is None else args.speed
@@ -132,7 +138,7 @@ def plan(args: argparse.Namespace) -> SizingPlan:
             raise InputError(f"--speed {w!r} is not allowed: must be a crank speed within [{lo:g}, {hi:g}] rad/s")
         duty = duties.points([[0.0, w], [SINGLE_SPEED_SECONDS, w]], "--speed")
         duty_source = duty_where = f"the constant speed {w:.6g} rad/s"
-    cat_path = (shipped_or_path(args.catalogue, CATALOGUES_DIR, ".toml") if args.catalogue is not None
+    cat_path = (shipped_or_path(args.catalogue, CATALOGUES_DIR, ".toml", "--catalogue") if args.catalogue is not None
                 else shipped_file(CATALOGUES_DIR, EXAMPLE_CATALOGUE))
     catalogue = catalogues.read(cat_path)
     refusal = sizing.step_refusal(duty, duty_where)

@@ -84,13 +84,15 @@ def size_motor(p: argparse.ArgumentParser) -> None:
     what = p.add_mutually_exclusive_group()
     what.add_argument("--speed", type=float, default=None, metavar="W",
                       help="one constant crank speed [rad/s] (default: the mechanism's design_speed)")
-    what.add_argument("--duty", type=Path, default=None, metavar="FILE",
-                      help="a duty cycle (a file, or a shipped one by name: band_duty): a CSV of t [s], w [rad/s] "
+    what.add_argument("--duty", default=None, metavar="FILE",
+                      help="a duty cycle (a file ending in .csv or .toml or holding a /, any other word the name of a "
+                           "shipped one: band_duty): a CSV of t [s], w [rad/s] "
                            "points, or a TOML file with a [duty] table "
                            "(points = [[t, w], ...] or file = \"PATH\"); holds and ramps; a step (two points at one time) is "
                            "refused here, its acceleration unbounded for the peak torque: give it a ramp")
-    p.add_argument("--catalogue", type=Path, default=None, metavar="FILE",
-                   help="motors ([[motor]]) and bearings ([[bearing]]) to choose from, a TOML file (default: the shipped example "
+    p.add_argument("--catalogue", default=None, metavar="FILE",
+                   help="motors ([[motor]]) and bearings ([[bearing]]) to choose from, a TOML file (ending in .toml or "
+                        "holding a /, any other word the name of a shipped one; default: the shipped example "
                         f"{EXAMPLE_CATALOGUE}, illustrative values)")
     add_run_arguments(p, "size_motor")
 

@@ -124,3 +124,33 @@ def test_every_command_taking_a_scenario_or_study_says_the_rule_in_its_help(tmp_
         assert " ".join(resources.PATH_RULE.split()) in flat, (command, flat[-1500:])
     doc = " ".join((Path(__file__).parents[2] / "docs" / "commands.md").read_text().split())
     assert " ".join(resources.PATH_RULE.split()) in doc
+
+
+@pytest.mark.parametrize("kind", ["folder", "file"])
+def test_size_motor_reads_the_shipped_duty_whatever_the_folder_holds(tmp_path, kind):
+    """--duty and --catalogue follow the same rule (a .csv or .toml ending or a / makes a path): a
+    folder or file named band_duty in the working folder is not the duty; the next input, a
+    catalogue name that is not shipped, is what the command refuses."""
+    occupy(tmp_path, "band_duty", kind)
+    res = scotch_yoke("size-motor", "--duty", "band_duty", "--catalogue", "no_such_catalogue", cwd=tmp_path)
+    assert res.returncode == 2, res.stderr[-2000:]
+    assert "--catalogue no_such_catalogue: no shipped catalogue of that name" in res.stderr
+    assert "band_duty" not in res.stderr and not (tmp_path / "logs").exists()
+
+
+def test_a_duty_or_catalogue_is_a_path_by_its_ending_or_a_slash_else_a_shipped_name(tmp_path, monkeypatch):
+    from scotch_yoke_sim.studies.inputs import InputError
+    from scotch_yoke_sim.studies.motor_sizing_command import shipped_or_path
+
+    monkeypatch.chdir(tmp_path)
+    occupy(tmp_path, "band_duty", "folder")
+    shipped = resources.shipped_file(resources.DRIVES_DIR, "band_duty.csv")
+    assert shipped_or_path("band_duty", resources.DRIVES_DIR, ".csv", "--duty") == shipped
+    assert shipped_or_path("band_duty.csv", resources.DRIVES_DIR, ".csv", "--duty") == Path("band_duty.csv")
+    assert shipped_or_path("./band_duty", resources.DRIVES_DIR, ".csv", "--duty") == Path("band_duty")
+    assert shipped_or_path("d/x.toml", resources.DRIVES_DIR, ".csv", "--duty") == Path("d/x.toml")
+    with pytest.raises(InputError, match=r'--duty band_dut: no shipped duty of that name \(did you mean "band_duty"\?\) '
+                                         r"\(shipped: band_duty\); a file's path ends in .csv or holds a / \(./band_dut\)"):
+        shipped_or_path("band_dut", resources.DRIVES_DIR, ".csv", "--duty")
+    catalogue = resources.shipped_file(resources.CATALOGUES_DIR, "example_catalogue.toml")
+    assert shipped_or_path("example_catalogue", resources.CATALOGUES_DIR, ".toml", "--catalogue") == catalogue
