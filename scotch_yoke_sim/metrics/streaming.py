@@ -175,13 +175,3 @@ class Crossings:
         flips = (carried[..., 1:] * carried[..., :-1]) < 0
         self.count = self.count + flips.sum(axis=-1)
         self._last = carried[..., -1]
-
-
-def index_window(start: int, n: int, first: int) -> slice:
-    """The rows of a chunk (global rows start .. start+n-1) at or after global row `first`."""
-    return slice(max(0, first - start), n)
-
-
-def time_window(t: np.ndarray, t_from: float, t_to: float = math.inf) -> np.ndarray:
-    """Mask of the samples with t_from <= t < t_to."""
-    return (t >= t_from) & (t < t_to)

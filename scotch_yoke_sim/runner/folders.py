@@ -226,11 +226,6 @@ def _write_index(outcome: ScenarioOutcome, run: dict[str, Any] | None = None) ->
     write_scenario_index(outcome.dir, outcome.scenario.name, outcome.scenario.kind, runs, run)
 
 
-def scenario_report(outcome: ScenarioOutcome) -> str:
-    """A scenario's report.md as written in its folder (see folder_report)."""
-    return (outcome.dir / "report.md").read_text(encoding="utf-8")
-
-
 def _constant_speed_variant(scenario: Scenario, vdir: Path, prefix: str, outcome: ScenarioOutcome, record: bool,
                             log, on_step, progress=None, variant: str | None = None, live: str | None = None,
                             keep_signals: bool = False) -> None:
@@ -293,11 +288,5 @@ def load_study(path: Path) -> tuple[str, list[Scenario]]:
     return name, [load(path.parent / f) for f in files]
 
 
-def print_table(outcome: ScenarioOutcome, log=print) -> None:
-    if outcome.table:
-        log(f"\n{outcome.scenario.name}: {outcome.scenario.description}")
-        log(report.text_table(outcome.table))
-
-
-__all__ = ["RunOutcome", "ScenarioOutcome", "run_into_folders", "load_study", "default_out", "print_table",
+__all__ = ["RunOutcome", "ScenarioOutcome", "run_into_folders", "load_study", "default_out",
            "RecordingError"]

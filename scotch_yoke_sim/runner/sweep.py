@@ -292,11 +292,6 @@ def _release_memory() -> None:
         pass
 
 
-def run_sweep(scenario: Scenario, nthread: int = 0) -> list[Row]:
-    """Every variant of a (batched) sweep scenario: run_batch(scenario.variants())."""
-    return run_batch(scenario.variants(), nthread)
-
-
 def run_group(group: list[Sim], n_steps: int, rows: int, steps_per_control: int, nthread: int = 0,
               advance: Callable[[float], None] | None = None, stop: threading.Event | None = None) -> None:
     """Step one lockstep group to its end; fills each Sim's complete, reason, result, verdict.
@@ -392,4 +387,4 @@ def _constant_speed_row(name: str, s: Scenario, cases: list[Sim]) -> Row:
     return Row(name, dict(s.varied), verdict, not bad, reason, figures)
 
 
-__all__ = ["CHUNK_SECONDS", "MAX_BATCH", "MAX_SPEED", "Sim", "run_batch", "run_group", "run_sweep"]
+__all__ = ["CHUNK_SECONDS", "MAX_BATCH", "MAX_SPEED", "Sim", "run_batch", "run_group"]
