@@ -12,6 +12,8 @@ The public Python API (docs/python.md), importable from here:
     Scenario, Params                    a validated scenario; the paper's parameter set (eq. 23)
     analytic                            the closed forms (eq. 2-21)
     design_controller, ControllerDesign the controller design for T_P, T_R (eq. 27-35)
+    Error                               the base of every error the package raises (bad input, a file
+                                        or folder that cannot be written)
     ScenarioError, OutputError, LiveError   bad input; nothing run or written
 
 Names load on first use, so `import scotch_yoke_sim` (and the command's start) stays light.
@@ -27,18 +29,19 @@ _EXPORTS = {
     "compile_model": "api", "load_scenario": "api", "with_values": "api", "run_scenario": "api", "run_sweep": "api", "OutputError": "api",
     "Result": "results", "RunResult": "results", "SweepResult": "results",
     "Scenario": "config.scenario", "ScenarioError": "config.scenario", "Params": "model.params",
-    "LiveError": "recording.live",
+    "LiveError": "recording.live", "Error": "errors",
     "design_controller": ("controllers", "make_design"), "ControllerDesign": ("controllers", "Design"),
 }
 
 __all__ = [
-    "ControllerDesign", "LiveError", "OutputError", "Params", "Result", "RunResult", "Scenario", "ScenarioError",
+    "ControllerDesign", "Error", "LiveError", "OutputError", "Params", "Result", "RunResult", "Scenario", "ScenarioError",
     "SweepResult", "__version__", "analytic", "compile_model", "design_controller", "load_scenario", "run_scenario",
     "run_sweep", "with_values",
 ]
 
 if _typing.TYPE_CHECKING:  # for type checkers and editors; at run time __getattr__ below imports on use
     from .model import analytic
+    from .errors import Error
     from .api import OutputError, compile_model, load_scenario, run_scenario, run_sweep, with_values
     from .controllers import Design as ControllerDesign
     from .controllers import make_design as design_controller

@@ -49,6 +49,7 @@ from .runner.sweep_folder import CheckpointedSweep, ResumeError
 from .reports.sweep_report import write_sweep
 from .reports.sweep_table import Row
 from .recording.live import LiveRequest
+from .errors import Error
 
 LiveOption = bool | str | None
 """`live=`: False/None off; True: a viewer spawned here (a display) or a server with the web
@@ -56,7 +57,7 @@ viewer on 127.0.0.1:9876/9090 (none); a string: the address of a running viewer
 (rerun+http://HOST:PORT/proxy, HOST:PORT or PORT), like `--connect`."""
 
 
-class OutputError(ValueError):
+class OutputError(Error, ValueError):
     """An output folder that cannot take the scenario (it holds it already, or cannot be made)."""
 
 

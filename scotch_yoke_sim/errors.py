@@ -12,7 +12,17 @@ DASK_EXTRA = "pip install 'scotch-yoke-sim[dask]'"
 says it, and so does the help of every option that runs on Dask (kept here, light, for that help)."""
 
 
-class RecordingError(RuntimeError):
+class Error(Exception):
+    """The base of every error scotch_yoke_sim raises on bad input or on a run, a file or a
+    folder that cannot be done (`scotch_yoke_sim.Error`): a scenario, parameter, sweep, study,
+    catalogue or duty refused (each also a ValueError), a recording or folder that cannot be
+    written (also a RuntimeError), Dask missing (also an ImportError). Its message names the file,
+    the field and what is allowed. Not under it: the signals' Interrupted (a KeyboardInterrupt),
+    and the controller design's own ControllerConfigError (scotch_yoke_sim.controllers is free of
+    the rest of the package), which the scenario loader turns into a ScenarioError."""
+
+
+class RecordingError(Error, RuntimeError):
     """A run folder or a recording file could not be created or written.
 
     `path` is the file or folder concerned; the message names it and says why.

@@ -17,7 +17,7 @@ import pytest
 import scotch_yoke_sim as sy
 
 PUBLIC = {"ControllerDesign", "LiveError", "OutputError", "Params", "Result", "RunResult", "Scenario",
-          "ScenarioError", "SweepResult", "__version__", "analytic", "compile_model", "design_controller", "load_scenario",
+          "ScenarioError", "SweepResult", "__version__", "Error", "analytic", "compile_model", "design_controller", "load_scenario",
           "run_scenario", "run_sweep", "with_values"}
 
 SHORT = {"run.duration": 0.5, "run.friction_start": 0.2}

@@ -23,7 +23,7 @@ from typing import Any, Callable
 from ..controllers import ControllerConfigError, VelocityController, check_rate, make_design
 from ..controllers.errors import check_positive
 from ..controllers.reference import ConstantSpeed
-from ..errors import did_you_mean
+from ..errors import Error, did_you_mean
 from ..model.numerics import Numerics
 from ..model.params import finite
 from ..registry import Registry
@@ -33,7 +33,7 @@ from .settings import ControllerSettings
 DEFAULT = "observer"
 
 
-class ControllerTableError(ValueError):
+class ControllerTableError(Error, ValueError):
     """A [controller] field that is not allowed; the message names it and what is allowed."""
 
 

@@ -8,13 +8,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..errors import Error
+
 DEFAULT_RECORD_RATE_HZ = 200.0
 """Recorders' default sample rate [Hz]: 40 samples a crank turn at the design speed (5 rev/s),
 20 per period of the sin(2 phi) torque (peaks within 1.2 %). A 20 s closed-loop run takes
 about 4.5 MB (MCAP + RRD); every step (10 kHz) would take about 200 MB."""
 
 
-class RunConfigError(ValueError):
+class RunConfigError(Error, ValueError):
     """A run setting is out of range."""
 
 

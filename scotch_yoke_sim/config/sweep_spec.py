@@ -30,9 +30,10 @@ import numpy as np
 
 from . import limits
 from .limits import NAME_RULE, safe_name
+from ..errors import Error
 
 
-class SweepError(ValueError):
+class SweepError(Error, ValueError):
     """A [sweep] table that is not allowed; the message names the field and value."""
 
 

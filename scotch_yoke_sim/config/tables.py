@@ -11,7 +11,7 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
-from ..errors import did_you_mean
+from ..errors import Error, did_you_mean
 from ..model.friction import friction_model
 from ..model.numerics import Numerics, NumericsError
 from ..model.params import ParameterError, Params, finite, from_mapping
@@ -24,7 +24,7 @@ RUN_KEYS = {
 }
 
 
-class ScenarioError(ValueError):
+class ScenarioError(Error, ValueError):
     """A scenario file cannot be read or holds a value that is not allowed."""
 
 

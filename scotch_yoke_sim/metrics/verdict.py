@@ -20,6 +20,8 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
+from ..errors import Error
+
 CLOSED_LOOP_VERDICTS = ("settled", "not settled", "oscillating", "diverged")
 CONSTANT_SPEED_VERDICTS = ("held", "not held", "diverged")
 INCOMPLETE = "incomplete"
@@ -27,7 +29,7 @@ LEGACY_EXPECTED = {"completes": None, "diverges": "diverged"}
 """Older `expected` words: "completes" means the kind's good verdict, "diverges" diverged."""
 
 
-class VerdictSettingsError(ValueError):
+class VerdictSettingsError(Error, ValueError):
     """A verdict threshold is out of range."""
 
 

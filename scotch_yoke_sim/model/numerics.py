@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..errors import Error
 
-class NumericsError(ValueError):
+
+class NumericsError(Error, ValueError):
     """A numerical setting (timestep, constraint time constant) is out of range."""
 
 

@@ -15,11 +15,11 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any, Mapping
 
-from ..errors import did_you_mean
+from ..errors import Error, did_you_mean
 from .trace import SPRING_NAMES
 
 
-class ParameterError(ValueError):
+class ParameterError(Error, ValueError):
     """A parameter is missing, unknown or out of its allowed range."""
 
 

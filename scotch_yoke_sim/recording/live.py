@@ -35,6 +35,7 @@ from urllib.parse import quote, urlsplit
 
 from .rerun_tool import rerun_binary
 from .viewer import has_display
+from ..errors import Error
 
 DEFAULT_GRPC_PORT = 9876
 """Rerun's default gRPC port."""
@@ -45,7 +46,7 @@ SERVER_MEMORY_LIMIT = "1GiB"
 SCHEMES = ("rerun", "rerun+http", "rerun+https")
 
 
-class LiveError(ValueError):
+class LiveError(Error, ValueError):
     """A live target that cannot be used: a malformed or unreachable address, a server that did
     not start. Nothing has run or been written when it is raised."""
 

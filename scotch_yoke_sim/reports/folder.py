@@ -31,6 +31,7 @@ from ..config.settings import CASES
 from ..metrics.constant_speed import reductions
 from ..rundir.run_folder import atomic_write_bytes
 from ..rundir.run_folder import to_json
+from ..errors import Error
 
 SCENARIO_INDEX = SUMMARY_NAME
 STUDY_INDEX = "study.json"
@@ -38,7 +39,7 @@ Block = tuple  # ("h", level, text) | ("p", text) | ("table", head, rows, right_
 #               | ("details", summary, table block): collapsed in HTML
 
 
-class ReportError(ValueError):
+class ReportError(Error, ValueError):
     """A folder is not a finished run, scenario or study folder (a file is missing or unreadable)."""
 
 

@@ -38,18 +38,18 @@ import mujoco
 import numpy as np
 
 from .. import _version
-from ..errors import DASK_EXTRA
+from ..errors import DASK_EXTRA, Error
 from .sweep import run_batch
 
-class DaskMissing(ImportError):
+class DaskMissing(Error, ImportError):
     """A run on Dask (workers or a scheduler) was asked for, and Dask is not installed."""
 
 
-class VersionMismatch(RuntimeError):
+class VersionMismatch(Error, RuntimeError):
     """A worker runs other versions (of Dask, scotch-yoke-sim, MuJoCo or numpy) than this process."""
 
 
-class SchedulerError(ValueError):
+class SchedulerError(Error, ValueError):
     """A `--scheduler` address that cannot be used (malformed, not trusted, not answering)."""
 
 

@@ -13,7 +13,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..errors import Error
 from ..metrics.drive import BEARING_EXPONENTS as EXPONENTS  # ISO 281's p by type: 3 ball, 10/3 roller
+
 FIELDS = {
     "name": "its name in tables and reports",
     "type": f"{' or '.join(EXPONENTS)} (the life exponent p = 3 or 10/3)",
@@ -21,7 +23,7 @@ FIELDS = {
 }
 
 
-class BearingError(ValueError):
+class BearingError(Error, ValueError):
     """A bearing's field that is not allowed (the message names it and what is allowed)."""
 
 

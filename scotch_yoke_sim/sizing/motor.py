@@ -22,6 +22,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..errors import Error
+
 FIELDS = {
     "name": "its name in tables and reports",
     "rated_torque": "continuous torque at the motor shaft [N m]",
@@ -38,7 +40,7 @@ FIELDS = {
 OPTIONAL = {"gear_ratio": 1.0, "gear_efficiency": 1.0}
 
 
-class MotorError(ValueError):
+class MotorError(Error, ValueError):
     """A motor's field that is not allowed (the message names it and what is allowed)."""
 
 

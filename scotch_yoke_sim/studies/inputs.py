@@ -16,9 +16,10 @@ from ..model.params import from_mapping
 from ..rundir.lock import LOCK_NAME
 from ..rundir.preflight import default_out, folder_problem
 from ..rundir.run_folder import atomic_write_bytes
+from ..errors import Error
 
 
-class InputError(ValueError):
+class InputError(Error, ValueError):
     """An option the command cannot take; the message names it and what is allowed."""
 
 

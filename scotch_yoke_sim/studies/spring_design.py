@@ -33,9 +33,10 @@ from ..metrics.catalogue import Figure, declare
 from ..model.plant import Numerics, Plant
 from ..config.scenario import from_dict
 from ..runner.sweep import run_batch
+from ..errors import Error
 
 
-class DesignError(ValueError):
+class DesignError(Error, ValueError):
     """A speed range or a mechanism the design cannot take; the message says what is allowed."""
 
 

@@ -36,6 +36,7 @@ from ..reports.sweep_table import Row
 from ..config.scenario import from_dict
 from ..runner.sweep import run_batch
 from .options import DEFAULT_SAMPLES, DEFAULT_SEED
+from ..errors import Error
 
 DEFAULT_TOLERANCES: dict[str, dict[str, Any]] = {
     "params.yoke_mass": {"distribution": "normal", "rel_std": 0.01},
@@ -71,7 +72,7 @@ declare(*(Figure(f"{o}_{kind}", unit, f"{label}{text}")
 PERCENTILES = (50, 95, 99)
 
 
-class ToleranceError(ValueError):
+class ToleranceError(Error, ValueError):
     """A study setting that is not allowed; the message names it and what is allowed."""
 
 
