@@ -14,6 +14,7 @@ from pathlib import Path
 
 from ..errors import DASK_EXTRA
 from ..model.resources import PATH_RULE
+from ..studies.options import add_set_argument
 from .options import change_options, output_options
 
 
@@ -89,8 +90,7 @@ def recover(p: argparse.ArgumentParser) -> None:
 def design(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", nargs="?", default=None, metavar="SCENARIO",
                    help=f"scenario file or shipped scenario whose [params] is the mechanism (default: the paper's); {PATH_RULE}")
-    p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
-                   help="change a [params] field of the mechanism, e.g. --param yoke_mass=6.0 (repeatable)")
+    add_set_argument(p, "a [params] field of the mechanism (design takes the mechanism only)")
     speeds = p.add_mutually_exclusive_group()
     speeds.add_argument("--speed", type=float, metavar="W", help="one crank speed [rad/s] (default: design_speed)")
     speeds.add_argument("--range", type=float, nargs=2, metavar=("W_MIN", "W_MAX"), dest="w_range",

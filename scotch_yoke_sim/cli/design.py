@@ -2,7 +2,7 @@
 for a speed range (scotch_yoke_sim.studies.spring_design), printed as tables and checked by simulation.
 
 The mechanism is a scenario's [params] (a file, or a shipped scenario by name; default: the
-paper's), changed by `--param KEY=VALUE`. The speed range defaults to the mechanism's design
+paper's), changed by `--set params.KEY=VALUE`. The speed range defaults to the mechanism's design
 speed. The verification runs every compared mechanism (unbalanced, k*, and for a range eq. 14's
 k at its middle) at `--points` speeds across the range, batched (sweep.run_batch), and prints
 each simulated figure next to its closed form. Exit 0 when every figure is within
@@ -20,7 +20,8 @@ from ..config.files import resolve
 from ..config.scenario import ScenarioError, load
 from ..model.params import ParameterError, Params, from_mapping
 from ..reports.comparison import grid_table
-from ..studies.inputs import InputError, check_cycles, check_threads, parse_param
+from ..config.changes import parse_setting
+from ..studies.inputs import InputError, check_cycles, check_threads
 from ..studies.spring_design import DesignError, check_range, design, simulate, speed_grid
 from .console import Console
 
@@ -117,23 +118,31 @@ def _largest(comparisons) -> str:
     return out
 
 
-def load_params(scenario: str | None, params: Sequence[str]):
-    """The mechanism: the scenario's [params] (or the paper's) with the --param changes applied.
-    Raises ScenarioError, ParameterError or InputError naming the file, flag or field."""
+def load_params(scenario: str | None, settings: Sequence[str]):
+    """The mechanism: the scenario's [params] (or the paper's) with the --set params.KEY=VALUE
+    changes applied (design takes the mechanism only: another table is refused). Raises
+    ScenarioError, ParameterError or InputError naming the file, flag or field."""
 
     if scenario is not None:
         s = load(resolve(scenario, "scenario"))
         if s.sweep:
             raise ScenarioError(f"{s.source}: [sweep] is not allowed here: design takes one mechanism; "
-                                "give a scenario without a sweep, or --param")
+                                "give a scenario without a sweep, or --set params.KEY=VALUE")
         base, source = s.params, s.source
     else:
         base, source = Params(), "the paper's mechanism"
-    changes = dict(parse_param(t) for t in params)
+    changes = {}
+    for text in settings:
+        target, value = parse_setting(text)
+        table, _, key = target.partition(".")
+        if table != "params":
+            raise InputError(f"--set {text!r} is not allowed here: design takes the mechanism only, "
+                             "--set params.KEY=VALUE (e.g. --set params.yoke_mass=6.0)")
+        changes[key] = value
     if not changes:
         return base, source
     values = {k: v for k, v in asdict(base).items() if v is not None}
-    return from_mapping({**values, **changes}, source="--param"), f"{source} with --param {', '.join(params)}"
+    return from_mapping({**values, **changes}, source="--set"), f"{source} with --set {', '.join(settings)}"
 
 
 def _at(where: str, work):
@@ -206,5 +215,5 @@ def command(console: Console, scenario: str | None, params: Sequence[str], speed
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
-    return command(console, args.scenario, args.param, args.speed, args.w_range, args.band,
+    return command(console, args.scenario, args.settings, args.speed, args.w_range, args.band,
                    args.points, args.cycles, not args.no_verify, args.threads)

@@ -1,18 +1,16 @@
-"""What the studies' options share: the mechanism from a scenario and --param, the output folder
+"""What the studies' options share: the mechanism from a scenario and --set, the output folder
 checked before anything is written, report.md. Every problem is an InputError (or the loader's
 ScenarioError / ParameterError) naming the option and what is allowed: the study command exits 2."""
 
 from __future__ import annotations
 
-import tomllib
-from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Sequence
 
 from ..config.files import resolve
 from ..config.limits import CYCLES_RANGE
+from ..config.changes import parse_setting, with_changes
 from ..config.scenario import ScenarioError, load
-from ..model.params import from_mapping
 from ..rundir.lock import LOCK_NAME
 from ..rundir.preflight import default_out, folder_problem
 from ..rundir.run_folder import atomic_write_bytes
@@ -23,42 +21,29 @@ class InputError(Error, ValueError):
     """An option the command cannot take; the message names it and what is allowed."""
 
 
-def parse_param(text: str) -> tuple[str, Any]:
-    """KEY=VALUE with VALUE a TOML value (0.12, true, ...), for `--param`."""
-    key, sep, value = text.partition("=")
-    if not sep or not key.strip():
-        raise InputError(f"--param {text!r} is not allowed: must be KEY=VALUE with KEY a [params] field, "
-                         "e.g. --param yoke_mass=6.0")
-    try:
-        return key.strip(), tomllib.loads(f"v = {value.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        raise InputError(f"--param {text!r}: {value.strip()!r} is not allowed: must be a number, true or false") from None
-
-
-def load_base(scenario: str, params: Sequence[str]):
+def load_base(scenario: str, settings: Sequence[str]):
     """(Scenario, Params, description of the source): a constant-speed scenario without a
-    [sweep] (a file, or a shipped one by name) and its [params] with the --param changes.
-    Raises ScenarioError, ParameterError or InputError naming the file, flag or field."""
+    [sweep] (a file, or a shipped one by name) with the --set TABLE.KEY=VALUE changes, validated
+    as the file would be (config.changes). Raises ScenarioError, ParameterError or InputError
+    naming the file, flag or field."""
 
     s = load(resolve(scenario, "scenario"))
+    if settings:
+        source = f"{s.source} with --set {', '.join(settings)}"
+        s = with_changes(s, dict(parse_setting(t) for t in settings), source=source)
     if s.sweep:
         raise ScenarioError(f"{s.source}: [sweep] is not allowed here: the study makes its own variants; "
                             "give a scenario without a sweep")
     if s.kind != "constant-speed":
         raise ScenarioError(f"{s.source}: [scenario] kind = {s.kind!r} is not allowed here: must be a constant-speed "
                             "scenario (the study drives the crank at constant speed)")
-    changes = dict(parse_param(t) for t in params)
-    if not changes:
-        return s, s.params, s.source
-    values = {k: v for k, v in asdict(s.params).items() if v is not None}
-    p = from_mapping({**values, **changes}, source="--param")
-    return s, p, f"{s.source} with --param {', '.join(params)}"
+    return s, s.params, s.source
 
 
 def checked_base(args):
-    """(Scenario, Params, source, cycles): load_base of --scenario and --param, and the revolutions
+    """(Scenario, Params, source, cycles): load_base of SCENARIO and --set, and the revolutions
     a run makes (--cycles, default the scenario's), with --cycles and --threads checked."""
-    s, p, source = load_base(args.scenario, args.param)
+    s, p, source = load_base(args.scenario, args.settings)
     cycles = getattr(args, "cycles", s.cycles)
     check_cycles(cycles)
     check_threads(args.threads)
@@ -105,4 +90,4 @@ def write_report(out: Path, section: str) -> Path:
 
 
 __all__ = ["InputError", "check_cycles", "check_out", "check_threads", "checked_base", "checked_out", "load_base",
-           "parse_param", "write_report"]
+           "write_report"]

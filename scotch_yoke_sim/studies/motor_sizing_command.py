@@ -153,7 +153,7 @@ def plan(args: argparse.Namespace) -> SizingPlan:
 
 def canonical(args: argparse.Namespace, study: sizing.SizingStudy) -> str:
     """The command that reproduces this study, every setting spelled out."""
-    params = "".join(f" --param {t}" for t in args.param)
+    params = "".join(f" --set {t}" for t in args.settings)
     what = f" --duty {args.duty}" if args.duty is not None else f" --speed {study.duty.speeds[0]!r}"
     cat = f" --catalogue {args.catalogue}" if args.catalogue is not None else ""
     return f"scotch-yoke size-motor {args.scenario}{params}{what}{cat} --cycles {study.cycles}"

@@ -32,7 +32,7 @@ class OffDesignPlan:
     """The study with its options checked (studies.registry.Plan)."""
 
     study: OffDesignStudy
-    source: str  # where the mechanism comes from (a file, with --param changes)
+    source: str  # where the mechanism comes from (a file, with --set changes)
     out: Path
     threads: int
     command: str  # the command that reproduces it, every setting spelled out
@@ -87,7 +87,7 @@ def plan(args: argparse.Namespace) -> OffDesignPlan:
 
 def canonical(args: argparse.Namespace, study: OffDesignStudy) -> str:
     """The command that reproduces this study, every setting spelled out."""
-    params = "".join(f" --param {t}" for t in args.param)
+    params = "".join(f" --set {t}" for t in args.settings)
     return (f"scotch-yoke off-design-study {args.scenario}{params} --speeds {study.ratios[0]:g} {study.ratios[-1]:g} "
             f"--points {len(study.ratios)} --band {study.band[0]:g} {study.band[1]:g} --cycles {study.cycles}")
 

@@ -34,14 +34,33 @@ EXAMPLE_CATALOGUE = "example_catalogue.toml"
 TOLERANCE_SCENARIO = "tolerance"
 
 
+PARAM_GONE = ("--param is not an option any more: change a value with --set TABLE.KEY=VALUE, as `run` does "
+              "(e.g. --set params.yoke_mass=6.0)")
+"""What a command says to the --param KEY=VALUE of earlier releases (exit 2)."""
+
+
+class _ParamGone(argparse.Action):
+    """--param, refused naming --set (argparse's error: usage, the message, exit 2)."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        parser.error(PARAM_GONE)
+
+
+def add_set_argument(p: argparse.ArgumentParser, what: str, example: str = "params.yoke_mass=6.0") -> None:
+    """--set TABLE.KEY=VALUE (repeatable, dest "settings"), changing `what`; the old --param refused."""
+    p.add_argument("--set", action="append", default=[], metavar="TABLE.KEY=VALUE", dest="settings",
+                   help=f"change {what}, named as a scenario file names it (table.key), validated as the file "
+                        f"would be: --set {example}; repeatable")
+    p.add_argument("--param", action=_ParamGone, help=argparse.SUPPRESS)
+
+
 def add_mechanism_arguments(p: argparse.ArgumentParser, default: str, mechanism: str, tuned: str = "") -> None:
-    """SCENARIO (positional, default `default`) and --param: the study's mechanism, which
+    """SCENARIO (positional, default `default`) and --set: the study's mechanism, which
     `mechanism` names ("the nominal mechanism"), `tuned` says how its springs are chosen."""
     p.add_argument("scenario", nargs="?", default=default, metavar="SCENARIO",
                    help=f"constant-speed scenario (file or shipped name) whose [params] is {mechanism}{tuned} and "
                         f"whose [numerics] and [run] cycles set the runs; {PATH_RULE}")
-    p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
-                   help=f"change a [params] field of {mechanism} (repeatable)")
+    add_set_argument(p, f"a field of the scenario ([params]: {mechanism}; [numerics]; [run] cycles)")
 
 
 def add_run_arguments(p: argparse.ArgumentParser, name: str) -> None:

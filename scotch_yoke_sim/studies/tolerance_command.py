@@ -61,7 +61,7 @@ class TolerancePlan:
     """The study with its options checked (studies.registry.Plan)."""
 
     study: ToleranceStudy
-    source: str  # where the nominal mechanism comes from (a file, with --param changes)
+    source: str  # where the nominal mechanism comes from (a file, with --set changes)
     out: Path
     threads: int
     command: str  # the command that reproduces it
@@ -128,7 +128,7 @@ def plan(args: argparse.Namespace) -> TolerancePlan:
 def canonical(args: argparse.Namespace, study: ToleranceStudy) -> str:
     """The command that reproduces this study."""
 
-    extra = "".join(f" --param {shlex.quote(t)}" for t in args.param)
+    extra = "".join(f" --set {shlex.quote(t)}" for t in args.settings)
     extra += "".join(f" --tolerance {shlex.quote(t)}" for t in args.tolerance)
     extra += f" --scale {args.scale:g}" if args.scale != 1 else ""
     return (f"scotch-yoke tolerance-study {args.scenario}{extra} --samples {study.samples} --seed {study.seed} "

@@ -45,19 +45,21 @@ def test_a_band_prints_the_design_and_its_verification():
     assert "22 of 22 figures within" in out
 
 
-def test_param_changes_the_mechanism_of_a_scenario():
-    proc = design("paper_constant_speed", "--param", "yoke_mass=6.0", "--no-verify", "--json")
+def test_set_changes_the_mechanism_of_a_scenario():
+    proc = design("paper_constant_speed", "--set", "params.yoke_mass=6.0", "--no-verify", "--json")
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc["design"]["k_opt"] == pytest.approx(6.0 * (10 * math.pi) ** 2) and "verification" not in doc
-    assert "with --param yoke_mass=6.0" in doc["mechanism"]
+    assert "with --set params.yoke_mass=6.0" in doc["mechanism"]
 
 
 @pytest.mark.parametrize("args, message", [
     (["--range", "40", "30"], "--range: w_min = 40.0 > w_max = 30.0 is not allowed"),
     (["--speed", "600"], "must be a speed within [0.001, 500] rad/s"),
-    (["--param", "yoke_mass=-1"], "--param: yoke_mass = -1 is not allowed: must be a finite number > 0"),
-    (["--param", "seat_gap_upper=0.002"], "seat_gap_upper = 0.002 is not allowed: design sizes a perfect spring set"),
+    (["--set", "params.yoke_mass=-1"], "--set: yoke_mass = -1 is not allowed: must be a finite number > 0"),
+    (["--set", "params.seat_gap_upper=0.002"], "seat_gap_upper = 0.002 is not allowed: design sizes a perfect spring set"),
+    (["--set", "run.duration=2"], "--set 'run.duration=2' is not allowed here: design takes the mechanism only"),
+    (["--param", "yoke_mass=6"], "--param is not an option any more: change a value with --set TABLE.KEY=VALUE"),
     (["--band", "0.9", "1.1", "--points", "1"], "--points: points = 1 is not allowed"),
     (["--cycles", "1"], "--cycles 1 is not allowed: must be a whole number in [2, 1000]"),
 ])

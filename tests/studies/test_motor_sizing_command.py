@@ -101,7 +101,8 @@ CATALOGUE_BAD = '[[motor]]\nname = "M"\nrated_torque = -1.0\n'
                                  "torque_constant = 1.0\nwinding_resistance = 1.0")},
      "c.toml: [[motor]] 1 ('M'): rated_torque = -1.0 is not allowed: must be a finite number > 0"),
     (["--catalogue", "missing.toml"], {}, "missing.toml: no such catalogue file"),
-    (["--param", "spring_factor_upper_left=1.1"], {}, "spring_factor_* and seat_gap_* are not allowed here"),
+    (["--set", "params.spring_factor_upper_left=1.1"], {}, "spring_factor_* and seat_gap_* are not allowed here"),
+    (["--param", "yoke_mass=6"], {}, "--param is not an option any more: change a value with --set TABLE.KEY=VALUE"),
     (["paper_closed_loop"], {}, "must be a constant-speed scenario"),
     (["--cycles", "1"], {}, "--cycles 1 is not allowed"),
 ])

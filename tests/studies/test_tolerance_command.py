@@ -44,6 +44,8 @@ def test_a_small_study_writes_tables_plots_and_report_into_out_only(tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (["--samples", "0"], "--samples: tolerance-study: [sweep] samples = 0 is not allowed"),
+    (["--set", "params.crank_mass=0"], "with --set params.crank_mass=0: [params]: crank_mass = 0 is not allowed"),
+    (["--param", "yoke_mass=6"], "--param is not an option any more: change a value with --set TABLE.KEY=VALUE"),
     (["--seed", "-1"], "--seed: tolerance-study: [sweep] seed = -1 is not allowed"),
     (["--tolerance", "yoke_mass"], "--tolerance 'yoke_mass' is not allowed: must be FIELD=DIST"),
     (["--tolerance", 'yoke_mass={distribution="weird"}'], "distribution = 'weird' is not allowed: must be one of normal"),
