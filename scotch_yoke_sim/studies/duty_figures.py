@@ -91,17 +91,18 @@ def integrand(mech: Params, friction: bool) -> Callable[[float], np.ndarray]:
 
 
 def exact(duty: Duty, mech: Params, friction: bool, f: Callable[[float], np.ndarray] | None = None,
-          ) -> dict[str, float]:
+          breaks: Callable[[float, float], list[float]] | None = None) -> dict[str, float]:
     """The exact duty figures of mechanism `mech` from the closed forms (model.drive_loads): a hold
     is its speed's figures times its time; a ramp a -> b over T the integral over w of
     per_second dt = T / (b - a) dw and of per_revolution dn = w dt / 2 pi, by scipy's adaptive
     quad_vec (Gauss-Kronrod, to EXACT_TOL of each figure's scale, with the breakpoints as
-    `points`), independent of the operating points' rule; f: `integrand(mech, friction)`, given
-    to share its memo. Peaks are the extremes' (every speed
+    `points`), independent of the operating points' rule; f: `integrand(mech, friction)`, and
+    breaks(lo, hi): drive_loads.breakpoints of `mech` over a ramp, given to share their memos. Peaks are the extremes' (every speed
     of the duty's points): each peak figure grows with |k - m3 w^2| and with w^2 (inertial loads
     and friction) and so, over a ramp, is largest (power_min: least) at one of its ends
     (tests/studies/test_motor_sizing.py checks this against the ramps' interior nodes)."""
     d, f = duty, f or integrand(mech, friction)
+    breaks = breaks or (lambda lo, hi: drive_loads.breakpoints(mech, lo, hi, friction))
     ends = {w: drive_loads.revolution(mech, w, friction) for w in sorted(set(d.speeds))}
     keys_t, keys_n = list(per_second(ends[d.speeds[0]])), list(per_revolution(ends[d.speeds[0]]))
     total = np.zeros(len(keys_t) + len(keys_n))
@@ -116,7 +117,7 @@ def exact(duty: Duty, mech: Params, friction: bool, f: Callable[[float], np.ndar
         scale = np.maximum(np.abs(f(lo)), np.abs(f(hi)))
         scale = np.where(scale > 0.0, scale, 1.0)
         value, _ = integrate.quad_vec(lambda w: f(w) / scale, lo, hi, epsrel=EXACT_TOL, norm="max",
-                                      points=drive_loads.breakpoints(mech, lo, hi, friction) or None)
+                                      points=breaks(lo, hi) or None)
         total += T / (hi - lo) * value * scale
     peaks = {k: float(how(e[k] for e in ends.values())) for k, how in PEAKS.items() if k in ends[d.speeds[0]]}
     return duty_figures(dict(zip(keys_t, total[:len(keys_t)])), dict(zip(keys_n, total[len(keys_t):])),

@@ -129,8 +129,8 @@ class SizingStudy:
         """Each spring set's operating points: its ramps cut at its own breakpoints and halved until
         its closed forms' 3-point rule converges (config.duty.pieces), its extremes at zero time."""
         def edges(name: str) -> Callable[[float, float], list[float]]:
-            mech, f = self.mechanism(name), self.integrand(name)
-            return lambda lo, hi: duties.pieces(lo, hi, drive_loads.breakpoints(mech, lo, hi, FRICTION), f)
+            f = self.integrand(name)
+            return lambda lo, hi: duties.pieces(lo, hi, self.breakpoints(name, lo, hi), f)
         return {name: self.duty.operating_points(edges(name)) for name in SPRING_SETS}
 
     @property
@@ -156,6 +156,18 @@ class SizingStudy:
     def integrand(self, name: str) -> Callable[[float], np.ndarray]:
         """What a ramp integrates over w for spring set `name` (duty_figures.integrand), memoised."""
         return self._integrands[name]
+
+    def breakpoints(self, name: str, lo: float, hi: float) -> list[float]:
+        """Where spring set `name`'s figures are not smooth in w over a ramp lo..hi [rad/s]
+        (model.drive_loads.breakpoints), found once for the ramp's pieces and the exact check."""
+        key = (name, lo, hi)
+        if key not in self._breaks:
+            self._breaks[key] = drive_loads.breakpoints(self.mechanism(name), lo, hi, FRICTION)
+        return self._breaks[key]
+
+    @functools.cached_property
+    def _breaks(self) -> dict[tuple[str, float, float], list[float]]:
+        return {}
 
     @functools.cached_property
     def _integrands(self) -> dict[str, Callable[[float], np.ndarray]]:
@@ -237,7 +249,8 @@ def closed_form_duty(study: SizingStudy, name: str) -> dict[str, float]:
     |k - m3 w^2| and with w^2 (inertial loads and friction) and so, over a ramp, is largest
     (power_min: least) at one of its ends (tests/studies/test_motor_sizing.py checks this against
     the ramps' interior points)."""
-    return exact(study.duty, study.mechanism(name), FRICTION, study.integrand(name))
+    return exact(study.duty, study.mechanism(name), FRICTION, study.integrand(name),
+                 lambda lo, hi: study.breakpoints(name, lo, hi))
 
 
 @dataclass(frozen=True)
